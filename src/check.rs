@@ -1,0 +1,142 @@
+//! `envelope check`: derived quantities of a validated model.
+
+use serde::Serialize;
+
+use crate::body::composite;
+use crate::model::Model;
+use crate::stability::static_tip_angle;
+
+/// Static tip-over angle for one orientation.
+#[derive(Debug, Clone, Serialize)]
+pub struct TipAngle {
+    /// The `terrain.downhill_azimuth_deg` that gives this orientation.
+    pub downhill_azimuth_deg: f64,
+    /// Geometric static tip angle atan(d/h), deg.
+    pub angle_deg: f64,
+    /// Distance from the c.g. axis to the footprint boundary downhill, m.
+    pub pivot_distance_m: f64,
+}
+
+/// One strut's geometry and capacity.
+#[derive(Debug, Clone, Serialize)]
+pub struct StrutReport {
+    /// Leg index.
+    pub leg: usize,
+    /// `main`, `drag_a` (+y side) or `drag_b`.
+    pub strut: &'static str,
+    /// Unstroked length, m.
+    pub length_m: f64,
+    /// Available compression stroke, m.
+    pub stroke_compression_m: f64,
+    /// Available extension stroke, m.
+    pub stroke_extension_m: f64,
+    /// Crush energy capacity in compression, J.
+    pub crush_capacity_compression_j: f64,
+    /// Crush energy capacity in tension, J.
+    pub crush_capacity_tension_j: f64,
+}
+
+/// The `check` report.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// Config name.
+    pub name: String,
+    /// Body plus footpads, kg.
+    pub total_mass_kg: f64,
+    /// Center body alone, kg.
+    pub body_mass_kg: f64,
+    /// C.g. height above the footpad plane (gear unstroked), m.
+    pub cg_height_m: f64,
+    /// Mean footpad distance from the body axis, m.
+    pub footprint_radius_m: f64,
+    /// Orientation name ⇒ static tip angle.
+    pub static_tip_angle_deg: std::collections::BTreeMap<String, TipAngle>,
+    /// Every strut.
+    pub struts: Vec<StrutReport>,
+    /// Sum of all compression crush capacities, J.
+    pub gear_crush_capacity_j: f64,
+    /// Touchdown kinetic energy of the configured case, J.
+    pub touchdown_kinetic_energy_j: f64,
+}
+
+/// Derive the report.
+pub fn report(model: &Model) -> Report {
+    let l = &model.lander;
+    let pads: Vec<_> = l.legs.iter().map(|g| g.pad_m).collect();
+    let props = composite(l, pads.iter());
+    let plane_z = pads.iter().map(|p| p.z).sum::<f64>() / pads.len() as f64;
+    let radius = pads.iter().map(|p| (p.x * p.x + p.y * p.y).sqrt()).sum::<f64>() / pads.len() as f64;
+    let mut tips = std::collections::BTreeMap::new();
+    let a0 = l.legs[0].azimuth_rad;
+    let a1 = l.legs[1].azimuth_rad;
+    for (name, az) in [("leg_downhill", a0), ("between_legs_downhill", 0.5 * (a0 + a1))] {
+        if let Some(angle) = static_tip_angle(&pads, &props.cg_m, az) {
+            let h = props.cg_m.z - plane_z;
+            tips.insert(
+                name.to_string(),
+                TipAngle {
+                    downhill_azimuth_deg: az.to_degrees(),
+                    angle_deg: angle.to_degrees(),
+                    pivot_distance_m: h * angle.tan(),
+                },
+            );
+        }
+    }
+    let names = ["main", "drag_a", "drag_b"];
+    let mut struts = Vec::new();
+    let mut capacity = 0.0;
+    for (i, leg) in l.legs.iter().enumerate() {
+        for j in 0..3 {
+            let s = &leg.struts[j];
+            capacity += s.compression_capacity_j();
+            struts.push(StrutReport {
+                leg: i,
+                strut: names[j],
+                length_m: leg.lengths_m[j],
+                stroke_compression_m: s.stroke_compression_m,
+                stroke_extension_m: s.stroke_extension_m,
+                crush_capacity_compression_j: s.compression_capacity_j(),
+                crush_capacity_tension_j: s.tension_capacity_j(),
+            });
+        }
+    }
+    let td = &model.touchdown;
+    let v2 = td.vertical_velocity_mps.powi(2) + td.horizontal_velocity_mps.powi(2);
+    Report {
+        name: model.name.clone(),
+        total_mass_kg: props.mass_kg,
+        body_mass_kg: l.body_mass_kg,
+        cg_height_m: props.cg_m.z - plane_z,
+        footprint_radius_m: radius,
+        static_tip_angle_deg: tips,
+        struts,
+        gear_crush_capacity_j: capacity,
+        touchdown_kinetic_energy_j: 0.5 * props.mass_kg * v2,
+    }
+}
+
+impl std::fmt::Display for Report {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "{}: config is valid", self.name)?;
+        writeln!(f, "  total mass        {:10.2} kg (body {:.2} kg)", self.total_mass_kg, self.body_mass_kg)?;
+        writeln!(f, "  c.g. height       {:10.3} m above the footpad plane", self.cg_height_m)?;
+        writeln!(f, "  footprint radius  {:10.3} m", self.footprint_radius_m)?;
+        for (name, t) in &self.static_tip_angle_deg {
+            writeln!(
+                f,
+                "  static tip angle  {:10.2} deg  {name} (terrain.downhill_azimuth_deg = {:.1})",
+                t.angle_deg, t.downhill_azimuth_deg
+            )?;
+        }
+        writeln!(f, "  touchdown KE      {:10.1} J, gear crush capacity {:.1} J", self.touchdown_kinetic_energy_j, self.gear_crush_capacity_j)?;
+        writeln!(f, "  struts: leg strut   length_m  stroke_c_m  stroke_e_m  capacity_c_j  capacity_t_j")?;
+        for s in &self.struts {
+            writeln!(
+                f,
+                "          {:3} {:6} {:9.3} {:11.3} {:11.3} {:13.1} {:13.1}",
+                s.leg, s.strut, s.length_m, s.stroke_compression_m, s.stroke_extension_m, s.crush_capacity_compression_j, s.crush_capacity_tension_j
+            )?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,131 @@
+//! Command-line interface: flags ⇒ commands. Library code has typed errors;
+//! only here do they become `anyhow` messages and exit codes.
+
+use std::path::{Path, PathBuf};
+
+use clap::{Args, Parser, Subcommand};
+
+use envelope::landing::simulate;
+use envelope::timeseries::Recorder;
+use envelope::{check, plot};
+
+/// Landing dynamics and stability envelopes for legged landers.
+#[derive(Debug, Parser)]
+#[command(name = "envelope", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    common: Common,
+}
+
+#[derive(Debug, Args, Clone)]
+struct Common {
+    /// Lander config (TOML).
+    #[arg(long, global = true)]
+    config: Option<PathBuf>,
+    /// Override a config key: `--set touchdown.vertical_velocity_mps=3.0`.
+    #[arg(long = "set", value_name = "KEY=VALUE", global = true)]
+    sets: Vec<String>,
+    /// Output folder.
+    #[arg(long, global = true)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Validate a config and print derived quantities.
+    Check {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Simulate one landing: result.json, timeseries.parquet and plots.
+    Simulate,
+}
+
+fn config_path(c: &Common) -> anyhow::Result<&Path> {
+    c.config
+        .as_deref()
+        .ok_or_else(|| anyhow::anyhow!("--config FILE is required (for example --config configs/mars.toml)"))
+}
+
+/// Run the command line; returns the exit code.
+pub fn run() -> anyhow::Result<i32> {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return Ok(code);
+        }
+    };
+    match cli.command {
+        Some(Command::Check { json }) => cmd_check(&cli.common, json),
+        Some(Command::Simulate) => cmd_simulate(&cli.common),
+        None => cmd_simulate(&cli.common),
+    }
+}
+
+fn cmd_check(c: &Common, json: bool) -> anyhow::Result<i32> {
+    let (_, model) = envelope::load_model(config_path(c)?, &c.sets)?;
+    let report = check::report(&model);
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{report}");
+    }
+    Ok(0)
+}
+
+fn cmd_simulate(c: &Common) -> anyhow::Result<i32> {
+    let (doc, model) = envelope::load_model(config_path(c)?, &c.sets)?;
+    let dir = c
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("envelopes").join(&model.name).join("simulate"));
+    std::fs::create_dir_all(&dir).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
+    let mut rec = Recorder::for_model(&model);
+    let start = std::time::Instant::now();
+    let result = simulate(&model, Some(&mut rec));
+    let wall = start.elapsed().as_secs_f64();
+    let mut json = serde_json::to_value(&result)?;
+    if let serde_json::Value::Object(map) = &mut json {
+        map.insert("config".into(), model.name.clone().into());
+        map.insert("wall_time_s".into(), wall.into());
+        map.insert("dt_s".into(), model.sim.dt_s.into());
+    }
+    let result_path = dir.join("result.json");
+    std::fs::write(&result_path, serde_json::to_string_pretty(&json)?)?;
+    let meta = vec![
+        ("envelope.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        ("envelope.config".to_string(), doc.to_toml()),
+    ];
+    let ts_path = dir.join("timeseries.parquet");
+    rec.write_parquet(&ts_path, &meta)?;
+    let figures = plot::landing_figures(&dir, &model.name, &rec, model.lander.legs.len())?;
+    println!("{}: {}", model.name, result.outcome.name());
+    println!(
+        "  margin   {:.3} m / {:.2} deg (least over the landing)",
+        result.min_stability_margin_m, result.min_stability_margin_deg
+    );
+    println!(
+        "  peak g   {:.2} g at the c.g. (normal {:.2}, lateral {:.2})",
+        result.peak_cg_accel_g, result.peak_normal_accel_g, result.peak_lateral_accel_g
+    );
+    println!("  stroke   {:.1} % of available (max over struts)", 100.0 * result.max_stroke_fraction);
+    println!(
+        "  time     {:.3} s simulated in {} steps ({:.3} s wall){}",
+        result.simulated_time_s,
+        result.steps,
+        wall,
+        if result.settled { format!(", settled at {:.3} s", result.settle_time_s) } else { String::new() }
+    );
+    println!("  energy   balance error {:.3} %", 100.0 * result.energy_error_fraction);
+    println!("  wrote    {}", result_path.display());
+    println!("           {}", ts_path.display());
+    for f in figures {
+        println!("           {}", f.display());
+    }
+    Ok(0)
+}

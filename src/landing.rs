@@ -1,0 +1,828 @@
+//! One landing: `simulate(&Model, recorder) -> LandingResult`.
+//!
+//! State. The composite rigid body (center body plus every footpad attached
+//! to it) is carried as its c.g. position and velocity, its attitude
+//! quaternion and its angular momentum about the c.g. in world axes; the
+//! angular velocity is derived, `ω = R I⁻¹ Rᵀ h`. Carrying `h` makes free
+//! flight conserve linear and angular momentum to round-off. Each footpad in
+//! contact (or every footpad, with `footpad.dynamics = "free"`) is a 3-DOF
+//! point mass.
+//!
+//! A step is a fixed list of stages, each `inputs ⇒ outputs`:
+//!
+//! 1. `contact_transitions`: pad penetration ⇒ which pads are attached,
+//!    composite mass properties (momentum-conserving re-basing; a pad
+//!    re-attaching is a plastic impact whose loss is booked as damping);
+//! 2. `body_kinematics`: (q, h) ⇒ R, ω, attach and pad points;
+//! 3. `strut_loads`: leg points ⇒ strokes, rates, strut loads, leg forces;
+//! 4. `soil_loads`: pad points ⇒ soil normal and stick-slip friction forces;
+//! 5. `integrate`: forces ⇒ semi-implicit (symplectic) Euler update;
+//! 6. `monitor`: state ⇒ margins, clearance, accelerations, energy, verdict.
+//!
+//! Energy bookkeeping uses the trapezoid rule on realised displacements,
+//! `W += ½ (F_{n−1} + F_n) · (x_n − x_{n−1})`, which for symplectic Euler
+//! matches the kinetic-energy change of a point mass exactly up to boundary
+//! terms, so the balance residual measures the integration error only.
+//!
+//! Nothing in the step allocates: per-leg scratch lives in [`Workspace`],
+//! sized once per landing.
+
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector2, Vector3};
+
+use crate::body::{composite, MassProps};
+use crate::filter::LowPass;
+use crate::gear::{self, LegForces, LegKinematics, LegPoints};
+use crate::model::{AttitudeReference, Model, PadDynamics};
+use crate::outcome::{Energy, LandingResult, Outcome, PadStats, StrutStats};
+use crate::soil::ContactState;
+use crate::stability;
+use crate::strut::{StrutLoad, StrutState};
+use crate::timeseries::Recorder;
+
+/// Standard gravity used to express accelerations in g, m/s².
+pub const G0: f64 = 9.80665;
+
+/// One footpad and its leg's plastic memory.
+#[derive(Debug, Clone, Copy)]
+pub struct Pad {
+    /// Part of the composite body (off the surface, attached mode).
+    pub attached: bool,
+    /// Position in body axes from the reference point while attached, m.
+    pub rel_b: Vector3<f64>,
+    /// World position (valid while free), m.
+    pub pos: Vector3<f64>,
+    /// World velocity (valid while free), m/s.
+    pub vel: Vector3<f64>,
+    /// Soil contact memory.
+    pub contact: ContactState,
+    /// Strut memories (main, drag, drag).
+    pub struts: [StrutState; 3],
+}
+
+/// The state of one landing (small, `Clone`).
+#[derive(Debug, Clone)]
+pub struct LandingState {
+    /// Time since touchdown, s.
+    pub t: f64,
+    /// Composite mass properties.
+    pub props: MassProps,
+    /// Composite c.g. position, m.
+    pub pos: Vector3<f64>,
+    /// Composite c.g. velocity, m/s.
+    pub vel: Vector3<f64>,
+    /// Attitude, body to world.
+    pub q: UnitQuaternion<f64>,
+    /// Angular momentum about the composite c.g., world, kg·m²/s.
+    pub h: Vector3<f64>,
+    /// Footpads.
+    pub pads: Vec<Pad>,
+}
+
+/// Per-leg scratch of one step.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LegScratch {
+    /// End points.
+    pub points: Option<LegPoints>,
+    /// Strokes and rates.
+    pub kin: LegKinematics,
+    /// Strut loads.
+    pub loads: [StrutLoad; 3],
+    /// Forces on pad and body.
+    pub forces: LegForces,
+    /// Penetration, m.
+    pub penetration_m: f64,
+    /// Penetration rate, m/s.
+    pub penetration_rate_mps: f64,
+    /// Soil normal force, N.
+    pub soil_normal_n: f64,
+    /// Soil tangential force (surface axes), N.
+    pub soil_tangential_n: Vector2<f64>,
+    /// Pad in-plane position (surface axes), m.
+    pub surface_xy_m: Vector2<f64>,
+    /// Whether this leg's struts and soil were evaluated this step.
+    pub active: bool,
+}
+
+/// Bookkeeping carried from one step to the next, per leg.
+#[derive(Debug, Clone, Copy, Default)]
+struct LegHistory {
+    valid: bool,
+    stroke_m: [f64; 3],
+    law_n: [f64; 3],
+    rate_n: [f64; 3],
+    penetration_m: f64,
+    normal_n: f64,
+    surface_xy_m: Vector2<f64>,
+    tangential_n: Vector2<f64>,
+}
+
+/// Scratch reused by every step of a landing (and across landings).
+#[derive(Debug, Clone, Default)]
+pub struct Workspace {
+    /// Per leg.
+    pub legs: Vec<LegScratch>,
+    history: Vec<LegHistory>,
+    pad_points: Vec<Vector3<f64>>,
+    /// Rotation body to world.
+    pub rot: Matrix3<f64>,
+    /// Angular velocity, world, rad/s.
+    pub omega: Vector3<f64>,
+    /// Body reference point, world, m.
+    pub origin: Vector3<f64>,
+    /// Net non-gravity force on the composite, N.
+    pub body_force: Vector3<f64>,
+    torque: Vector3<f64>,
+    thrust_point: Vector3<f64>,
+    thrust_force: Vector3<f64>,
+}
+
+/// Surface frame: unit normal and two in-plane axes (world).
+#[derive(Debug, Clone, Copy)]
+struct Surface {
+    n: Vector3<f64>,
+    t1: Vector3<f64>,
+    t2: Vector3<f64>,
+}
+
+impl Surface {
+    fn new(model: &Model) -> Surface {
+        let n = model.terrain.normal();
+        let t1 = model.terrain.downhill();
+        Surface { n, t1, t2: n.cross(&t1) }
+    }
+    fn height(&self, p: &Vector3<f64>) -> f64 {
+        self.n.dot(p)
+    }
+    fn xy(&self, p: &Vector3<f64>) -> Vector2<f64> {
+        Vector2::new(self.t1.dot(p), self.t2.dot(p))
+    }
+    fn world(&self, v: &Vector2<f64>) -> Vector3<f64> {
+        self.t1 * v.x + self.t2 * v.y
+    }
+}
+
+/// Attitude at touchdown (body to world).
+pub fn initial_attitude(model: &Model) -> UnitQuaternion<f64> {
+    let [yaw, pitch, roll] = model.touchdown.yaw_pitch_roll_rad;
+    let ypr = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
+        * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), pitch)
+        * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), roll);
+    match model.touchdown.reference {
+        AttitudeReference::Vertical => ypr,
+        AttitudeReference::Surface => {
+            let n = model.terrain.normal();
+            let r = UnitQuaternion::rotation_between(&Vector3::z(), &n).unwrap_or_else(UnitQuaternion::identity);
+            r * ypr
+        }
+    }
+}
+
+/// Build the touchdown state: attitude and velocity as configured, the
+/// lowest footpad just touching the surface.
+pub fn initial_state(model: &Model) -> LandingState {
+    let l = &model.lander;
+    let surface = Surface::new(model);
+    let q = initial_attitude(model);
+    let rot = q.to_rotation_matrix();
+    let attached = l.pad_dynamics == PadDynamics::Attached;
+    let lowest = l
+        .legs
+        .iter()
+        .map(|leg| surface.height(&(rot * leg.pad_m)))
+        .fold(f64::INFINITY, f64::min);
+    // Reference point placed so that the lowest pad is at height zero.
+    let origin = -surface.n * lowest;
+    let props = if attached {
+        composite(l, l.legs.iter().map(|leg| &leg.pad_m))
+    } else {
+        composite(l, std::iter::empty())
+    };
+    let td = &model.touchdown;
+    let vel = Vector3::new(
+        td.horizontal_velocity_mps * td.velocity_azimuth_rad.cos(),
+        td.horizontal_velocity_mps * td.velocity_azimuth_rad.sin(),
+        -td.vertical_velocity_mps,
+    );
+    let omega = rot * td.body_rates_radps;
+    let pos = origin + rot * props.cg_m;
+    let h = rot * (props.inertia * (rot.transpose() * omega));
+    let pads = l
+        .legs
+        .iter()
+        .map(|leg| {
+            let p = origin + rot * leg.pad_m;
+            Pad {
+                attached,
+                rel_b: leg.pad_m,
+                pos: p,
+                vel: vel + omega.cross(&(p - pos)),
+                contact: ContactState::default(),
+                struts: [StrutState::default(); 3],
+            }
+        })
+        .collect();
+    LandingState {
+        t: 0.0,
+        props,
+        pos,
+        vel,
+        q,
+        h,
+        pads,
+    }
+}
+
+impl Workspace {
+    /// Size the scratch for `model`.
+    pub fn for_model(model: &Model) -> Workspace {
+        let n = model.lander.legs.len();
+        Workspace {
+            legs: vec![LegScratch::default(); n],
+            history: vec![LegHistory::default(); n],
+            pad_points: vec![Vector3::zeros(); n],
+            ..Default::default()
+        }
+    }
+}
+
+/// Running extremes, energy and verdict of one landing.
+#[derive(Debug, Clone)]
+struct Monitor {
+    energy: Energy,
+    initial_kinetic_j: f64,
+    initial_potential_j: f64,
+    energy_scale_j: f64,
+    max_residual_j: f64,
+    struts: Vec<[StrutStats; 3]>,
+    pads: Vec<PadStats>,
+    min_margin_m: f64,
+    min_margin_rad: f64,
+    min_clearance_m: f64,
+    peaks: [f64; 5],
+    filters: [LowPass; 3],
+    accel_g: Vector3<f64>,
+    first: [f64; 5],
+    failure_stage: Option<&'static str>,
+    quiet_since: Option<f64>,
+    settle_time_s: f64,
+    touched: bool,
+    margin_m: f64,
+    margin_rad: f64,
+    clearance_m: f64,
+    thrust_prev: Option<(Vector3<f64>, Vector3<f64>)>,
+}
+
+const TIP: usize = 0;
+const STROKE: usize = 1;
+const BODY: usize = 2;
+const OVER_G: usize = 3;
+const NUMERIC: usize = 4;
+
+/// Kinetic and potential energy of the whole lander.
+fn mechanical_energy(model: &Model, s: &LandingState, omega: &Vector3<f64>) -> (f64, f64) {
+    let g = model.gravity_mps2;
+    let mp = model.lander.pad_mass_kg;
+    let mut ke = 0.5 * s.props.mass_kg * s.vel.norm_squared() + 0.5 * omega.dot(&s.h);
+    let mut pe = g * s.props.mass_kg * s.pos.z;
+    for p in s.pads.iter().filter(|p| !p.attached) {
+        ke += 0.5 * mp * p.vel.norm_squared();
+        pe += g * mp * p.pos.z;
+    }
+    (ke, pe)
+}
+
+fn omega_of(s: &LandingState, rot: &Matrix3<f64>) -> Vector3<f64> {
+    rot * (s.props.inertia_inv * (rot.transpose() * s.h))
+}
+
+/// Stage 1: pad penetration ⇒ attached set and composite mass properties.
+///
+/// Returns the kinetic energy lost to re-attachment impacts, J.
+fn contact_transitions(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: &Surface) -> f64 {
+    if model.lander.pad_dynamics == PadDynamics::Free {
+        return 0.0;
+    }
+    let mut loss = 0.0;
+    let rot = s.q.to_rotation_matrix().into_inner();
+    let mut omega = omega_of(s, &rot);
+    let origin = s.pos - rot * s.props.cg_m;
+    for i in 0..s.pads.len() {
+        let pad = s.pads[i];
+        if pad.attached {
+            let p = origin + rot * pad.rel_b;
+            let depth = -surface.height(&p);
+            if depth > model.soil.floor_depth(&pad.contact) {
+                // Detach: the pad leaves the composite with the velocity of
+                // its body point; momentum is unchanged.
+                let v = s.vel + omega.cross(&(p - s.pos));
+                s.pads[i].attached = false;
+                s.pads[i].pos = p;
+                s.pads[i].vel = v;
+                rebase(model, s, &rot, origin, omega);
+                ws.history[i].valid = false;
+            }
+        } else {
+            let depth = -surface.height(&pad.pos);
+            let rate = -surface.n.dot(&pad.vel);
+            let unloaded = ws.legs[i].soil_normal_n <= 0.0;
+            if unloaded && rate < 0.0 && depth < model.soil.floor_depth(&pad.contact) {
+                // Attach: a plastic impact of the pad with its body point.
+                let (ke0, _) = mechanical_energy(model, s, &omega);
+                let mp = model.lander.pad_mass_kg;
+                let m0 = s.props.mass_kg;
+                let m1 = m0 + mp;
+                let pos1 = (s.pos * m0 + pad.pos * mp) / m1;
+                let vel1 = (s.vel * m0 + pad.vel * mp) / m1;
+                let h1 = s.h + (s.pos - pos1).cross(&(s.vel * m0)) + (pad.pos - pos1).cross(&(pad.vel * mp));
+                s.pads[i].attached = true;
+                s.pads[i].rel_b = rot.transpose() * (pad.pos - origin);
+                s.props = props_of(model, s);
+                s.pos = origin + rot * s.props.cg_m;
+                debug_assert!((s.pos - pos1).norm() < 1e-9);
+                s.vel = vel1;
+                s.h = h1;
+                omega = omega_of(s, &rot);
+                let (ke1, _) = mechanical_energy(model, s, &omega);
+                loss += ke0 - ke1;
+                ws.legs[i].active = false;
+            }
+        }
+    }
+    loss
+}
+
+fn props_of(model: &Model, s: &LandingState) -> MassProps {
+    composite(&model.lander, s.pads.iter().filter(|p| p.attached).map(|p| &p.rel_b))
+}
+
+/// Recompute the composite after pads left it, keeping the rigid motion.
+fn rebase(model: &Model, s: &mut LandingState, rot: &Matrix3<f64>, origin: Vector3<f64>, omega: Vector3<f64>) {
+    s.props = props_of(model, s);
+    let pos1 = origin + rot * s.props.cg_m;
+    s.vel += omega.cross(&(pos1 - s.pos));
+    s.pos = pos1;
+    s.h = rot * (s.props.inertia * (rot.transpose() * omega));
+}
+
+/// Stage 2: (q, h) ⇒ rotation, angular velocity, leg end points.
+fn body_kinematics(model: &Model, s: &LandingState, ws: &mut Workspace) {
+    ws.rot = s.q.to_rotation_matrix().into_inner();
+    ws.omega = omega_of(s, &ws.rot);
+    ws.origin = s.pos - ws.rot * s.props.cg_m;
+    ws.thrust_point = ws.origin + ws.rot * model.lander.body_cg_m;
+    ws.thrust_force = ws.rot.column(2) * model.thrust.at(s.t);
+    let point = |b: &Vector3<f64>, ws: &Workspace| {
+        let p = ws.origin + ws.rot * b;
+        (p, s.vel + ws.omega.cross(&(p - s.pos)))
+    };
+    for (i, leg) in model.lander.legs.iter().enumerate() {
+        let pad = &s.pads[i];
+        let (pad_p, pad_v) = if pad.attached { point(&pad.rel_b, ws) } else { (pad.pos, pad.vel) };
+        ws.pad_points[i] = pad_p;
+        if pad.attached {
+            ws.legs[i].points = None;
+            continue;
+        }
+        let (main, main_v) = point(&leg.main_upper_m, ws);
+        let (d0, d0v) = point(&leg.drag_upper_m[0], ws);
+        let (d1, d1v) = point(&leg.drag_upper_m[1], ws);
+        ws.legs[i].points = Some(LegPoints {
+            main,
+            drag: [d0, d1],
+            pad: pad_p,
+            main_v,
+            drag_v: [d0v, d1v],
+            pad_v,
+        });
+    }
+}
+
+/// Stage 3: leg points ⇒ strokes, rates, strut loads and leg forces.
+fn strut_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
+    for (i, leg) in model.lander.legs.iter().enumerate() {
+        let Some(points) = ws.legs[i].points else {
+            ws.legs[i].active = false;
+            continue;
+        };
+        let kin = gear::kinematics(leg, &points);
+        let mut totals = [0.0; 3];
+        let mut loads = [StrutLoad::default(); 3];
+        for j in 0..3 {
+            loads[j] = leg.struts[j].load(&mut s.pads[i].struts[j], kin.stroke_m[j], kin.rate_mps[j]);
+            totals[j] = loads[j].total();
+        }
+        let scratch = &mut ws.legs[i];
+        scratch.kin = kin;
+        scratch.loads = loads;
+        scratch.forces = gear::forces(leg, &kin, &totals);
+        scratch.active = true;
+    }
+}
+
+/// Stage 4: pad points ⇒ soil normal and tangential forces on free pads.
+fn soil_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: &Surface) {
+    for i in 0..s.pads.len() {
+        let scratch = &mut ws.legs[i];
+        if !scratch.active {
+            continue;
+        }
+        let pad = &mut s.pads[i];
+        let depth = -surface.height(&pad.pos);
+        let rate = -surface.n.dot(&pad.vel);
+        let normal = model.soil.normal_force(&mut pad.contact, depth, rate);
+        let xy = surface.xy(&pad.pos);
+        let v_xy = surface.xy(&pad.vel);
+        let tangential = model.soil.tangential_force(&mut pad.contact, xy, v_xy, normal, depth.max(0.0));
+        scratch.penetration_m = depth;
+        scratch.penetration_rate_mps = rate;
+        scratch.soil_normal_n = normal;
+        scratch.soil_tangential_n = tangential;
+        scratch.surface_xy_m = xy;
+    }
+}
+
+/// Stage 5: forces ⇒ semi-implicit Euler update of body and free pads.
+fn integrate(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: &Surface) {
+    let dt = model.sim.dt_s;
+    let g = Vector3::new(0.0, 0.0, -model.gravity_mps2);
+    let mp = model.lander.pad_mass_kg;
+    let mut force = ws.thrust_force;
+    let mut torque = (ws.thrust_point - s.pos).cross(&ws.thrust_force);
+    for i in 0..s.pads.len() {
+        let scratch = &ws.legs[i];
+        if !scratch.active {
+            continue;
+        }
+        let (Some(points), f) = (scratch.points, scratch.forces) else {
+            continue;
+        };
+        force += f.main + f.drag[0] + f.drag[1];
+        torque += (points.main - s.pos).cross(&f.main)
+            + (points.drag[0] - s.pos).cross(&f.drag[0])
+            + (points.drag[1] - s.pos).cross(&f.drag[1]);
+        let soil = surface.n * scratch.soil_normal_n + surface.world(&scratch.soil_tangential_n);
+        let pad = &mut s.pads[i];
+        pad.vel += (f.pad + soil) * (dt / mp) + g * dt;
+        pad.pos += pad.vel * dt;
+    }
+    ws.body_force = force;
+    ws.torque = torque;
+    s.vel += force * (dt / s.props.mass_kg) + g * dt;
+    s.pos += s.vel * dt;
+    s.h += torque * dt;
+    let omega = omega_of(s, &ws.rot);
+    s.q = UnitQuaternion::new_normalize(
+        (UnitQuaternion::from_scaled_axis(omega * dt) * s.q).into_inner(),
+    );
+    s.t += dt;
+}
+
+fn finite3(v: &Vector3<f64>) -> bool {
+    v.x.is_finite() && v.y.is_finite() && v.z.is_finite()
+}
+
+/// A guard at a stage boundary: the first stage whose output is not finite.
+fn check_finite(s: &LandingState, ws: &Workspace) -> Option<&'static str> {
+    for l in ws.legs.iter().filter(|l| l.active) {
+        if !l.loads.iter().all(|x| x.total().is_finite()) {
+            return Some("strut_loads");
+        }
+        if !(l.soil_normal_n.is_finite() && l.soil_tangential_n.x.is_finite() && l.soil_tangential_n.y.is_finite()) {
+            return Some("soil_loads");
+        }
+    }
+    let absurd = |v: &Vector3<f64>, lim: f64| !finite3(v) || v.norm() > lim;
+    if absurd(&s.pos, 1e4) || absurd(&s.vel, 1e3) || absurd(&s.h, 1e12) {
+        return Some("integrate");
+    }
+    if s.pads.iter().any(|p| !p.attached && (absurd(&p.pos, 1e4) || absurd(&p.vel, 1e3))) {
+        return Some("integrate");
+    }
+    None
+}
+
+impl Monitor {
+    fn new(model: &Model, s: &LandingState) -> Monitor {
+        let rot = s.q.to_rotation_matrix().into_inner();
+        let (ke, pe) = mechanical_energy(model, s, &omega_of(s, &rot));
+        let n = model.lander.legs.len();
+        let lp = || LowPass::new(model.sim.accel_filter_hz, model.sim.dt_s);
+        Monitor {
+            energy: Energy::default(),
+            initial_kinetic_j: ke,
+            initial_potential_j: pe,
+            energy_scale_j: ke.max(1e-9),
+            max_residual_j: 0.0,
+            struts: vec![[StrutStats::default(); 3]; n],
+            pads: vec![PadStats::default(); n],
+            min_margin_m: f64::INFINITY,
+            min_margin_rad: f64::INFINITY,
+            min_clearance_m: f64::INFINITY,
+            peaks: [0.0; 5],
+            filters: [lp(), lp(), lp()],
+            accel_g: Vector3::zeros(),
+            first: [f64::NAN; 5],
+            failure_stage: None,
+            quiet_since: None,
+            settle_time_s: f64::NAN,
+            touched: false,
+            margin_m: f64::INFINITY,
+            margin_rad: f64::INFINITY,
+            clearance_m: f64::INFINITY,
+            thrust_prev: None,
+        }
+    }
+
+    fn flag(&mut self, mode: usize, t: f64) {
+        if self.first[mode].is_nan() {
+            self.first[mode] = t;
+        }
+    }
+
+    fn failed(&self, mode: usize) -> bool {
+        !self.first[mode].is_nan()
+    }
+
+    /// Book the work of this step's forces over the displacement since the
+    /// previous evaluation (trapezoid rule).
+    fn book_work(&mut self, ws: &mut Workspace) {
+        if let Some((f, p)) = self.thrust_prev {
+            self.energy.thrust_j += 0.5 * (f + ws.thrust_force).dot(&(ws.thrust_point - p));
+        }
+        self.thrust_prev = Some((ws.thrust_force, ws.thrust_point));
+        for i in 0..ws.legs.len() {
+            let l = &ws.legs[i];
+            if !l.active {
+                continue;
+            }
+            let hist = &mut ws.history[i];
+            if hist.valid {
+                for j in 0..3 {
+                    let ds = l.kin.stroke_m[j] - hist.stroke_m[j];
+                    let w_law = 0.5 * (hist.law_n[j] + l.loads[j].law_n) * ds;
+                    let w_rate = 0.5 * (hist.rate_n[j] + l.loads[j].rate_n) * ds;
+                    self.energy.strut_j += w_law;
+                    self.energy.damping_j += w_rate;
+                    self.struts[i][j].energy_j += w_law + w_rate;
+                }
+                let dd = l.penetration_m - hist.penetration_m;
+                self.energy.soil_j += 0.5 * (hist.normal_n + l.soil_normal_n) * dd;
+                let dx = l.surface_xy_m - hist.surface_xy_m;
+                self.energy.friction_j -= 0.5 * (hist.tangential_n + l.soil_tangential_n).dot(&dx);
+            }
+            *hist = LegHistory {
+                valid: true,
+                stroke_m: l.kin.stroke_m,
+                law_n: [l.loads[0].law_n, l.loads[1].law_n, l.loads[2].law_n],
+                rate_n: [l.loads[0].rate_n, l.loads[1].rate_n, l.loads[2].rate_n],
+                penetration_m: l.penetration_m,
+                normal_n: l.soil_normal_n,
+                surface_xy_m: l.surface_xy_m,
+                tangential_n: l.soil_tangential_n,
+            };
+        }
+    }
+
+    /// Stage 6: state ⇒ extremes, flags, energy residual, settle verdict.
+    /// Returns true when the landing is over.
+    fn observe(&mut self, model: &Model, s: &LandingState, ws: &Workspace, surface: &Surface) -> bool {
+        let t = s.t;
+        // Struts and pads.
+        for (i, leg) in model.lander.legs.iter().enumerate() {
+            let l = &ws.legs[i];
+            if l.active {
+                for j in 0..3 {
+                    let law = &leg.struts[j];
+                    let st = &mut self.struts[i][j];
+                    let stroke = l.kin.stroke_m[j];
+                    st.max_compression_m = st.max_compression_m.max(stroke);
+                    st.max_extension_m = st.max_extension_m.max(-stroke);
+                    st.max_stroke_fraction = st
+                        .max_stroke_fraction
+                        .max(stroke / law.stroke_compression_m)
+                        .max(-stroke / law.stroke_extension_m);
+                    st.max_load_n = st.max_load_n.max(l.loads[j].total().abs());
+                    if law.exceeded(stroke) {
+                        self.flag(STROKE, t);
+                    }
+                }
+                let pad = &mut self.pads[i];
+                pad.max_penetration_m = pad.max_penetration_m.max(l.penetration_m);
+                pad.slide_m = s.pads[i].contact.slide_m;
+                if l.soil_normal_n > 0.0 {
+                    self.touched = true;
+                }
+            }
+        }
+        // Support polygon margins, with the c.g. of the whole lander.
+        let mp = model.lander.pad_mass_kg;
+        let mut m_tot = s.props.mass_kg;
+        let mut cg = s.pos * s.props.mass_kg;
+        for p in s.pads.iter().filter(|p| !p.attached) {
+            m_tot += mp;
+            cg += p.pos * mp;
+        }
+        cg /= m_tot;
+        let (mm, ma) = stability::margins(&ws.pad_points, &cg);
+        self.margin_m = mm;
+        self.margin_rad = ma;
+        self.min_margin_m = self.min_margin_m.min(mm);
+        self.min_margin_rad = self.min_margin_rad.min(ma);
+        if ma < -model.sim.tip_confirm_rad {
+            self.flag(TIP, t);
+        }
+        // Body clearance.
+        let mut clearance = f64::INFINITY;
+        for c in &model.lander.clearance_points_m {
+            clearance = clearance.min(surface.height(&(ws.origin + ws.rot * c)));
+        }
+        self.clearance_m = clearance;
+        self.min_clearance_m = self.min_clearance_m.min(clearance);
+        if clearance < 0.0 {
+            self.flag(BODY, t);
+        }
+        // Specific force at the c.g. in body axes, filtered, in g.
+        let a_body = ws.rot.transpose() * (ws.body_force / s.props.mass_kg) / G0;
+        let a = Vector3::new(
+            self.filters[0].step(a_body.x),
+            self.filters[1].step(a_body.y),
+            self.filters[2].step(a_body.z),
+        );
+        self.accel_g = a;
+        let lateral = (a.x * a.x + a.y * a.y).sqrt();
+        for (peak, v) in self.peaks.iter_mut().zip([a.norm(), a.z.abs(), a.x.abs(), a.y.abs(), lateral]) {
+            *peak = peak.max(v);
+        }
+        if a.z.abs() > model.limits.max_normal_accel_g || lateral > model.limits.max_lateral_accel_g {
+            self.flag(OVER_G, t);
+        }
+        // Energy balance.
+        let (ke, pe) = mechanical_energy(model, s, &ws.omega);
+        self.energy.kinetic_j = ke;
+        self.energy.potential_j = pe - self.initial_potential_j;
+        self.energy_scale_j = self.energy_scale_j.max(self.initial_kinetic_j - self.energy.potential_j);
+        self.max_residual_j = self.max_residual_j.max(self.energy.residual(self.initial_kinetic_j).abs());
+        // Settle: slow body, slow free pads, no pad slipping, for a hold time.
+        let speed = model.sim.settle_speed_mps;
+        let quiet = self.touched
+            && s.vel.norm() < speed
+            && ws.omega.norm() < model.sim.settle_rate_radps
+            && s.pads.iter().all(|p| p.attached || (p.vel.norm() < speed && !p.contact.slipping));
+        if quiet {
+            let since = *self.quiet_since.get_or_insert(t);
+            if t - since >= model.sim.settle_hold_s {
+                self.settle_time_s = since;
+                return true;
+            }
+        } else {
+            self.quiet_since = None;
+        }
+        self.failed(TIP) || self.failed(BODY) || self.failed(NUMERIC)
+    }
+
+    fn finish(mut self, s: &LandingState, steps: u64) -> LandingResult {
+        let settled = !self.settle_time_s.is_nan();
+        // End-of-run verdict: still outside the support polygon means the
+        // lander is going over.
+        if !settled && !self.failed(TIP) && !self.failed(NUMERIC) && self.margin_rad < 0.0 {
+            self.flag(TIP, s.t);
+        }
+        let modes = [
+            Outcome::TipOver,
+            Outcome::StrokeExceedance,
+            Outcome::BodyContact,
+            Outcome::OverG,
+            Outcome::NumericalFailure,
+        ];
+        let mut outcome = Outcome::Stable;
+        let mut first_t = f64::INFINITY;
+        for (k, mode) in modes.iter().enumerate() {
+            if self.failed(k) && self.first[k] < first_t {
+                first_t = self.first[k];
+                outcome = *mode;
+            }
+        }
+        let body_z = s.q * Vector3::z();
+        let max_fraction = self
+            .struts
+            .iter()
+            .flat_map(|l| l.iter().map(|st| st.max_stroke_fraction))
+            .fold(0.0, f64::max);
+        LandingResult {
+            outcome,
+            tip_over: self.failed(TIP),
+            stroke_exceedance: self.failed(STROKE),
+            body_contact: self.failed(BODY),
+            over_g: self.failed(OVER_G),
+            numerical_failure: self.failed(NUMERIC),
+            failure_stage: self.failure_stage,
+            first_failure_time_s: if first_t.is_finite() { first_t } else { f64::NAN },
+            settled,
+            settle_time_s: self.settle_time_s,
+            max_stroke_fraction: max_fraction,
+            min_stability_margin_m: self.min_margin_m,
+            min_stability_margin_deg: self.min_margin_rad.to_degrees(),
+            peak_cg_accel_g: self.peaks[0],
+            peak_normal_accel_g: self.peaks[1],
+            peak_longitudinal_accel_g: self.peaks[2],
+            peak_transverse_accel_g: self.peaks[3],
+            peak_lateral_accel_g: self.peaks[4],
+            min_body_clearance_m: self.min_clearance_m,
+            final_tilt_deg: body_z.z.clamp(-1.0, 1.0).acos().to_degrees(),
+            energy_error_fraction: self.max_residual_j / self.energy_scale_j,
+            energy: self.energy,
+            initial_kinetic_j: self.initial_kinetic_j,
+            steps,
+            simulated_time_s: s.t,
+            struts: self.struts,
+            pads: self.pads,
+        }
+    }
+}
+
+/// Simulate one landing of `model`; record a time history if asked.
+pub fn simulate(model: &Model, recorder: Option<&mut Recorder>) -> LandingResult {
+    let mut ws = Workspace::for_model(model);
+    let mut state = initial_state(model);
+    run(model, &mut state, &mut ws, recorder)
+}
+
+/// Simulate from a given state with a given workspace.
+pub fn run(model: &Model, s: &mut LandingState, ws: &mut Workspace, mut recorder: Option<&mut Recorder>) -> LandingResult {
+    let surface = Surface::new(model);
+    let mut mon = Monitor::new(model, s);
+    let max_steps = (model.sim.max_time_s / model.sim.dt_s).ceil() as u64;
+    let mut steps = 0;
+    let mut next_record = 0.0;
+    while steps < max_steps {
+        mon.energy.damping_j += contact_transitions(model, s, ws, &surface);
+        body_kinematics(model, s, ws);
+        strut_loads(model, s, ws);
+        soil_loads(model, s, ws, &surface);
+        mon.book_work(ws);
+        if let Some(stage) = check_finite(s, ws) {
+            mon.failure_stage = Some(stage);
+            mon.flag(NUMERIC, s.t);
+            break;
+        }
+        let done = mon.observe(model, s, ws, &surface);
+        if let Some(rec) = recorder.as_deref_mut() {
+            if s.t + 1e-12 >= next_record {
+                rec.sample(model, s, ws, &mon_view(&mon));
+                next_record += model.sim.record_interval_s;
+            }
+        }
+        if done {
+            break;
+        }
+        integrate(model, s, ws, &surface);
+        steps += 1;
+        if check_finite(s, ws).is_some() {
+            mon.failure_stage = Some("integrate");
+            mon.flag(NUMERIC, s.t);
+            break;
+        }
+    }
+    mon.finish(s, steps)
+}
+
+/// What the recorder may read of the monitor.
+#[derive(Debug, Clone, Copy)]
+pub struct MonitorView {
+    /// Filtered c.g. acceleration in body axes, g.
+    pub accel_g: Vector3<f64>,
+    /// Energy terms.
+    pub energy: Energy,
+    /// Initial kinetic energy, J.
+    pub initial_kinetic_j: f64,
+    /// Current margin, m.
+    pub margin_m: f64,
+    /// Current margin, rad.
+    pub margin_rad: f64,
+    /// Current least clearance, m.
+    pub clearance_m: f64,
+}
+
+fn mon_view(m: &Monitor) -> MonitorView {
+    MonitorView {
+        accel_g: m.accel_g,
+        energy: m.energy,
+        initial_kinetic_j: m.initial_kinetic_j,
+        margin_m: m.margin_m,
+        margin_rad: m.margin_rad,
+        clearance_m: m.clearance_m,
+    }
+}
+
+/// Yaw, pitch, roll (Z-Y-X) of a rotation, rad.
+pub fn yaw_pitch_roll(q: &UnitQuaternion<f64>) -> [f64; 3] {
+    let (roll, pitch, yaw) = Rotation3::from(*q).euler_angles();
+    [yaw, pitch, roll]
+}
+
+impl Workspace {
+    /// World position of pad `i` at the last evaluated step, m.
+    pub fn pad_point(&self, i: usize) -> Vector3<f64> {
+        self.pad_points[i]
+    }
+}

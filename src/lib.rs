@@ -1,0 +1,45 @@
+//! `envelope`: landing dynamics of legged landers and their stability
+//! envelopes.
+//!
+//! Pipeline: config (TOML, [`config`]) ⇒ validated model ([`model`]) ⇒ one
+//! landing ([`landing`]) built from the laws in [`strut`], [`soil`],
+//! [`gear`], [`body`] and [`stability`] ⇒ results ([`outcome`]) and time
+//! histories ([`timeseries`]) ⇒ Parquet and plots.
+#![warn(missing_docs)]
+
+pub mod body;
+pub mod check;
+pub mod config;
+pub mod error;
+pub mod filter;
+pub mod gear;
+pub mod landing;
+pub mod model;
+pub mod outcome;
+pub mod parquet_io;
+pub mod plot;
+pub mod soil;
+pub mod stability;
+pub mod strut;
+pub mod timeseries;
+
+use std::path::Path;
+
+pub use error::ConfigError;
+pub use model::Model;
+
+/// Load a config file, apply `--set` overrides and build the model.
+pub fn load_model(path: &Path, sets: &[String]) -> anyhow::Result<(config::Document, Model)> {
+    let mut doc = config::Document::load(path)?;
+    doc.apply_sets(sets)?;
+    let model = build_model(&doc)?;
+    Ok((doc, model))
+}
+
+/// Build the model from a parsed document.
+pub fn build_model(doc: &config::Document) -> Result<Model, ConfigError> {
+    let raw = doc.raw()?;
+    let mut model = Model::try_from(&raw)?;
+    model.name = doc.name();
+    Ok(model)
+}

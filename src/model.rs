@@ -1,0 +1,616 @@
+//! The validated model (level two): plain data built once from a
+//! [`RawConfig`], shared read-only by every landing. Radians and SI inside.
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::config::{self, RawConfig, RawStrut};
+use crate::error::{ConfigError, ConfigResult};
+use crate::soil::{effective_friction_angle, NormalLaw, Soil};
+use crate::strut::{Stage, StrutLaw};
+
+/// Most legs a lander may have (fixed-size per-leg scratch).
+pub const MAX_LEGS: usize = 8;
+
+/// Everything one landing needs.
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// Config name.
+    pub name: String,
+    /// The lander.
+    pub lander: Lander,
+    /// Soil under every pad.
+    pub soil: Soil,
+    /// Terrain plane.
+    pub terrain: Terrain,
+    /// Touchdown state.
+    pub touchdown: Touchdown,
+    /// Residual thrust.
+    pub thrust: Thrust,
+    /// Failure limits.
+    pub limits: Limits,
+    /// Integrator and stopping rules.
+    pub sim: SimOptions,
+    /// Local gravity, m/s².
+    pub gravity_mps2: f64,
+}
+
+/// Lander parameters.
+#[derive(Debug, Clone)]
+pub struct Lander {
+    /// Center-body mass (pads excluded), kg.
+    pub body_mass_kg: f64,
+    /// Center-body c.g. from the reference point, body axes, m.
+    pub body_cg_m: Vector3<f64>,
+    /// Center-body inertia about its c.g., body axes, kg·m².
+    pub body_inertia: Matrix3<f64>,
+    /// Clearance points, body axes, m.
+    pub clearance_points_m: Vec<Vector3<f64>>,
+    /// Footpad mass, kg.
+    pub pad_mass_kg: f64,
+    /// Footpad diameter, m.
+    pub pad_diameter_m: f64,
+    /// Off-surface footpad treatment.
+    pub pad_dynamics: PadDynamics,
+    /// Optional footpad honeycomb.
+    pub pad_crush: Option<StrutLaw>,
+    /// Legs in ascending azimuth.
+    pub legs: Vec<Leg>,
+}
+
+/// Off-surface footpad treatment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PadDynamics {
+    /// Part of the center body while off the surface (paper's default).
+    Attached,
+    /// Always integrated under strut and gravity loads (paper's alternate).
+    Free,
+}
+
+/// Gear kind.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Junction {
+    /// Inverted tripod: the drag struts meet the main strut at the footpad.
+    Pad,
+    /// Cantilever: the drag struts meet the main strut this far (m) from its
+    /// upper attach point; the main strut is rigid in bending.
+    OnMainStrut(f64),
+}
+
+/// One leg in body axes.
+#[derive(Debug, Clone)]
+pub struct Leg {
+    /// Azimuth, rad.
+    pub azimuth_rad: f64,
+    /// Main strut upper attach point, m.
+    pub main_upper_m: Vector3<f64>,
+    /// Drag strut upper attach points, m.
+    pub drag_upper_m: [Vector3<f64>; 2],
+    /// Unstroked footpad position, m.
+    pub pad_m: Vector3<f64>,
+    /// Where the drag struts meet the main strut.
+    pub junction: Junction,
+    /// Main strut, drag strut (+y side), drag strut (−y side).
+    pub struts: [StrutLaw; 3],
+    /// Unstroked strut lengths (main, drag, drag), m.
+    pub lengths_m: [f64; 3],
+}
+
+/// Terrain plane through the world origin.
+#[derive(Debug, Clone, Copy)]
+pub struct Terrain {
+    /// Slope, rad.
+    pub slope_rad: f64,
+    /// Downhill azimuth in the reference frame, rad.
+    pub downhill_azimuth_rad: f64,
+}
+
+impl Terrain {
+    /// Unit surface normal (world): tilted towards downhill.
+    pub fn normal(&self) -> Vector3<f64> {
+        let (s, c) = self.slope_rad.sin_cos();
+        Vector3::new(
+            s * self.downhill_azimuth_rad.cos(),
+            s * self.downhill_azimuth_rad.sin(),
+            c,
+        )
+    }
+
+    /// Unit downhill direction in the surface plane (world).
+    pub fn downhill(&self) -> Vector3<f64> {
+        let (s, c) = self.slope_rad.sin_cos();
+        Vector3::new(
+            c * self.downhill_azimuth_rad.cos(),
+            c * self.downhill_azimuth_rad.sin(),
+            -s,
+        )
+    }
+}
+
+/// Attitude reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AttitudeReference {
+    /// Angles from the vertical (gravity) frame.
+    Vertical,
+    /// Angles from the surface frame (z along the slope normal).
+    Surface,
+}
+
+/// Touchdown state (radians inside).
+#[derive(Debug, Clone, Copy)]
+pub struct Touchdown {
+    /// Downward vertical velocity, m/s.
+    pub vertical_velocity_mps: f64,
+    /// Horizontal speed, m/s.
+    pub horizontal_velocity_mps: f64,
+    /// Azimuth of the horizontal velocity, rad.
+    pub velocity_azimuth_rad: f64,
+    /// Yaw, pitch, roll (Z-Y-X), rad.
+    pub yaw_pitch_roll_rad: [f64; 3],
+    /// Body rates (roll, pitch, yaw) about body x, y, z, rad/s.
+    pub body_rates_radps: Vector3<f64>,
+    /// Attitude reference.
+    pub reference: AttitudeReference,
+}
+
+/// Residual thrust along body +z through the body c.g.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Thrust {
+    /// Thrust at touchdown, N.
+    pub force_n: f64,
+    /// Shutdown delay, s.
+    pub shutdown_delay_s: f64,
+    /// Decay time, s.
+    pub decay_time_s: f64,
+}
+
+impl Thrust {
+    /// Thrust at time `t`, N.
+    pub fn at(&self, t: f64) -> f64 {
+        if self.force_n == 0.0 || t < self.shutdown_delay_s {
+            self.force_n
+        } else if self.decay_time_s > 0.0 {
+            self.force_n * (-(t - self.shutdown_delay_s) / self.decay_time_s).exp()
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Failure limits.
+#[derive(Debug, Clone, Copy)]
+pub struct Limits {
+    /// Normal over-g limit, g (infinite: none).
+    pub max_normal_accel_g: f64,
+    /// Lateral over-g limit, g.
+    pub max_lateral_accel_g: f64,
+}
+
+/// Integrator and stopping rules.
+#[derive(Debug, Clone, Copy)]
+pub struct SimOptions {
+    /// Step, s.
+    pub dt_s: f64,
+    /// Longest simulated time, s.
+    pub max_time_s: f64,
+    /// Acceleration filter cutoff, Hz (0: off).
+    pub accel_filter_hz: f64,
+    /// Settle hold time, s.
+    pub settle_hold_s: f64,
+    /// Settle speed, m/s.
+    pub settle_speed_mps: f64,
+    /// Settle rate, rad/s.
+    pub settle_rate_radps: f64,
+    /// Tip-over confirmation angle, rad.
+    pub tip_confirm_rad: f64,
+    /// Time-history interval, s.
+    pub record_interval_s: f64,
+}
+
+fn positive(key: &str, v: f64) -> ConfigResult<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(ConfigError::new(key, format!("must be a positive number, got {v}")))
+    }
+}
+
+fn non_negative(key: &str, v: f64) -> ConfigResult<f64> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(ConfigError::new(key, format!("must be zero or positive, got {v}")))
+    }
+}
+
+fn finite(key: &str, v: f64) -> ConfigResult<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(ConfigError::new(key, format!("must be a finite number, got {v}")))
+    }
+}
+
+fn require(key: &str, v: Option<f64>, model: &str) -> ConfigResult<f64> {
+    v.ok_or_else(|| ConfigError::new(key, format!("required by soil.model = \"{model}\"")))
+}
+
+fn v3(a: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(a[0], a[1], a[2])
+}
+
+/// Build a strut law, checking every value; `key` is the table's path.
+pub fn strut_law(key: &str, raw: &RawStrut) -> ConfigResult<StrutLaw> {
+    let k = positive(&format!("{key}.stiffness_n_per_m"), raw.stiffness_n_per_m)?;
+    let stages = |name: &str, list: &[config::RawStage]| -> ConfigResult<Vec<Stage>> {
+        let mut out = Vec::with_capacity(list.len());
+        let mut last = 0.0;
+        for (i, s) in list.iter().enumerate() {
+            let p = format!("{key}.{name}.{i}");
+            let load = positive(&format!("{p}.crush_load_n"), s.crush_load_n)?;
+            let end = positive(&format!("{p}.end_stroke_m"), s.end_stroke_m)?;
+            if end <= last {
+                return Err(ConfigError::new(
+                    format!("{p}.end_stroke_m"),
+                    format!(
+                        "stages out of order: end stroke {end} m must exceed the previous stage's {last} m"
+                    ),
+                ));
+            }
+            last = end;
+            out.push(Stage {
+                crush_load_n: load,
+                end_stroke_m: end,
+            });
+        }
+        Ok(out)
+    };
+    let bottoming = match raw.bottoming_stiffness_n_per_m {
+        Some(b) => positive(&format!("{key}.bottoming_stiffness_n_per_m"), b)?,
+        None => 10.0 * k,
+    };
+    Ok(StrutLaw {
+        stiffness_n_per_m: k,
+        compression: stages("compression_stages", &raw.compression_stages)?,
+        tension: stages("tension_stages", &raw.tension_stages)?,
+        stroke_compression_m: positive(&format!("{key}.stroke_compression_m"), raw.stroke_compression_m)?,
+        stroke_extension_m: positive(&format!("{key}.stroke_extension_m"), raw.stroke_extension_m)?,
+        bottoming_stiffness_n_per_m: bottoming,
+        damping_n_s_per_m: non_negative(&format!("{key}.damping_n_s_per_m"), raw.damping_n_s_per_m)?,
+        cubic_damping_n_s3_per_m3: non_negative(
+            &format!("{key}.cubic_damping_n_s3_per_m3"),
+            raw.cubic_damping_n_s3_per_m3,
+        )?,
+        friction_n: non_negative(&format!("{key}.friction_n"), raw.friction_n)?,
+        friction_velocity_mps: positive(&format!("{key}.friction_velocity_mps"), raw.friction_velocity_mps)?,
+    })
+}
+
+impl TryFrom<&RawConfig> for Model {
+    type Error = ConfigError;
+
+    fn try_from(raw: &RawConfig) -> ConfigResult<Model> {
+        let g = positive("environment.gravity_mps2", raw.environment.gravity_mps2)?;
+        let lander = build_lander(raw)?;
+        let soil = build_soil(raw, g, &lander)?;
+        let t = &raw.terrain;
+        let slope = finite("terrain.slope_deg", t.slope_deg)?;
+        if !(0.0..80.0).contains(&slope) {
+            return Err(ConfigError::new("terrain.slope_deg", format!("must be in [0, 80) deg, got {slope}")));
+        }
+        let terrain = Terrain {
+            slope_rad: slope.to_radians(),
+            downhill_azimuth_rad: finite("terrain.downhill_azimuth_deg", t.downhill_azimuth_deg)?.to_radians(),
+        };
+        let td = &raw.touchdown;
+        let reference = match td.attitude_relative_to.as_str() {
+            "vertical" => AttitudeReference::Vertical,
+            "surface" => AttitudeReference::Surface,
+            other => {
+                return Err(ConfigError::new(
+                    "touchdown.attitude_relative_to",
+                    format!("expected \"vertical\" or \"surface\", got \"{other}\""),
+                ))
+            }
+        };
+        let touchdown = Touchdown {
+            vertical_velocity_mps: finite("touchdown.vertical_velocity_mps", td.vertical_velocity_mps)?,
+            horizontal_velocity_mps: non_negative("touchdown.horizontal_velocity_mps", td.horizontal_velocity_mps)?,
+            velocity_azimuth_rad: finite("touchdown.velocity_azimuth_deg", td.velocity_azimuth_deg)?.to_radians(),
+            yaw_pitch_roll_rad: [
+                finite("touchdown.yaw_deg", td.yaw_deg)?.to_radians(),
+                finite("touchdown.pitch_deg", td.pitch_deg)?.to_radians(),
+                finite("touchdown.roll_deg", td.roll_deg)?.to_radians(),
+            ],
+            body_rates_radps: Vector3::new(
+                finite("touchdown.roll_rate_dps", td.roll_rate_dps)?.to_radians(),
+                finite("touchdown.pitch_rate_dps", td.pitch_rate_dps)?.to_radians(),
+                finite("touchdown.yaw_rate_dps", td.yaw_rate_dps)?.to_radians(),
+            ),
+            reference,
+        };
+        let th = &raw.thrust;
+        let thrust = Thrust {
+            force_n: non_negative("thrust.force_n", th.force_n)?,
+            shutdown_delay_s: non_negative("thrust.shutdown_delay_s", th.shutdown_delay_s)?,
+            decay_time_s: non_negative("thrust.decay_time_s", th.decay_time_s)?,
+        };
+        let lim = &raw.limits;
+        let limits = Limits {
+            max_normal_accel_g: match lim.max_normal_accel_g {
+                Some(v) => positive("limits.max_normal_accel_g", v)?,
+                None => f64::INFINITY,
+            },
+            max_lateral_accel_g: match lim.max_lateral_accel_g {
+                Some(v) => positive("limits.max_lateral_accel_g", v)?,
+                None => f64::INFINITY,
+            },
+        };
+        let s = &raw.simulation;
+        let dt = positive("simulation.dt_s", s.dt_s)?;
+        if dt > 0.01 {
+            return Err(ConfigError::new("simulation.dt_s", format!("{dt} s is far too coarse for contact dynamics; use 1e-4 or less")));
+        }
+        let max_time = positive("simulation.max_time_s", s.max_time_s)?;
+        if max_time / dt > 1e9 {
+            return Err(ConfigError::new("simulation.max_time_s", "more than 1e9 steps; raise dt_s or lower max_time_s"));
+        }
+        let sim = SimOptions {
+            dt_s: dt,
+            max_time_s: max_time,
+            accel_filter_hz: non_negative("simulation.accel_filter_hz", s.accel_filter_hz)?,
+            settle_hold_s: positive("simulation.settle_hold_s", s.settle_hold_s)?,
+            settle_speed_mps: positive("simulation.settle_speed_mps", s.settle_speed_mps)?,
+            settle_rate_radps: positive("simulation.settle_rate_dps", s.settle_rate_dps)?.to_radians(),
+            tip_confirm_rad: positive("simulation.tip_confirm_deg", s.tip_confirm_deg)?.to_radians(),
+            record_interval_s: positive("simulation.record_interval_s", s.record_interval_s)?,
+        };
+        if sim.accel_filter_hz > 0.0 && sim.accel_filter_hz * dt > 0.25 {
+            return Err(ConfigError::new(
+                "simulation.accel_filter_hz",
+                format!("{} Hz is above a quarter of the step rate; lower it or lower dt_s", sim.accel_filter_hz),
+            ));
+        }
+        Ok(Model {
+            name: raw.name.clone().unwrap_or_default(),
+            lander,
+            soil,
+            terrain,
+            touchdown,
+            thrust,
+            limits,
+            sim,
+            gravity_mps2: g,
+        })
+    }
+}
+
+fn build_lander(raw: &RawConfig) -> ConfigResult<Lander> {
+    let b = &raw.body;
+    let mass = positive("body.mass_kg", b.mass_kg)?;
+    let i = &b.inertia_kgm2;
+    let inertia = Matrix3::new(i.xx, i.xy, i.xz, i.xy, i.yy, i.yz, i.xz, i.yz, i.zz);
+    for (k, v) in [("xx", i.xx), ("yy", i.yy), ("zz", i.zz)] {
+        positive(&format!("body.inertia_kgm2.{k}"), v)?;
+    }
+    let eig = inertia.symmetric_eigenvalues();
+    let (emin, emax) = (eig.min(), eig.max());
+    let tri = emax <= (eig.sum() - emax) * (1.0 + 1e-9);
+    if !(emin > 0.0) || !tri {
+        return Err(ConfigError::new(
+            "body.inertia_kgm2",
+            "not a physical inertia tensor: principal moments must be positive and satisfy the triangle inequality",
+        ));
+    }
+    let cg = v3(b.cg_m);
+    let pad_mass = positive("footpad.mass_kg", raw.footpad.mass_kg)?;
+    let pad_diameter = positive("footpad.diameter_m", raw.footpad.diameter_m)?;
+    let pad_dynamics = match raw.footpad.dynamics.as_str() {
+        "attached" => PadDynamics::Attached,
+        "free" => PadDynamics::Free,
+        other => {
+            return Err(ConfigError::new(
+                "footpad.dynamics",
+                format!("expected \"attached\" or \"free\", got \"{other}\""),
+            ))
+        }
+    };
+    let pad_crush = match &raw.footpad.crush {
+        Some(c) => Some(strut_law("footpad.crush", c)?),
+        None => None,
+    };
+    let legs = build_legs(raw)?;
+    Ok(Lander {
+        body_mass_kg: mass,
+        body_cg_m: cg,
+        body_inertia: inertia,
+        clearance_points_m: b.clearance_points_m.iter().map(|p| v3(*p)).collect(),
+        pad_mass_kg: pad_mass,
+        pad_diameter_m: pad_diameter,
+        pad_dynamics,
+        pad_crush,
+        legs,
+    })
+}
+
+fn build_legs(raw: &RawConfig) -> ConfigResult<Vec<Leg>> {
+    let g = &raw.gear;
+    let cantilever = match g.kind.as_str() {
+        "inverted_tripod" => false,
+        "cantilever" => true,
+        other => {
+            return Err(ConfigError::new(
+                "gear.kind",
+                format!("expected \"inverted_tripod\" or \"cantilever\", got \"{other}\""),
+            ))
+        }
+    };
+    let n = g.azimuths_deg.len();
+    if !(3..=MAX_LEGS).contains(&n) {
+        return Err(ConfigError::new("gear.azimuths_deg", format!("needs 3 to {MAX_LEGS} legs, got {n}")));
+    }
+    for w in g.azimuths_deg.windows(2) {
+        if !(w[1] > w[0]) || w[1] - g.azimuths_deg[0] >= 360.0 {
+            return Err(ConfigError::new("gear.azimuths_deg", "azimuths must ascend strictly within one turn"));
+        }
+    }
+    // Per-leg tables: the template, merged with every override naming the leg.
+    let template = toml::Value::try_from(&g.leg)
+        .map_err(|e| ConfigError::new("gear.leg", e.to_string()))?;
+    let mut per_leg: Vec<(toml::Value, String)> = (0..n).map(|_| (template.clone(), "gear.leg".to_owned())).collect();
+    for (k, o) in g.overrides.iter().enumerate() {
+        let key = format!("gear.overrides.{k}");
+        let legs = o
+            .get("legs")
+            .and_then(|v| v.as_array())
+            .ok_or_else(|| ConfigError::new(format!("{key}.legs"), "expected a list of leg indices, e.g. legs = [0]"))?;
+        let mut body = o.clone();
+        body.remove("legs");
+        for l in legs {
+            let idx = l.as_integer().filter(|i| (0..n as i64).contains(i)).ok_or_else(|| {
+                ConfigError::new(format!("{key}.legs"), format!("leg indices must be 0 to {}", n - 1))
+            })? as usize;
+            if let toml::Value::Table(t) = &mut per_leg[idx].0 {
+                config::merge(t, &body);
+            }
+            per_leg[idx].1 = key.clone();
+        }
+    }
+    let mut legs = Vec::with_capacity(n);
+    for (i, (value, key)) in per_leg.into_iter().enumerate() {
+        let rl: config::RawLeg = config::from_value(value, &key)?;
+        let az = g.azimuths_deg[i].to_radians();
+        let rot = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), az);
+        let mirror = |p: [f64; 3]| Vector3::new(p[0], -p[1], p[2]);
+        let main_upper = rot * v3(rl.main_upper_attach_m);
+        let drag = [rot * v3(rl.drag_upper_attach_m), rot * mirror(rl.drag_upper_attach_m)];
+        let pad = rot * v3(rl.footpad_m);
+        let junction = if cantilever {
+            let j = rl.junction_from_upper_m.ok_or_else(|| {
+                ConfigError::new(format!("{key}.junction_from_upper_m"), "required for a cantilever gear")
+            })?;
+            let lm = (pad - main_upper).norm();
+            if !(j > 0.0 && j < lm) {
+                return Err(ConfigError::new(
+                    format!("{key}.junction_from_upper_m"),
+                    format!("must lie on the main strut, between 0 and its length {lm:.3} m"),
+                ));
+            }
+            Junction::OnMainStrut(j)
+        } else {
+            Junction::Pad
+        };
+        let junction_point = match junction {
+            Junction::Pad => pad,
+            Junction::OnMainStrut(j) => main_upper + (pad - main_upper).normalize() * j,
+        };
+        let lengths = [
+            (pad - main_upper).norm(),
+            (junction_point - drag[0]).norm(),
+            (junction_point - drag[1]).norm(),
+        ];
+        if lengths.iter().any(|l| !(*l > 1e-3)) {
+            return Err(ConfigError::new(&key, "a strut has zero length: attach points coincide with the footpad or junction"));
+        }
+        if pad.z >= main_upper.z.min(drag[0].z) {
+            return Err(ConfigError::new(
+                format!("{key}.footpad_m"),
+                "the footpad must lie below the strut attach points (a footpad inside the body?)",
+            ));
+        }
+        if (pad.x * pad.x + pad.y * pad.y).sqrt() < 0.05 {
+            return Err(ConfigError::new(format!("{key}.footpad_m"), "footpad on the body axis: a leg must reach outward"));
+        }
+        let main = strut_law(&format!("{key}.main_strut"), &rl.main_strut)?;
+        let dragl = strut_law(&format!("{key}.drag_strut"), &rl.drag_strut)?;
+        legs.push(Leg {
+            azimuth_rad: az,
+            main_upper_m: main_upper,
+            drag_upper_m: drag,
+            pad_m: pad,
+            junction,
+            struts: [main, dragl.clone(), dragl],
+            lengths_m: lengths,
+        });
+    }
+    Ok(legs)
+}
+
+fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
+    let s = &raw.soil;
+    let mu = non_negative("soil.friction_coefficient", s.friction_coefficient)?;
+    let diameter = lander.pad_diameter_m;
+    let area = 0.25 * std::f64::consts::PI * diameter * diameter;
+    let m = lander.pad_mass_kg;
+    let (normal, loading_slope) = match s.model.as_str() {
+        "pressure_cutoff" => {
+            let p = positive("soil.cutoff_pressure_pa", require("soil.cutoff_pressure_pa", s.cutoff_pressure_pa, &s.model)?)?;
+            let d = positive("soil.cutoff_depth_m", require("soil.cutoff_depth_m", s.cutoff_depth_m, &s.model)?)?;
+            (NormalLaw::PressureCutoff { cutoff_pressure_pa: p, cutoff_depth_m: d }, p * area / d)
+        }
+        "bearing_capacity" => {
+            let phi = require("soil.friction_angle_deg", s.friction_angle_deg, &s.model)?;
+            if !(phi > 0.0 && phi < 60.0) {
+                return Err(ConfigError::new("soil.friction_angle_deg", format!("must be in (0, 60) deg, got {phi}")));
+            }
+            let dr = require("soil.relative_density", s.relative_density, &s.model)?;
+            if !(0.0..=1.0).contains(&dr) {
+                return Err(ConfigError::new("soil.relative_density", format!("must be in [0, 1], got {dr}")));
+            }
+            let rho = positive("soil.density_kg_m3", require("soil.density_kg_m3", s.density_kg_m3, &s.model)?)?;
+            if rho < 100.0 {
+                return Err(ConfigError::new("soil.density_kg_m3", format!("{rho} kg/m³ is not a soil; regolith is 1000 to 2500 kg/m³ (g/cm³ × 1000)")));
+            }
+            let seating = positive("soil.seating_depth_m", s.seating_depth_m.unwrap_or(0.005))?;
+            let phi_eff = effective_friction_angle(phi.to_radians(), dr);
+            let cohesion = non_negative("soil.cohesion_pa", s.cohesion_pa.unwrap_or(0.0))?;
+            let law = NormalLaw::BearingCapacity {
+                friction_angle_rad: phi_eff,
+                cohesion_pa: cohesion * phi_eff.tan() / phi.to_radians().tan(),
+                density_kg_m3: rho,
+                unit_weight_n_m3: rho * g,
+                drag_coefficient: non_negative("soil.drag_coefficient", s.drag_coefficient.unwrap_or(2.0))?,
+                seating_depth_m: seating,
+            };
+            let probe = Soil {
+                normal: law,
+                pad_diameter_m: diameter,
+                unloading_stiffness_n_per_m: 1.0,
+                friction_coefficient: mu,
+                tangential_stiffness_n_per_m: 1.0,
+                tangential_damping_n_s_per_m: 0.0,
+            };
+            (law, probe.loading_force(seating) / seating)
+        }
+        "rigid" => {
+            let k = positive("soil.stiffness_n_per_m", require("soil.stiffness_n_per_m", s.stiffness_n_per_m, &s.model)?)?;
+            let c = match s.damping_n_s_per_m {
+                Some(c) => non_negative("soil.damping_n_s_per_m", c)?,
+                None => (k * m).sqrt(),
+            };
+            (NormalLaw::Rigid { stiffness_n_per_m: k, damping_n_s_per_m: c }, k)
+        }
+        other => {
+            return Err(ConfigError::new(
+                "soil.model",
+                format!("expected \"pressure_cutoff\", \"bearing_capacity\" or \"rigid\", got \"{other}\""),
+            ))
+        }
+    };
+    let unloading = match s.unloading_stiffness_n_per_m {
+        Some(u) => positive("soil.unloading_stiffness_n_per_m", u)?,
+        None => 20.0 * loading_slope,
+    };
+    let kt = positive("soil.tangential_stiffness_n_per_m", s.tangential_stiffness_n_per_m.unwrap_or(1e6))?;
+    let ct = match s.tangential_damping_n_s_per_m {
+        Some(c) => non_negative("soil.tangential_damping_n_s_per_m", c)?,
+        None => 1.4 * (kt * m).sqrt(),
+    };
+    Ok(Soil {
+        normal,
+        pad_diameter_m: diameter,
+        unloading_stiffness_n_per_m: unloading,
+        friction_coefficient: mu,
+        tangential_stiffness_n_per_m: kt,
+        tangential_damping_n_s_per_m: ct,
+    })
+}

@@ -1,0 +1,106 @@
+//! Parquet writing shared by every table: ZSTD, dictionary encoding only on
+//! the string columns named, unit field metadata, key-value metadata, and an
+//! atomic finish (write to a temporary name, then rename).
+
+use std::collections::HashMap;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use arrow::datatypes::{Field, SchemaRef};
+use arrow::record_batch::RecordBatch;
+use parquet::arrow::ArrowWriter;
+use parquet::basic::{Compression, ZstdLevel};
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+use parquet::schema::types::ColumnPath;
+
+/// The unit of a column, read off its name's suffix.
+pub fn unit_of(name: &str) -> Option<&'static str> {
+    const UNITS: [(&str, &str); 16] = [
+        ("_mps", "m/s"),
+        ("_mps2", "m/s^2"),
+        ("_dps", "deg/s"),
+        ("_deg", "deg"),
+        ("_rad", "rad"),
+        ("_m", "m"),
+        ("_s", "s"),
+        ("_n", "N"),
+        ("_j", "J"),
+        ("_kg", "kg"),
+        ("_g", "g (9.80665 m/s^2)"),
+        ("_pa", "Pa"),
+        ("_hz", "Hz"),
+        ("_kg_m3", "kg/m^3"),
+        ("_n_per_m", "N/m"),
+        ("_fraction", "1"),
+    ];
+    UNITS
+        .iter()
+        .filter(|(suffix, _)| name.ends_with(suffix))
+        .max_by_key(|(suffix, _)| suffix.len())
+        .map(|(_, unit)| *unit)
+}
+
+/// Attach `unit` field metadata when the name carries one.
+pub fn with_unit(field: Field, name: &str) -> Field {
+    match unit_of(name) {
+        Some(u) => field.with_metadata(HashMap::from([("unit".to_string(), u.to_string())])),
+        None => field,
+    }
+}
+
+/// A Parquet file being written under a temporary name.
+pub struct Writer {
+    inner: ArrowWriter<File>,
+    tmp: PathBuf,
+    path: PathBuf,
+}
+
+impl Writer {
+    /// Start `path` (written as `path.tmp` until [`Writer::finish`]).
+    pub fn create(
+        path: &Path,
+        schema: SchemaRef,
+        metadata: &[(String, String)],
+        dictionary_columns: &[&str],
+    ) -> anyhow::Result<Writer> {
+        let tmp = path.with_extension("parquet.tmp");
+        let file = File::create(&tmp).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", tmp.display()))?;
+        let mut props = WriterProperties::builder()
+            .set_compression(Compression::ZSTD(ZstdLevel::try_new(3)?))
+            .set_dictionary_enabled(false)
+            .set_key_value_metadata(Some(
+                metadata.iter().map(|(k, v)| KeyValue::new(k.clone(), v.clone())).collect(),
+            ));
+        for c in dictionary_columns {
+            props = props.set_column_dictionary_enabled(ColumnPath::from(*c), true);
+        }
+        let inner = ArrowWriter::try_new(file, Arc::clone(&schema), Some(props.build()))?;
+        Ok(Writer {
+            inner,
+            tmp,
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// Append a batch.
+    pub fn write(&mut self, batch: &RecordBatch) -> anyhow::Result<()> {
+        self.inner.write(batch)?;
+        Ok(())
+    }
+
+    /// Close the row group in flight (bounds memory).
+    pub fn flush(&mut self) -> anyhow::Result<()> {
+        self.inner.flush()?;
+        Ok(())
+    }
+
+    /// Close the file and move it into place.
+    pub fn finish(self) -> anyhow::Result<()> {
+        self.inner.close()?;
+        std::fs::rename(&self.tmp, &self.path)
+            .map_err(|e| anyhow::anyhow!("cannot move {} into place: {e}", self.path.display()))?;
+        Ok(())
+    }
+}

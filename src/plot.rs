@@ -1,0 +1,164 @@
+//! Plots (SVG and PNG) through plotters, with the DejaVu font embedded so
+//! that no system font is needed.
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::timeseries::Recorder;
+
+static FONT: Once = Once::new();
+
+fn register_font() {
+    FONT.call_once(|| {
+        // The embedded font is valid; a failure here would only lose labels.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+    });
+}
+
+/// One line of a panel.
+pub struct Series<'a> {
+    /// Legend label.
+    pub label: String,
+    /// Abscissae.
+    pub x: &'a [f64],
+    /// Ordinates.
+    pub y: &'a [f64],
+}
+
+/// One panel: stacked vertically in a figure.
+pub struct Panel<'a> {
+    /// Y axis label with unit.
+    pub y_label: String,
+    /// Lines.
+    pub series: Vec<Series<'a>>,
+}
+
+const COLORS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+];
+
+fn bounds<'a>(it: impl Iterator<Item = &'a f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in it.filter(|v| v.is_finite()) {
+        lo = lo.min(*v);
+        hi = hi.max(*v);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo < 1e-12 {
+        return (lo - 0.5, hi + 0.5);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    x_label: &str,
+    panels: &[Panel],
+) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let root = root
+        .titled(title, ("sans-serif", 22))
+        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let areas = root.split_evenly((panels.len(), 1));
+    for (area, panel) in areas.into_iter().zip(panels) {
+        let (x0, x1) = bounds(panel.series.iter().flat_map(|s| s.x.iter()));
+        let (y0, y1) = bounds(panel.series.iter().flat_map(|s| s.y.iter()));
+        let mut chart = ChartBuilder::on(&area)
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(panel.y_label.as_str())
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        for (k, s) in panel.series.iter().enumerate() {
+            let color = COLORS[k % COLORS.len()];
+            let points = s
+                .x
+                .iter()
+                .zip(s.y.iter())
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .map(|(x, y)| (*x, *y));
+            chart
+                .draw_series(LineSeries::new(points, color.stroke_width(2)))
+                .map_err(|e| anyhow::anyhow!("{e:?}"))?
+                .label(s.label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    }
+    root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    Ok(())
+}
+
+/// Write a stacked line figure as `stem.svg` and `stem.png`; returns both
+/// paths.
+pub fn line_figure(stem: &Path, title: &str, x_label: &str, panels: &[Panel]) -> anyhow::Result<Vec<PathBuf>> {
+    register_font();
+    let height = 300 * panels.len() as u32 + 40;
+    let svg = stem.with_extension("svg");
+    let png = stem.with_extension("png");
+    draw(SVGBackend::new(&svg, (900, height)).into_drawing_area(), title, x_label, panels)?;
+    draw(BitMapBackend::new(&png, (900, height)).into_drawing_area(), title, x_label, panels)?;
+    Ok(vec![svg, png])
+}
+
+/// The paper's Figs. 9 and 10 for one landing: c.g. accelerations, and main
+/// strut load and stroke of every leg, against time.
+pub fn landing_figures(dir: &Path, name: &str, rec: &Recorder, legs: usize) -> anyhow::Result<Vec<PathBuf>> {
+    let t = rec.column("time_s").unwrap_or(&[]);
+    let col = |n: &str| rec.column(n).unwrap_or(&[]);
+    let accel = [
+        Panel {
+            y_label: "normal accel, g".into(),
+            series: vec![Series { label: "normal (body z)".into(), x: t, y: col("accel_normal_g") }],
+        },
+        Panel {
+            y_label: "longitudinal accel, g".into(),
+            series: vec![Series { label: "longitudinal (body x)".into(), x: t, y: col("accel_longitudinal_g") }],
+        },
+    ];
+    let mut files = line_figure(&dir.join("cg_acceleration"), &format!("{name}: c.g. accelerations"), "time, s", &accel)?;
+    let loads: Vec<String> = (0..legs).map(|i| format!("leg{i}_main_load_n")).collect();
+    let strokes: Vec<String> = (0..legs).map(|i| format!("leg{i}_main_stroke_m")).collect();
+    let strut = [
+        Panel {
+            y_label: "main strut load, N".into(),
+            series: loads.iter().enumerate().map(|(i, n)| Series { label: format!("leg {i}"), x: t, y: col(n) }).collect(),
+        },
+        Panel {
+            y_label: "main strut stroke, m".into(),
+            series: strokes.iter().enumerate().map(|(i, n)| Series { label: format!("leg {i}"), x: t, y: col(n) }).collect(),
+        },
+    ];
+    files.extend(line_figure(&dir.join("main_strut"), &format!("{name}: main strut load and stroke"), "time, s", &strut)?);
+    Ok(files)
+}

@@ -1,0 +1,360 @@
+//! Axial elastic-plastic strut law of the paper's Fig. 3, plus velocity and
+//! friction loads.
+//!
+//! Sign convention: stroke `s` is positive in compression (the strut
+//! shortens), and so is the load `F` (a compressive load pushes the strut's
+//! ends apart).
+//!
+//! The law is a one-dimensional elastic-plastic spring with two plastic
+//! internal variables, the honeycomb consumed in compression `c` and in
+//! tension `t` (both never decrease: consumed honeycomb never recovers):
+//!
+//! ```text
+//! F_elastic = k (s - c + t)
+//! ```
+//!
+//! Each direction has a list of stages in series, stage `i` crushing at a
+//! constant load `P_i` while its consumed plastic stroke lies in
+//! `[end_{i-1}, end_i)`. A trial load above the current stage's crush load
+//! is returned to it by plastic flow; when a stage is used up, the load rises
+//! elastically again until the next stage's crush load (Fig. 3, point 7).
+//! Unloading and reloading from any point follow the elastic slope. Past the
+//! available stroke the strut bottoms out on a stiff elastic stop.
+//!
+//! On top of the path-dependent load come the paper's rate terms: a load
+//! proportional to the stroke velocity, one proportional to its cube (sign
+//! kept: binding friction of the cantilever main strut) and a constant
+//! (Coulomb) friction load, regularised linearly below `friction_velocity`
+//! so that it stays bounded through a stroke reversal.
+
+/// One honeycomb stage: constant crush load until the consumed plastic stroke
+/// reaches `end_stroke_m`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stage {
+    /// Crush load of the stage, N (positive magnitude in both directions).
+    pub crush_load_n: f64,
+    /// Consumed plastic stroke at which the stage is used up, m (cumulative
+    /// over stages, strictly increasing).
+    pub end_stroke_m: f64,
+}
+
+/// Parameters of one strut (immutable, shared read-only).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StrutLaw {
+    /// Elastic slope, N/m.
+    pub stiffness_n_per_m: f64,
+    /// Compression stages, in order of consumed stroke.
+    pub compression: Vec<Stage>,
+    /// Tension (extension) stages, in order of consumed stroke.
+    pub tension: Vec<Stage>,
+    /// Available stroke in compression before the strut bottoms out, m.
+    pub stroke_compression_m: f64,
+    /// Available stroke in extension before the strut tops out, m.
+    pub stroke_extension_m: f64,
+    /// Stiffness of the mechanical stop beyond the available stroke, N/m.
+    pub bottoming_stiffness_n_per_m: f64,
+    /// Load proportional to stroke velocity, N·s/m.
+    pub damping_n_s_per_m: f64,
+    /// Load proportional to the cube of the stroke velocity, N·s³/m³.
+    pub cubic_damping_n_s3_per_m3: f64,
+    /// Constant friction load opposing stroking, N.
+    pub friction_n: f64,
+    /// Stroke speed below which the friction load is scaled down linearly, m/s.
+    pub friction_velocity_mps: f64,
+}
+
+/// Plastic memory of one strut (small, per landing).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StrutState {
+    /// Honeycomb consumed in compression, m.
+    pub crushed_compression_m: f64,
+    /// Honeycomb consumed in tension, m.
+    pub crushed_tension_m: f64,
+}
+
+/// The load split the energy bookkeeping needs.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StrutLoad {
+    /// Path-dependent load (elastic-plastic law and the stop), N.
+    pub law_n: f64,
+    /// Rate-dependent load (viscous, cubic, friction), N.
+    pub rate_n: f64,
+}
+
+impl StrutLoad {
+    /// Total axial load, N (compression positive).
+    pub fn total(&self) -> f64 {
+        self.law_n + self.rate_n
+    }
+}
+
+impl StrutLaw {
+    /// A strut that is elastic only, with the given slope and generous stroke.
+    pub fn elastic(stiffness_n_per_m: f64) -> Self {
+        StrutLaw {
+            stiffness_n_per_m,
+            compression: Vec::new(),
+            tension: Vec::new(),
+            stroke_compression_m: f64::INFINITY,
+            stroke_extension_m: f64::INFINITY,
+            bottoming_stiffness_n_per_m: 0.0,
+            damping_n_s_per_m: 0.0,
+            cubic_damping_n_s3_per_m3: 0.0,
+            friction_n: 0.0,
+            friction_velocity_mps: 1e-3,
+        }
+    }
+
+    /// Elastic-plastic load at stroke `s` (m), updating the plastic memory.
+    ///
+    /// state ⇒ (load, new state). Allocation-free; cost is one pass over
+    /// the unconsumed stages.
+    pub fn law_load(&self, state: &mut StrutState, s: f64) -> f64 {
+        let k = self.stiffness_n_per_m;
+        let mut f = k * (s - state.crushed_compression_m + state.crushed_tension_m);
+        if f > 0.0 {
+            f = flow(
+                &self.compression,
+                &mut state.crushed_compression_m,
+                f,
+                s + state.crushed_tension_m,
+                k,
+            );
+        } else if f < 0.0 {
+            f = -flow(
+                &self.tension,
+                &mut state.crushed_tension_m,
+                -f,
+                -s + state.crushed_compression_m,
+                k,
+            );
+        }
+        f + self.stop_load(s)
+    }
+
+    /// Load of the mechanical stop at stroke `s`, N (zero inside the
+    /// available stroke).
+    pub fn stop_load(&self, s: f64) -> f64 {
+        if s > self.stroke_compression_m {
+            self.bottoming_stiffness_n_per_m * (s - self.stroke_compression_m)
+        } else if s < -self.stroke_extension_m {
+            self.bottoming_stiffness_n_per_m * (s + self.stroke_extension_m)
+        } else {
+            0.0
+        }
+    }
+
+    /// Rate-dependent load at stroke velocity `v` (m/s, compression positive).
+    pub fn rate_load(&self, v: f64) -> f64 {
+        let friction = if self.friction_n > 0.0 {
+            self.friction_n * (v / self.friction_velocity_mps).clamp(-1.0, 1.0)
+        } else {
+            0.0
+        };
+        self.damping_n_s_per_m * v + self.cubic_damping_n_s3_per_m3 * v * v * v + friction
+    }
+
+    /// Full load at stroke `s` and stroke velocity `v`, updating the memory.
+    pub fn load(&self, state: &mut StrutState, s: f64, v: f64) -> StrutLoad {
+        StrutLoad {
+            law_n: self.law_load(state, s),
+            rate_n: self.rate_load(v),
+        }
+    }
+
+    /// Whether stroke `s` lies beyond the available stroke either way.
+    pub fn exceeded(&self, s: f64) -> bool {
+        s > self.stroke_compression_m || s < -self.stroke_extension_m
+    }
+
+    /// Elastic energy stored at stroke `s` with the given memory, J.
+    pub fn stored_energy(&self, state: &StrutState, s: f64) -> f64 {
+        let e = s - state.crushed_compression_m + state.crushed_tension_m;
+        let stop = self.stop_load(s);
+        let stop_energy = if self.bottoming_stiffness_n_per_m > 0.0 {
+            0.5 * stop * stop / self.bottoming_stiffness_n_per_m
+        } else {
+            0.0
+        };
+        0.5 * self.stiffness_n_per_m * e * e + stop_energy
+    }
+
+    /// Crush energy capacity in compression: the area under the crush
+    /// plateaus up to the available stroke, J.
+    pub fn compression_capacity_j(&self) -> f64 {
+        capacity(&self.compression, self.stroke_compression_m)
+    }
+
+    /// Crush energy capacity in tension, J.
+    pub fn tension_capacity_j(&self) -> f64 {
+        capacity(&self.tension, self.stroke_extension_m)
+    }
+}
+
+/// Plastic return for one direction, all quantities as positive magnitudes.
+///
+/// `f` is the elastic trial load, `reach` the stroke measured from the
+/// direction's own origin (so that `f = k (reach - consumed)`).
+fn flow(stages: &[Stage], consumed: &mut f64, mut f: f64, reach: f64, k: f64) -> f64 {
+    for stage in stages {
+        if *consumed >= stage.end_stroke_m {
+            continue;
+        }
+        if f <= stage.crush_load_n {
+            break;
+        }
+        let target = reach - stage.crush_load_n / k;
+        if target <= stage.end_stroke_m {
+            *consumed = target;
+            return stage.crush_load_n;
+        }
+        *consumed = stage.end_stroke_m;
+        f = k * (reach - *consumed);
+    }
+    f
+}
+
+fn capacity(stages: &[Stage], available: f64) -> f64 {
+    let mut start = 0.0;
+    let mut energy = 0.0;
+    for stage in stages {
+        let end = stage.end_stroke_m.min(available);
+        if end > start {
+            energy += stage.crush_load_n * (end - start);
+        }
+        start = stage.end_stroke_m;
+    }
+    energy
+}
+
+#[cfg(test)]
+mod tests {
+    //! Scripted stroke histories through every sequence of Fig. 3.
+    use super::*;
+
+    fn fig3() -> StrutLaw {
+        StrutLaw {
+            compression: vec![
+                Stage { crush_load_n: 1000.0, end_stroke_m: 0.10 },
+                Stage { crush_load_n: 2000.0, end_stroke_m: 0.20 },
+            ],
+            tension: vec![Stage { crush_load_n: 500.0, end_stroke_m: 0.05 }],
+            stroke_compression_m: 0.25,
+            stroke_extension_m: 0.10,
+            bottoming_stiffness_n_per_m: 1e7,
+            ..StrutLaw::elastic(1e5)
+        }
+    }
+
+    /// Drive the law along a piecewise-linear stroke path in fine steps and
+    /// integrate the work with the trapezoid rule.
+    fn drive(law: &StrutLaw, st: &mut StrutState, path: &[f64]) -> (f64, f64) {
+        let mut s0 = path[0];
+        let mut f0 = law.law_load(st, s0);
+        let mut work = 0.0;
+        for w in path.windows(2) {
+            let n = 2000;
+            for i in 1..=n {
+                let s = w[0] + (w[1] - w[0]) * i as f64 / n as f64;
+                let f = law.law_load(st, s);
+                work += 0.5 * (f + f0) * (s - s0);
+                s0 = s;
+                f0 = f;
+            }
+        }
+        (f0, work)
+    }
+
+    #[test]
+    fn elastic_rise_to_first_crush_load() {
+        let law = fig3();
+        let mut st = StrutState::default();
+        assert!((law.law_load(&mut st, 0.005) - 500.0).abs() < 1e-9);
+        assert!((law.law_load(&mut st, 0.01) - 1000.0).abs() < 1e-9);
+        assert_eq!(st.crushed_compression_m, 0.0);
+        // Point 1 to point 2: constant crush load, honeycomb consumed.
+        assert!((law.law_load(&mut st, 0.05) - 1000.0).abs() < 1e-9);
+        assert!((st.crushed_compression_m - 0.04).abs() < 1e-12);
+    }
+
+    #[test]
+    fn unload_reload_and_tension_crush() {
+        let law = fig3();
+        let mut st = StrutState::default();
+        law.law_load(&mut st, 0.05); // crushed 0.04
+        // Unload elastically (point 2 to 3): slope k from the plastic set.
+        assert!((law.law_load(&mut st, 0.045) - 500.0).abs() < 1e-9);
+        assert!(law.law_load(&mut st, 0.04).abs() < 1e-9);
+        // Into tension until the tension crush load, then tension crushing.
+        assert!((law.law_load(&mut st, 0.035) + 500.0).abs() < 1e-9);
+        assert!((law.law_load(&mut st, 0.02) + 500.0).abs() < 1e-9);
+        assert!((st.crushed_tension_m - 0.015).abs() < 1e-12);
+        // Reload: elastic again from the new set, no stroke recovered.
+        assert!((law.law_load(&mut st, 0.030) - 500.0).abs() < 1e-9);
+        assert!((law.law_load(&mut st, 0.06) - 1000.0).abs() < 1e-9);
+        // Compression memory is never recovered.
+        assert!(st.crushed_compression_m > 0.04);
+    }
+
+    #[test]
+    fn stage_change_has_an_elastic_rise() {
+        let law = fig3();
+        let mut st = StrutState::default();
+        // Reach the end of stage 1 at plastic stroke 0.10: s = 0.11.
+        assert!((law.law_load(&mut st, 0.11) - 1000.0).abs() < 1e-9);
+        // Point 7: elastic rise towards 2000 N over 0.01 m.
+        assert!((law.law_load(&mut st, 0.115) - 1500.0).abs() < 1e-9);
+        assert!((law.law_load(&mut st, 0.13) - 2000.0).abs() < 1e-9);
+        assert!((st.crushed_compression_m - 0.11).abs() < 1e-12);
+        // All honeycomb consumed at plastic 0.20, i.e. s = 0.22; then elastic
+        // again, and past the 0.25 m available stroke the stop engages.
+        assert!((law.law_load(&mut st, 0.22) - 2000.0).abs() < 1e-9);
+        assert!((law.law_load(&mut st, 0.23) - 3000.0).abs() < 1e-9);
+        let f = law.law_load(&mut st, 0.251);
+        assert!((f - (1e5 * 0.051 + 1e7 * 0.001)).abs() < 1e-6, "{f}");
+        assert!(law.exceeded(0.251));
+    }
+
+    #[test]
+    fn work_equals_plastic_plus_stored_energy() {
+        let law = fig3();
+        let mut st = StrutState::default();
+        let path = [0.0, 0.05, 0.02, 0.15, 0.10, 0.0, -0.03, 0.12];
+        let (_, work) = drive(&law, &mut st, &path);
+        // Plastic energy: compression consumed at each stage's load, tension
+        // at its load.
+        let c = st.crushed_compression_m;
+        let plastic_c = 1000.0 * c.min(0.10) + 2000.0 * (c - 0.10).max(0.0);
+        let plastic_t = 500.0 * st.crushed_tension_m;
+        let stored = law.stored_energy(&st, 0.12);
+        let expected = plastic_c + plastic_t + stored;
+        assert!(
+            (work - expected).abs() < 1e-6 * expected,
+            "work {work} expected {expected}"
+        );
+        assert!(st.crushed_tension_m > 0.0 && c > 0.10);
+    }
+
+    #[test]
+    fn rate_terms_keep_sign() {
+        let law = StrutLaw {
+            damping_n_s_per_m: 10.0,
+            cubic_damping_n_s3_per_m3: 100.0,
+            friction_n: 50.0,
+            ..StrutLaw::elastic(1.0)
+        };
+        let up = law.rate_load(2.0);
+        let down = law.rate_load(-2.0);
+        assert!((up - (20.0 + 800.0 + 50.0)).abs() < 1e-9);
+        assert!((down + up).abs() < 1e-9);
+        assert!(law.rate_load(0.0).abs() < 1e-12);
+        assert!((law.rate_load(0.5e-3) - (5e-3 + 1.25e-8 + 25.0)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn capacity_is_area_under_plateaus() {
+        let law = fig3();
+        assert!((law.compression_capacity_j() - (100.0 + 200.0)).abs() < 1e-9);
+        assert!((law.tension_capacity_j() - 25.0).abs() < 1e-9);
+    }
+}
