@@ -297,12 +297,16 @@ fn omega_of(s: &LandingState, rot: &Matrix3<f64>) -> Vector3<f64> {
 
 /// Stage 1: pad penetration ⇒ attached set and composite mass properties.
 ///
-/// Returns the kinetic energy lost to re-attachment impacts, J.
-fn contact_transitions(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: &Surface) -> f64 {
+/// A pad re-attaches only once it is off the soil and moving with its body
+/// point (relative speed below [`ATTACH_SPEED_MPS`]), so that the momentary
+/// unloading of a pad vibrating on its struts is not mistaken for a
+/// lift-off. Kinetic energy lost in the merge is booked as damping, and the
+/// last half step of the leg's strut work (the trapezoid's open end) as
+/// strut work.
+fn contact_transitions(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: &Surface, energy: &mut Energy) {
     if model.lander.pad_dynamics == PadDynamics::Free {
-        return 0.0;
+        return;
     }
-    let mut loss = 0.0;
     let rot = s.q.to_rotation_matrix().into_inner();
     let mut omega = omega_of(s, &rot);
     let origin = s.pos - rot * s.props.cg_m;
@@ -325,7 +329,29 @@ fn contact_transitions(model: &Model, s: &mut LandingState, ws: &mut Workspace, 
             let depth = -surface.height(&pad.pos);
             let rate = -surface.n.dot(&pad.vel);
             let unloaded = ws.legs[i].soil_normal_n <= 0.0;
-            if unloaded && rate < 0.0 && depth < model.soil.floor_depth(&pad.contact) {
+            let relative = (pad.vel - s.vel - omega.cross(&(pad.pos - s.pos))).norm();
+            if unloaded && rate < 0.0 && relative < ATTACH_SPEED_MPS && depth < model.soil.floor_depth(&pad.contact) {
+                // Close the strut work trapezoid at the current strokes.
+                let leg = &model.lander.legs[i];
+                let at = |b: &Vector3<f64>| origin + rot * b;
+                let points = LegPoints {
+                    main: at(&leg.main_upper_m),
+                    drag: [at(&leg.drag_upper_m[0]), at(&leg.drag_upper_m[1])],
+                    pad: pad.pos,
+                    main_v: Vector3::zeros(),
+                    drag_v: [Vector3::zeros(); 2],
+                    pad_v: Vector3::zeros(),
+                };
+                let kin = gear::kinematics(leg, &points);
+                let hist = &mut ws.history[i];
+                if hist.valid {
+                    for j in 0..3 {
+                        let ds = kin.stroke_m[j] - hist.stroke_m[j];
+                        energy.strut_j += 0.5 * hist.law_n[j] * ds;
+                        energy.damping_j += 0.5 * hist.rate_n[j] * ds;
+                    }
+                }
+                hist.valid = false;
                 // Attach: a plastic impact of the pad with its body point.
                 let (ke0, _) = mechanical_energy(model, s, &omega);
                 let mp = model.lander.pad_mass_kg;
@@ -343,13 +369,15 @@ fn contact_transitions(model: &Model, s: &mut LandingState, ws: &mut Workspace, 
                 s.h = h1;
                 omega = omega_of(s, &rot);
                 let (ke1, _) = mechanical_energy(model, s, &omega);
-                loss += ke0 - ke1;
+                energy.damping_j += ke0 - ke1;
                 ws.legs[i].active = false;
             }
         }
     }
-    loss
 }
+
+/// Relative speed below which a lifted pad re-attaches to the body, m/s.
+pub const ATTACH_SPEED_MPS: f64 = 0.05;
 
 fn props_of(model: &Model, s: &LandingState) -> MassProps {
     composite(&model.lander, s.pads.iter().filter(|p| p.attached).map(|p| &p.rel_b))
@@ -755,7 +783,7 @@ pub fn run(model: &Model, s: &mut LandingState, ws: &mut Workspace, mut recorder
     let mut steps = 0;
     let mut next_record = 0.0;
     while steps < max_steps {
-        mon.energy.damping_j += contact_transitions(model, s, ws, &surface);
+        contact_transitions(model, s, ws, &surface, &mut mon.energy);
         body_kinematics(model, s, ws);
         strut_loads(model, s, ws);
         soil_loads(model, s, ws, &surface);
