@@ -768,6 +768,18 @@ impl Monitor {
     }
 }
 
+/// Advance one step without monitoring: transitions, kinematics, strut and
+/// soil loads, integration (for tests and tools that drive the state).
+pub fn step(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
+    let surface = Surface::new(model);
+    let mut energy = Energy::default();
+    contact_transitions(model, s, ws, &surface, &mut energy);
+    body_kinematics(model, s, ws);
+    strut_loads(model, s, ws);
+    soil_loads(model, s, ws, &surface);
+    integrate(model, s, ws, &surface);
+}
+
 /// Simulate one landing of `model`; record a time history if asked.
 pub fn simulate(model: &Model, recorder: Option<&mut Recorder>) -> LandingResult {
     let mut ws = Workspace::for_model(model);

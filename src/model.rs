@@ -598,7 +598,7 @@ fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
     };
     let unloading = match s.unloading_stiffness_n_per_m {
         Some(u) => positive("soil.unloading_stiffness_n_per_m", u)?,
-        None => 20.0 * loading_slope,
+        None => 5.0 * loading_slope,
     };
     let kt = positive("soil.tangential_stiffness_n_per_m", s.tangential_stiffness_n_per_m.unwrap_or(1e6))?;
     let ct = match s.tangential_damping_n_s_per_m {
