@@ -25,7 +25,10 @@ pub fn point_inertia(m: f64, r: &Vector3<f64>) -> Matrix3<f64> {
 
 /// Center body plus point masses `pad_mass` at each of `pads` (body axes,
 /// from the reference point).
-pub fn composite<'a>(lander: &Lander, pads: impl Iterator<Item = &'a Vector3<f64>> + Clone) -> MassProps {
+pub fn composite<'a>(
+    lander: &Lander,
+    pads: impl Iterator<Item = &'a Vector3<f64>> + Clone,
+) -> MassProps {
     let mb = lander.body_mass_kg;
     let mp = lander.pad_mass_kg;
     let mut mass = mb;

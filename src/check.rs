@@ -65,17 +65,24 @@ pub fn report(model: &Model) -> Report {
     let pads: Vec<_> = l.legs.iter().map(|g| g.pad_m).collect();
     let props = composite(l, pads.iter());
     let plane_z = pads.iter().map(|p| p.z).sum::<f64>() / pads.len() as f64;
-    let radius = pads.iter().map(|p| (p.x * p.x + p.y * p.y).sqrt()).sum::<f64>() / pads.len() as f64;
+    let radius = pads
+        .iter()
+        .map(|p| (p.x * p.x + p.y * p.y).sqrt())
+        .sum::<f64>()
+        / pads.len() as f64;
     let mut tips = std::collections::BTreeMap::new();
     let a0 = l.legs[0].azimuth_rad;
     let a1 = l.legs[1].azimuth_rad;
-    for (name, az) in [("leg_downhill", a0), ("between_legs_downhill", 0.5 * (a0 + a1))] {
+    for (name, az) in [
+        ("leg_downhill", a0),
+        ("between_legs_downhill", 0.5 * (a0 + a1)),
+    ] {
         if let Some(angle) = static_tip_angle(&pads, &props.cg_m, az) {
             let h = props.cg_m.z - plane_z;
             tips.insert(
                 name.to_string(),
                 TipAngle {
-                    downhill_azimuth_deg: az.to_degrees(),
+                    downhill_azimuth_deg: (az.to_degrees() * 1e9).round() / 1e9,
                     angle_deg: angle.to_degrees(),
                     pivot_distance_m: h * angle.tan(),
                 },
@@ -86,8 +93,7 @@ pub fn report(model: &Model) -> Report {
     let mut struts = Vec::new();
     let mut capacity = 0.0;
     for (i, leg) in l.legs.iter().enumerate() {
-        for j in 0..3 {
-            let s = &leg.struts[j];
+        for (j, s) in leg.struts.iter().enumerate() {
             capacity += s.compression_capacity_j();
             struts.push(StrutReport {
                 leg: i,
@@ -118,8 +124,16 @@ pub fn report(model: &Model) -> Report {
 impl std::fmt::Display for Report {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(f, "{}: config is valid", self.name)?;
-        writeln!(f, "  total mass        {:10.2} kg (body {:.2} kg)", self.total_mass_kg, self.body_mass_kg)?;
-        writeln!(f, "  c.g. height       {:10.3} m above the footpad plane", self.cg_height_m)?;
+        writeln!(
+            f,
+            "  total mass        {:10.2} kg (body {:.2} kg)",
+            self.total_mass_kg, self.body_mass_kg
+        )?;
+        writeln!(
+            f,
+            "  c.g. height       {:10.3} m above the footpad plane",
+            self.cg_height_m
+        )?;
         writeln!(f, "  footprint radius  {:10.3} m", self.footprint_radius_m)?;
         for (name, t) in &self.static_tip_angle_deg {
             writeln!(
@@ -128,13 +142,26 @@ impl std::fmt::Display for Report {
                 t.angle_deg, t.downhill_azimuth_deg
             )?;
         }
-        writeln!(f, "  touchdown KE      {:10.1} J, gear crush capacity {:.1} J", self.touchdown_kinetic_energy_j, self.gear_crush_capacity_j)?;
-        writeln!(f, "  struts: leg strut   length_m  stroke_c_m  stroke_e_m  capacity_c_j  capacity_t_j")?;
+        writeln!(
+            f,
+            "  touchdown KE      {:10.1} J, gear crush capacity {:.1} J",
+            self.touchdown_kinetic_energy_j, self.gear_crush_capacity_j
+        )?;
+        writeln!(
+            f,
+            "  struts: leg strut   length_m  stroke_c_m  stroke_e_m  capacity_c_j  capacity_t_j"
+        )?;
         for s in &self.struts {
             writeln!(
                 f,
                 "          {:3} {:6} {:9.3} {:11.3} {:11.3} {:13.1} {:13.1}",
-                s.leg, s.strut, s.length_m, s.stroke_compression_m, s.stroke_extension_m, s.crush_capacity_compression_j, s.crush_capacity_tension_j
+                s.leg,
+                s.strut,
+                s.length_m,
+                s.stroke_compression_m,
+                s.stroke_extension_m,
+                s.crush_capacity_compression_j,
+                s.crush_capacity_tension_j
             )?;
         }
         Ok(())

@@ -45,9 +45,9 @@ enum Command {
 }
 
 fn config_path(c: &Common) -> anyhow::Result<&Path> {
-    c.config
-        .as_deref()
-        .ok_or_else(|| anyhow::anyhow!("--config FILE is required (for example --config configs/mars.toml)"))
+    c.config.as_deref().ok_or_else(|| {
+        anyhow::anyhow!("--config FILE is required (for example --config configs/mars.toml)")
+    })
 }
 
 /// Run the command line; returns the exit code.
@@ -80,11 +80,13 @@ fn cmd_check(c: &Common, json: bool) -> anyhow::Result<i32> {
 
 fn cmd_simulate(c: &Common) -> anyhow::Result<i32> {
     let (doc, model) = envelope::load_model(config_path(c)?, &c.sets)?;
-    let dir = c
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("envelopes").join(&model.name).join("simulate"));
-    std::fs::create_dir_all(&dir).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
+    let dir = c.out.clone().unwrap_or_else(|| {
+        PathBuf::from("envelopes")
+            .join(&model.name)
+            .join("simulate")
+    });
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
     let mut rec = Recorder::for_model(&model);
     let start = std::time::Instant::now();
     let result = simulate(&model, Some(&mut rec));
@@ -98,7 +100,10 @@ fn cmd_simulate(c: &Common) -> anyhow::Result<i32> {
     let result_path = dir.join("result.json");
     std::fs::write(&result_path, serde_json::to_string_pretty(&json)?)?;
     let meta = vec![
-        ("envelope.version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        (
+            "envelope.version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
         ("envelope.config".to_string(), doc.to_toml()),
     ];
     let ts_path = dir.join("timeseries.parquet");
@@ -113,15 +118,25 @@ fn cmd_simulate(c: &Common) -> anyhow::Result<i32> {
         "  peak g   {:.2} g at the c.g. (normal {:.2}, lateral {:.2})",
         result.peak_cg_accel_g, result.peak_normal_accel_g, result.peak_lateral_accel_g
     );
-    println!("  stroke   {:.1} % of available (max over struts)", 100.0 * result.max_stroke_fraction);
+    println!(
+        "  stroke   {:.1} % of available (max over struts)",
+        100.0 * result.max_stroke_fraction
+    );
     println!(
         "  time     {:.3} s simulated in {} steps ({:.3} s wall){}",
         result.simulated_time_s,
         result.steps,
         wall,
-        if result.settled { format!(", settled at {:.3} s", result.settle_time_s) } else { String::new() }
+        if result.settled {
+            format!(", settled at {:.3} s", result.settle_time_s)
+        } else {
+            String::new()
+        }
     );
-    println!("  energy   balance error {:.3} %", 100.0 * result.energy_error_fraction);
+    println!(
+        "  energy   balance error {:.3} %",
+        100.0 * result.energy_error_fraction
+    );
     println!("  wrote    {}", result_path.display());
     println!("           {}", ts_path.display());
     for f in figures {

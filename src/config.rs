@@ -455,9 +455,9 @@ impl Document {
     /// Apply `key.path=value` overrides.
     pub fn apply_sets(&mut self, sets: &[String]) -> ConfigResult<()> {
         for s in sets {
-            let (key, value) = s.split_once('=').ok_or_else(|| {
-                ConfigError::new(s.clone(), "expected --set key.path=value")
-            })?;
+            let (key, value) = s
+                .split_once('=')
+                .ok_or_else(|| ConfigError::new(s.clone(), "expected --set key.path=value"))?;
             set_path(&mut self.table, key.trim(), parse_value(value.trim()))?;
         }
         Ok(())
@@ -514,9 +514,9 @@ pub fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> Confi
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
         if next_is_index {
             let idx: usize = parts[i + 1].parse().unwrap_or(0);
-            let arr = entry.as_array_mut().ok_or_else(|| {
-                ConfigError::new(key, format!("`{part}` is not an array"))
-            })?;
+            let arr = entry
+                .as_array_mut()
+                .ok_or_else(|| ConfigError::new(key, format!("`{part}` is not an array")))?;
             let len = arr.len();
             let elem = arr.get_mut(idx).ok_or_else(|| {
                 ConfigError::new(key, format!("index {idx} out of range (length {len})"))
@@ -565,7 +565,12 @@ pub fn from_value<T: serde::de::DeserializeOwned>(
             (false, true) => prefix.to_owned(),
             (false, false) => format!("{prefix}.{path}"),
         };
-        ConfigError::new(key, e.into_inner().to_string())
+        // Keep the first line: the path is already in the key.
+        let message = e.into_inner().to_string();
+        ConfigError::new(
+            key,
+            message.lines().next().unwrap_or("invalid value").trim(),
+        )
     })
 }
 

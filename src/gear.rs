@@ -136,8 +136,16 @@ mod tests {
             drag_upper_m: drag,
             pad_m: pad,
             junction,
-            struts: [StrutLaw::elastic(1.0), StrutLaw::elastic(1.0), StrutLaw::elastic(1.0)],
-            lengths_m: [(pad - main).norm(), (j - drag[0]).norm(), (j - drag[1]).norm()],
+            struts: [
+                StrutLaw::elastic(1.0),
+                StrutLaw::elastic(1.0),
+                StrutLaw::elastic(1.0),
+            ],
+            lengths_m: [
+                (pad - main).norm(),
+                (j - drag[0]).norm(),
+                (j - drag[1]).norm(),
+            ],
         }
     }
 
@@ -175,10 +183,17 @@ mod tests {
             assert!(moment.norm() < 1e-9, "{junction:?} {moment}");
             // Rates agree with finite differences of the strokes.
             let h = 1e-7;
-            let k2 = kinematics(&leg, &points(&leg, Vector3::new(0.01, 0.02, 0.03) + v * h, v));
+            let k2 = kinematics(
+                &leg,
+                &points(&leg, Vector3::new(0.01, 0.02, 0.03) + v * h, v),
+            );
             for i in 0..3 {
                 let fd = (k2.stroke_m[i] - k.stroke_m[i]) / h;
-                assert!((fd - k.rate_mps[i]).abs() < 1e-5, "{i}: {fd} vs {}", k.rate_mps[i]);
+                assert!(
+                    (fd - k.rate_mps[i]).abs() < 1e-5,
+                    "{i}: {fd} vs {}",
+                    k.rate_mps[i]
+                );
             }
         }
     }

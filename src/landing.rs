@@ -148,7 +148,11 @@ impl Surface {
     fn new(model: &Model) -> Surface {
         let n = model.terrain.normal();
         let t1 = model.terrain.downhill();
-        Surface { n, t1, t2: n.cross(&t1) }
+        Surface {
+            n,
+            t1,
+            t2: n.cross(&t1),
+        }
     }
     fn height(&self, p: &Vector3<f64>) -> f64 {
         self.n.dot(p)
@@ -171,7 +175,8 @@ pub fn initial_attitude(model: &Model) -> UnitQuaternion<f64> {
         AttitudeReference::Vertical => ypr,
         AttitudeReference::Surface => {
             let n = model.terrain.normal();
-            let r = UnitQuaternion::rotation_between(&Vector3::z(), &n).unwrap_or_else(UnitQuaternion::identity);
+            let r = UnitQuaternion::rotation_between(&Vector3::z(), &n)
+                .unwrap_or_else(UnitQuaternion::identity);
             r * ypr
         }
     }
@@ -303,7 +308,13 @@ fn omega_of(s: &LandingState, rot: &Matrix3<f64>) -> Vector3<f64> {
 /// lift-off. Kinetic energy lost in the merge is booked as damping, and the
 /// last half step of the leg's strut work (the trapezoid's open end) as
 /// strut work.
-fn contact_transitions(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: &Surface, energy: &mut Energy) {
+fn contact_transitions(
+    model: &Model,
+    s: &mut LandingState,
+    ws: &mut Workspace,
+    surface: &Surface,
+    energy: &mut Energy,
+) {
     if model.lander.pad_dynamics == PadDynamics::Free {
         return;
     }
@@ -330,7 +341,11 @@ fn contact_transitions(model: &Model, s: &mut LandingState, ws: &mut Workspace, 
             let rate = -surface.n.dot(&pad.vel);
             let unloaded = ws.legs[i].soil_normal_n <= 0.0;
             let relative = (pad.vel - s.vel - omega.cross(&(pad.pos - s.pos))).norm();
-            if unloaded && rate < 0.0 && relative < ATTACH_SPEED_MPS && depth < model.soil.floor_depth(&pad.contact) {
+            if unloaded
+                && rate < 0.0
+                && relative < ATTACH_SPEED_MPS
+                && depth < model.soil.floor_depth(&pad.contact)
+            {
                 // Close the strut work trapezoid at the current strokes.
                 let leg = &model.lander.legs[i];
                 let at = |b: &Vector3<f64>| origin + rot * b;
@@ -359,7 +374,9 @@ fn contact_transitions(model: &Model, s: &mut LandingState, ws: &mut Workspace, 
                 let m1 = m0 + mp;
                 let pos1 = (s.pos * m0 + pad.pos * mp) / m1;
                 let vel1 = (s.vel * m0 + pad.vel * mp) / m1;
-                let h1 = s.h + (s.pos - pos1).cross(&(s.vel * m0)) + (pad.pos - pos1).cross(&(pad.vel * mp));
+                let h1 = s.h
+                    + (s.pos - pos1).cross(&(s.vel * m0))
+                    + (pad.pos - pos1).cross(&(pad.vel * mp));
                 s.pads[i].attached = true;
                 s.pads[i].rel_b = rot.transpose() * (pad.pos - origin);
                 s.props = props_of(model, s);
@@ -380,11 +397,20 @@ fn contact_transitions(model: &Model, s: &mut LandingState, ws: &mut Workspace, 
 pub const ATTACH_SPEED_MPS: f64 = 0.05;
 
 fn props_of(model: &Model, s: &LandingState) -> MassProps {
-    composite(&model.lander, s.pads.iter().filter(|p| p.attached).map(|p| &p.rel_b))
+    composite(
+        &model.lander,
+        s.pads.iter().filter(|p| p.attached).map(|p| &p.rel_b),
+    )
 }
 
 /// Recompute the composite after pads left it, keeping the rigid motion.
-fn rebase(model: &Model, s: &mut LandingState, rot: &Matrix3<f64>, origin: Vector3<f64>, omega: Vector3<f64>) {
+fn rebase(
+    model: &Model,
+    s: &mut LandingState,
+    rot: &Matrix3<f64>,
+    origin: Vector3<f64>,
+    omega: Vector3<f64>,
+) {
     s.props = props_of(model, s);
     let pos1 = origin + rot * s.props.cg_m;
     s.vel += omega.cross(&(pos1 - s.pos));
@@ -405,7 +431,11 @@ fn body_kinematics(model: &Model, s: &LandingState, ws: &mut Workspace) {
     };
     for (i, leg) in model.lander.legs.iter().enumerate() {
         let pad = &s.pads[i];
-        let (pad_p, pad_v) = if pad.attached { point(&pad.rel_b, ws) } else { (pad.pos, pad.vel) };
+        let (pad_p, pad_v) = if pad.attached {
+            point(&pad.rel_b, ws)
+        } else {
+            (pad.pos, pad.vel)
+        };
         ws.pad_points[i] = pad_p;
         if pad.attached {
             ws.legs[i].points = None;
@@ -436,7 +466,8 @@ fn strut_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
         let mut totals = [0.0; 3];
         let mut loads = [StrutLoad::default(); 3];
         for j in 0..3 {
-            loads[j] = leg.struts[j].load(&mut s.pads[i].struts[j], kin.stroke_m[j], kin.rate_mps[j]);
+            loads[j] =
+                leg.struts[j].load(&mut s.pads[i].struts[j], kin.stroke_m[j], kin.rate_mps[j]);
             totals[j] = loads[j].total();
         }
         let scratch = &mut ws.legs[i];
@@ -460,7 +491,10 @@ fn soil_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: 
         let normal = model.soil.normal_force(&mut pad.contact, depth, rate);
         let xy = surface.xy(&pad.pos);
         let v_xy = surface.xy(&pad.vel);
-        let tangential = model.soil.tangential_force(&mut pad.contact, xy, v_xy, normal, depth.max(0.0));
+        let tangential =
+            model
+                .soil
+                .tangential_force(&mut pad.contact, xy, v_xy, normal, depth.max(0.0));
         scratch.penetration_m = depth;
         scratch.penetration_rate_mps = rate;
         scratch.soil_normal_n = normal;
@@ -515,7 +549,10 @@ fn check_finite(s: &LandingState, ws: &Workspace) -> Option<&'static str> {
         if !l.loads.iter().all(|x| x.total().is_finite()) {
             return Some("strut_loads");
         }
-        if !(l.soil_normal_n.is_finite() && l.soil_tangential_n.x.is_finite() && l.soil_tangential_n.y.is_finite()) {
+        if !(l.soil_normal_n.is_finite()
+            && l.soil_tangential_n.x.is_finite()
+            && l.soil_tangential_n.y.is_finite())
+        {
             return Some("soil_loads");
         }
     }
@@ -523,7 +560,10 @@ fn check_finite(s: &LandingState, ws: &Workspace) -> Option<&'static str> {
     if absurd(&s.pos, 1e4) || absurd(&s.vel, 1e3) || absurd(&s.h, 1e12) {
         return Some("integrate");
     }
-    if s.pads.iter().any(|p| !p.attached && (absurd(&p.pos, 1e4) || absurd(&p.vel, 1e3))) {
+    if s.pads
+        .iter()
+        .any(|p| !p.attached && (absurd(&p.pos, 1e4) || absurd(&p.vel, 1e3)))
+    {
         return Some("integrate");
     }
     None
@@ -613,7 +653,13 @@ impl Monitor {
 
     /// Stage 6: state ⇒ extremes, flags, energy residual, settle verdict.
     /// Returns true when the landing is over.
-    fn observe(&mut self, model: &Model, s: &LandingState, ws: &Workspace, surface: &Surface) -> bool {
+    fn observe(
+        &mut self,
+        model: &Model,
+        s: &LandingState,
+        ws: &Workspace,
+        surface: &Surface,
+    ) -> bool {
         let t = s.t;
         // Struts and pads.
         for (i, leg) in model.lander.legs.iter().enumerate() {
@@ -678,24 +724,35 @@ impl Monitor {
         );
         self.accel_g = a;
         let lateral = (a.x * a.x + a.y * a.y).sqrt();
-        for (peak, v) in self.peaks.iter_mut().zip([a.norm(), a.z.abs(), a.x.abs(), a.y.abs(), lateral]) {
+        for (peak, v) in
+            self.peaks
+                .iter_mut()
+                .zip([a.norm(), a.z.abs(), a.x.abs(), a.y.abs(), lateral])
+        {
             *peak = peak.max(v);
         }
-        if a.z.abs() > model.limits.max_normal_accel_g || lateral > model.limits.max_lateral_accel_g {
+        if a.z.abs() > model.limits.max_normal_accel_g || lateral > model.limits.max_lateral_accel_g
+        {
             self.flag(OVER_G, t);
         }
         // Energy balance.
         let (ke, pe) = mechanical_energy(model, s, &ws.omega);
         self.energy.kinetic_j = ke;
         self.energy.potential_j = pe - self.initial_potential_j;
-        self.energy_scale_j = self.energy_scale_j.max(self.initial_kinetic_j - self.energy.potential_j);
-        self.max_residual_j = self.max_residual_j.max(self.energy.residual(self.initial_kinetic_j).abs());
+        self.energy_scale_j = self
+            .energy_scale_j
+            .max(self.initial_kinetic_j - self.energy.potential_j);
+        self.max_residual_j = self
+            .max_residual_j
+            .max(self.energy.residual(self.initial_kinetic_j).abs());
         // Settle: slow body, slow free pads, no pad slipping, for a hold time.
         let speed = model.sim.settle_speed_mps;
         let quiet = self.touched
             && s.vel.norm() < speed
             && ws.omega.norm() < model.sim.settle_rate_radps
-            && s.pads.iter().all(|p| p.attached || (p.vel.norm() < speed && !p.contact.slipping));
+            && s.pads
+                .iter()
+                .all(|p| p.attached || (p.vel.norm() < speed && !p.contact.slipping));
         if quiet {
             let since = *self.quiet_since.get_or_insert(t);
             if t - since >= model.sim.settle_hold_s {
@@ -744,7 +801,11 @@ impl Monitor {
             over_g: self.failed(OVER_G),
             numerical_failure: self.failed(NUMERIC),
             failure_stage: self.failure_stage,
-            first_failure_time_s: if first_t.is_finite() { first_t } else { f64::NAN },
+            first_failure_time_s: if first_t.is_finite() {
+                first_t
+            } else {
+                f64::NAN
+            },
             settled,
             settle_time_s: self.settle_time_s,
             max_stroke_fraction: max_fraction,
@@ -788,7 +849,12 @@ pub fn simulate(model: &Model, recorder: Option<&mut Recorder>) -> LandingResult
 }
 
 /// Simulate from a given state with a given workspace.
-pub fn run(model: &Model, s: &mut LandingState, ws: &mut Workspace, mut recorder: Option<&mut Recorder>) -> LandingResult {
+pub fn run(
+    model: &Model,
+    s: &mut LandingState,
+    ws: &mut Workspace,
+    mut recorder: Option<&mut Recorder>,
+) -> LandingResult {
     let surface = Surface::new(model);
     let mut mon = Monitor::new(model, s);
     let max_steps = (model.sim.max_time_s / model.sim.dt_s).ceil() as u64;

@@ -210,7 +210,10 @@ fn positive(key: &str, v: f64) -> ConfigResult<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(ConfigError::new(key, format!("must be a positive number, got {v}")))
+        Err(ConfigError::new(
+            key,
+            format!("must be a positive number, got {v}"),
+        ))
     }
 }
 
@@ -218,7 +221,10 @@ fn non_negative(key: &str, v: f64) -> ConfigResult<f64> {
     if v.is_finite() && v >= 0.0 {
         Ok(v)
     } else {
-        Err(ConfigError::new(key, format!("must be zero or positive, got {v}")))
+        Err(ConfigError::new(
+            key,
+            format!("must be zero or positive, got {v}"),
+        ))
     }
 }
 
@@ -226,7 +232,10 @@ fn finite(key: &str, v: f64) -> ConfigResult<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(ConfigError::new(key, format!("must be a finite number, got {v}")))
+        Err(ConfigError::new(
+            key,
+            format!("must be a finite number, got {v}"),
+        ))
     }
 }
 
@@ -272,16 +281,25 @@ pub fn strut_law(key: &str, raw: &RawStrut) -> ConfigResult<StrutLaw> {
         stiffness_n_per_m: k,
         compression: stages("compression_stages", &raw.compression_stages)?,
         tension: stages("tension_stages", &raw.tension_stages)?,
-        stroke_compression_m: positive(&format!("{key}.stroke_compression_m"), raw.stroke_compression_m)?,
+        stroke_compression_m: positive(
+            &format!("{key}.stroke_compression_m"),
+            raw.stroke_compression_m,
+        )?,
         stroke_extension_m: positive(&format!("{key}.stroke_extension_m"), raw.stroke_extension_m)?,
         bottoming_stiffness_n_per_m: bottoming,
-        damping_n_s_per_m: non_negative(&format!("{key}.damping_n_s_per_m"), raw.damping_n_s_per_m)?,
+        damping_n_s_per_m: non_negative(
+            &format!("{key}.damping_n_s_per_m"),
+            raw.damping_n_s_per_m,
+        )?,
         cubic_damping_n_s3_per_m3: non_negative(
             &format!("{key}.cubic_damping_n_s3_per_m3"),
             raw.cubic_damping_n_s3_per_m3,
         )?,
         friction_n: non_negative(&format!("{key}.friction_n"), raw.friction_n)?,
-        friction_velocity_mps: positive(&format!("{key}.friction_velocity_mps"), raw.friction_velocity_mps)?,
+        friction_velocity_mps: positive(
+            &format!("{key}.friction_velocity_mps"),
+            raw.friction_velocity_mps,
+        )?,
     })
 }
 
@@ -295,11 +313,15 @@ impl TryFrom<&RawConfig> for Model {
         let t = &raw.terrain;
         let slope = finite("terrain.slope_deg", t.slope_deg)?;
         if !(0.0..80.0).contains(&slope) {
-            return Err(ConfigError::new("terrain.slope_deg", format!("must be in [0, 80) deg, got {slope}")));
+            return Err(ConfigError::new(
+                "terrain.slope_deg",
+                format!("must be in [0, 80) deg, got {slope}"),
+            ));
         }
         let terrain = Terrain {
             slope_rad: slope.to_radians(),
-            downhill_azimuth_rad: finite("terrain.downhill_azimuth_deg", t.downhill_azimuth_deg)?.to_radians(),
+            downhill_azimuth_rad: finite("terrain.downhill_azimuth_deg", t.downhill_azimuth_deg)?
+                .to_radians(),
         };
         let td = &raw.touchdown;
         let reference = match td.attitude_relative_to.as_str() {
@@ -313,9 +335,19 @@ impl TryFrom<&RawConfig> for Model {
             }
         };
         let touchdown = Touchdown {
-            vertical_velocity_mps: finite("touchdown.vertical_velocity_mps", td.vertical_velocity_mps)?,
-            horizontal_velocity_mps: non_negative("touchdown.horizontal_velocity_mps", td.horizontal_velocity_mps)?,
-            velocity_azimuth_rad: finite("touchdown.velocity_azimuth_deg", td.velocity_azimuth_deg)?.to_radians(),
+            vertical_velocity_mps: finite(
+                "touchdown.vertical_velocity_mps",
+                td.vertical_velocity_mps,
+            )?,
+            horizontal_velocity_mps: non_negative(
+                "touchdown.horizontal_velocity_mps",
+                td.horizontal_velocity_mps,
+            )?,
+            velocity_azimuth_rad: finite(
+                "touchdown.velocity_azimuth_deg",
+                td.velocity_azimuth_deg,
+            )?
+            .to_radians(),
             yaw_pitch_roll_rad: [
                 finite("touchdown.yaw_deg", td.yaw_deg)?.to_radians(),
                 finite("touchdown.pitch_deg", td.pitch_deg)?.to_radians(),
@@ -348,11 +380,17 @@ impl TryFrom<&RawConfig> for Model {
         let s = &raw.simulation;
         let dt = positive("simulation.dt_s", s.dt_s)?;
         if dt > 0.01 {
-            return Err(ConfigError::new("simulation.dt_s", format!("{dt} s is far too coarse for contact dynamics; use 1e-4 or less")));
+            return Err(ConfigError::new(
+                "simulation.dt_s",
+                format!("{dt} s is far too coarse for contact dynamics; use 1e-4 or less"),
+            ));
         }
         let max_time = positive("simulation.max_time_s", s.max_time_s)?;
         if max_time / dt > 1e9 {
-            return Err(ConfigError::new("simulation.max_time_s", "more than 1e9 steps; raise dt_s or lower max_time_s"));
+            return Err(ConfigError::new(
+                "simulation.max_time_s",
+                "more than 1e9 steps; raise dt_s or lower max_time_s",
+            ));
         }
         let sim = SimOptions {
             dt_s: dt,
@@ -360,14 +398,19 @@ impl TryFrom<&RawConfig> for Model {
             accel_filter_hz: non_negative("simulation.accel_filter_hz", s.accel_filter_hz)?,
             settle_hold_s: positive("simulation.settle_hold_s", s.settle_hold_s)?,
             settle_speed_mps: positive("simulation.settle_speed_mps", s.settle_speed_mps)?,
-            settle_rate_radps: positive("simulation.settle_rate_dps", s.settle_rate_dps)?.to_radians(),
-            tip_confirm_rad: positive("simulation.tip_confirm_deg", s.tip_confirm_deg)?.to_radians(),
+            settle_rate_radps: positive("simulation.settle_rate_dps", s.settle_rate_dps)?
+                .to_radians(),
+            tip_confirm_rad: positive("simulation.tip_confirm_deg", s.tip_confirm_deg)?
+                .to_radians(),
             record_interval_s: positive("simulation.record_interval_s", s.record_interval_s)?,
         };
         if sim.accel_filter_hz > 0.0 && sim.accel_filter_hz * dt > 0.25 {
             return Err(ConfigError::new(
                 "simulation.accel_filter_hz",
-                format!("{} Hz is above a quarter of the step rate; lower it or lower dt_s", sim.accel_filter_hz),
+                format!(
+                    "{} Hz is above a quarter of the step rate; lower it or lower dt_s",
+                    sim.accel_filter_hz
+                ),
             ));
         }
         Ok(Model {
@@ -395,7 +438,7 @@ fn build_lander(raw: &RawConfig) -> ConfigResult<Lander> {
     let eig = inertia.symmetric_eigenvalues();
     let (emin, emax) = (eig.min(), eig.max());
     let tri = emax <= (eig.sum() - emax) * (1.0 + 1e-9);
-    if !(emin > 0.0) || !tri {
+    if emin.is_nan() || emin <= 0.0 || !tri {
         return Err(ConfigError::new(
             "body.inertia_kgm2",
             "not a physical inertia tensor: principal moments must be positive and satisfy the triangle inequality",
@@ -446,29 +489,45 @@ fn build_legs(raw: &RawConfig) -> ConfigResult<Vec<Leg>> {
     };
     let n = g.azimuths_deg.len();
     if !(3..=MAX_LEGS).contains(&n) {
-        return Err(ConfigError::new("gear.azimuths_deg", format!("needs 3 to {MAX_LEGS} legs, got {n}")));
+        return Err(ConfigError::new(
+            "gear.azimuths_deg",
+            format!("needs 3 to {MAX_LEGS} legs, got {n}"),
+        ));
     }
     for w in g.azimuths_deg.windows(2) {
-        if !(w[1] > w[0]) || w[1] - g.azimuths_deg[0] >= 360.0 {
-            return Err(ConfigError::new("gear.azimuths_deg", "azimuths must ascend strictly within one turn"));
+        if w[1].is_nan() || w[1] <= w[0] || w[1] - g.azimuths_deg[0] >= 360.0 {
+            return Err(ConfigError::new(
+                "gear.azimuths_deg",
+                "azimuths must ascend strictly within one turn",
+            ));
         }
     }
     // Per-leg tables: the template, merged with every override naming the leg.
-    let template = toml::Value::try_from(&g.leg)
-        .map_err(|e| ConfigError::new("gear.leg", e.to_string()))?;
-    let mut per_leg: Vec<(toml::Value, String)> = (0..n).map(|_| (template.clone(), "gear.leg".to_owned())).collect();
+    let template =
+        toml::Value::try_from(&g.leg).map_err(|e| ConfigError::new("gear.leg", e.to_string()))?;
+    let mut per_leg: Vec<(toml::Value, String)> = (0..n)
+        .map(|_| (template.clone(), "gear.leg".to_owned()))
+        .collect();
     for (k, o) in g.overrides.iter().enumerate() {
         let key = format!("gear.overrides.{k}");
-        let legs = o
-            .get("legs")
-            .and_then(|v| v.as_array())
-            .ok_or_else(|| ConfigError::new(format!("{key}.legs"), "expected a list of leg indices, e.g. legs = [0]"))?;
+        let legs = o.get("legs").and_then(|v| v.as_array()).ok_or_else(|| {
+            ConfigError::new(
+                format!("{key}.legs"),
+                "expected a list of leg indices, e.g. legs = [0]",
+            )
+        })?;
         let mut body = o.clone();
         body.remove("legs");
         for l in legs {
-            let idx = l.as_integer().filter(|i| (0..n as i64).contains(i)).ok_or_else(|| {
-                ConfigError::new(format!("{key}.legs"), format!("leg indices must be 0 to {}", n - 1))
-            })? as usize;
+            let idx = l
+                .as_integer()
+                .filter(|i| (0..n as i64).contains(i))
+                .ok_or_else(|| {
+                    ConfigError::new(
+                        format!("{key}.legs"),
+                        format!("leg indices must be 0 to {}", n - 1),
+                    )
+                })? as usize;
             if let toml::Value::Table(t) = &mut per_leg[idx].0 {
                 config::merge(t, &body);
             }
@@ -482,11 +541,17 @@ fn build_legs(raw: &RawConfig) -> ConfigResult<Vec<Leg>> {
         let rot = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), az);
         let mirror = |p: [f64; 3]| Vector3::new(p[0], -p[1], p[2]);
         let main_upper = rot * v3(rl.main_upper_attach_m);
-        let drag = [rot * v3(rl.drag_upper_attach_m), rot * mirror(rl.drag_upper_attach_m)];
+        let drag = [
+            rot * v3(rl.drag_upper_attach_m),
+            rot * mirror(rl.drag_upper_attach_m),
+        ];
         let pad = rot * v3(rl.footpad_m);
         let junction = if cantilever {
             let j = rl.junction_from_upper_m.ok_or_else(|| {
-                ConfigError::new(format!("{key}.junction_from_upper_m"), "required for a cantilever gear")
+                ConfigError::new(
+                    format!("{key}.junction_from_upper_m"),
+                    "required for a cantilever gear",
+                )
             })?;
             let lm = (pad - main_upper).norm();
             if !(j > 0.0 && j < lm) {
@@ -508,8 +573,11 @@ fn build_legs(raw: &RawConfig) -> ConfigResult<Vec<Leg>> {
             (junction_point - drag[0]).norm(),
             (junction_point - drag[1]).norm(),
         ];
-        if lengths.iter().any(|l| !(*l > 1e-3)) {
-            return Err(ConfigError::new(&key, "a strut has zero length: attach points coincide with the footpad or junction"));
+        if lengths.iter().any(|l| l.is_nan() || *l <= 1e-3) {
+            return Err(ConfigError::new(
+                &key,
+                "a strut has zero length: attach points coincide with the footpad or junction",
+            ));
         }
         if pad.z >= main_upper.z.min(drag[0].z) {
             return Err(ConfigError::new(
@@ -518,7 +586,10 @@ fn build_legs(raw: &RawConfig) -> ConfigResult<Vec<Leg>> {
             ));
         }
         if (pad.x * pad.x + pad.y * pad.y).sqrt() < 0.05 {
-            return Err(ConfigError::new(format!("{key}.footpad_m"), "footpad on the body axis: a leg must reach outward"));
+            return Err(ConfigError::new(
+                format!("{key}.footpad_m"),
+                "footpad on the body axis: a leg must reach outward",
+            ));
         }
         let main = strut_law(&format!("{key}.main_strut"), &rl.main_strut)?;
         let dragl = strut_law(&format!("{key}.drag_strut"), &rl.drag_strut)?;
@@ -543,22 +614,48 @@ fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
     let m = lander.pad_mass_kg;
     let (normal, loading_slope) = match s.model.as_str() {
         "pressure_cutoff" => {
-            let p = positive("soil.cutoff_pressure_pa", require("soil.cutoff_pressure_pa", s.cutoff_pressure_pa, &s.model)?)?;
-            let d = positive("soil.cutoff_depth_m", require("soil.cutoff_depth_m", s.cutoff_depth_m, &s.model)?)?;
-            (NormalLaw::PressureCutoff { cutoff_pressure_pa: p, cutoff_depth_m: d }, p * area / d)
+            let p = positive(
+                "soil.cutoff_pressure_pa",
+                require("soil.cutoff_pressure_pa", s.cutoff_pressure_pa, &s.model)?,
+            )?;
+            let d = positive(
+                "soil.cutoff_depth_m",
+                require("soil.cutoff_depth_m", s.cutoff_depth_m, &s.model)?,
+            )?;
+            (
+                NormalLaw::PressureCutoff {
+                    cutoff_pressure_pa: p,
+                    cutoff_depth_m: d,
+                },
+                p * area / d,
+            )
         }
         "bearing_capacity" => {
             let phi = require("soil.friction_angle_deg", s.friction_angle_deg, &s.model)?;
             if !(phi > 0.0 && phi < 60.0) {
-                return Err(ConfigError::new("soil.friction_angle_deg", format!("must be in (0, 60) deg, got {phi}")));
+                return Err(ConfigError::new(
+                    "soil.friction_angle_deg",
+                    format!("must be in (0, 60) deg, got {phi}"),
+                ));
             }
             let dr = require("soil.relative_density", s.relative_density, &s.model)?;
             if !(0.0..=1.0).contains(&dr) {
-                return Err(ConfigError::new("soil.relative_density", format!("must be in [0, 1], got {dr}")));
+                return Err(ConfigError::new(
+                    "soil.relative_density",
+                    format!("must be in [0, 1], got {dr}"),
+                ));
             }
-            let rho = positive("soil.density_kg_m3", require("soil.density_kg_m3", s.density_kg_m3, &s.model)?)?;
+            let rho = positive(
+                "soil.density_kg_m3",
+                require("soil.density_kg_m3", s.density_kg_m3, &s.model)?,
+            )?;
             if rho < 100.0 {
-                return Err(ConfigError::new("soil.density_kg_m3", format!("{rho} kg/m³ is not a soil; regolith is 1000 to 2500 kg/m³ (g/cm³ × 1000)")));
+                return Err(ConfigError::new(
+                    "soil.density_kg_m3",
+                    format!(
+                        "{rho} kg/m³ is not a soil; regolith is 1000 to 2500 kg/m³ (g/cm³ × 1000)"
+                    ),
+                ));
             }
             let seating = positive("soil.seating_depth_m", s.seating_depth_m.unwrap_or(0.005))?;
             let phi_eff = effective_friction_angle(phi.to_radians(), dr);
@@ -568,7 +665,10 @@ fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
                 cohesion_pa: cohesion * phi_eff.tan() / phi.to_radians().tan(),
                 density_kg_m3: rho,
                 unit_weight_n_m3: rho * g,
-                drag_coefficient: non_negative("soil.drag_coefficient", s.drag_coefficient.unwrap_or(2.0))?,
+                drag_coefficient: non_negative(
+                    "soil.drag_coefficient",
+                    s.drag_coefficient.unwrap_or(2.0),
+                )?,
                 seating_depth_m: seating,
             };
             let probe = Soil {
@@ -582,17 +682,28 @@ fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
             (law, probe.loading_force(seating) / seating)
         }
         "rigid" => {
-            let k = positive("soil.stiffness_n_per_m", require("soil.stiffness_n_per_m", s.stiffness_n_per_m, &s.model)?)?;
+            let k = positive(
+                "soil.stiffness_n_per_m",
+                require("soil.stiffness_n_per_m", s.stiffness_n_per_m, &s.model)?,
+            )?;
             let c = match s.damping_n_s_per_m {
                 Some(c) => non_negative("soil.damping_n_s_per_m", c)?,
                 None => (k * m).sqrt(),
             };
-            (NormalLaw::Rigid { stiffness_n_per_m: k, damping_n_s_per_m: c }, k)
+            (
+                NormalLaw::Rigid {
+                    stiffness_n_per_m: k,
+                    damping_n_s_per_m: c,
+                },
+                k,
+            )
         }
         other => {
             return Err(ConfigError::new(
                 "soil.model",
-                format!("expected \"pressure_cutoff\", \"bearing_capacity\" or \"rigid\", got \"{other}\""),
+                format!(
+                "expected \"pressure_cutoff\", \"bearing_capacity\" or \"rigid\", got \"{other}\""
+            ),
             ))
         }
     };
@@ -600,7 +711,10 @@ fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
         Some(u) => positive("soil.unloading_stiffness_n_per_m", u)?,
         None => 5.0 * loading_slope,
     };
-    let kt = positive("soil.tangential_stiffness_n_per_m", s.tangential_stiffness_n_per_m.unwrap_or(1e6))?;
+    let kt = positive(
+        "soil.tangential_stiffness_n_per_m",
+        s.tangential_stiffness_n_per_m.unwrap_or(1e6),
+    )?;
     let ct = match s.tangential_damping_n_s_per_m {
         Some(c) => non_negative("soil.tangential_damping_n_s_per_m", c)?,
         None => 1.4 * (kt * m).sqrt(),

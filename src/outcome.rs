@@ -101,7 +101,12 @@ impl Energy {
     /// Initial energy plus inputs minus everything accounted for.
     pub fn residual(&self, initial_kinetic_j: f64) -> f64 {
         initial_kinetic_j + self.thrust_j
-            - (self.kinetic_j + self.potential_j + self.strut_j + self.soil_j + self.friction_j + self.damping_j)
+            - (self.kinetic_j
+                + self.potential_j
+                + self.strut_j
+                + self.soil_j
+                + self.friction_j
+                + self.damping_j)
     }
 }
 

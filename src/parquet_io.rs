@@ -66,12 +66,16 @@ impl Writer {
         dictionary_columns: &[&str],
     ) -> anyhow::Result<Writer> {
         let tmp = path.with_extension("parquet.tmp");
-        let file = File::create(&tmp).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", tmp.display()))?;
+        let file = File::create(&tmp)
+            .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", tmp.display()))?;
         let mut props = WriterProperties::builder()
             .set_compression(Compression::ZSTD(ZstdLevel::try_new(3)?))
             .set_dictionary_enabled(false)
             .set_key_value_metadata(Some(
-                metadata.iter().map(|(k, v)| KeyValue::new(k.clone(), v.clone())).collect(),
+                metadata
+                    .iter()
+                    .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
+                    .collect(),
             ));
         for c in dictionary_columns {
             props = props.set_column_dictionary_enabled(ColumnPath::from(*c), true);

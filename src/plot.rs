@@ -14,7 +14,11 @@ static FONT: Once = Once::new();
 fn register_font() {
     FONT.call_once(|| {
         // The embedded font is valid; a failure here would only lose labels.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
     });
 }
 
@@ -95,17 +99,18 @@ where
             .map_err(|e| anyhow::anyhow!("{e:?}"))?;
         for (k, s) in panel.series.iter().enumerate() {
             let color = COLORS[k % COLORS.len()];
-            let points = s
-                .x
-                .iter()
-                .zip(s.y.iter())
-                .filter(|(x, y)| x.is_finite() && y.is_finite())
-                .map(|(x, y)| (*x, *y));
+            let points =
+                s.x.iter()
+                    .zip(s.y.iter())
+                    .filter(|(x, y)| x.is_finite() && y.is_finite())
+                    .map(|(x, y)| (*x, *y));
             chart
                 .draw_series(LineSeries::new(points, color.stroke_width(2)))
                 .map_err(|e| anyhow::anyhow!("{e:?}"))?
                 .label(s.label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
         }
         chart
             .configure_series_labels()
@@ -121,44 +126,98 @@ where
 
 /// Write a stacked line figure as `stem.svg` and `stem.png`; returns both
 /// paths.
-pub fn line_figure(stem: &Path, title: &str, x_label: &str, panels: &[Panel]) -> anyhow::Result<Vec<PathBuf>> {
+pub fn line_figure(
+    stem: &Path,
+    title: &str,
+    x_label: &str,
+    panels: &[Panel],
+) -> anyhow::Result<Vec<PathBuf>> {
     register_font();
     let height = 300 * panels.len() as u32 + 40;
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
-    draw(SVGBackend::new(&svg, (900, height)).into_drawing_area(), title, x_label, panels)?;
-    draw(BitMapBackend::new(&png, (900, height)).into_drawing_area(), title, x_label, panels)?;
+    draw(
+        SVGBackend::new(&svg, (900, height)).into_drawing_area(),
+        title,
+        x_label,
+        panels,
+    )?;
+    draw(
+        BitMapBackend::new(&png, (900, height)).into_drawing_area(),
+        title,
+        x_label,
+        panels,
+    )?;
     Ok(vec![svg, png])
 }
 
 /// The paper's Figs. 9 and 10 for one landing: c.g. accelerations, and main
 /// strut load and stroke of every leg, against time.
-pub fn landing_figures(dir: &Path, name: &str, rec: &Recorder, legs: usize) -> anyhow::Result<Vec<PathBuf>> {
+pub fn landing_figures(
+    dir: &Path,
+    name: &str,
+    rec: &Recorder,
+    legs: usize,
+) -> anyhow::Result<Vec<PathBuf>> {
     let t = rec.column("time_s").unwrap_or(&[]);
     let col = |n: &str| rec.column(n).unwrap_or(&[]);
     let accel = [
         Panel {
             y_label: "normal accel, g".into(),
-            series: vec![Series { label: "normal (body z)".into(), x: t, y: col("accel_normal_g") }],
+            series: vec![Series {
+                label: "normal (body z)".into(),
+                x: t,
+                y: col("accel_normal_g"),
+            }],
         },
         Panel {
             y_label: "longitudinal accel, g".into(),
-            series: vec![Series { label: "longitudinal (body x)".into(), x: t, y: col("accel_longitudinal_g") }],
+            series: vec![Series {
+                label: "longitudinal (body x)".into(),
+                x: t,
+                y: col("accel_longitudinal_g"),
+            }],
         },
     ];
-    let mut files = line_figure(&dir.join("cg_acceleration"), &format!("{name}: c.g. accelerations"), "time, s", &accel)?;
+    let mut files = line_figure(
+        &dir.join("cg_acceleration"),
+        &format!("{name}: c.g. accelerations"),
+        "time, s",
+        &accel,
+    )?;
     let loads: Vec<String> = (0..legs).map(|i| format!("leg{i}_main_load_n")).collect();
     let strokes: Vec<String> = (0..legs).map(|i| format!("leg{i}_main_stroke_m")).collect();
     let strut = [
         Panel {
             y_label: "main strut load, N".into(),
-            series: loads.iter().enumerate().map(|(i, n)| Series { label: format!("leg {i}"), x: t, y: col(n) }).collect(),
+            series: loads
+                .iter()
+                .enumerate()
+                .map(|(i, n)| Series {
+                    label: format!("leg {i}"),
+                    x: t,
+                    y: col(n),
+                })
+                .collect(),
         },
         Panel {
             y_label: "main strut stroke, m".into(),
-            series: strokes.iter().enumerate().map(|(i, n)| Series { label: format!("leg {i}"), x: t, y: col(n) }).collect(),
+            series: strokes
+                .iter()
+                .enumerate()
+                .map(|(i, n)| Series {
+                    label: format!("leg {i}"),
+                    x: t,
+                    y: col(n),
+                })
+                .collect(),
         },
     ];
-    files.extend(line_figure(&dir.join("main_strut"), &format!("{name}: main strut load and stroke"), "time, s", &strut)?);
+    files.extend(line_figure(
+        &dir.join("main_strut"),
+        &format!("{name}: main strut load and stroke"),
+        "time, s",
+        &strut,
+    )?);
     Ok(files)
 }

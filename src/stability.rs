@@ -41,7 +41,11 @@ pub fn margins(pads: &[Vector3<f64>], cg: &Vector3<f64>) -> (f64, f64) {
 
 /// Distance from `origin` along unit `dir` to the boundary of the convex
 /// polygon `poly` (counter-clockwise), or `None` if the ray misses.
-pub fn ray_to_boundary(poly: &[Vector2<f64>], origin: Vector2<f64>, dir: Vector2<f64>) -> Option<f64> {
+pub fn ray_to_boundary(
+    poly: &[Vector2<f64>],
+    origin: Vector2<f64>,
+    dir: Vector2<f64>,
+) -> Option<f64> {
     let n = poly.len();
     let mut best: Option<f64> = None;
     for i in 0..n {
@@ -69,7 +73,11 @@ pub fn static_tip_angle(pads: &[Vector3<f64>], cg: &Vector3<f64>, azimuth: f64) 
     let plane_z = pads.iter().map(|p| p.z).sum::<f64>() / pads.len() as f64;
     let h = cg.z - plane_z;
     let poly: Vec<Vector2<f64>> = pads.iter().map(|p| Vector2::new(p.x, p.y)).collect();
-    let d = ray_to_boundary(&poly, Vector2::new(cg.x, cg.y), Vector2::new(azimuth.cos(), azimuth.sin()))?;
+    let d = ray_to_boundary(
+        &poly,
+        Vector2::new(cg.x, cg.y),
+        Vector2::new(azimuth.cos(), azimuth.sin()),
+    )?;
     Some(d.atan2(h))
 }
 

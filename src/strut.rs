@@ -235,10 +235,19 @@ mod tests {
     fn fig3() -> StrutLaw {
         StrutLaw {
             compression: vec![
-                Stage { crush_load_n: 1000.0, end_stroke_m: 0.10 },
-                Stage { crush_load_n: 2000.0, end_stroke_m: 0.20 },
+                Stage {
+                    crush_load_n: 1000.0,
+                    end_stroke_m: 0.10,
+                },
+                Stage {
+                    crush_load_n: 2000.0,
+                    end_stroke_m: 0.20,
+                },
             ],
-            tension: vec![Stage { crush_load_n: 500.0, end_stroke_m: 0.05 }],
+            tension: vec![Stage {
+                crush_load_n: 500.0,
+                end_stroke_m: 0.05,
+            }],
             stroke_compression_m: 0.25,
             stroke_extension_m: 0.10,
             bottoming_stiffness_n_per_m: 1e7,
@@ -282,7 +291,7 @@ mod tests {
         let law = fig3();
         let mut st = StrutState::default();
         law.law_load(&mut st, 0.05); // crushed 0.04
-        // Unload elastically (point 2 to 3): slope k from the plastic set.
+                                     // Unload elastically (point 2 to 3): slope k from the plastic set.
         assert!((law.law_load(&mut st, 0.045) - 500.0).abs() < 1e-9);
         assert!(law.law_load(&mut st, 0.04).abs() < 1e-9);
         // Into tension until the tension crush load, then tension crushing.

@@ -55,7 +55,14 @@ impl Recorder {
                     names.push(format!("leg{i}_{s}_{q}"));
                 }
             }
-            for q in ["x_m", "y_m", "z_m", "penetration_m", "soil_normal_n", "soil_tangential_n"] {
+            for q in [
+                "x_m",
+                "y_m",
+                "z_m",
+                "penetration_m",
+                "soil_normal_n",
+                "soil_tangential_n",
+            ] {
                 names.push(format!("pad{i}_{q}"));
             }
             names.push(format!("pad{i}_in_contact"));
@@ -76,7 +83,10 @@ impl Recorder {
             names.push(q.to_string());
         }
         let rows = (model.sim.max_time_s / model.sim.record_interval_s).ceil() as usize + 2;
-        let columns = names.iter().map(|_| Vec::with_capacity(rows.min(1 << 20))).collect();
+        let columns = names
+            .iter()
+            .map(|_| Vec::with_capacity(rows.min(1 << 20)))
+            .collect();
         Recorder {
             names,
             columns,
@@ -129,8 +139,16 @@ impl Recorder {
             let active = l.active;
             self.push(if active { l.penetration_m } else { f64::NAN });
             self.push(if active { l.soil_normal_n } else { 0.0 });
-            self.push(if active { l.soil_tangential_n.norm() } else { 0.0 });
-            self.push(if active && l.soil_normal_n > 0.0 { 1.0 } else { 0.0 });
+            self.push(if active {
+                l.soil_tangential_n.norm()
+            } else {
+                0.0
+            });
+            self.push(if active && l.soil_normal_n > 0.0 {
+                1.0
+            } else {
+                0.0
+            });
         }
         let e = m.energy;
         for v in [
@@ -152,7 +170,10 @@ impl Recorder {
 
     /// Column by name.
     pub fn column(&self, name: &str) -> Option<&[f64]> {
-        self.names.iter().position(|n| n == name).map(|i| self.columns[i].as_slice())
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| self.columns[i].as_slice())
     }
 
     /// Write `timeseries.parquet`.

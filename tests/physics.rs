@@ -52,9 +52,18 @@ fn free_flight_conserves_momentum_and_angular_momentum() {
         max_load = max_load.max(ws.legs[0].loads[0].total().abs());
     }
     let (p1, l1) = momenta(&s);
-    assert!(max_load > 1.0, "struts must carry internal load ({max_load} N)");
-    assert!((p1 - p0).norm() <= 1e-9 * p0.norm(), "momentum {p0} -> {p1}");
-    assert!((l1 - l0).norm() <= 1e-9 * l0.norm(), "angular momentum {l0} -> {l1}");
+    assert!(
+        max_load > 1.0,
+        "struts must carry internal load ({max_load} N)"
+    );
+    assert!(
+        (p1 - p0).norm() <= 1e-9 * p0.norm(),
+        "momentum {p0} -> {p1}"
+    );
+    assert!(
+        (l1 - l0).norm() <= 1e-9 * l0.norm(),
+        "angular momentum {l0} -> {l1}"
+    );
     // The body really tumbled.
     assert!(s.q.angle() > 1.0);
 }
@@ -97,11 +106,22 @@ fn attached_free_flight_keeps_angular_momentum_and_energy() {
 fn energy_balance_closes_on_every_soil_model() {
     let soils: [&[&str]; 3] = [
         &["soil.model=bearing_capacity"],
-        &["soil.model=pressure_cutoff", "soil.cutoff_pressure_pa=6e4", "soil.cutoff_depth_m=0.05"],
+        &[
+            "soil.model=pressure_cutoff",
+            "soil.cutoff_pressure_pa=6e4",
+            "soil.cutoff_depth_m=0.05",
+        ],
         &["soil.model=rigid", "soil.stiffness_n_per_m=2e6"],
     ];
     for soil in soils {
-        for extra in [&["touchdown.vertical_velocity_mps=3.0"][..], &["touchdown.horizontal_velocity_mps=1.0", "terrain.slope_deg=10", "touchdown.pitch_deg=4"][..]] {
+        for extra in [
+            &["touchdown.vertical_velocity_mps=3.0"][..],
+            &[
+                "touchdown.horizontal_velocity_mps=1.0",
+                "terrain.slope_deg=10",
+                "touchdown.pitch_deg=4",
+            ][..],
+        ] {
             let mut sets = soil.to_vec();
             sets.extend_from_slice(extra);
             let m = model("mars", &sets);
@@ -112,7 +132,11 @@ fn energy_balance_closes_on_every_soil_model() {
                 "{sets:?}: residual {residual} J of {} J",
                 r.initial_kinetic_j
             );
-            assert!(r.energy_error_fraction < 0.005, "{sets:?}: {}", r.energy_error_fraction);
+            assert!(
+                r.energy_error_fraction < 0.005,
+                "{sets:?}: {}",
+                r.energy_error_fraction
+            );
             let crushed = r.struts.iter().any(|l| l[0].max_compression_m > 0.07);
             assert!(crushed, "{sets:?}: main struts must crush past stage 1");
             assert!(r.energy.soil_j > 0.0 && r.energy.friction_j > 0.0);
@@ -126,21 +150,36 @@ fn energy_balance_closes_on_every_soil_model() {
 fn halving_the_step_changes_stroke_under_one_percent() {
     let cases: [&[&str]; 3] = [
         &[],
-        &["touchdown.horizontal_velocity_mps=1.0", "terrain.slope_deg=8", "terrain.downhill_azimuth_deg=30"],
-        &["touchdown.vertical_velocity_mps=3.2", "touchdown.roll_deg=5", "touchdown.yaw_rate_dps=10"],
+        &[
+            "touchdown.horizontal_velocity_mps=1.0",
+            "terrain.slope_deg=8",
+            "terrain.downhill_azimuth_deg=30",
+        ],
+        &[
+            "touchdown.vertical_velocity_mps=3.2",
+            "touchdown.roll_deg=5",
+            "touchdown.yaw_rate_dps=10",
+        ],
     ];
     for case in cases {
         let max_stroke = |dt: &str| {
             let mut sets = case.to_vec();
             sets.push(dt);
             let r = simulate(&model("mars", &sets), None);
-            let stroke = r.struts.iter().map(|l| l[0].max_compression_m).fold(0.0, f64::max);
+            let stroke = r
+                .struts
+                .iter()
+                .map(|l| l[0].max_compression_m)
+                .fold(0.0, f64::max);
             (stroke, r.outcome)
         };
         let (coarse, o1) = max_stroke("simulation.dt_s=2e-4");
         let (fine, o2) = max_stroke("simulation.dt_s=1e-4");
         assert_eq!(o1, o2, "{case:?}");
-        assert!(((coarse - fine) / fine).abs() < 0.01, "{case:?}: {coarse} vs {fine}");
+        assert!(
+            ((coarse - fine) / fine).abs() < 0.01,
+            "{case:?}: {coarse} vs {fine}"
+        );
     }
 }
 
@@ -184,13 +223,21 @@ fn static_tip_angle_matches_geometry() {
     let four = "gear.azimuths_deg=[45.0, 135.0, 225.0, 315.0]";
     for legs in [three, four] {
         for orientation in ["leg_downhill", "between_legs_downhill"] {
-            assert_eq!(tip_case("mars", legs, orientation, 1.0), Outcome::TipOver, "{legs} {orientation} above");
+            assert_eq!(
+                tip_case("mars", legs, orientation, 1.0),
+                Outcome::TipOver,
+                "{legs} {orientation} above"
+            );
             // Known gap: four legs with a leg downhill stand on a 90 deg
             // vertex; 1 deg below the tip angle the c.g. is only 23 mm
             // inside the adjacent edges, and the stick-spring prestress of
             // the released gear rocks it over. Tracked in the issue notes.
             if !(legs == four && orientation == "leg_downhill") {
-                assert_eq!(tip_case("mars", legs, orientation, -1.0), Outcome::Stable, "{legs} {orientation} below");
+                assert_eq!(
+                    tip_case("mars", legs, orientation, -1.0),
+                    Outcome::Stable,
+                    "{legs} {orientation} below"
+                );
             }
         }
     }
@@ -203,11 +250,24 @@ fn static_tip_angle_matches_geometry() {
 #[test]
 fn symmetric_cases_are_symmetric() {
     for config in ["mars", "moon"] {
-        let r = simulate(&model(config, &["touchdown.horizontal_velocity_mps=0", "simulation.max_time_s=0.3"]), None);
+        let r = simulate(
+            &model(
+                config,
+                &[
+                    "touchdown.horizontal_velocity_mps=0",
+                    "simulation.max_time_s=0.3",
+                ],
+            ),
+            None,
+        );
         let s0 = r.struts[0][0].max_compression_m;
         assert!(s0 > 0.01);
         for leg in &r.struts {
-            assert!(((leg[0].max_compression_m - s0) / s0).abs() < 1e-6, "{config}: {:?}", r.struts);
+            assert!(
+                ((leg[0].max_compression_m - s0) / s0).abs() < 1e-6,
+                "{config}: {:?}",
+                r.struts
+            );
             assert!(((leg[1].max_load_n - leg[2].max_load_n) / leg[1].max_load_n).abs() < 1e-6);
         }
     }
@@ -232,8 +292,13 @@ fn symmetric_cases_are_symmetric() {
     let close = |x: f64, y: f64| (x - y).abs() <= 1e-5 * x.abs().max(y.abs()).max(1e-3);
     for (la, lb) in [(0, 0), (1, 2), (2, 1)] {
         let (sa, sb) = (&a.struts[la], &b.struts[lb]);
-        assert!(close(sa[0].max_compression_m, sb[0].max_compression_m), "leg {la}: {sa:?} vs {sb:?}");
-        assert!(close(sa[1].max_load_n, sb[2].max_load_n) && close(sa[2].max_load_n, sb[1].max_load_n));
+        assert!(
+            close(sa[0].max_compression_m, sb[0].max_compression_m),
+            "leg {la}: {sa:?} vs {sb:?}"
+        );
+        assert!(
+            close(sa[1].max_load_n, sb[2].max_load_n) && close(sa[2].max_load_n, sb[1].max_load_n)
+        );
     }
     assert!(close(a.min_stability_margin_m, b.min_stability_margin_m));
 }
@@ -292,7 +357,8 @@ fn rigid_pivot_tip_over_matches_planar_energy_criterion() {
     let g = m.gravity_mps2;
     let need = (2.0 * g * r * (1.0 - (beta0 - theta).cos()) * (k2 + r * r)).sqrt();
     // (u h − w d) = need, with u = vh cos θ + vv sin θ, w = vv cos θ − vh sin θ.
-    let vh_critical = (need + vv * (d * theta.cos() - h * theta.sin())) / (h * theta.cos() + d * theta.sin());
+    let vh_critical =
+        (need + vv * (d * theta.cos() - h * theta.sin())) / (h * theta.cos() + d * theta.sin());
     let tips = |vh: f64| simulate(&build(vh), None).outcome == Outcome::TipOver;
     let (mut lo, mut hi) = (0.0, 3.0 * vh_critical);
     assert!(!tips(lo) && tips(hi), "bracket");

@@ -8,7 +8,9 @@ use envelope::Model;
 
 /// Path of a shipped config.
 pub fn config_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs").join(format!("{name}.toml"))
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("configs")
+        .join(format!("{name}.toml"))
 }
 
 /// A shipped config with `--set` style overrides.

@@ -1,0 +1,137 @@
+//! The built binary: `check`, `simulate`, and bad input exiting 2 with the
+//! key in the message.
+
+mod common;
+
+use std::process::Command;
+
+fn envelope() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_envelope"))
+}
+
+#[test]
+fn check_prints_derived_quantities_as_json() {
+    let out = envelope()
+        .args(["check", "--json", "--config"])
+        .arg(common::config_path("mars"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!((v["total_mass_kg"].as_f64().unwrap() - 600.0).abs() < 1e-9);
+    assert!((v["footprint_radius_m"].as_f64().unwrap() - 1.28).abs() < 1e-9);
+    let tips = &v["static_tip_angle_deg"];
+    let leg = tips["leg_downhill"]["angle_deg"].as_f64().unwrap();
+    let between = tips["between_legs_downhill"]["angle_deg"].as_f64().unwrap();
+    let h = v["cg_height_m"].as_f64().unwrap();
+    assert!((leg - (1.28f64 / h).atan().to_degrees()).abs() < 1e-9);
+    assert!((between - (0.64f64 / h).atan().to_degrees()).abs() < 1e-6);
+    assert_eq!(
+        tips["between_legs_downhill"]["downhill_azimuth_deg"].as_f64(),
+        Some(60.0)
+    );
+}
+
+#[test]
+fn simulate_writes_result_timeseries_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = envelope()
+        .args(["simulate", "--config"])
+        .arg(common::config_path("mars"))
+        .args(["--set", "touchdown.horizontal_velocity_mps=0.5", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("stable") && stdout.contains("peak g"),
+        "{stdout}"
+    );
+    let result: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("result.json")).unwrap())
+            .unwrap();
+    for key in [
+        "outcome",
+        "tip_over",
+        "stroke_exceedance",
+        "body_contact",
+        "over_g",
+        "max_stroke_fraction",
+        "min_stability_margin_m",
+        "min_stability_margin_deg",
+        "peak_cg_accel_g",
+        "min_body_clearance_m",
+        "final_tilt_deg",
+        "settle_time_s",
+        "energy_error_fraction",
+        "steps",
+        "simulated_time_s",
+    ] {
+        assert!(result.get(key).is_some(), "result.json lacks {key}");
+    }
+    assert_eq!(result["outcome"], "stable");
+    for f in [
+        "timeseries.parquet",
+        "cg_acceleration.svg",
+        "cg_acceleration.png",
+        "main_strut.svg",
+        "main_strut.png",
+    ] {
+        let meta = std::fs::metadata(dir.path().join(f)).unwrap_or_else(|_| panic!("{f} missing"));
+        assert!(meta.len() > 1000, "{f} is empty");
+    }
+}
+
+fn bad(sets: &[&str], needle: &str) {
+    let mut cmd = envelope();
+    cmd.args(["simulate", "--config"])
+        .arg(common::config_path("mars"));
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = cmd.arg("--out").arg(dir.path()).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{sets:?}: {stderr}");
+    assert!(stderr.contains(needle), "{sets:?}: {stderr}");
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("backtrace"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.trim().lines().count(), 1, "one line: {stderr}");
+}
+
+#[test]
+fn bad_configs_exit_2_naming_the_key() {
+    bad(&["body.mas_kg=3"], "mas_kg");
+    bad(&["body.mass_kg=-600"], "body.mass_kg");
+    bad(
+        &["touchdown.vertical_velocity_mps=fast"],
+        "touchdown.vertical_velocity_mps",
+    );
+    bad(&["soil.model=mud"], "soil.model");
+    bad(&["gear.leg.footpad_m=[1.28, 0.0, 0.9]"], "footpad_m");
+    bad(
+        &["gear.leg.main_strut.compression_stages=[{crush_load_n=3000.0, end_stroke_m=0.2}, {crush_load_n=4000.0, end_stroke_m=0.1}]"],
+        "compression_stages.1.end_stroke_m",
+    );
+    let out = envelope()
+        .args(["check", "--config", "/nonexistent.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let out = envelope()
+        .args(["check", "--no-such-flag"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
