@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::config::{self, RawConfig, RawStrut};
 use crate::error::{ConfigError, ConfigResult};
-use crate::soil::{effective_friction_angle, NormalLaw, Soil};
+use crate::soil::{effective_friction_angle, BearingFactors, NormalLaw, Soil};
 use crate::strut::{Stage, StrutLaw};
 
 /// Most legs a lander may have (fixed-size per-leg scratch).
@@ -662,6 +662,7 @@ fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
             let cohesion = non_negative("soil.cohesion_pa", s.cohesion_pa.unwrap_or(0.0))?;
             let law = NormalLaw::BearingCapacity {
                 friction_angle_rad: phi_eff,
+                factors: BearingFactors::new(phi_eff),
                 cohesion_pa: cohesion * phi_eff.tan() / phi.to_radians().tan(),
                 density_kg_m3: rho,
                 unit_weight_n_m3: rho * g,

@@ -59,6 +59,9 @@ pub enum NormalLaw {
         drag_coefficient: f64,
         /// Effective cohesion after the local-shear reduction, Pa.
         cohesion_pa: f64,
+        /// Precomputed factors of the friction angle (no transcendental
+        /// functions in the step).
+        factors: BearingFactors,
         /// Depth over which the surface term is ramped in, m.
         seating_depth_m: f64,
     },
@@ -105,6 +108,37 @@ pub struct ContactState {
     pub slide_m: f64,
 }
 
+/// Factors of the bearing-capacity law that depend on φ (and c) only.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BearingFactors {
+    /// γ-independent depth term: `N_q s_q`.
+    pub nq_sq: f64,
+    /// Depth factor slope: `2 tan φ (1 − sin φ)²`.
+    pub dq_slope: f64,
+    /// Surface term per unit γ B: `½ N_γ s_γ`.
+    pub surface: f64,
+    /// Cohesion term per unit c: `N_c s_c`.
+    pub nc_sc: f64,
+    /// Rankine passive coefficient `K_p`.
+    pub kp: f64,
+}
+
+impl BearingFactors {
+    /// Factors for friction angle `phi` (rad).
+    pub fn new(phi: f64) -> Self {
+        let (nq, ng) = bearing_factors(phi);
+        let nc = (nq - 1.0) / phi.tan();
+        let t = (std::f64::consts::FRAC_PI_4 + 0.5 * phi).tan();
+        BearingFactors {
+            nq_sq: nq * (1.0 + phi.tan()),
+            dq_slope: 2.0 * phi.tan() * (1.0 - phi.sin()).powi(2),
+            surface: 0.5 * ng * 0.6,
+            nc_sc: nc * (1.0 + nq / nc),
+            kp: t * t,
+        }
+    }
+}
+
 /// Terzaghi's bearing capacity factors `(N_q, N_γ)` for friction angle `phi`
 /// (rad), with `N_γ = 2 (N_q + 1) tan φ` (Vesić).
 pub fn bearing_factors(phi: f64) -> (f64, f64) {
@@ -139,25 +173,21 @@ impl Soil {
                 cutoff_depth_m,
             } => area * cutoff_pressure_pa * (d / cutoff_depth_m).min(1.0),
             NormalLaw::BearingCapacity {
-                friction_angle_rad: phi,
                 unit_weight_n_m3: gamma,
                 seating_depth_m,
                 cohesion_pa: c,
+                factors: f,
                 ..
             } => {
                 let b = self.pad_diameter_m;
-                let (nq, ng) = bearing_factors(phi);
-                let sq = 1.0 + phi.tan();
-                let one_minus_sin = 1.0 - phi.sin();
                 let depth_ratio = (d / b).min(1.0);
-                let dq = 1.0 + 2.0 * phi.tan() * one_minus_sin * one_minus_sin * depth_ratio;
+                let dq = 1.0 + f.dq_slope * depth_ratio;
                 // Cohesion term (Vesić): N_c = (N_q − 1) cot φ,
                 // s_c = 1 + N_q/N_c, d_c = 1 + 0.4 min(D/B, 1).
-                let nc = (nq - 1.0) / phi.tan();
-                let cohesion = c * nc * (1.0 + nq / nc) * (1.0 + 0.4 * depth_ratio);
+                let cohesion = c * f.nc_sc * (1.0 + 0.4 * depth_ratio);
                 let ramp = (d / seating_depth_m).min(1.0);
-                let surface = (0.5 * gamma * b * ng * 0.6 + cohesion) * ramp;
-                area * (gamma * d * nq * sq * dq + surface)
+                let surface = (gamma * b * f.surface + cohesion) * ramp;
+                area * (gamma * d * f.nq_sq * dq + surface)
             }
             NormalLaw::Rigid {
                 stiffness_n_per_m, ..
@@ -222,13 +252,10 @@ impl Soil {
     pub fn passive_resistance(&self, d: f64) -> f64 {
         match self.normal {
             NormalLaw::BearingCapacity {
-                friction_angle_rad: phi,
                 unit_weight_n_m3: gamma,
+                factors,
                 ..
-            } if d > 0.0 => {
-                let t = (std::f64::consts::FRAC_PI_4 + 0.5 * phi).tan();
-                0.5 * gamma * d * d * t * t * self.pad_diameter_m
-            }
+            } if d > 0.0 => 0.5 * gamma * d * d * factors.kp * self.pad_diameter_m,
             _ => 0.0,
         }
     }
@@ -334,6 +361,7 @@ mod tests {
                 unit_weight_n_m3: gamma,
                 drag_coefficient: 2.0,
                 cohesion_pa: 0.0,
+                factors: BearingFactors::new(phi),
                 seating_depth_m: 0.002,
             },
             ..cutoff()

@@ -202,6 +202,7 @@ fn tip_case(config: &str, legs: &str, orientation: &str, offset_deg: f64) -> Out
             "soil.stiffness_n_per_m=2e7",
             "soil.friction_coefficient=3.0",
             "simulation.max_time_s=12",
+            "simulation.dt_s=1e-4",
             // Geometric static angle: a gear that does not crush.
             "gear.leg.main_strut.compression_stages=[]",
             "gear.leg.drag_strut.compression_stages=[]",
