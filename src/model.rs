@@ -457,8 +457,16 @@ fn build_lander(raw: &RawConfig) -> ConfigResult<Lander> {
             ))
         }
     };
+    // The footpad honeycomb (a crush element in series with the soil) is
+    // not in the dynamics yet: refuse it rather than ignore it.
     let pad_crush = match &raw.footpad.crush {
-        Some(c) => Some(strut_law("footpad.crush", c)?),
+        Some(c) => {
+            strut_law("footpad.crush", c)?;
+            return Err(ConfigError::new(
+                "footpad.crush",
+                "footpad crush honeycomb is not modelled yet; remove the table (strut honeycomb is supported)",
+            ));
+        }
         None => None,
     };
     let legs = build_legs(raw)?;
