@@ -251,7 +251,8 @@ pub struct RawSoil {
     /// Stick spring stiffness, N/m (default 1e6).
     #[serde(default)]
     pub tangential_stiffness_n_per_m: Option<f64>,
-    /// Stick spring damping, N·s/m (default: damping ratio 0.7 on the pad).
+    /// Stick spring damping, N·s/m (default: damping ratio 0.7 on each pad's
+    /// share of the lander mass).
     #[serde(default)]
     pub tangential_damping_n_s_per_m: Option<f64>,
 }

@@ -91,8 +91,6 @@ pub struct LegScratch {
     pub forces: LegForces,
     /// Penetration, m.
     pub penetration_m: f64,
-    /// Penetration rate, m/s.
-    pub penetration_rate_mps: f64,
     /// Soil normal force, N.
     pub soil_normal_n: f64,
     /// Soil tangential force (surface axes), N.
@@ -116,6 +114,34 @@ struct LegHistory {
     tangential_n: Vector2<f64>,
 }
 
+impl LegHistory {
+    /// Trapezoid work `(law, rate)` of each strut from the stored strokes
+    /// and loads to `stroke` under `loads`, J.
+    fn strut_work(&self, stroke: &[f64; 3], loads: &[StrutLoad; 3]) -> [(f64, f64); 3] {
+        std::array::from_fn(|j| {
+            let ds = stroke[j] - self.stroke_m[j];
+            (
+                0.5 * (self.law_n[j] + loads[j].law_n) * ds,
+                0.5 * (self.rate_n[j] + loads[j].rate_n) * ds,
+            )
+        })
+    }
+}
+
+/// Book strut work into the energy terms and, when given, the per-strut
+/// totals.
+fn book_struts(work: &[(f64, f64); 3], energy: &mut Energy, stats: Option<&mut [StrutStats; 3]>) {
+    for (law, rate) in work {
+        energy.strut_j += law;
+        energy.damping_j += rate;
+    }
+    if let Some(stats) = stats {
+        for (st, (law, rate)) in stats.iter_mut().zip(work) {
+            st.energy_j += law + rate;
+        }
+    }
+}
+
 /// Scratch reused by every step of a landing (and across landings).
 #[derive(Debug, Clone, Default)]
 pub struct Workspace {
@@ -131,13 +157,13 @@ pub struct Workspace {
     pub origin: Vector3<f64>,
     /// Net non-gravity force on the composite, N.
     pub body_force: Vector3<f64>,
-    torque: Vector3<f64>,
     thrust_point: Vector3<f64>,
     thrust_force: Vector3<f64>,
+    surface: Surface,
 }
 
 /// Surface frame: unit normal and two in-plane axes (world).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 struct Surface {
     n: Vector3<f64>,
     t1: Vector3<f64>,
@@ -245,6 +271,7 @@ impl Workspace {
             legs: vec![LegScratch::default(); n],
             history: vec![LegHistory::default(); n],
             pad_points: vec![Vector3::zeros(); n],
+            surface: Surface::new(model),
             ..Default::default()
         }
     }
@@ -296,6 +323,25 @@ fn mechanical_energy(model: &Model, s: &LandingState, omega: &Vector3<f64>) -> (
     (ke, pe)
 }
 
+impl LandingState {
+    /// Angular velocity, world axes, rad/s (derived from `h`).
+    pub fn angular_velocity(&self) -> Vector3<f64> {
+        omega_of(self, &self.q.to_rotation_matrix().into_inner())
+    }
+
+    /// Linear momentum and angular momentum about the world origin of the
+    /// whole lander (composite and free pads).
+    pub fn momenta(&self, pad_mass_kg: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let mut p = self.vel * self.props.mass_kg;
+        let mut l = self.h + self.pos.cross(&p);
+        for pad in self.pads.iter().filter(|p| !p.attached) {
+            p += pad.vel * pad_mass_kg;
+            l += pad.pos.cross(&(pad.vel * pad_mass_kg));
+        }
+        (p, l)
+    }
+}
+
 fn omega_of(s: &LandingState, rot: &Matrix3<f64>) -> Vector3<f64> {
     rot * (s.props.inertia_inv * (rot.transpose() * s.h))
 }
@@ -314,13 +360,15 @@ fn contact_transitions(
     ws: &mut Workspace,
     surface: &Surface,
     energy: &mut Energy,
+    mut strut_stats: Option<&mut [[StrutStats; 3]]>,
 ) {
     if model.lander.pad_dynamics == PadDynamics::Free {
         return;
     }
-    let rot = s.q.to_rotation_matrix().into_inner();
-    let mut omega = omega_of(s, &rot);
-    let origin = s.pos - rot * s.props.cg_m;
+    // Attitude and reference point are unchanged by a transition; ω is
+    // unchanged by a detach and recomputed after an attach.
+    let (rot, origin) = (ws.rot, ws.origin);
+    let mut omega = ws.omega;
     for i in 0..s.pads.len() {
         let pad = s.pads[i];
         if pad.attached {
@@ -360,11 +408,12 @@ fn contact_transitions(
                 let kin = gear::kinematics(leg, &points);
                 let hist = &mut ws.history[i];
                 if hist.valid {
-                    for j in 0..3 {
-                        let ds = kin.stroke_m[j] - hist.stroke_m[j];
-                        energy.strut_j += 0.5 * hist.law_n[j] * ds;
-                        energy.damping_j += 0.5 * hist.rate_n[j] * ds;
-                    }
+                    let work = hist.strut_work(&kin.stroke_m, &[StrutLoad::default(); 3]);
+                    book_struts(
+                        &work,
+                        energy,
+                        strut_stats.as_deref_mut().map(|st| &mut st[i]),
+                    );
                 }
                 hist.valid = false;
                 // Attach: a plastic impact of the pad with its body point.
@@ -391,6 +440,7 @@ fn contact_transitions(
             }
         }
     }
+    ws.omega = omega;
 }
 
 /// Relative speed below which a lifted pad re-attaches to the body, m/s.
@@ -418,11 +468,15 @@ fn rebase(
     s.h = rot * (s.props.inertia * (rot.transpose() * omega));
 }
 
-/// Stage 2: (q, h) ⇒ rotation, angular velocity, leg end points.
-fn body_kinematics(model: &Model, s: &LandingState, ws: &mut Workspace) {
+/// Stage 0: (q, h) ⇒ rotation, angular velocity, body reference point.
+fn body_frame(s: &LandingState, ws: &mut Workspace) {
     ws.rot = s.q.to_rotation_matrix().into_inner();
     ws.omega = omega_of(s, &ws.rot);
     ws.origin = s.pos - ws.rot * s.props.cg_m;
+}
+
+/// Stage 2: body frame ⇒ thrust, leg end points.
+fn body_kinematics(model: &Model, s: &LandingState, ws: &mut Workspace) {
     ws.thrust_point = ws.origin + ws.rot * model.lander.body_cg_m;
     ws.thrust_force = ws.rot.column(2) * model.thrust.at(s.t);
     let point = |b: &Vector3<f64>, ws: &Workspace| {
@@ -480,6 +534,7 @@ fn strut_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
 
 /// Stage 4: pad points ⇒ soil normal and tangential forces on free pads.
 fn soil_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: &Surface) {
+    let gravity = Vector3::new(0.0, 0.0, -model.gravity_mps2);
     for i in 0..s.pads.len() {
         let scratch = &mut ws.legs[i];
         if !scratch.active {
@@ -490,13 +545,16 @@ fn soil_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: 
         let rate = -surface.n.dot(&pad.vel);
         let normal = model.soil.normal_force(&mut pad.contact, depth, rate);
         let xy = surface.xy(&pad.pos);
-        let v_xy = surface.xy(&pad.vel);
+        // In-plane velocity the pad reaches under its other forces.
+        let mp = model.lander.pad_mass_kg;
+        let h = model.sim.dt_s / mp;
+        let other = scratch.forces.pad + surface.n * normal + gravity * mp;
+        let v_xy = surface.xy(&(pad.vel + other * h));
         let tangential =
             model
                 .soil
-                .tangential_force(&mut pad.contact, xy, v_xy, normal, depth.max(0.0));
+                .tangential_force(&mut pad.contact, xy, v_xy, normal, depth.max(0.0), h);
         scratch.penetration_m = depth;
-        scratch.penetration_rate_mps = rate;
         scratch.soil_normal_n = normal;
         scratch.soil_tangential_n = tangential;
         scratch.surface_xy_m = xy;
@@ -528,7 +586,6 @@ fn integrate(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: &
         pad.pos += pad.vel * dt;
     }
     ws.body_force = force;
-    ws.torque = torque;
     s.vel += force * (dt / s.props.mass_kg) + g * dt;
     s.pos += s.vel * dt;
     s.h += torque * dt;
@@ -543,8 +600,8 @@ fn finite3(v: &Vector3<f64>) -> bool {
     v.x.is_finite() && v.y.is_finite() && v.z.is_finite()
 }
 
-/// A guard at a stage boundary: the first stage whose output is not finite.
-fn check_finite(s: &LandingState, ws: &Workspace) -> Option<&'static str> {
+/// Guard after the load stages: the first whose output is not finite.
+fn check_loads(ws: &Workspace) -> Option<&'static str> {
     for l in ws.legs.iter().filter(|l| l.active) {
         if !l.loads.iter().all(|x| x.total().is_finite()) {
             return Some("strut_loads");
@@ -556,17 +613,18 @@ fn check_finite(s: &LandingState, ws: &Workspace) -> Option<&'static str> {
             return Some("soil_loads");
         }
     }
-    let absurd = |v: &Vector3<f64>, lim: f64| !finite3(v) || v.norm() > lim;
-    if absurd(&s.pos, 1e4) || absurd(&s.vel, 1e3) || absurd(&s.h, 1e12) {
-        return Some("integrate");
-    }
-    if s.pads
-        .iter()
-        .any(|p| !p.attached && (absurd(&p.pos, 1e4) || absurd(&p.vel, 1e3)))
-    {
-        return Some("integrate");
-    }
     None
+}
+
+/// Guard after integration: a non-finite or absurd state.
+fn check_state(s: &LandingState) -> bool {
+    let absurd = |v: &Vector3<f64>, lim: f64| !finite3(v) || v.norm() > lim;
+    let body_ok = !(absurd(&s.pos, 1e4) || absurd(&s.vel, 1e3) || absurd(&s.h, 1e12));
+    body_ok
+        && !s
+            .pads
+            .iter()
+            .any(|p| !p.attached && (absurd(&p.pos, 1e4) || absurd(&p.vel, 1e3)))
 }
 
 impl Monitor {
@@ -625,14 +683,8 @@ impl Monitor {
             }
             let hist = &mut ws.history[i];
             if hist.valid {
-                for j in 0..3 {
-                    let ds = l.kin.stroke_m[j] - hist.stroke_m[j];
-                    let w_law = 0.5 * (hist.law_n[j] + l.loads[j].law_n) * ds;
-                    let w_rate = 0.5 * (hist.rate_n[j] + l.loads[j].rate_n) * ds;
-                    self.energy.strut_j += w_law;
-                    self.energy.damping_j += w_rate;
-                    self.struts[i][j].energy_j += w_law + w_rate;
-                }
+                let work = hist.strut_work(&l.kin.stroke_m, &l.loads);
+                book_struts(&work, &mut self.energy, Some(&mut self.struts[i]));
                 let dd = l.penetration_m - hist.penetration_m;
                 self.energy.soil_j += 0.5 * (hist.normal_n + l.soil_normal_n) * dd;
                 let dx = l.surface_xy_m - hist.surface_xy_m;
@@ -772,13 +824,8 @@ impl Monitor {
         if !settled && !self.failed(TIP) && !self.failed(NUMERIC) && self.margin_rad < 0.0 {
             self.flag(TIP, s.t);
         }
-        let modes = [
-            Outcome::TipOver,
-            Outcome::StrokeExceedance,
-            Outcome::BodyContact,
-            Outcome::OverG,
-            Outcome::NumericalFailure,
-        ];
+        // Outcome::FAILURES is in the order of the mode indices TIP..NUMERIC.
+        let modes = Outcome::FAILURES;
         let mut outcome = Outcome::Stable;
         let mut first_t = f64::INFINITY;
         for (k, mode) in modes.iter().enumerate() {
@@ -829,15 +876,28 @@ impl Monitor {
     }
 }
 
-/// Advance one step without monitoring: transitions, kinematics, strut and
-/// soil loads, integration (for tests and tools that drive the state).
-pub fn step(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
-    let surface = Surface::new(model);
-    let mut energy = Energy::default();
-    contact_transitions(model, s, ws, &surface, &mut energy);
+/// Stages 0 to 4: state ⇒ every force of this step (and the bookkeeping of
+/// contact transitions).
+fn forces(
+    model: &Model,
+    s: &mut LandingState,
+    ws: &mut Workspace,
+    energy: &mut Energy,
+    strut_stats: Option<&mut [[StrutStats; 3]]>,
+) {
+    let surface = ws.surface;
+    body_frame(s, ws);
+    contact_transitions(model, s, ws, &surface, energy, strut_stats);
     body_kinematics(model, s, ws);
     strut_loads(model, s, ws);
     soil_loads(model, s, ws, &surface);
+}
+
+/// Advance one step without monitoring (for tests and tools that drive the
+/// state themselves).
+pub fn step(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
+    forces(model, s, ws, &mut Energy::default(), None);
+    let surface = ws.surface;
     integrate(model, s, ws, &surface);
 }
 
@@ -855,18 +915,15 @@ pub fn run(
     ws: &mut Workspace,
     mut recorder: Option<&mut Recorder>,
 ) -> LandingResult {
-    let surface = Surface::new(model);
+    let surface = ws.surface;
     let mut mon = Monitor::new(model, s);
     let max_steps = (model.sim.max_time_s / model.sim.dt_s).ceil() as u64;
     let mut steps = 0;
     let mut next_record = 0.0;
     while steps < max_steps {
-        contact_transitions(model, s, ws, &surface, &mut mon.energy);
-        body_kinematics(model, s, ws);
-        strut_loads(model, s, ws);
-        soil_loads(model, s, ws, &surface);
+        forces(model, s, ws, &mut mon.energy, Some(&mut mon.struts));
         mon.book_work(ws);
-        if let Some(stage) = check_finite(s, ws) {
+        if let Some(stage) = check_loads(ws) {
             mon.failure_stage = Some(stage);
             mon.flag(NUMERIC, s.t);
             break;
@@ -883,7 +940,7 @@ pub fn run(
         }
         integrate(model, s, ws, &surface);
         steps += 1;
-        if check_finite(s, ws).is_some() {
+        if !check_state(s) {
             mon.failure_stage = Some("integrate");
             mon.flag(NUMERIC, s.t);
             break;

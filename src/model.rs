@@ -51,8 +51,6 @@ pub struct Lander {
     pub pad_diameter_m: f64,
     /// Off-surface footpad treatment.
     pub pad_dynamics: PadDynamics,
-    /// Optional footpad honeycomb.
-    pub pad_crush: Option<StrutLaw>,
     /// Legs in ascending azimuth.
     pub legs: Vec<Leg>,
 }
@@ -459,16 +457,13 @@ fn build_lander(raw: &RawConfig) -> ConfigResult<Lander> {
     };
     // The footpad honeycomb (a crush element in series with the soil) is
     // not in the dynamics yet: refuse it rather than ignore it.
-    let pad_crush = match &raw.footpad.crush {
-        Some(c) => {
-            strut_law("footpad.crush", c)?;
-            return Err(ConfigError::new(
-                "footpad.crush",
-                "footpad crush honeycomb is not modelled yet; remove the table (strut honeycomb is supported)",
-            ));
-        }
-        None => None,
-    };
+    if let Some(c) = &raw.footpad.crush {
+        strut_law("footpad.crush", c)?;
+        return Err(ConfigError::new(
+            "footpad.crush",
+            "footpad crush honeycomb is not modelled yet; remove the table (strut honeycomb is supported)",
+        ));
+    }
     let legs = build_legs(raw)?;
     Ok(Lander {
         body_mass_kg: mass,
@@ -478,7 +473,6 @@ fn build_lander(raw: &RawConfig) -> ConfigResult<Lander> {
         pad_mass_kg: pad_mass,
         pad_diameter_m: pad_diameter,
         pad_dynamics,
-        pad_crush,
         legs,
     })
 }
@@ -724,9 +718,15 @@ fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
         "soil.tangential_stiffness_n_per_m",
         s.tangential_stiffness_n_per_m.unwrap_or(1e6),
     )?;
+    // The stick spring carries the lander, not just the pad: damp it at a
+    // ratio of 0.7 for each pad's share of the total mass, so that the
+    // lander does not rock on its friction springs (an artefact of the
+    // stick-slip regularisation, not physics).
+    let total = lander.body_mass_kg + m * lander.legs.len() as f64;
+    let share = total / lander.legs.len() as f64;
     let ct = match s.tangential_damping_n_s_per_m {
         Some(c) => non_negative("soil.tangential_damping_n_s_per_m", c)?,
-        None => 1.4 * (kt * m).sqrt(),
+        None => 1.4 * (kt * share).sqrt(),
     };
     Ok(Soil {
         normal,

@@ -22,16 +22,6 @@ pub enum Outcome {
 }
 
 impl Outcome {
-    /// Every outcome, in column order.
-    pub const ALL: [Outcome; 6] = [
-        Outcome::Stable,
-        Outcome::TipOver,
-        Outcome::StrokeExceedance,
-        Outcome::BodyContact,
-        Outcome::OverG,
-        Outcome::NumericalFailure,
-    ];
-
     /// The column value.
     pub fn name(self) -> &'static str {
         match self {

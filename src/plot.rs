@@ -185,33 +185,19 @@ pub fn landing_figures(
         "time, s",
         &accel,
     )?;
-    let loads: Vec<String> = (0..legs).map(|i| format!("leg{i}_main_load_n")).collect();
-    let strokes: Vec<String> = (0..legs).map(|i| format!("leg{i}_main_stroke_m")).collect();
+    let main_strut = |quantity: &str, y_label: &str| Panel {
+        y_label: y_label.into(),
+        series: (0..legs)
+            .map(|i| Series {
+                label: format!("leg {i}"),
+                x: t,
+                y: col(&format!("leg{i}_main_{quantity}")),
+            })
+            .collect(),
+    };
     let strut = [
-        Panel {
-            y_label: "main strut load, N".into(),
-            series: loads
-                .iter()
-                .enumerate()
-                .map(|(i, n)| Series {
-                    label: format!("leg {i}"),
-                    x: t,
-                    y: col(n),
-                })
-                .collect(),
-        },
-        Panel {
-            y_label: "main strut stroke, m".into(),
-            series: strokes
-                .iter()
-                .enumerate()
-                .map(|(i, n)| Series {
-                    label: format!("leg {i}"),
-                    x: t,
-                    y: col(n),
-                })
-                .collect(),
-        },
+        main_strut("load_n", "main strut load, N"),
+        main_strut("stroke_m", "main strut stroke, m"),
     ];
     files.extend(line_figure(
         &dir.join("main_strut"),

@@ -261,8 +261,15 @@ impl Soil {
     }
 
     /// Tangential force (surface coordinates, N) on a pad at in-plane
-    /// position `x` moving at `v`, under normal force `n` at depth `d`.
-    /// Stick while inside the friction cone, slip on it.
+    /// position `x`, under normal force `n` at depth `d`. Stick while inside
+    /// the friction cone, slip on it.
+    ///
+    /// The damper acts on the pad's velocity at the end of the step
+    /// (linearly implicit): with `v` the velocity the pad would reach under
+    /// all its other forces and `h = dt/m_pad`, the stick force is
+    /// `(−k (x − a) − c v)/(1 + c h)`. This is unconditionally stable for
+    /// the light pad under a damper sized for the lander it carries; `h = 0`
+    /// gives the explicit law.
     pub fn tangential_force(
         &self,
         st: &mut ContactState,
@@ -270,6 +277,7 @@ impl Soil {
         v: Vector2<f64>,
         n: f64,
         d: f64,
+        h: f64,
     ) -> Vector2<f64> {
         if n <= 0.0 {
             st.anchored = false;
@@ -282,7 +290,8 @@ impl Soil {
         }
         let cap = self.friction_coefficient * n + self.passive_resistance(d);
         let k = self.tangential_stiffness_n_per_m;
-        let trial = -k * (x - st.anchor_m) - self.tangential_damping_n_s_per_m * v;
+        let c = self.tangential_damping_n_s_per_m;
+        let trial = (-k * (x - st.anchor_m) - c * v) / (1.0 + c * h);
         let magnitude = trial.norm();
         if magnitude <= cap {
             st.slipping = false;
@@ -385,16 +394,44 @@ mod tests {
         let mut st = ContactState::default();
         let n = 1000.0;
         // First contact sets the anchor; a small displacement is held.
-        let f0 = soil.tangential_force(&mut st, Vector2::new(0.0, 0.0), Vector2::zeros(), n, 0.01);
+        let f0 = soil.tangential_force(
+            &mut st,
+            Vector2::new(0.0, 0.0),
+            Vector2::zeros(),
+            n,
+            0.01,
+            0.0,
+        );
         assert_eq!(f0, Vector2::zeros());
-        let f = soil.tangential_force(&mut st, Vector2::new(0.001, 0.0), Vector2::zeros(), n, 0.01);
+        let f = soil.tangential_force(
+            &mut st,
+            Vector2::new(0.001, 0.0),
+            Vector2::zeros(),
+            n,
+            0.01,
+            0.0,
+        );
         assert!((f.x + 100.0).abs() < 1e-9 && !st.slipping);
         // Past μN / k = 5 mm it slips at exactly μN, and the anchor follows.
-        let f = soil.tangential_force(&mut st, Vector2::new(0.02, 0.0), Vector2::zeros(), n, 0.01);
+        let f = soil.tangential_force(
+            &mut st,
+            Vector2::new(0.02, 0.0),
+            Vector2::zeros(),
+            n,
+            0.01,
+            0.0,
+        );
         assert!((f.norm() - 500.0).abs() < 1e-9 && st.slipping);
         assert!((st.slide_m - 0.015).abs() < 1e-12);
         // Held again when pushed back inside the cone: no creep.
-        let f = soil.tangential_force(&mut st, Vector2::new(0.018, 0.0), Vector2::zeros(), n, 0.01);
+        let f = soil.tangential_force(
+            &mut st,
+            Vector2::new(0.018, 0.0),
+            Vector2::zeros(),
+            n,
+            0.01,
+            0.0,
+        );
         assert!(!st.slipping && (f.x + 300.0).abs() < 1e-9);
     }
 }

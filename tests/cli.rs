@@ -9,19 +9,25 @@ fn envelope() -> Command {
     Command::new(env!("CARGO_BIN_EXE_envelope"))
 }
 
-#[test]
-fn check_prints_derived_quantities_as_json() {
-    let out = envelope()
-        .args(["check", "--json", "--config"])
-        .arg(common::config_path("mars"))
-        .output()
-        .unwrap();
+/// Run `cmd`, asserting success; returns stdout.
+fn succeed(cmd: &mut Command) -> Vec<u8> {
+    let out = cmd.output().unwrap();
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    out.stdout
+}
+
+#[test]
+fn check_prints_derived_quantities_as_json() {
+    let stdout = succeed(
+        envelope()
+            .args(["check", "--json", "--config"])
+            .arg(common::config_path("mars")),
+    );
+    let v: serde_json::Value = serde_json::from_slice(&stdout).unwrap();
     assert!((v["total_mass_kg"].as_f64().unwrap() - 600.0).abs() < 1e-9);
     assert!((v["footprint_radius_m"].as_f64().unwrap() - 1.28).abs() < 1e-9);
     let tips = &v["static_tip_angle_deg"];
@@ -39,19 +45,14 @@ fn check_prints_derived_quantities_as_json() {
 #[test]
 fn simulate_writes_result_timeseries_and_plots() {
     let dir = tempfile::tempdir().unwrap();
-    let out = envelope()
-        .args(["simulate", "--config"])
-        .arg(common::config_path("mars"))
-        .args(["--set", "touchdown.horizontal_velocity_mps=0.5", "--out"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let stdout = succeed(
+        envelope()
+            .args(["simulate", "--config"])
+            .arg(common::config_path("mars"))
+            .args(["--set", "touchdown.horizontal_velocity_mps=0.5", "--out"])
+            .arg(dir.path()),
     );
-    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stdout = String::from_utf8_lossy(&stdout);
     assert!(
         stdout.contains("stable") && stdout.contains("peak g"),
         "{stdout}"

@@ -32,16 +32,7 @@ fn free_flight_conserves_momentum_and_angular_momentum() {
     );
     let mut s = initial_state(&m);
     let mut ws = Workspace::for_model(&m);
-    let momenta = |s: &landing::LandingState| {
-        let mp = m.lander.pad_mass_kg;
-        let mut p = s.vel * s.props.mass_kg;
-        let mut l = s.h + s.pos.cross(&(s.vel * s.props.mass_kg));
-        for pad in &s.pads {
-            p += pad.vel * mp;
-            l += pad.pos.cross(&(pad.vel * mp));
-        }
-        (p, l)
-    };
+    let momenta = |s: &landing::LandingState| s.momenta(m.lander.pad_mass_kg);
     // One step first so that the pads are free and the struts loaded.
     landing::step(&m, &mut s, &mut ws);
     let (p0, l0) = momenta(&s);
@@ -84,18 +75,15 @@ fn attached_free_flight_keeps_angular_momentum_and_energy() {
     );
     let mut s = initial_state(&m);
     let mut ws = Workspace::for_model(&m);
-    let rot = |s: &landing::LandingState| s.q.to_rotation_matrix().into_inner();
-    let omega0 = rot(&s) * (s.props.inertia_inv * (rot(&s).transpose() * s.h));
-    let e0 = 0.5 * omega0.dot(&s.h);
+    let e0 = 0.5 * s.angular_velocity().dot(&s.h);
     let l0 = s.h;
     for _ in 0..(2.0 / m.sim.dt_s) as usize {
         landing::step(&m, &mut s, &mut ws);
     }
-    let omega = rot(&s) * (s.props.inertia_inv * (rot(&s).transpose() * s.h));
     assert!((s.h - l0).norm() <= 1e-9 * l0.norm());
     // Rotational energy of the torque-free body drifts only by the
     // integrator's O(dt) error, never grows without bound.
-    let e1 = 0.5 * omega.dot(&s.h);
+    let e1 = 0.5 * s.angular_velocity().dot(&s.h);
     assert!((e1 - e0).abs() < 1e-3 * e0, "{e0} -> {e1}");
 }
 
@@ -229,17 +217,11 @@ fn static_tip_angle_matches_geometry() {
                 Outcome::TipOver,
                 "{legs} {orientation} above"
             );
-            // Known gap: four legs with a leg downhill stand on a 90 deg
-            // vertex; 1 deg below the tip angle the c.g. is only 23 mm
-            // inside the adjacent edges, and the stick-spring prestress of
-            // the released gear rocks it over. Tracked in the issue notes.
-            if !(legs == four && orientation == "leg_downhill") {
-                assert_eq!(
-                    tip_case("mars", legs, orientation, -1.0),
-                    Outcome::Stable,
-                    "{legs} {orientation} below"
-                );
-            }
+            assert_eq!(
+                tip_case("mars", legs, orientation, -1.0),
+                Outcome::Stable,
+                "{legs} {orientation} below"
+            );
         }
     }
 }
