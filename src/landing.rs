@@ -797,14 +797,18 @@ impl Monitor {
         self.max_residual_j = self
             .max_residual_j
             .max(self.energy.residual(self.initial_kinetic_j).abs());
-        // Settle: slow body, slow free pads, no pad slipping, for a hold time.
+        // Settle: slow body, kinetic energy of the whole lander below that
+        // of its mass at the settle speed (a footpad's micro-vibration on
+        // its struts is not motion of the lander), and no footpad slipping
+        // (a slow slide is not settled), for a hold time.
         let speed = model.sim.settle_speed_mps;
+        let total_mass =
+            s.props.mass_kg + mp * s.pads.iter().filter(|p| !p.attached).count() as f64;
         let quiet = self.touched
             && s.vel.norm() < speed
             && ws.omega.norm() < model.sim.settle_rate_radps
-            && s.pads
-                .iter()
-                .all(|p| p.attached || (p.vel.norm() < speed && !p.contact.slipping));
+            && ke < 0.5 * total_mass * speed * speed
+            && s.pads.iter().all(|p| p.attached || !p.contact.slipping);
         if quiet {
             let since = *self.quiet_since.get_or_insert(t);
             if t - since >= model.sim.settle_hold_s {
