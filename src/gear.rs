@@ -67,12 +67,13 @@ pub struct LegForces {
 pub fn kinematics(leg: &Leg, p: &LegPoints) -> LegKinematics {
     let e = p.pad - p.main;
     let length = e.norm();
-    let n = e / length;
+    let inv_length = 1.0 / length;
+    let n = e * inv_length;
     let rel_v = p.pad_v - p.main_v;
     let (j, jv) = match leg.junction {
         Junction::Pad => (p.pad, p.pad_v),
         Junction::OnMainStrut(l) => {
-            let n_dot = (rel_v - n * n.dot(&rel_v)) / length;
+            let n_dot = (rel_v - n * n.dot(&rel_v)) * inv_length;
             (p.main + n * l, p.main_v + n_dot * l)
         }
     };
@@ -86,7 +87,7 @@ pub fn kinematics(leg: &Leg, p: &LegPoints) -> LegKinematics {
     for i in 0..2 {
         let d = j - p.drag[i];
         let l = d.norm();
-        let u = d / l;
+        let u = d * (1.0 / l);
         k.u[i] = u;
         k.stroke_m[i + 1] = leg.lengths_m[i + 1] - l;
         k.rate_mps[i + 1] = -u.dot(&(jv - p.drag_v[i]));

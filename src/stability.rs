@@ -18,7 +18,16 @@ use nalgebra::{Vector2, Vector3};
 pub fn margins(pads: &[Vector3<f64>], cg: &Vector3<f64>) -> (f64, f64) {
     let n = pads.len();
     let mut min_m = f64::INFINITY;
-    let mut min_a = f64::INFINITY;
+    // The least angle atan2(d, h), found by comparing (d, h) pairs so that
+    // only one atan2 is evaluated (the comparison is exact for h > 0).
+    let mut best: Option<(f64, f64)> = None;
+    let less = |(d1, h1): (f64, f64), (d2, h2): (f64, f64)| {
+        if h1 > 0.0 && h2 > 0.0 {
+            d1 * h2 < d2 * h1
+        } else {
+            d1.atan2(h1) < d2.atan2(h2)
+        }
+    };
     for i in 0..n {
         let a = pads[i];
         let b = pads[(i + 1) % n];
@@ -34,9 +43,11 @@ pub fn margins(pads: &[Vector3<f64>], cg: &Vector3<f64>) -> (f64, f64) {
         let t = rel.dot(&e) / len;
         let h = cg.z - (a.z + (b.z - a.z) * t);
         min_m = min_m.min(d);
-        min_a = min_a.min(d.atan2(h));
+        if best.is_none_or(|b| less((d, h), b)) {
+            best = Some((d, h));
+        }
     }
-    (min_m, min_a)
+    (min_m, best.map_or(f64::INFINITY, |(d, h)| d.atan2(h)))
 }
 
 /// Distance from `origin` along unit `dir` to the boundary of the convex
