@@ -9,6 +9,15 @@ use envelope::landing::simulate;
 use envelope::timeseries::Recorder;
 use envelope::{check, plot};
 
+/// `println!` that returns an error instead of panicking when stdout is
+/// closed; `main` treats a broken pipe as success (`envelope ... | head`).
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)?
+    }};
+}
+
 /// Landing dynamics and stability envelopes for legged landers.
 #[derive(Debug, Parser)]
 #[command(name = "envelope", version, about)]
@@ -71,7 +80,7 @@ fn cmd_check(c: &Common, json: bool) -> anyhow::Result<i32> {
     let (_, model) = envelope::load_model(config_path(c)?, &c.sets)?;
     let report = check::report(&model);
     if json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print!("{report}");
     }
@@ -109,20 +118,23 @@ fn cmd_simulate(c: &Common) -> anyhow::Result<i32> {
     let ts_path = dir.join("timeseries.parquet");
     rec.write_parquet(&ts_path, &meta)?;
     let figures = plot::landing_figures(&dir, &model.name, &rec, model.lander.legs.len())?;
-    println!("{}: {}", model.name, result.outcome.name());
-    println!(
+    outln!("{}: {}", model.name, result.outcome.name());
+    outln!(
         "  margin   {:.3} m / {:.2} deg (least over the landing)",
-        result.min_stability_margin_m, result.min_stability_margin_deg
+        result.min_stability_margin_m,
+        result.min_stability_margin_deg
     );
-    println!(
+    outln!(
         "  peak g   {:.2} g at the c.g. (normal {:.2}, lateral {:.2})",
-        result.peak_cg_accel_g, result.peak_normal_accel_g, result.peak_lateral_accel_g
+        result.peak_cg_accel_g,
+        result.peak_normal_accel_g,
+        result.peak_lateral_accel_g
     );
-    println!(
+    outln!(
         "  stroke   {:.1} % of available (max over struts)",
         100.0 * result.max_stroke_fraction
     );
-    println!(
+    outln!(
         "  time     {:.3} s simulated in {} steps ({:.3} s wall){}",
         result.simulated_time_s,
         result.steps,
@@ -133,14 +145,14 @@ fn cmd_simulate(c: &Common) -> anyhow::Result<i32> {
             String::new()
         }
     );
-    println!(
+    outln!(
         "  energy   balance error {:.3} %",
         100.0 * result.energy_error_fraction
     );
-    println!("  wrote    {}", result_path.display());
-    println!("           {}", ts_path.display());
+    outln!("  wrote    {}", result_path.display());
+    outln!("           {}", ts_path.display());
     for f in figures {
-        println!("           {}", f.display());
+        outln!("           {}", f.display());
     }
     Ok(0)
 }

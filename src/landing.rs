@@ -348,10 +348,11 @@ fn omega_of(s: &LandingState, rot: &Matrix3<f64>) -> Vector3<f64> {
 
 /// Stage 1: pad penetration ⇒ attached set and composite mass properties.
 ///
-/// A pad re-attaches only once it is off the soil and moving with its body
-/// point (relative speed below [`ATTACH_SPEED_MPS`]), so that the momentary
-/// unloading of a pad vibrating on its struts is not mistaken for a
-/// lift-off. Kinetic energy lost in the merge is booked as damping, and the
+/// An unloaded pad moving away from the soil re-attaches once it moves with
+/// its body point (relative speed below [`ATTACH_SPEED_MPS`]) or has risen
+/// [`LIFT_GAP_M`] above the crater floor, so that the momentary unloading
+/// of a pad vibrating on its struts is not mistaken for a lift-off, and a
+/// pad that has lifted does not vibrate on in flight. Kinetic energy lost in the merge is booked as damping, and the
 /// last half step of the leg's strut work (the trapezoid's open end) as
 /// strut work.
 fn contact_transitions(
@@ -381,6 +382,9 @@ fn contact_transitions(
                 s.pads[i].attached = false;
                 s.pads[i].pos = p;
                 s.pads[i].vel = v;
+                // A new touchdown: friction anchors where the pad lands.
+                s.pads[i].contact.anchored = false;
+                s.pads[i].contact.slipping = false;
                 rebase(model, s, &rot, origin, omega);
                 ws.history[i].valid = false;
             }
@@ -389,11 +393,9 @@ fn contact_transitions(
             let rate = -surface.n.dot(&pad.vel);
             let unloaded = ws.legs[i].soil_normal_n <= 0.0;
             let relative = (pad.vel - s.vel - omega.cross(&(pad.pos - s.pos))).norm();
-            if unloaded
-                && rate < 0.0
-                && relative < ATTACH_SPEED_MPS
-                && depth < model.soil.floor_depth(&pad.contact)
-            {
+            let floor = model.soil.floor_depth(&pad.contact);
+            let lifted = depth < floor - LIFT_GAP_M || relative < ATTACH_SPEED_MPS;
+            if unloaded && rate < 0.0 && depth < floor && lifted {
                 // Close the strut work trapezoid at the current strokes.
                 let leg = &model.lander.legs[i];
                 let at = |b: &Vector3<f64>| origin + rot * b;
@@ -443,8 +445,12 @@ fn contact_transitions(
     ws.omega = omega;
 }
 
-/// Relative speed below which a lifted pad re-attaches to the body, m/s.
+/// Relative speed below which an unloaded pad re-attaches to the body, m/s.
 pub const ATTACH_SPEED_MPS: f64 = 0.05;
+
+/// Height above the crater floor at which an unloaded pad moving away has
+/// clearly lifted off and re-attaches whatever its vibration, m.
+pub const LIFT_GAP_M: f64 = 2e-3;
 
 fn props_of(model: &Model, s: &LandingState) -> MassProps {
     composite(

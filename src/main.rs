@@ -8,6 +8,13 @@ mod cli;
 fn main() {
     let code = match cli::run() {
         Ok(code) => code,
+        // A closed stdout (`envelope check ... | head`) is not an error.
+        Err(e)
+            if e.downcast_ref::<std::io::Error>()
+                .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe) =>
+        {
+            0
+        }
         Err(e) => {
             eprintln!("envelope: error: {e:#}");
             2

@@ -714,6 +714,17 @@ fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
         Some(u) => positive("soil.unloading_stiffness_n_per_m", u)?,
         None => 5.0 * loading_slope,
     };
+    // An unloading line softer than the loading curve would put the
+    // unloaded crater floor above the surface and give back more energy
+    // than the soil took: a non-passive soil.
+    if s.model != "rigid" && unloading < loading_slope {
+        return Err(ConfigError::new(
+            "soil.unloading_stiffness_n_per_m",
+            format!(
+                "{unloading:.3e} N/m is softer than the soil's loading slope {loading_slope:.3e} N/m; a plastic soil unloads stiffer than it loads (use at least {loading_slope:.3e})"
+            ),
+        ));
+    }
     let kt = positive(
         "soil.tangential_stiffness_n_per_m",
         s.tangential_stiffness_n_per_m.unwrap_or(1e6),

@@ -120,6 +120,15 @@ fn bad_configs_exit_2_naming_the_key() {
         "touchdown.vertical_velocity_mps",
     );
     bad(&["soil.model=mud"], "soil.model");
+    bad(
+        &[
+            "soil.model=pressure_cutoff",
+            "soil.cutoff_pressure_pa=3e6",
+            "soil.cutoff_depth_m=0.002",
+            "soil.unloading_stiffness_n_per_m=3e7",
+        ],
+        "soil.unloading_stiffness_n_per_m",
+    );
     bad(&["gear.leg.footpad_m=[1.28, 0.0, 0.9]"], "footpad_m");
     bad(
         &["gear.leg.main_strut.compression_stages=[{crush_load_n=3000.0, end_stroke_m=0.2}, {crush_load_n=4000.0, end_stroke_m=0.1}]"],

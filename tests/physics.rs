@@ -313,10 +313,13 @@ fn rigid_pivot_tip_over_matches_planar_energy_criterion() {
             "soil.model=pressure_cutoff".into(),
             "soil.cutoff_pressure_pa=3e6".into(),
             "soil.cutoff_depth_m=0.002".into(),
-            "soil.unloading_stiffness_n_per_m=3e7".into(),
+            "soil.unloading_stiffness_n_per_m=2e8".into(),
+            // A stiff, well-damped stick spring: the pivot pads stop without
+            // tangential rebound.
+            "soil.tangential_stiffness_n_per_m=1e7".into(),
             "soil.friction_coefficient=5.0".into(),
-            "simulation.dt_s=2e-5".into(),
-            "simulation.max_time_s=6".into(),
+            "simulation.dt_s=1e-5".into(),
+            "simulation.max_time_s=4".into(),
             "simulation.accel_filter_hz=0".into(),
             "limits.max_normal_accel_g=1000".into(),
             "limits.max_lateral_accel_g=1000".into(),
@@ -342,8 +345,10 @@ fn rigid_pivot_tip_over_matches_planar_energy_criterion() {
     // (u h − w d) = need, with u = vh cos θ + vv sin θ, w = vv cos θ − vh sin θ.
     let vh_critical =
         (need + vv * (d * theta.cos() - h * theta.sin())) / (h * theta.cos() + d * theta.sin());
-    let tips = |vh: f64| simulate(&build(vh), None).outcome == Outcome::TipOver;
-    let (mut lo, mut hi) = (0.0, 3.0 * vh_critical);
+    // The tip-over flag, not the first failure: a hard pivot impact may
+    // bottom a strut before the lander goes over.
+    let tips = |vh: f64| simulate(&build(vh), None).tip_over;
+    let (mut lo, mut hi) = (0.0, 1.5 * vh_critical);
     assert!(!tips(lo) && tips(hi), "bracket");
     while hi - lo > 0.005 * vh_critical {
         let mid = 0.5 * (lo + hi);
@@ -358,4 +363,96 @@ fn rigid_pivot_tip_over_matches_planar_energy_criterion() {
         ((sim - vh_critical) / vh_critical).abs() < 0.05,
         "simulated critical {sim:.4} m/s vs planar criterion {vh_critical:.4} m/s"
     );
+}
+
+/// Invariant: a plastic soil is passive. Over a violent pivoting landing
+/// with hops and re-landings the normal soil work never goes negative and
+/// the kinetic energy never exceeds its touchdown value. (An unloading line
+/// softer than the loading curve broke this, returning more energy than the
+/// soil took; such configs are now refused.)
+#[test]
+fn plastic_soil_work_never_goes_negative() {
+    let m = model(
+        "mars",
+        &[
+            "gear.azimuths_deg=[45.0, 135.0, 225.0, 315.0]",
+            "terrain.slope_deg=12",
+            "touchdown.attitude_relative_to=surface",
+            "touchdown.vertical_velocity_mps=0.6",
+            "touchdown.horizontal_velocity_mps=1.85",
+            "gear.leg.main_strut.compression_stages=[]",
+            "gear.leg.main_strut.stiffness_n_per_m=5e7",
+            "gear.leg.drag_strut.stiffness_n_per_m=5e7",
+            "footpad.mass_kg=2.0",
+            "soil.model=pressure_cutoff",
+            "soil.cutoff_pressure_pa=3e6",
+            "soil.cutoff_depth_m=0.005",
+            "soil.unloading_stiffness_n_per_m=1e8",
+            "soil.friction_coefficient=5.0",
+            "soil.tangential_stiffness_n_per_m=1e7",
+            "simulation.dt_s=2e-5",
+            "simulation.max_time_s=6",
+            "limits.max_normal_accel_g=1000",
+            "limits.max_lateral_accel_g=1000",
+        ],
+    );
+    let mut rec = envelope::timeseries::Recorder::for_model(&m);
+    let r = simulate(&m, Some(&mut rec));
+    let least = |name: &str| {
+        rec.column(name)
+            .unwrap()
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min)
+    };
+    assert!(
+        least("energy_soil_j") > -1.0,
+        "soil {}",
+        least("energy_soil_j")
+    );
+    assert!(
+        least("energy_friction_j") > -5.0,
+        "friction {}",
+        least("energy_friction_j")
+    );
+    let ke_max = rec
+        .column("energy_kinetic_j")
+        .unwrap()
+        .iter()
+        .cloned()
+        .fold(0.0, f64::max);
+    assert!(
+        ke_max <= r.initial_kinetic_j * 1.01,
+        "kinetic energy grew to {ke_max} J"
+    );
+}
+
+/// Regression: a footpad that lifted off kept its friction anchor, so when
+/// it landed again the stick spring pulled it towards where it had last
+/// stood, in any direction, and friction could drive the lander instead of
+/// resisting it. Now every touchdown anchors friction where the pad lands,
+/// so the first friction force opposes the pad's sliding.
+#[test]
+fn regression_relanding_pad_anchors_friction_where_it_lands() {
+    let m = model("mars", &["touchdown.horizontal_velocity_mps=1.0"]);
+    let mut s = initial_state(&m);
+    let mut ws = Workspace::for_model(&m);
+    // Pad 0 (attached, in the air) carries a stale anchor 5 m ahead of it,
+    // in the direction it moves (+x is downhill, the first surface axis).
+    for pad in &mut s.pads {
+        pad.contact.anchored = true;
+        pad.contact.anchor_m = nalgebra::Vector2::new(5.0, 0.0);
+    }
+    for _ in 0..2000 {
+        landing::step(&m, &mut s, &mut ws);
+        if ws.legs[0].active && ws.legs[0].soil_normal_n > 0.0 {
+            let f = ws.legs[0].soil_tangential_n;
+            assert!(
+                f.x < 0.0,
+                "first friction force {f} must oppose the +x slide"
+            );
+            return;
+        }
+    }
+    panic!("pad 0 never touched down");
 }
