@@ -26,6 +26,25 @@ struct Cli {
     command: Option<Command>,
     #[command(flatten)]
     common: Common,
+    #[command(flatten)]
+    campaign: CampaignArgs,
+}
+
+/// The campaign (no subcommand).
+#[derive(Debug, Args, Clone)]
+struct CampaignArgs {
+    /// Number of landings (overrides campaign.samples).
+    #[arg(long)]
+    samples: Option<u64>,
+    /// Master seed (overrides campaign.seed).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Debug, Args, Clone)]
@@ -72,7 +91,7 @@ pub fn run() -> anyhow::Result<i32> {
     match cli.command {
         Some(Command::Check { json }) => cmd_check(&cli.common, json),
         Some(Command::Simulate) => cmd_simulate(&cli.common),
-        None => cmd_simulate(&cli.common),
+        None => cmd_campaign(&cli.common, &cli.campaign),
     }
 }
 
@@ -83,6 +102,45 @@ fn cmd_check(c: &Common, json: bool) -> anyhow::Result<i32> {
         outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print!("{report}");
+    }
+    Ok(0)
+}
+
+fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
+    let mut doc = envelope::config::Document::load(config_path(c)?)?;
+    doc.apply_sets(&c.sets)?;
+    let overrides = envelope::campaign::Overrides {
+        samples: a.samples,
+        seed: a.seed,
+    };
+    let campaign = envelope::campaign::Campaign::new(doc, &overrides)?;
+    let out = c
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("envelopes").join(campaign.name()));
+    let opts = envelope::campaign::RunOptions {
+        out,
+        threads: a.threads.unwrap_or(0),
+        quiet: a.quiet,
+    };
+    let s = envelope::campaign::run(&campaign, &opts)?;
+    outln!(
+        "{}: {} landings in {:.1} s ({:.1} landings/s on {} threads, {:.1} per core-second)",
+        campaign.name(),
+        s.landings,
+        s.wall_time_s,
+        s.landings_per_s,
+        s.threads,
+        s.landings_per_s / s.threads as f64
+    );
+    for (outcome, n) in &s.counts {
+        outln!(
+            "  {outcome:<18} {n:>8}  ({:.2} %)",
+            100.0 * *n as f64 / s.landings as f64
+        );
+    }
+    for f in &s.files {
+        outln!("  wrote {}", f.display());
     }
     Ok(0)
 }

@@ -498,6 +498,19 @@ pub fn parse_value(text: &str) -> toml::Value {
 /// tables are created, so an unknown key surfaces as an unknown field when
 /// the document is typed.
 pub fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> ConfigResult<()> {
+    // `dispersions.<key path>` names one dispersion whose own name is a
+    // dotted key path: keep it whole.
+    if let Some(rest) = key.strip_prefix("dispersions.") {
+        let rest = rest.trim_matches('"');
+        let d = table
+            .entry("dispersions")
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let t = d
+            .as_table_mut()
+            .ok_or_else(|| ConfigError::new("dispersions", "is not a table"))?;
+        t.insert(rest.to_owned(), value);
+        return Ok(());
+    }
     let parts: Vec<&str> = key.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
         return Err(ConfigError::new(key, "empty segment in key path"));

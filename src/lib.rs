@@ -8,6 +8,7 @@
 #![warn(missing_docs)]
 
 pub mod body;
+pub mod campaign;
 pub mod check;
 pub mod config;
 pub mod error;

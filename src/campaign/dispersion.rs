@@ -1,0 +1,465 @@
+//! Dispersions: one distribution per dispersed config key, sampled either
+//! directly (pseudo-random sampler, through `rand_distr`) or through its
+//! inverse CDF (Latin hypercube, Sobol, grid levels).
+//!
+//! The normal quantile is Acklam's rational approximation refined by one
+//! Halley step on `erfc` (relative error near 1e-15); `Φ` is `½ erfc(−x/√2)`.
+
+use rand::Rng;
+use rand_distr::{Distribution as _, LogNormal, Normal};
+
+use crate::error::{ConfigError, ConfigResult};
+
+/// A distribution of one dispersed value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Distribution {
+    /// Always `value`.
+    Fixed(f64),
+    /// Uniform on `[min, max]`.
+    Uniform {
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+    },
+    /// Normal.
+    Normal {
+        /// Mean.
+        mean: f64,
+        /// Standard deviation.
+        std: f64,
+    },
+    /// Normal truncated to `[min, max]`.
+    TruncatedNormal {
+        /// Mean of the parent normal.
+        mean: f64,
+        /// Standard deviation of the parent normal.
+        std: f64,
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+    },
+    /// Log-normal: `ln x ~ N(mu, sigma)`.
+    LogNormal {
+        /// Mean of `ln x`.
+        mu: f64,
+        /// Standard deviation of `ln x`.
+        sigma: f64,
+    },
+    /// Discrete values with weights.
+    Choice {
+        /// Values.
+        values: Vec<f64>,
+        /// Cumulative normalised weights (last is 1).
+        cumulative: Vec<f64>,
+    },
+}
+
+/// One dispersed key.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dispersion {
+    /// Config key path, also the Parquet column name.
+    pub key: String,
+    /// The distribution.
+    pub distribution: Distribution,
+    /// The sample multiplies the key's configured value (tolerances).
+    pub relative: bool,
+    /// Grid levels (grid sampler), if given.
+    pub levels: Option<Vec<f64>>,
+}
+
+/// Standard normal CDF.
+pub fn normal_cdf(x: f64) -> f64 {
+    0.5 * libm::erfc(-x / std::f64::consts::SQRT_2)
+}
+
+/// Standard normal quantile for `p` in (0, 1).
+pub fn normal_quantile(p: f64) -> f64 {
+    if p <= 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    if p >= 1.0 {
+        return f64::INFINITY;
+    }
+    const A: [f64; 6] = [
+        -3.969683028665376e1,
+        2.209460984245205e2,
+        -2.759285104469687e2,
+        1.383_577_518_672_69e2,
+        -3.066479806614716e1,
+        2.506628277459239,
+    ];
+    const B: [f64; 5] = [
+        -5.447609879822406e1,
+        1.615858368580409e2,
+        -1.556989798598866e2,
+        6.680131188771972e1,
+        -1.328068155288572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784894002430293e-3,
+        -3.223964580411365e-1,
+        -2.400758277161838,
+        -2.549732539343734,
+        4.374664141464968,
+        2.938163982698783,
+    ];
+    const D: [f64; 4] = [
+        7.784695709041462e-3,
+        3.224671290700398e-1,
+        2.445134137142996,
+        3.754408661907416,
+    ];
+    let low = 0.02425;
+    let x = if p < low {
+        let q = (-2.0 * p.ln()).sqrt();
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    } else if p <= 1.0 - low {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    } else {
+        let q = (-2.0 * (1.0 - p).ln()).sqrt();
+        -(((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    // One Halley step.
+    let e = normal_cdf(x) - p;
+    let u = e * (2.0 * std::f64::consts::PI).sqrt() * (0.5 * x * x).exp();
+    x - u / (1.0 + 0.5 * x * u)
+}
+
+fn num(table: &toml::Table, key: &str, name: &str) -> ConfigResult<Option<f64>> {
+    match table.get(name) {
+        None => Ok(None),
+        Some(v) => v
+            .as_float()
+            .or_else(|| v.as_integer().map(|i| i as f64))
+            .filter(|x| x.is_finite())
+            .map(Some)
+            .ok_or_else(|| {
+                ConfigError::new(format!("dispersions.\"{key}\".{name}"), "expected a number")
+            }),
+    }
+}
+
+fn need(table: &toml::Table, key: &str, name: &str, dist: &str) -> ConfigResult<f64> {
+    num(table, key, name)?.ok_or_else(|| {
+        ConfigError::new(
+            format!("dispersions.\"{key}\".{name}"),
+            format!("required by distribution = \"{dist}\""),
+        )
+    })
+}
+
+fn numbers(table: &toml::Table, key: &str, name: &str) -> ConfigResult<Option<Vec<f64>>> {
+    let Some(v) = table.get(name) else {
+        return Ok(None);
+    };
+    let path = format!("dispersions.\"{key}\".{name}");
+    let arr = v
+        .as_array()
+        .ok_or_else(|| ConfigError::new(&path, "expected a list of numbers"))?;
+    let out: Option<Vec<f64>> = arr
+        .iter()
+        .map(|x| x.as_float().or_else(|| x.as_integer().map(|i| i as f64)))
+        .collect();
+    match out {
+        Some(o) if !o.is_empty() => Ok(Some(o)),
+        _ => Err(ConfigError::new(
+            &path,
+            "expected a non-empty list of numbers",
+        )),
+    }
+}
+
+impl Dispersion {
+    /// Parse `[dispersions."key"]`.
+    pub fn parse(key: &str, value: &toml::Value) -> ConfigResult<Dispersion> {
+        let path = format!("dispersions.\"{key}\"");
+        let t = value.as_table().ok_or_else(|| {
+            ConfigError::new(
+                &path,
+                "expected a table, e.g. { distribution = \"uniform\", min = 0.0, max = 1.0 }",
+            )
+        })?;
+        const KNOWN: [&str; 13] = [
+            "distribution",
+            "value",
+            "min",
+            "max",
+            "mean",
+            "std",
+            "mu",
+            "sigma",
+            "values",
+            "weights",
+            "relative",
+            "levels",
+            "unit",
+        ];
+        if let Some(k) = t.keys().find(|k| !KNOWN.contains(&k.as_str())) {
+            return Err(ConfigError::new(
+                format!("{path}.{k}"),
+                format!("unknown field; expected one of {}", KNOWN.join(", ")),
+            ));
+        }
+        let dist = t.get("distribution").and_then(|v| v.as_str()).ok_or_else(|| {
+            ConfigError::new(
+                format!("{path}.distribution"),
+                "required: \"fixed\", \"uniform\", \"normal\", \"truncated_normal\", \"lognormal\" or \"choice\"",
+            )
+        })?;
+        let positive = |name: &str, v: f64| {
+            if v > 0.0 {
+                Ok(v)
+            } else {
+                Err(ConfigError::new(
+                    format!("{path}.{name}"),
+                    format!("must be positive, got {v}"),
+                ))
+            }
+        };
+        let ordered = |min: f64, max: f64| {
+            if min <= max {
+                Ok(())
+            } else {
+                Err(ConfigError::new(
+                    format!("{path}.min"),
+                    format!("min {min} is greater than max {max}"),
+                ))
+            }
+        };
+        let distribution = match dist {
+            "fixed" => Distribution::Fixed(need(t, key, "value", dist)?),
+            "uniform" => {
+                let (min, max) = (need(t, key, "min", dist)?, need(t, key, "max", dist)?);
+                ordered(min, max)?;
+                Distribution::Uniform { min, max }
+            }
+            "normal" => Distribution::Normal {
+                mean: need(t, key, "mean", dist)?,
+                std: positive("std", need(t, key, "std", dist)?)?,
+            },
+            "truncated_normal" => {
+                let (min, max) = (need(t, key, "min", dist)?, need(t, key, "max", dist)?);
+                ordered(min, max)?;
+                Distribution::TruncatedNormal {
+                    mean: need(t, key, "mean", dist)?,
+                    std: positive("std", need(t, key, "std", dist)?)?,
+                    min,
+                    max,
+                }
+            }
+            "lognormal" => Distribution::LogNormal {
+                mu: need(t, key, "mu", dist)?,
+                sigma: positive("sigma", need(t, key, "sigma", dist)?)?,
+            },
+            "choice" => {
+                let values = numbers(t, key, "values")?
+                    .ok_or_else(|| ConfigError::new(format!("{path}.values"), "required by distribution = \"choice\""))?;
+                let weights = numbers(t, key, "weights")?.unwrap_or_else(|| vec![1.0; values.len()]);
+                if weights.len() != values.len() || weights.iter().any(|w| w.is_nan() || *w < 0.0) || weights.iter().sum::<f64>() <= 0.0 {
+                    return Err(ConfigError::new(format!("{path}.weights"), "one non-negative weight per value, not all zero"));
+                }
+                let total: f64 = weights.iter().sum();
+                let mut acc = 0.0;
+                let mut cumulative: Vec<f64> = weights.iter().map(|w| {
+                    acc += w / total;
+                    acc
+                }).collect();
+                *cumulative.last_mut().unwrap_or(&mut 0.0) = 1.0;
+                Distribution::Choice { values, cumulative }
+            }
+            other => {
+                return Err(ConfigError::new(
+                    format!("{path}.distribution"),
+                    format!("unknown distribution \"{other}\"; expected fixed, uniform, normal, truncated_normal, lognormal or choice"),
+                ))
+            }
+        };
+        let relative = match t.get("relative") {
+            None => false,
+            Some(v) => v.as_bool().ok_or_else(|| {
+                ConfigError::new(format!("{path}.relative"), "expected true or false")
+            })?,
+        };
+        Ok(Dispersion {
+            key: key.to_owned(),
+            distribution,
+            relative,
+            levels: numbers(t, key, "levels")?,
+        })
+    }
+
+    /// Value at unit quantile `u` in (0, 1) (inverse CDF).
+    pub fn quantile(&self, u: f64) -> f64 {
+        let u = u.clamp(1e-12, 1.0 - 1e-12);
+        match &self.distribution {
+            Distribution::Fixed(v) => *v,
+            Distribution::Uniform { min, max } => min + u * (max - min),
+            Distribution::Normal { mean, std } => mean + std * normal_quantile(u),
+            Distribution::TruncatedNormal {
+                mean,
+                std,
+                min,
+                max,
+            } => {
+                let (a, b) = (
+                    normal_cdf((min - mean) / std),
+                    normal_cdf((max - mean) / std),
+                );
+                (mean + std * normal_quantile(a + u * (b - a))).clamp(*min, *max)
+            }
+            Distribution::LogNormal { mu, sigma } => (mu + sigma * normal_quantile(u)).exp(),
+            Distribution::Choice { values, cumulative } => {
+                let k = cumulative
+                    .iter()
+                    .position(|c| u <= *c)
+                    .unwrap_or(values.len() - 1);
+                values[k]
+            }
+        }
+    }
+
+    /// A pseudo-random draw (the `random` sampler), through `rand_distr`.
+    pub fn draw<R: Rng>(&self, rng: &mut R) -> f64 {
+        use rand::RngExt as _;
+        match &self.distribution {
+            Distribution::Fixed(v) => *v,
+            Distribution::Uniform { min, max } => min + rng.random::<f64>() * (max - min),
+            Distribution::Normal { mean, std } => Normal::new(*mean, *std)
+                .map(|d| d.sample(rng))
+                .unwrap_or(*mean),
+            Distribution::TruncatedNormal {
+                mean,
+                std,
+                min,
+                max,
+            } => {
+                // Rejection from the parent normal while it accepts often;
+                // the inverse CDF otherwise (far tails).
+                let (a, b) = (
+                    normal_cdf((min - mean) / std),
+                    normal_cdf((max - mean) / std),
+                );
+                if b - a > 0.05 {
+                    if let Ok(n) = Normal::new(*mean, *std) {
+                        for _ in 0..200 {
+                            let x: f64 = n.sample(rng);
+                            if (*min..=*max).contains(&x) {
+                                return x;
+                            }
+                        }
+                    }
+                }
+                self.quantile(rng.random::<f64>())
+            }
+            Distribution::LogNormal { mu, sigma } => LogNormal::new(*mu, *sigma)
+                .map(|d| d.sample(rng))
+                .unwrap_or(mu.exp()),
+            Distribution::Choice { .. } => self.quantile(rng.random::<f64>()),
+        }
+    }
+
+    /// Grid levels: `levels`, or the choice values, or the fixed value.
+    pub fn grid_levels(&self) -> Option<Vec<f64>> {
+        if let Some(l) = &self.levels {
+            return Some(l.clone());
+        }
+        match &self.distribution {
+            Distribution::Choice { values, .. } => Some(values.clone()),
+            Distribution::Fixed(v) => Some(vec![*v]),
+            _ => None,
+        }
+    }
+
+    /// Values worth trying before a campaign runs (support ends and middle).
+    pub fn probe_values(&self) -> Vec<f64> {
+        let mut v: Vec<f64> = [1e-6, 0.5, 1.0 - 1e-6]
+            .iter()
+            .map(|u| self.quantile(*u))
+            .collect();
+        if let Some(l) = self.grid_levels() {
+            v.extend(l);
+        }
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn parse(text: &str) -> Dispersion {
+        let t: toml::Table = format!("d = {text}").parse().unwrap();
+        Dispersion::parse("k", &t["d"]).unwrap()
+    }
+
+    #[test]
+    fn normal_quantile_matches_tables() {
+        assert!((normal_quantile(0.975) - 1.959963984540054).abs() < 1e-12);
+        assert!((normal_quantile(0.5)).abs() < 1e-15);
+        assert!((normal_quantile(1e-6) + 4.753424308822899).abs() < 1e-9);
+        for p in [1e-9, 0.01, 0.3, 0.77, 0.999] {
+            assert!((normal_cdf(normal_quantile(p)) - p).abs() < 1e-14 * p.max(1e-3));
+        }
+    }
+
+    #[test]
+    fn draws_have_the_right_moments_and_bounds() {
+        let n = 200_000;
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(7);
+        let normal = parse("{ distribution = \"normal\", mean = 2.0, std = 0.5 }");
+        let xs: Vec<f64> = (0..n).map(|_| normal.draw(&mut rng)).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let sd = (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+        assert!(
+            (mean - 2.0).abs() < 0.005 && (sd - 0.5).abs() < 0.005,
+            "{mean} {sd}"
+        );
+        // Truncated standard normal on [0, inf): mean sqrt(2/pi).
+        let half = parse(
+            "{ distribution = \"truncated_normal\", mean = 0.0, std = 1.0, min = 0.0, max = 50.0 }",
+        );
+        let xs: Vec<f64> = (0..n).map(|_| half.draw(&mut rng)).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        assert!(
+            (mean - (2.0 / std::f64::consts::PI).sqrt()).abs() < 0.01,
+            "{mean}"
+        );
+        assert!(xs.iter().all(|x| (0.0..=50.0).contains(x)));
+        // Inverse CDF of the same truncation stays inside and has the same mean.
+        let q: Vec<f64> = (0..n)
+            .map(|i| half.quantile((i as f64 + 0.5) / n as f64))
+            .collect();
+        let qmean = q.iter().sum::<f64>() / n as f64;
+        assert!((qmean - (2.0 / std::f64::consts::PI).sqrt()).abs() < 1e-3);
+        // Log-normal mean exp(mu + sigma^2/2).
+        let ln = parse("{ distribution = \"lognormal\", mu = 0.1, sigma = 0.2 }");
+        let xs: Vec<f64> = (0..n).map(|_| ln.draw(&mut rng)).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        assert!((mean - (0.1f64 + 0.02).exp()).abs() < 0.003, "{mean}");
+        // Choice frequencies follow the weights.
+        let c = parse(
+            "{ distribution = \"choice\", values = [1.0, 2.0, 3.0], weights = [1.0, 2.0, 1.0] }",
+        );
+        let twos = (0..n).filter(|_| c.draw(&mut rng) == 2.0).count() as f64 / n as f64;
+        assert!((twos - 0.5).abs() < 0.01);
+    }
+
+    #[test]
+    fn impossible_distributions_name_the_key() {
+        let t: toml::Table = "d = { distribution = \"uniform\", min = 2.0, max = 1.0 }\ne = { distribution = \"normal\", mean = 0.0, std = -1.0 }\nf = { distribution = \"weird\" }".parse().unwrap();
+        let e = Dispersion::parse("a.b", &t["d"]).unwrap_err();
+        assert_eq!(e.key, "dispersions.\"a.b\".min");
+        let e = Dispersion::parse("a.b", &t["e"]).unwrap_err();
+        assert_eq!(e.key, "dispersions.\"a.b\".std");
+        let e = Dispersion::parse("a.b", &t["f"]).unwrap_err();
+        assert_eq!(e.key, "dispersions.\"a.b\".distribution");
+    }
+}

@@ -1,0 +1,177 @@
+//! The `runs.parquet` row layout: `sample_id`, every dispersed input (named
+//! by its key path), `outcome` and `failure_stage` (dictionary strings), one
+//! boolean per mode, the landing metrics as flat unit-suffixed `f64`
+//! columns, per strut and per footpad columns, and `steps`.
+
+use std::sync::Arc;
+
+use arrow::array::{ArrayRef, BooleanArray, DictionaryArray, Float64Array, UInt64Array};
+use arrow::datatypes::{DataType, Field, Int32Type, Schema, SchemaRef};
+use arrow::record_batch::RecordBatch;
+
+use super::dispersion::Dispersion;
+use super::Row;
+use crate::outcome::{LandingResult, Outcome};
+use crate::parquet_io::with_unit;
+
+type Metric = (&'static str, fn(&LandingResult) -> f64);
+
+/// Scalar metrics, in column order.
+const METRICS: [Metric; 17] = [
+    ("first_failure_time_s", |r| r.first_failure_time_s),
+    ("settle_time_s", |r| r.settle_time_s),
+    ("max_stroke_fraction", |r| r.max_stroke_fraction),
+    ("min_stability_margin_m", |r| r.min_stability_margin_m),
+    ("min_stability_margin_deg", |r| r.min_stability_margin_deg),
+    ("peak_cg_accel_g", |r| r.peak_cg_accel_g),
+    ("peak_normal_accel_g", |r| r.peak_normal_accel_g),
+    ("peak_longitudinal_accel_g", |r| r.peak_longitudinal_accel_g),
+    ("peak_transverse_accel_g", |r| r.peak_transverse_accel_g),
+    ("peak_lateral_accel_g", |r| r.peak_lateral_accel_g),
+    ("min_body_clearance_m", |r| r.min_body_clearance_m),
+    ("final_tilt_deg", |r| r.final_tilt_deg),
+    ("energy_error_fraction", |r| r.energy_error_fraction),
+    ("initial_kinetic_energy_j", |r| r.initial_kinetic_j),
+    ("strut_energy_j", |r| r.energy.strut_j),
+    ("soil_energy_j", |r| r.energy.soil_j),
+    ("simulated_time_s", |r| r.simulated_time_s),
+];
+
+const FLAGS: [&str; 6] = [
+    "tip_over",
+    "stroke_exceedance",
+    "body_contact",
+    "over_g",
+    "numerical_failure",
+    "settled",
+];
+const STRUTS: [&str; 3] = ["main", "drag_a", "drag_b"];
+
+fn flag(r: &LandingResult, k: usize) -> bool {
+    [
+        r.tip_over,
+        r.stroke_exceedance,
+        r.body_contact,
+        r.over_g,
+        r.numerical_failure,
+        r.settled,
+    ][k]
+}
+
+/// Per-leg column names and accessors.
+fn leg_columns(legs: usize) -> Vec<(String, usize, usize)> {
+    // (name, leg, kind): kind 0..9 strut metrics, 9..11 pad metrics.
+    let mut out = Vec::new();
+    for i in 0..legs {
+        for (j, s) in STRUTS.iter().enumerate() {
+            out.push((format!("leg{i}_{s}_max_compression_m"), i, 3 * j));
+            out.push((format!("leg{i}_{s}_max_load_n"), i, 3 * j + 1));
+            out.push((format!("leg{i}_{s}_max_stroke_fraction"), i, 3 * j + 2));
+        }
+        out.push((format!("pad{i}_max_penetration_m"), i, 9));
+        out.push((format!("pad{i}_slide_m"), i, 10));
+    }
+    out
+}
+
+fn leg_value(r: &LandingResult, leg: usize, kind: usize) -> f64 {
+    if kind < 9 {
+        let s = &r.struts[leg][kind / 3];
+        [s.max_compression_m, s.max_load_n, s.max_stroke_fraction][kind % 3]
+    } else if kind == 9 {
+        r.pads[leg].max_penetration_m
+    } else {
+        r.pads[leg].slide_m
+    }
+}
+
+/// The Arrow schema for `dims` and `legs`.
+pub fn schema(dims: &[Dispersion], legs: usize) -> SchemaRef {
+    let dict = DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8));
+    let mut fields = vec![Field::new("sample_id", DataType::UInt64, false)];
+    for d in dims {
+        let unit_name = d.key.rsplit('.').next().unwrap_or(&d.key);
+        fields.push(with_unit(
+            Field::new(&d.key, DataType::Float64, false),
+            unit_name,
+        ));
+    }
+    fields.push(Field::new("outcome", dict.clone(), false));
+    fields.push(Field::new("failure_stage", dict, false));
+    for f in FLAGS {
+        fields.push(Field::new(f, DataType::Boolean, false));
+    }
+    for (name, _) in METRICS {
+        fields.push(with_unit(Field::new(name, DataType::Float64, false), name));
+    }
+    for (name, _, _) in leg_columns(legs) {
+        fields.push(with_unit(
+            Field::new(&name, DataType::Float64, false),
+            &name,
+        ));
+    }
+    fields.push(Field::new("steps", DataType::UInt64, false));
+    Arc::new(Schema::new(fields))
+}
+
+/// The outcome column value of a row.
+pub fn outcome_name(r: &Row) -> &'static str {
+    match &r.result {
+        Ok(l) => l.outcome.name(),
+        Err(_) => Outcome::NumericalFailure.name(),
+    }
+}
+
+fn dictionary(values: Vec<&str>) -> ArrayRef {
+    let d: DictionaryArray<Int32Type> = values.into_iter().collect();
+    Arc::new(d)
+}
+
+/// One record batch of rows.
+pub fn batch(schema: &SchemaRef, rows: &[Row], legs: usize) -> anyhow::Result<RecordBatch> {
+    let mut cols: Vec<ArrayRef> = Vec::with_capacity(schema.fields().len());
+    cols.push(Arc::new(UInt64Array::from_iter_values(
+        rows.iter().map(|r| r.sample_id),
+    )));
+    let dims = rows.first().map_or(0, |r| r.inputs.len());
+    for j in 0..dims {
+        cols.push(Arc::new(Float64Array::from_iter_values(
+            rows.iter().map(|r| r.inputs[j]),
+        )));
+    }
+    cols.push(dictionary(rows.iter().map(outcome_name).collect()));
+    cols.push(dictionary(
+        rows.iter()
+            .map(|r| match &r.result {
+                Ok(l) => l.failure_stage.unwrap_or(""),
+                Err(e) if e.starts_with("model") => "model",
+                Err(_) => "panic",
+            })
+            .collect(),
+    ));
+    for (k, name) in FLAGS.iter().enumerate() {
+        cols.push(Arc::new(BooleanArray::from_iter(rows.iter().map(|r| {
+            Some(match &r.result {
+                Ok(l) => flag(l, k),
+                Err(_) => *name == "numerical_failure",
+            })
+        }))));
+    }
+    let value = |r: &Row, f: &dyn Fn(&LandingResult) -> f64| r.result.as_ref().map_or(f64::NAN, f);
+    for (_, f) in METRICS {
+        cols.push(Arc::new(Float64Array::from_iter_values(
+            rows.iter().map(|r| value(r, &f)),
+        )));
+    }
+    for (_, leg, kind) in leg_columns(legs) {
+        cols.push(Arc::new(Float64Array::from_iter_values(
+            rows.iter()
+                .map(|r| value(r, &|l: &LandingResult| leg_value(l, leg, kind))),
+        )));
+    }
+    cols.push(Arc::new(UInt64Array::from_iter_values(
+        rows.iter()
+            .map(|r| r.result.as_ref().map_or(0, |l| l.steps)),
+    )));
+    Ok(RecordBatch::try_new(schema.clone(), cols)?)
+}
