@@ -3,6 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
 use clap::{Args, Parser, Subcommand};
 
 use envelope::landing::simulate;
@@ -45,6 +48,26 @@ struct CampaignArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Run only shard K of N (1-based K, e.g. `--shard 2/4`).
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+    /// Continue an interrupted run in the output folder.
+    #[arg(long)]
+    resume: bool,
+}
+
+/// `--shard K/N` (1-based K) ⇒ 0-based (k, n).
+fn parse_shard(s: &str) -> anyhow::Result<(u64, u64)> {
+    let bad = || anyhow::anyhow!("--shard {s}: expected K/N with 1 <= K <= N, e.g. --shard 2/4");
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let (k, n): (u64, u64) = (
+        k.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if k == 0 || k > n {
+        return Err(bad());
+    }
+    Ok((k - 1, n))
 }
 
 #[derive(Debug, Args, Clone)]
@@ -70,6 +93,12 @@ enum Command {
     },
     /// Simulate one landing: result.json, timeseries.parquet and plots.
     Simulate,
+    /// Join finished shard folders into one runs.parquet.
+    Merge {
+        /// Shard output folders.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+    },
 }
 
 fn config_path(c: &Common) -> anyhow::Result<&Path> {
@@ -91,6 +120,7 @@ pub fn run() -> anyhow::Result<i32> {
     match cli.command {
         Some(Command::Check { json }) => cmd_check(&cli.common, json),
         Some(Command::Simulate) => cmd_simulate(&cli.common),
+        Some(Command::Merge { shards }) => cmd_merge(&cli.common, &shards),
         None => cmd_campaign(&cli.common, &cli.campaign),
     }
 }
@@ -118,12 +148,39 @@ fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("envelopes").join(campaign.name()));
+    let shard = a.shard.as_deref().map(parse_shard).transpose()?;
+    if let Some((k, n)) = shard {
+        if n > campaign.cases {
+            anyhow::bail!(
+                "--shard {}/{n}: more shards than the {} samples",
+                k + 1,
+                campaign.cases
+            );
+        }
+    }
+    // Ctrl-C / SIGTERM: finish the landings in flight, keep every finished
+    // chunk on disk, exit 130; `--resume` continues.
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&stop))?;
+    }
     let opts = envelope::campaign::RunOptions {
         out,
         threads: a.threads.unwrap_or(0),
         quiet: a.quiet,
+        shard,
+        resume: a.resume,
+        stop: Some(stop),
     };
     let s = envelope::campaign::run(&campaign, &opts)?;
+    if s.interrupted {
+        eprintln!(
+            "envelope: interrupted: {} landings are on disk in {}; rerun the same command with --resume to finish",
+            s.landings,
+            opts.out.display()
+        );
+        return Ok(130);
+    }
     outln!(
         "{}: {} landings in {:.1} s ({:.1} landings/s on {} threads, {:.1} per core-second)",
         campaign.name(),
@@ -143,6 +200,26 @@ fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
         outln!("  wrote {}", f.display());
     }
     Ok(0)
+}
+
+fn cmd_merge(c: &Common, shards: &[PathBuf]) -> anyhow::Result<i32> {
+    let out = c
+        .out
+        .clone()
+        .ok_or_else(|| anyhow::anyhow!("merge needs --out DIR for the merged runs.parquet"))?;
+    match envelope::campaign::merge(&out, shards) {
+        Ok(s) => {
+            outln!("merged {} shards: {} landings", shards.len(), s.landings);
+            for (outcome, n) in &s.counts {
+                outln!("  {outcome:<18} {n:>8}");
+            }
+            for f in &s.files {
+                outln!("  wrote {}", f.display());
+            }
+            Ok(0)
+        }
+        Err(e) => Err(anyhow::anyhow!("merge: {e}")),
+    }
 }
 
 fn cmd_simulate(c: &Common) -> anyhow::Result<i32> {

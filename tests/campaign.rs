@@ -53,6 +53,7 @@ fn rows_are_identical_for_one_and_two_threads() {
                     out: out.clone(),
                     threads,
                     quiet: true,
+                    ..Default::default()
                 },
             )
             .unwrap();
@@ -128,5 +129,144 @@ fn bad_dispersions_exit_2_naming_the_key() {
     bad(
         &["campaign.sampler=sobol", "campaign.samples=100000"],
         "campaign.samples",
+    );
+}
+
+/// Every column of a set of batches as strings-for-dictionaries, joined,
+/// so that files with different row-group splits compare by row.
+fn columns(batches: &[RecordBatch]) -> Vec<(String, arrow::array::ArrayRef)> {
+    let schema = batches[0].schema();
+    schema
+        .fields()
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            let parts: Vec<arrow::array::ArrayRef> = batches
+                .iter()
+                .map(|b| {
+                    let c = b.column(i);
+                    if matches!(c.data_type(), arrow::datatypes::DataType::Dictionary(..)) {
+                        arrow::compute::cast(c, &arrow::datatypes::DataType::Utf8).unwrap()
+                    } else {
+                        c.clone()
+                    }
+                })
+                .collect();
+            let refs: Vec<&dyn arrow::array::Array> = parts.iter().map(|a| a.as_ref()).collect();
+            (f.name().clone(), arrow::compute::concat(&refs).unwrap())
+        })
+        .collect()
+}
+
+fn envelope_cmd(out: &std::path::Path, extra: &[&str]) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_envelope"));
+    cmd.arg("--config").arg(common::config_path("mars"));
+    for s in [
+        "campaign.samples=40",
+        "campaign.chunk_size=6",
+        "simulation.max_time_s=2.5",
+    ] {
+        cmd.args(["--set", s]);
+    }
+    cmd.arg("--quiet").arg("--out").arg(out).args(extra);
+    cmd
+}
+
+#[test]
+fn shards_merged_equal_a_single_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n);
+    assert!(envelope_cmd(&p("single"), &[]).status().unwrap().success());
+    for k in 1..=3 {
+        let shard = format!("{k}/3");
+        assert!(envelope_cmd(&p(&format!("s{k}")), &["--shard", &shard])
+            .status()
+            .unwrap()
+            .success());
+    }
+    let merge = |out: &str, shards: &[&str]| {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_envelope"));
+        cmd.arg("merge").arg("--out").arg(p(out));
+        for s in shards {
+            cmd.arg(p(s));
+        }
+        cmd.output().unwrap()
+    };
+    let ok = merge("merged", &["s2", "s1", "s3"]);
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let (_, single) = read(&p("single").join("runs.parquet"));
+    let (_, merged) = read(&p("merged").join("runs.parquet"));
+    assert_eq!(columns(&single), columns(&merged));
+    // Missing, duplicated and foreign shards are refused, naming the shard.
+    let missing = merge("m1", &["s1", "s3"]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("missing shard(s) 2/3"));
+    let dup = merge("m2", &["s1", "s2", "s2", "s3"]);
+    assert_eq!(dup.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&dup.stderr).contains("s2"));
+    assert!(
+        envelope_cmd(&p("other"), &["--shard", "2/3", "--seed", "99"])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let foreign = merge("m3", &["s1", "other", "s3"]);
+    assert_eq!(foreign.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&foreign.stderr);
+    assert!(
+        stderr.contains("other") && stderr.contains("seed"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn interrupt_then_resume_equals_an_uninterrupted_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n);
+    let big = [
+        "--set",
+        "campaign.samples=400",
+        "--set",
+        "campaign.chunk_size=10",
+    ];
+    assert!(envelope_cmd(&p("full"), &big).status().unwrap().success());
+    let mut child = envelope_cmd(&p("cut"), &big).spawn().unwrap();
+    // Wait until some chunks are on disk, then send SIGINT.
+    let parts = p("cut").join("parts");
+    let t0 = std::time::Instant::now();
+    while std::fs::read_dir(&parts).map_or(0, |d| d.count()) < 3 {
+        assert!(t0.elapsed().as_secs() < 60, "no parts appeared");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-INT", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "interrupted runs exit 130");
+    assert!(!p("cut").join("runs.parquet").exists());
+    let done = std::fs::read_dir(&parts).unwrap().count();
+    assert!((3..40).contains(&done), "{done} parts");
+    let resumed = envelope_cmd(&p("cut"), &big)
+        .arg("--resume")
+        .output()
+        .unwrap();
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+    let (_, full) = read(&p("full").join("runs.parquet"));
+    let (_, cut) = read(&p("cut").join("runs.parquet"));
+    assert_eq!(columns(&full), columns(&cut));
+    assert!(
+        !parts.exists(),
+        "parts are removed once runs.parquet is complete"
     );
 }

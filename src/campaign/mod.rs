@@ -11,10 +11,15 @@ pub mod dispersion;
 pub mod rows;
 pub mod sampler;
 
+use std::collections::BTreeMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
+use arrow::record_batch::RecordBatch;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use rayon::prelude::*;
 
 use crate::config::{self, Document};
@@ -253,7 +258,7 @@ impl Campaign {
 }
 
 /// Options of one run.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct RunOptions {
     /// Output folder.
     pub out: PathBuf,
@@ -261,36 +266,123 @@ pub struct RunOptions {
     pub threads: usize,
     /// Hide the progress bar.
     pub quiet: bool,
+    /// Run only shard `k` of `n` (0-based `k`).
+    pub shard: Option<(u64, u64)>,
+    /// Continue an interrupted run in `out`.
+    pub resume: bool,
+    /// Set by a signal handler: stop after the landings in flight.
+    pub stop: Option<Arc<AtomicBool>>,
 }
 
 /// What a run reports.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Summary {
-    /// Cases run.
+    /// Landings on disk for this run (shard).
     pub landings: u64,
     /// Outcome name ⇒ count.
-    pub counts: std::collections::BTreeMap<String, u64>,
-    /// Wall time, s.
+    pub counts: BTreeMap<String, u64>,
+    /// Wall time of this invocation, s.
     pub wall_time_s: f64,
-    /// Landings per second (all threads).
+    /// Landings run by this invocation per second (all threads).
     pub landings_per_s: f64,
     /// Threads used.
     pub threads: usize,
+    /// Whether the run stopped early on a signal.
+    pub interrupted: bool,
     /// Files written.
     pub files: Vec<PathBuf>,
 }
 
-/// Run the whole campaign into `opts.out`.
+/// The case range of shard `k` of `n` over `cases`.
+pub fn shard_range(cases: u64, shard: Option<(u64, u64)>) -> std::ops::Range<u64> {
+    match shard {
+        None => 0..cases,
+        Some((k, n)) => (cases * k / n)..(cases * (k + 1) / n),
+    }
+}
+
+/// Identity of a run: what a resume or a merge must agree on.
+fn identity(c: &Campaign, shard: Option<(u64, u64)>) -> serde_json::Value {
+    serde_json::json!({
+        "config": c.doc.to_toml(),
+        "seed": c.spec.seed,
+        "samples": c.cases,
+        "sampler": c.spec.sampler_name,
+        "chunk_size": c.spec.chunk,
+        "shard": shard.map(|(k, n)| vec![k, n]),
+    })
+}
+
+fn read_parquet(path: &Path) -> anyhow::Result<Vec<RecordBatch>> {
+    let file = std::fs::File::open(path)
+        .map_err(|e| anyhow::anyhow!("cannot open {}: {e}", path.display()))?;
+    let reader = ParquetRecordBatchReaderBuilder::try_new(file)?.build()?;
+    Ok(reader.collect::<Result<Vec<_>, _>>()?)
+}
+
+fn count_outcomes(
+    batches: &[RecordBatch],
+    counts: &mut BTreeMap<String, u64>,
+) -> anyhow::Result<u64> {
+    let mut n = 0;
+    for b in batches {
+        let col = b
+            .column_by_name("outcome")
+            .ok_or_else(|| anyhow::anyhow!("a part has no outcome column"))?;
+        let strings = arrow::compute::cast(col, &arrow::datatypes::DataType::Utf8)?;
+        let strings = strings
+            .as_any()
+            .downcast_ref::<arrow::array::StringArray>()
+            .ok_or_else(|| anyhow::anyhow!("outcome is not a string column"))?;
+        for v in strings.iter().flatten() {
+            *counts.entry(v.to_string()).or_insert(0) += 1;
+        }
+        n += b.num_rows() as u64;
+    }
+    Ok(n)
+}
+
+/// Run the campaign (or one shard of it) into `opts.out`.
+///
+/// Every chunk of landings is written as its own part file
+/// (`parts/<first sample id>.parquet`, under a temporary name and renamed),
+/// so an interrupted or killed run loses at most the chunk in flight, and
+/// `resume` skips the parts on disk. At the end the parts are joined into
+/// `runs.parquet` (again written aside and renamed) and removed.
 pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
-    std::fs::create_dir_all(&opts.out)
-        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", opts.out.display()))?;
+    let out = &opts.out;
+    std::fs::create_dir_all(out)
+        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()?;
     let threads = pool.current_num_threads();
     let legs = campaign.legs();
     let schema = rows::schema(&campaign.spec.dims, legs);
-    let runs = opts.out.join("runs.parquet");
+    let parts = out.join("parts");
+    let progress = out.join("progress.json");
+    let id = identity(campaign, opts.shard);
+    if opts.resume {
+        let text = std::fs::read_to_string(&progress).map_err(|_| {
+            anyhow::anyhow!(
+                "nothing to resume in {}: no interrupted run there (run without --resume)",
+                out.display()
+            )
+        })?;
+        let saved: serde_json::Value = serde_json::from_str(&text)?;
+        if saved != id {
+            anyhow::bail!(
+                "cannot resume {}: it was started with a different config, seed, sample count, sampler, chunk size or shard",
+                out.display()
+            );
+        }
+    } else {
+        if parts.exists() {
+            std::fs::remove_dir_all(&parts)?;
+        }
+        std::fs::write(&progress, serde_json::to_string_pretty(&id)?)?;
+    }
+    std::fs::create_dir_all(&parts)?;
     let meta = vec![
         (
             "envelope.version".to_string(),
@@ -304,16 +396,11 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
         ),
         ("envelope.samples".to_string(), campaign.cases.to_string()),
     ];
-    let mut writer = crate::parquet_io::Writer::create(
-        &runs,
-        schema.clone(),
-        &meta,
-        &["outcome", "failure_stage"],
-    )?;
+    let range = shard_range(campaign.cases, opts.shard);
     let bar = if opts.quiet {
         indicatif::ProgressBar::hidden()
     } else {
-        let b = indicatif::ProgressBar::new(campaign.cases);
+        let b = indicatif::ProgressBar::new(range.end - range.start);
         b.set_style(
             indicatif::ProgressStyle::with_template(
                 "{bar:40} {pos}/{len} landings  {per_sec}  ETA {eta}  {msg}",
@@ -322,67 +409,300 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
         );
         b
     };
+    let stopped = || {
+        opts.stop
+            .as_ref()
+            .is_some_and(|s| s.load(Ordering::Relaxed))
+    };
     let start = Instant::now();
-    let mut counts = std::collections::BTreeMap::new();
-    let mut failures = 0u64;
-    let mut first = 0;
-    while first < campaign.cases {
-        let last = (first + campaign.spec.chunk).min(campaign.cases);
-        let chunk: Vec<Row> = pool.install(|| {
+    let mut counts = BTreeMap::new();
+    let mut ran = 0u64;
+    let mut interrupted = false;
+    let mut first = range.start;
+    let mut part_files = Vec::new();
+    while first < range.end {
+        let last = (first + campaign.spec.chunk).min(range.end);
+        let part = parts.join(format!("{first:012}.parquet"));
+        part_files.push(part.clone());
+        if part.exists() {
+            count_outcomes(&read_parquet(&part)?, &mut counts)?;
+            bar.inc(last - first);
+            first = last;
+            continue;
+        }
+        if stopped() {
+            interrupted = true;
+            break;
+        }
+        let chunk: Vec<Option<Row>> = pool.install(|| {
             (first..last)
                 .into_par_iter()
                 .map(|i| {
+                    if stopped() {
+                        return None;
+                    }
                     let r = campaign.run_case(i);
                     bar.inc(1);
-                    r
+                    Some(r)
                 })
                 .collect()
         });
+        let Some(chunk) = chunk.into_iter().collect::<Option<Vec<Row>>>() else {
+            interrupted = true;
+            break;
+        };
         for r in &chunk {
-            let name = rows::outcome_name(r);
-            if name != "stable" {
-                failures += 1;
-            }
-            *counts.entry(name.to_string()).or_insert(0) += 1;
+            *counts.entry(rows::outcome_name(r).to_string()).or_insert(0) += 1;
         }
+        let failures: u64 = counts
+            .iter()
+            .filter(|(k, _)| k.as_str() != "stable")
+            .map(|(_, v)| v)
+            .sum();
         bar.set_message(format!("{failures} failures"));
-        writer.write(&rows::batch(&schema, &chunk, legs)?)?;
-        writer.flush()?;
+        let mut w = crate::parquet_io::Writer::create(
+            &part,
+            schema.clone(),
+            &meta,
+            &["outcome", "failure_stage"],
+        )?;
+        w.write(&rows::batch(&schema, &chunk, legs)?)?;
+        w.finish()?;
+        ran += chunk.len() as u64;
         first = last;
     }
-    writer.finish()?;
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
-    let summary = Summary {
-        landings: campaign.cases,
+    let landings: u64 = counts.values().sum();
+    let mut summary = Summary {
+        landings,
         counts,
         wall_time_s: wall,
-        landings_per_s: campaign.cases as f64 / wall.max(1e-9),
+        landings_per_s: ran as f64 / wall.max(1e-9),
         threads,
-        files: vec![runs.clone(), opts.out.join("manifest.json")],
+        interrupted,
+        files: vec![],
     };
-    write_manifest(campaign, &summary, &opts.out)?;
+    if interrupted {
+        summary.files.push(parts);
+        return Ok(summary);
+    }
+    // Join the parts, in sample order, into runs.parquet.
+    let runs = out.join("runs.parquet");
+    let mut w =
+        crate::parquet_io::Writer::create(&runs, schema, &meta, &["outcome", "failure_stage"])?;
+    for p in &part_files {
+        for b in read_parquet(p)? {
+            w.write(&b)?;
+        }
+        w.flush()?;
+    }
+    w.finish()?;
+    write_manifest(campaign, &summary, opts.shard, range, out)?;
+    std::fs::remove_dir_all(&parts)?;
+    std::fs::remove_file(&progress)?;
+    summary.files = vec![runs, out.join("manifest.json")];
     Ok(summary)
 }
 
-fn write_manifest(c: &Campaign, s: &Summary, out: &Path) -> anyhow::Result<()> {
+fn write_manifest(
+    c: &Campaign,
+    s: &Summary,
+    shard: Option<(u64, u64)>,
+    range: std::ops::Range<u64>,
+    out: &Path,
+) -> anyhow::Result<()> {
     let manifest = serde_json::json!({
         "name": c.name(),
         "version": env!("CARGO_PKG_VERSION"),
         "seed": c.spec.seed,
         "samples": c.cases,
         "sampler": c.spec.sampler_name,
+        "shard": shard.map(|(k, n)| vec![k, n]),
+        "first_sample_id": range.start,
+        "end_sample_id": range.end,
         "dispersed_keys": c.spec.dims.iter().map(|d| d.key.clone()).collect::<Vec<_>>(),
         "threads": s.threads,
         "counts": s.counts,
+        "landings": s.landings,
         "wall_time_s": s.wall_time_s,
         "landings_per_s": s.landings_per_s,
         "runs": "runs.parquet",
         "config": c.doc.to_toml(),
     });
-    let path = out.join("manifest.json");
-    let tmp = out.join("manifest.json.tmp");
-    std::fs::write(&tmp, serde_json::to_string_pretty(&manifest)?)?;
-    std::fs::rename(&tmp, &path)?;
+    write_json(&out.join("manifest.json"), &manifest)
+}
+
+fn write_json(path: &Path, value: &serde_json::Value) -> anyhow::Result<()> {
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, serde_json::to_string_pretty(value)?)?;
+    std::fs::rename(&tmp, path)?;
     Ok(())
+}
+
+/// `envelope merge`: join shard folders into one `runs.parquet`, refusing
+/// shards of different campaigns, missing shards and duplicates. Returns the
+/// merged counts.
+pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Summary, MergeError> {
+    let mut seen: BTreeMap<u64, (PathBuf, serde_json::Value)> = BTreeMap::new();
+    let mut reference: Option<(PathBuf, serde_json::Value)> = None;
+    let mut total_n = None;
+    for dir in shards {
+        let path = dir.join("manifest.json");
+        let text = std::fs::read_to_string(&path).map_err(|_| {
+            MergeError::Input(format!(
+                "{}: no manifest.json: not a finished shard (rerun it with --resume)",
+                dir.display()
+            ))
+        })?;
+        let m: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| MergeError::Input(format!("{}: {e}", path.display())))?;
+        let shard = m["shard"]
+            .as_array()
+            .and_then(|a| Some((a.first()?.as_u64()?, a.get(1)?.as_u64()?)));
+        let Some((k, n)) = shard else {
+            return Err(MergeError::Input(format!(
+                "{}: not a shard (run with --shard K/N)",
+                dir.display()
+            )));
+        };
+        for key in ["config", "seed", "samples", "sampler"] {
+            if let Some((rdir, r)) = &reference {
+                if r[key] != m[key] {
+                    return Err(MergeError::Input(format!(
+                        "{}: {key} differs from {}; shards of different campaigns cannot be merged",
+                        dir.display(),
+                        rdir.display()
+                    )));
+                }
+            }
+        }
+        if *total_n.get_or_insert(n) != n {
+            return Err(MergeError::Input(format!(
+                "{}: shard of {n}, the others are of {}",
+                dir.display(),
+                total_n.unwrap_or(0)
+            )));
+        }
+        if let Some((other, _)) = seen.get(&k) {
+            return Err(MergeError::Input(format!(
+                "{}: shard {}/{n} again (also in {})",
+                dir.display(),
+                k + 1,
+                other.display()
+            )));
+        }
+        if reference.is_none() {
+            reference = Some((dir.clone(), m.clone()));
+        }
+        seen.insert(k, (dir.clone(), m));
+    }
+    let n = total_n.ok_or_else(|| MergeError::Input("no shard folders given".into()))?;
+    let missing: Vec<String> = (0..n)
+        .filter(|k| !seen.contains_key(k))
+        .map(|k| format!("{}/{n}", k + 1))
+        .collect();
+    if !missing.is_empty() {
+        return Err(MergeError::Input(format!(
+            "missing shard(s) {}",
+            missing.join(", ")
+        )));
+    }
+    let start = Instant::now();
+    let io = |e: anyhow::Error| MergeError::Io(e);
+    std::fs::create_dir_all(out).map_err(|e| io(e.into()))?;
+    let (_, m0) = &seen[&0];
+    let mut writer: Option<crate::parquet_io::Writer> = None;
+    let mut counts = BTreeMap::new();
+    let mut next_id = 0u64;
+    for (k, (dir, m)) in &seen {
+        let first = m["first_sample_id"].as_u64().unwrap_or(u64::MAX);
+        if first != next_id {
+            return Err(MergeError::Input(format!(
+                "{}: shard {} starts at sample {first}, expected {next_id}",
+                dir.display(),
+                k + 1
+            )));
+        }
+        next_id = m["end_sample_id"].as_u64().unwrap_or(first);
+        let batches = read_parquet(&dir.join("runs.parquet")).map_err(io)?;
+        let rows = count_outcomes(&batches, &mut counts).map_err(io)?;
+        if rows != next_id - first {
+            return Err(MergeError::Input(format!(
+                "{}: {rows} rows for samples {first}..{next_id}",
+                dir.display()
+            )));
+        }
+        for b in batches {
+            if writer.is_none() {
+                let meta = vec![
+                    (
+                        "envelope.version".to_string(),
+                        env!("CARGO_PKG_VERSION").to_string(),
+                    ),
+                    (
+                        "envelope.config".to_string(),
+                        m0["config"].as_str().unwrap_or("").to_string(),
+                    ),
+                    ("envelope.seed".to_string(), m0["seed"].to_string()),
+                    (
+                        "envelope.sampler".to_string(),
+                        m0["sampler"].as_str().unwrap_or("").to_string(),
+                    ),
+                    ("envelope.samples".to_string(), m0["samples"].to_string()),
+                ];
+                writer = Some(
+                    crate::parquet_io::Writer::create(
+                        &out.join("runs.parquet"),
+                        b.schema(),
+                        &meta,
+                        &["outcome", "failure_stage"],
+                    )
+                    .map_err(io)?,
+                );
+            }
+            if let Some(w) = writer.as_mut() {
+                w.write(&b).map_err(io)?;
+            }
+        }
+        if let Some(w) = writer.as_mut() {
+            w.flush().map_err(io)?;
+        }
+    }
+    if let Some(w) = writer {
+        w.finish().map_err(io)?;
+    }
+    let mut manifest = m0.clone();
+    let landings: u64 = counts.values().sum();
+    manifest["shard"] = serde_json::Value::Null;
+    manifest["first_sample_id"] = 0.into();
+    manifest["end_sample_id"] = next_id.into();
+    manifest["counts"] = serde_json::to_value(&counts).unwrap_or_default();
+    manifest["landings"] = landings.into();
+    manifest["merged_from"] = shards
+        .iter()
+        .map(|d| d.display().to_string())
+        .collect::<Vec<_>>()
+        .into();
+    write_json(&out.join("manifest.json"), &manifest).map_err(io)?;
+    Ok(Summary {
+        landings,
+        counts,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        landings_per_s: 0.0,
+        threads: 1,
+        interrupted: false,
+        files: vec![out.join("runs.parquet"), out.join("manifest.json")],
+    })
+}
+
+/// Why a merge failed.
+#[derive(Debug, thiserror::Error)]
+pub enum MergeError {
+    /// The shard folders do not form one campaign (exit 2).
+    #[error("{0}")]
+    Input(String),
+    /// Reading or writing failed.
+    #[error("{0:#}")]
+    Io(anyhow::Error),
 }
