@@ -456,3 +456,25 @@ fn regression_relanding_pad_anchors_friction_where_it_lands() {
     }
     panic!("pad 0 never touched down");
 }
+
+/// A landing that diverges ends as `numerical_failure` naming the stage,
+/// never a panic: here a step far too coarse for a very stiff gear.
+#[test]
+fn divergence_is_a_numerical_failure_not_a_panic() {
+    let m = model(
+        "mars",
+        &[
+            "simulation.dt_s=0.005",
+            "simulation.accel_filter_hz=0",
+            "gear.leg.main_strut.stiffness_n_per_m=1e10",
+            "gear.leg.drag_strut.stiffness_n_per_m=1e10",
+        ],
+    );
+    let r = simulate(&m, None);
+    // The outcome is the first failure in time (the struts blow through
+    // their stroke as the state explodes); the numerical failure is flagged
+    // and names its stage, and the landing ends there.
+    assert!(r.numerical_failure, "{:?}", r.outcome);
+    assert!(r.failure_stage.is_some());
+    assert!(r.simulated_time_s < m.sim.max_time_s);
+}
