@@ -289,6 +289,8 @@ pub struct Summary {
     pub threads: usize,
     /// Whether the run stopped early on a signal.
     pub interrupted: bool,
+    /// Time spent building and writing Parquet (parts and the final join), s.
+    pub write_time_s: f64,
     /// Files written.
     pub files: Vec<PathBuf>,
 }
@@ -420,6 +422,7 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
     let mut interrupted = false;
     let mut first = range.start;
     let mut part_files = Vec::new();
+    let mut write_time = 0.0;
     while first < range.end {
         let last = (first + campaign.spec.chunk).min(range.end);
         let part = parts.join(format!("{first:012}.parquet"));
@@ -460,6 +463,7 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
             .map(|(_, v)| v)
             .sum();
         bar.set_message(format!("{failures} failures"));
+        let t_write = Instant::now();
         let mut w = crate::parquet_io::Writer::create(
             &part,
             schema.clone(),
@@ -468,6 +472,7 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
         )?;
         w.write(&rows::batch(&schema, &chunk, legs)?)?;
         w.finish()?;
+        write_time += t_write.elapsed().as_secs_f64();
         ran += chunk.len() as u64;
         first = last;
     }
@@ -481,6 +486,7 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
         landings_per_s: ran as f64 / wall.max(1e-9),
         threads,
         interrupted,
+        write_time_s: write_time,
         files: vec![],
     };
     if interrupted {
@@ -488,6 +494,7 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
         return Ok(summary);
     }
     // Join the parts, in sample order, into runs.parquet.
+    let t_join = Instant::now();
     let runs = out.join("runs.parquet");
     let mut w =
         crate::parquet_io::Writer::create(&runs, schema, &meta, &["outcome", "failure_stage"])?;
@@ -498,6 +505,7 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
         w.flush()?;
     }
     w.finish()?;
+    summary.write_time_s += t_join.elapsed().as_secs_f64();
     write_manifest(campaign, &summary, opts.shard, range, out)?;
     std::fs::remove_dir_all(&parts)?;
     std::fs::remove_file(&progress)?;
@@ -527,6 +535,7 @@ fn write_manifest(
         "landings": s.landings,
         "wall_time_s": s.wall_time_s,
         "landings_per_s": s.landings_per_s,
+        "write_time_s": s.write_time_s,
         "runs": "runs.parquet",
         "config": c.doc.to_toml(),
     });
@@ -692,6 +701,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Summary, MergeError> {
         landings_per_s: 0.0,
         threads: 1,
         interrupted: false,
+        write_time_s: 0.0,
         files: vec![out.join("runs.parquet"), out.join("manifest.json")],
     })
 }
