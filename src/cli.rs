@@ -93,6 +93,11 @@ enum Command {
     },
     /// Simulate one landing: result.json, timeseries.parquet and plots.
     Simulate,
+    /// Recompute envelope.parquet from an existing runs.parquet.
+    Aggregate {
+        /// Campaign output folder.
+        dir: PathBuf,
+    },
     /// Join finished shard folders into one runs.parquet.
     Merge {
         /// Shard output folders.
@@ -121,6 +126,7 @@ pub fn run() -> anyhow::Result<i32> {
         Some(Command::Check { json }) => cmd_check(&cli.common, json),
         Some(Command::Simulate) => cmd_simulate(&cli.common),
         Some(Command::Merge { shards }) => cmd_merge(&cli.common, &shards),
+        Some(Command::Aggregate { dir }) => cmd_aggregate(&cli.common, &dir),
         None => cmd_campaign(&cli.common, &cli.campaign),
     }
 }
@@ -196,9 +202,74 @@ fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
             100.0 * *n as f64 / s.landings as f64
         );
     }
-    for f in &s.files {
+    let mut files = s.files.clone();
+    if shard.is_none() {
+        let agg = envelope::envelope::aggregate(&opts.out, None)?;
+        summarize(&agg, config_path(c)?, &c.sets)?;
+        files.push(agg.path.clone());
+    }
+    for f in &files {
         outln!("  wrote {}", f.display());
     }
+    Ok(0)
+}
+
+/// P(safe) with its bound and the worst landings, each with the command
+/// that replays it.
+fn summarize(
+    agg: &envelope::envelope::Aggregate,
+    config: &Path,
+    sets: &[String],
+) -> anyhow::Result<()> {
+    let overall = &agg.rows[0];
+    let p_safe = 1.0 - overall.p_failure();
+    let bound = 1.0
+        - envelope::envelope::interval::clopper_pearson_upper(overall.failures, overall.n, 0.05);
+    outln!(
+        "  P(safe) = {:.2} % ({} of {}), >= {:.2} % at 95 % confidence (one-sided Clopper-Pearson)",
+        100.0 * p_safe,
+        overall.n - overall.failures,
+        overall.n,
+        100.0 * bound
+    );
+    outln!("  worst landings (replay with the command shown):");
+    for w in envelope::envelope::worst(agg, 5) {
+        let mut cmd = format!("envelope simulate --config {}", config.display());
+        for s in sets {
+            cmd.push_str(&format!(" --set '{s}'"));
+        }
+        for (k, v) in &w.inputs {
+            cmd.push_str(&format!(" --set {k}={v:?}"));
+        }
+        outln!(
+            "    #{:<6} {:<18} margin {:7.2} deg  stroke {:5.1} %",
+            w.sample_id,
+            w.outcome,
+            w.margin_deg,
+            100.0 * w.stroke_fraction
+        );
+        outln!("      {cmd}");
+    }
+    Ok(())
+}
+
+fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
+    let config = match &c.config {
+        Some(p) => {
+            let mut doc = envelope::config::Document::load(p)?;
+            doc.apply_sets(&c.sets)?;
+            Some(doc.table)
+        }
+        None => None,
+    };
+    let agg = envelope::envelope::aggregate(dir, config.as_ref())?;
+    outln!(
+        "{}: {} envelope rows from {} landings",
+        dir.display(),
+        agg.rows.len(),
+        agg.runs.len()
+    );
+    outln!("  wrote {}", agg.path.display());
     Ok(0)
 }
 

@@ -52,6 +52,9 @@ pub struct RawConfig {
     /// Dispersions (read by the campaign).
     #[serde(default)]
     pub dispersions: Option<toml::Table>,
+    /// Envelope table definitions (read by the envelope aggregation).
+    #[serde(default)]
+    pub envelope: Option<Vec<toml::Table>>,
 }
 
 /// `[environment]`.

@@ -11,6 +11,7 @@ pub mod body;
 pub mod campaign;
 pub mod check;
 pub mod config;
+pub mod envelope;
 pub mod error;
 pub mod filter;
 pub mod gear;

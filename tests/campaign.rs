@@ -270,3 +270,56 @@ fn interrupt_then_resume_equals_an_uninterrupted_run() {
         "parts are removed once runs.parquet is complete"
     );
 }
+
+#[test]
+fn envelope_bins_sum_to_the_total_and_aggregate_reproduces_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let run = envelope_cmd(&out, &[]).output().unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        stdout.contains("P(safe)") && stdout.contains("envelope simulate --config"),
+        "{stdout}"
+    );
+    let written = std::fs::read(out.join("envelope.parquet")).unwrap();
+    let agg = envelope::envelope::aggregate(&out, None).unwrap();
+    let overall = &agg.rows[0];
+    assert_eq!(overall.n, 40);
+    // Every configured envelope covers the whole sampled range.
+    let names: std::collections::BTreeSet<&str> =
+        agg.rows[1..].iter().map(|r| r.envelope.as_str()).collect();
+    assert_eq!(names.len(), 3);
+    for name in names {
+        let rows: Vec<_> = agg.rows.iter().filter(|r| r.envelope == name).collect();
+        let n: u64 = rows.iter().map(|r| r.n).sum();
+        assert_eq!(n, overall.n, "{name}");
+        let k: u64 = rows.iter().map(|r| r.failures).sum();
+        let expect = match rows[0].criterion {
+            "any_failure" => overall.failures,
+            "tip_over" => overall.per_mode[0],
+            "stroke_exceedance" => overall.per_mode[1],
+            other => panic!("{other}"),
+        };
+        assert_eq!(k, expect, "{name}");
+    }
+    // `envelope aggregate` on the finished run writes the same file.
+    let again = Command::new(env!("CARGO_BIN_EXE_envelope"))
+        .arg("aggregate")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    assert_eq!(
+        std::fs::read(out.join("envelope.parquet")).unwrap(),
+        written
+    );
+}

@@ -1,0 +1,601 @@
+//! Stability envelopes: failure probability per bin of one or two input
+//! columns, with Wilson and Clopper–Pearson 95 % intervals and a per-mode
+//! breakdown, written as `envelope.parquet` (at the end of every campaign
+//! and by `envelope aggregate DIR`), plus the overall P(safe) with its
+//! one-sided 95 % lower bound.
+
+pub mod interval;
+
+use std::collections::HashMap;
+use std::fs::File;
+use std::path::Path;
+use std::sync::Arc;
+
+use arrow::array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt64Array};
+use arrow::datatypes::{DataType, Field, Schema};
+use arrow::record_batch::RecordBatch;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+use crate::error::{ConfigError, ConfigResult};
+use crate::parquet_io::with_unit;
+
+/// Failure modes in the order of their flag columns.
+pub const MODES: [&str; 5] = [
+    "tip_over",
+    "stroke_exceedance",
+    "body_contact",
+    "over_g",
+    "numerical_failure",
+];
+
+/// Confidence level of every interval here.
+pub const ALPHA: f64 = 0.05;
+
+/// How one axis is binned.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Bins {
+    /// Equal bins over the observed range.
+    Count(usize),
+    /// Explicit ascending edges.
+    Edges(Vec<f64>),
+}
+
+/// What counts as a failure in an envelope.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Criterion {
+    /// Any outcome but `stable`.
+    AnyFailure,
+    /// One mode's flag.
+    Mode(usize),
+}
+
+impl Criterion {
+    /// The column value.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Criterion::AnyFailure => "any_failure",
+            Criterion::Mode(k) => MODES[*k],
+        }
+    }
+}
+
+/// One `[[envelope]]` table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Definition {
+    /// Name (default `x` or `x × y`).
+    pub name: String,
+    /// X column and its bins.
+    pub x: (String, Bins),
+    /// Optional Y column and its bins.
+    pub y: Option<(String, Bins)>,
+    /// Failure criterion.
+    pub criterion: Criterion,
+}
+
+fn bins(t: &toml::Table, key: &str, path: &str) -> ConfigResult<Bins> {
+    match t.get(key) {
+        None => Ok(Bins::Count(10)),
+        Some(toml::Value::Integer(n)) if *n >= 1 => Ok(Bins::Count(*n as usize)),
+        Some(toml::Value::Array(a)) => {
+            let edges: Option<Vec<f64>> = a
+                .iter()
+                .map(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+                .collect();
+            match edges {
+                Some(e) if e.len() >= 2 && e.windows(2).all(|w| w[1] > w[0]) => Ok(Bins::Edges(e)),
+                _ => Err(ConfigError::new(
+                    format!("{path}.{key}"),
+                    "expected at least two ascending bin edges",
+                )),
+            }
+        }
+        Some(_) => Err(ConfigError::new(
+            format!("{path}.{key}"),
+            "expected a bin count (integer >= 1) or a list of edges",
+        )),
+    }
+}
+
+/// Envelope definitions of a config: its `[[envelope]]` tables, or, with
+/// none, one 10-bin table per dispersed key. `columns` are the numeric
+/// columns of the runs, to check names against.
+pub fn definitions(
+    table: &toml::Table,
+    dispersed: &[String],
+    columns: &[String],
+) -> ConfigResult<Vec<Definition>> {
+    let Some(list) = table.get("envelope") else {
+        return Ok(dispersed
+            .iter()
+            .map(|k| Definition {
+                name: k.clone(),
+                x: (k.clone(), Bins::Count(10)),
+                y: None,
+                criterion: Criterion::AnyFailure,
+            })
+            .collect());
+    };
+    let list = list
+        .as_array()
+        .ok_or_else(|| ConfigError::new("envelope", "expected [[envelope]] tables"))?;
+    let mut out = Vec::new();
+    for (i, v) in list.iter().enumerate() {
+        let path = format!("envelope.{i}");
+        let t = v
+            .as_table()
+            .ok_or_else(|| ConfigError::new(&path, "expected a table"))?;
+        const KNOWN: [&str; 6] = ["name", "x", "y", "x_bins", "y_bins", "criterion"];
+        if let Some(k) = t.keys().find(|k| !KNOWN.contains(&k.as_str())) {
+            return Err(ConfigError::new(
+                format!("{path}.{k}"),
+                format!("unknown field; expected one of {}", KNOWN.join(", ")),
+            ));
+        }
+        let column = |key: &str| -> ConfigResult<Option<String>> {
+            match t.get(key) {
+                None => Ok(None),
+                Some(v) => {
+                    let c = v.as_str().ok_or_else(|| {
+                        ConfigError::new(format!("{path}.{key}"), "expected a column name")
+                    })?;
+                    if !columns.iter().any(|x| x == c) {
+                        return Err(ConfigError::new(
+                            format!("{path}.{key}"),
+                            format!("no numeric column `{c}` in runs.parquet (dispersed keys and metrics are)"),
+                        ));
+                    }
+                    Ok(Some(c.to_owned()))
+                }
+            }
+        };
+        let x = column("x")?
+            .ok_or_else(|| ConfigError::new(format!("{path}.x"), "required: the column to bin"))?;
+        let y = column("y")?;
+        let criterion = match t
+            .get("criterion")
+            .and_then(|v| v.as_str())
+            .unwrap_or("any_failure")
+        {
+            "any_failure" => Criterion::AnyFailure,
+            m => Criterion::Mode(MODES.iter().position(|x| *x == m).ok_or_else(|| {
+                ConfigError::new(
+                    format!("{path}.criterion"),
+                    format!("expected \"any_failure\" or one of {}", MODES.join(", ")),
+                )
+            })?),
+        };
+        let name = t
+            .get("name")
+            .and_then(|v| v.as_str())
+            .map(str::to_owned)
+            .unwrap_or_else(|| match &y {
+                Some(y) => format!("{x} x {y}"),
+                None => x.clone(),
+            });
+        out.push(Definition {
+            name,
+            x: (x, bins(t, "x_bins", &path)?),
+            y: match y {
+                Some(y) => Some((y, bins(t, "y_bins", &path)?)),
+                None => None,
+            },
+            criterion,
+        });
+    }
+    Ok(out)
+}
+
+/// The columns of `runs.parquet` the envelopes need.
+#[derive(Debug, Clone, Default)]
+pub struct Runs {
+    /// Every `Float64` column by name.
+    pub numeric: HashMap<String, Vec<f64>>,
+    /// Numeric column names in file order.
+    pub numeric_names: Vec<String>,
+    /// `sample_id`.
+    pub sample_id: Vec<u64>,
+    /// Outcome per row.
+    pub outcome: Vec<String>,
+    /// Per-mode flags.
+    pub modes: [Vec<bool>; 5],
+    /// Key-value metadata of the file.
+    pub metadata: HashMap<String, String>,
+}
+
+impl Runs {
+    /// Rows.
+    pub fn len(&self) -> usize {
+        self.sample_id.len()
+    }
+
+    /// No rows.
+    pub fn is_empty(&self) -> bool {
+        self.sample_id.is_empty()
+    }
+
+    /// Whether row `i` fails `criterion`.
+    pub fn fails(&self, i: usize, criterion: &Criterion) -> bool {
+        match criterion {
+            Criterion::AnyFailure => self.outcome[i] != "stable",
+            Criterion::Mode(k) => self.modes[*k][i],
+        }
+    }
+}
+
+/// Read `runs.parquet`.
+pub fn read_runs(path: &Path) -> anyhow::Result<Runs> {
+    let file =
+        File::open(path).map_err(|e| anyhow::anyhow!("cannot open {}: {e}", path.display()))?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file)?;
+    let mut runs = Runs::default();
+    if let Some(kv) = builder.metadata().file_metadata().key_value_metadata() {
+        for e in kv {
+            runs.metadata
+                .insert(e.key.clone(), e.value.clone().unwrap_or_default());
+        }
+    }
+    let schema = builder.schema().clone();
+    for f in schema.fields() {
+        if f.data_type() == &DataType::Float64 {
+            runs.numeric_names.push(f.name().clone());
+        }
+    }
+    for batch in builder.build()? {
+        let batch = batch?;
+        for (i, f) in schema.fields().iter().enumerate() {
+            let col = batch.column(i);
+            match (f.name().as_str(), f.data_type()) {
+                ("sample_id", _) => {
+                    let a = col
+                        .as_any()
+                        .downcast_ref::<UInt64Array>()
+                        .ok_or_else(|| anyhow::anyhow!("sample_id is not UInt64"))?;
+                    runs.sample_id.extend(a.values().iter());
+                }
+                ("outcome", _) => {
+                    let s = arrow::compute::cast(col, &DataType::Utf8)?;
+                    let s = s
+                        .as_any()
+                        .downcast_ref::<StringArray>()
+                        .ok_or_else(|| anyhow::anyhow!("outcome is not a string"))?;
+                    runs.outcome
+                        .extend(s.iter().map(|v| v.unwrap_or("").to_owned()));
+                }
+                (name, DataType::Boolean) => {
+                    if let Some(k) = MODES.iter().position(|m| *m == name) {
+                        let a = col
+                            .as_any()
+                            .downcast_ref::<BooleanArray>()
+                            .ok_or_else(|| anyhow::anyhow!("{name} is not boolean"))?;
+                        runs.modes[k].extend(a.iter().map(|v| v.unwrap_or(false)));
+                    }
+                }
+                (name, DataType::Float64) => {
+                    let a = col
+                        .as_any()
+                        .downcast_ref::<Float64Array>()
+                        .ok_or_else(|| anyhow::anyhow!("{name} is not f64"))?;
+                    runs.numeric
+                        .entry(name.to_owned())
+                        .or_default()
+                        .extend(a.values().iter());
+                }
+                _ => {}
+            }
+        }
+    }
+    Ok(runs)
+}
+
+/// One row of `envelope.parquet`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BinRow {
+    /// Envelope name (`overall` for the whole campaign).
+    pub envelope: String,
+    /// Criterion name.
+    pub criterion: &'static str,
+    /// X column.
+    pub x: String,
+    /// X bin lower edge.
+    pub x_lo: f64,
+    /// X bin upper edge.
+    pub x_hi: f64,
+    /// Y column ("" for 1-D).
+    pub y: String,
+    /// Y bin lower edge (NaN for 1-D).
+    pub y_lo: f64,
+    /// Y bin upper edge.
+    pub y_hi: f64,
+    /// Landings in the bin.
+    pub n: u64,
+    /// Landings failing the criterion.
+    pub failures: u64,
+    /// Landings per mode flag (modes combine).
+    pub per_mode: [u64; 5],
+}
+
+impl BinRow {
+    /// Failure probability estimate.
+    pub fn p_failure(&self) -> f64 {
+        if self.n == 0 {
+            f64::NAN
+        } else {
+            self.failures as f64 / self.n as f64
+        }
+    }
+}
+
+fn edges(values: &[f64], b: &Bins) -> Vec<f64> {
+    match b {
+        Bins::Edges(e) => e.clone(),
+        Bins::Count(n) => {
+            let (lo, hi) = values
+                .iter()
+                .filter(|v| v.is_finite())
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                    (a.min(*v), b.max(*v))
+                });
+            let (lo, hi) = if lo.is_finite() {
+                (lo, if hi > lo { hi } else { lo + 1.0 })
+            } else {
+                (0.0, 1.0)
+            };
+            (0..=*n)
+                .map(|k| lo + (hi - lo) * k as f64 / *n as f64)
+                .collect()
+        }
+    }
+}
+
+/// Bin index of `v` (last bin closed), or None outside.
+fn bin_of(edges: &[f64], v: f64) -> Option<usize> {
+    if !(v >= edges[0] && v <= edges[edges.len() - 1]) {
+        return None;
+    }
+    let k = edges.partition_point(|e| *e <= v);
+    Some(k.saturating_sub(1).min(edges.len() - 2))
+}
+
+/// Compute every table, the overall row first.
+pub fn tables(runs: &Runs, defs: &[Definition]) -> anyhow::Result<Vec<BinRow>> {
+    let mut rows = vec![BinRow {
+        envelope: "overall".into(),
+        criterion: "any_failure",
+        x: String::new(),
+        x_lo: f64::NAN,
+        x_hi: f64::NAN,
+        y: String::new(),
+        y_lo: f64::NAN,
+        y_hi: f64::NAN,
+        n: runs.len() as u64,
+        failures: (0..runs.len())
+            .filter(|i| runs.fails(*i, &Criterion::AnyFailure))
+            .count() as u64,
+        per_mode: std::array::from_fn(|k| runs.modes[k].iter().filter(|f| **f).count() as u64),
+    }];
+    for d in defs {
+        let xv = runs
+            .numeric
+            .get(&d.x.0)
+            .ok_or_else(|| anyhow::anyhow!("no column {}", d.x.0))?;
+        let xe = edges(xv, &d.x.1);
+        let (yv, ye) = match &d.y {
+            Some((y, b)) => {
+                let v = runs
+                    .numeric
+                    .get(y)
+                    .ok_or_else(|| anyhow::anyhow!("no column {y}"))?;
+                (Some(v), edges(v, b))
+            }
+            None => (None, vec![f64::NAN, f64::NAN]),
+        };
+        let (nx, ny) = (xe.len() - 1, ye.len() - 1);
+        let mut cells: Vec<BinRow> = (0..nx * ny)
+            .map(|c| {
+                let (ix, iy) = (c / ny, c % ny);
+                BinRow {
+                    envelope: d.name.clone(),
+                    criterion: d.criterion.name(),
+                    x: d.x.0.clone(),
+                    x_lo: xe[ix],
+                    x_hi: xe[ix + 1],
+                    y: d.y.as_ref().map_or(String::new(), |y| y.0.clone()),
+                    y_lo: ye[iy],
+                    y_hi: ye[iy + 1],
+                    n: 0,
+                    failures: 0,
+                    per_mode: [0; 5],
+                }
+            })
+            .collect();
+        for i in 0..runs.len() {
+            let Some(ix) = bin_of(&xe, xv[i]) else {
+                continue;
+            };
+            let iy = match yv {
+                Some(v) => match bin_of(&ye, v[i]) {
+                    Some(iy) => iy,
+                    None => continue,
+                },
+                None => 0,
+            };
+            let cell = &mut cells[ix * ny + iy];
+            cell.n += 1;
+            if runs.fails(i, &d.criterion) {
+                cell.failures += 1;
+            }
+            for k in 0..5 {
+                if runs.modes[k][i] {
+                    cell.per_mode[k] += 1;
+                }
+            }
+        }
+        rows.extend(cells);
+    }
+    Ok(rows)
+}
+
+/// Write `envelope.parquet`.
+pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> anyhow::Result<()> {
+    let mut fields = vec![
+        Field::new("envelope", DataType::Utf8, false),
+        Field::new("criterion", DataType::Utf8, false),
+        Field::new("x", DataType::Utf8, false),
+        Field::new("x_lo", DataType::Float64, false),
+        Field::new("x_hi", DataType::Float64, false),
+        Field::new("y", DataType::Utf8, false),
+        Field::new("y_lo", DataType::Float64, false),
+        Field::new("y_hi", DataType::Float64, false),
+        Field::new("n", DataType::UInt64, false),
+        Field::new("failures", DataType::UInt64, false),
+    ];
+    for name in [
+        "p_failure",
+        "wilson_lo",
+        "wilson_hi",
+        "clopper_pearson_lo",
+        "clopper_pearson_hi",
+        "p_safe_lower_95",
+    ] {
+        fields.push(with_unit(
+            Field::new(name, DataType::Float64, false),
+            "_fraction",
+        ));
+    }
+    for m in MODES {
+        fields.push(Field::new(format!("n_{m}"), DataType::UInt64, false));
+    }
+    let schema = Arc::new(Schema::new(fields));
+    let s = |f: &dyn Fn(&BinRow) -> String| {
+        Arc::new(StringArray::from_iter_values(rows.iter().map(f))) as ArrayRef
+    };
+    let f = |g: &dyn Fn(&BinRow) -> f64| {
+        Arc::new(Float64Array::from_iter_values(rows.iter().map(g))) as ArrayRef
+    };
+    let u = |g: &dyn Fn(&BinRow) -> u64| {
+        Arc::new(UInt64Array::from_iter_values(rows.iter().map(g))) as ArrayRef
+    };
+    let mut cols: Vec<ArrayRef> = vec![
+        s(&|r| r.envelope.clone()),
+        s(&|r| r.criterion.to_string()),
+        s(&|r| r.x.clone()),
+        f(&|r| r.x_lo),
+        f(&|r| r.x_hi),
+        s(&|r| r.y.clone()),
+        f(&|r| r.y_lo),
+        f(&|r| r.y_hi),
+        u(&|r| r.n),
+        u(&|r| r.failures),
+        f(&|r| r.p_failure()),
+        f(&|r| interval::wilson(r.failures, r.n, ALPHA).0),
+        f(&|r| interval::wilson(r.failures, r.n, ALPHA).1),
+        f(&|r| interval::clopper_pearson(r.failures, r.n, ALPHA).0),
+        f(&|r| interval::clopper_pearson(r.failures, r.n, ALPHA).1),
+        f(&|r| 1.0 - interval::clopper_pearson_upper(r.failures, r.n, ALPHA)),
+    ];
+    for k in 0..5 {
+        cols.push(u(&|r| r.per_mode[k]));
+    }
+    let batch = RecordBatch::try_new(schema.clone(), cols)?;
+    let mut w = crate::parquet_io::Writer::create(path, schema, metadata, &[])?;
+    w.write(&batch)?;
+    w.finish()
+}
+
+/// Recompute `envelope.parquet` in `dir` from its `runs.parquet`, with the
+/// envelope definitions of `config` (a TOML table) or, without one, of the
+/// config stored in the runs.
+pub fn aggregate(dir: &Path, config: Option<&toml::Table>) -> anyhow::Result<Aggregate> {
+    let runs = read_runs(&dir.join("runs.parquet"))?;
+    let stored: toml::Table = runs
+        .metadata
+        .get("envelope.config")
+        .map(|t| t.parse())
+        .transpose()
+        .map_err(|e| anyhow::anyhow!("runs.parquet holds an unreadable config: {e}"))?
+        .unwrap_or_default();
+    let table = config.unwrap_or(&stored);
+    let dispersed: Vec<String> = stored
+        .get("dispersions")
+        .and_then(|d| d.as_table())
+        .map(|t| t.keys().cloned().collect())
+        .unwrap_or_default();
+    let defs = definitions(table, &dispersed, &runs.numeric_names)?;
+    let rows = tables(&runs, &defs)?;
+    let meta = vec![(
+        "envelope.version".to_string(),
+        env!("CARGO_PKG_VERSION").to_string(),
+    )];
+    let path = dir.join("envelope.parquet");
+    write(&path, &rows, &meta)?;
+    Ok(Aggregate {
+        runs,
+        rows,
+        dispersed,
+        path,
+    })
+}
+
+/// What `aggregate` computed.
+#[derive(Debug, Clone)]
+pub struct Aggregate {
+    /// The runs read.
+    pub runs: Runs,
+    /// The table rows written (overall first).
+    pub rows: Vec<BinRow>,
+    /// Dispersed keys of the campaign.
+    pub dispersed: Vec<String>,
+    /// `envelope.parquet`.
+    pub path: std::path::PathBuf,
+}
+
+/// One of the worst landings.
+#[derive(Debug, Clone)]
+pub struct Worst {
+    /// Case index.
+    pub sample_id: u64,
+    /// Outcome.
+    pub outcome: String,
+    /// Least stability margin, deg.
+    pub margin_deg: f64,
+    /// Largest stroke fraction.
+    pub stroke_fraction: f64,
+    /// Dispersed inputs (key, value) that replay the case.
+    pub inputs: Vec<(String, f64)>,
+}
+
+/// The `n` worst landings: failures first, each group by least stability
+/// margin, then by largest stroke fraction.
+pub fn worst(a: &Aggregate, n: usize) -> Vec<Worst> {
+    let runs = &a.runs;
+    let margin = column(runs, "min_stability_margin_deg").unwrap_or(&[]);
+    let stroke = column(runs, "max_stroke_fraction").unwrap_or(&[]);
+    let get = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(f64::NAN);
+    let mut idx: Vec<usize> = (0..runs.len()).collect();
+    idx.sort_by(|&i, &j| {
+        let fi = runs.outcome[i] != "stable";
+        let fj = runs.outcome[j] != "stable";
+        fj.cmp(&fi)
+            .then(get(margin, i).total_cmp(&get(margin, j)))
+            .then(get(stroke, j).total_cmp(&get(stroke, i)))
+    });
+    idx.into_iter()
+        .take(n)
+        .map(|i| Worst {
+            sample_id: runs.sample_id[i],
+            outcome: runs.outcome[i].clone(),
+            margin_deg: get(margin, i),
+            stroke_fraction: get(stroke, i),
+            inputs: a
+                .dispersed
+                .iter()
+                .filter_map(|k| column(runs, k).map(|c| (k.clone(), c[i])))
+                .collect(),
+        })
+        .collect()
+}
+
+/// Runs' numeric column, for summaries.
+pub fn column<'a>(runs: &'a Runs, name: &str) -> Option<&'a [f64]> {
+    runs.numeric.get(name).map(|v| v.as_slice())
+}
