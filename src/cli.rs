@@ -233,7 +233,7 @@ fn summarize(
         100.0 * bound
     );
     outln!("  worst landings (replay with the command shown):");
-    for w in envelope::envelope::worst(agg, 5) {
+    for w in &agg.worst {
         let mut cmd = format!("envelope simulate --config {}", config.display());
         for s in sets {
             cmd.push_str(&format!(" --set '{s}'"));
@@ -267,7 +267,7 @@ fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
         "{}: {} envelope rows from {} landings",
         dir.display(),
         agg.rows.len(),
-        agg.runs.len()
+        agg.landings
     );
     outln!("  wrote {}", agg.path.display());
     Ok(0)

@@ -65,6 +65,18 @@ impl Writer {
         metadata: &[(String, String)],
         dictionary_columns: &[&str],
     ) -> anyhow::Result<Writer> {
+        Self::with_row_groups(path, schema, metadata, dictionary_columns, None)
+    }
+
+    /// As [`Writer::create`], cutting row groups every `rows` rows (memory
+    /// holds at most one row group; fewer row groups keep the footer small).
+    pub fn with_row_groups(
+        path: &Path,
+        schema: SchemaRef,
+        metadata: &[(String, String)],
+        dictionary_columns: &[&str],
+        rows: Option<usize>,
+    ) -> anyhow::Result<Writer> {
         let tmp = path.with_extension("parquet.tmp");
         let file = File::create(&tmp)
             .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", tmp.display()))?;
@@ -74,6 +86,7 @@ impl Writer {
             // Column-chunk statistics only: page-level indexes of every row
             // group would be held in memory until the file closes.
             .set_statistics_enabled(EnabledStatistics::Chunk)
+            .set_max_row_group_row_count(rows)
             .set_key_value_metadata(Some(
                 metadata
                     .iter()

@@ -61,7 +61,9 @@ fn rows_are_identical_for_one_and_two_threads() {
         };
         let (groups, one) = run(1, "one");
         let (_, two) = run(2, "two");
-        assert_eq!(groups, 3, "20 rows in chunks of 7 are 3 row groups");
+        // Landings ran in 3 chunks of at most 7; runs.parquet joins them
+        // into row groups of up to 16 384 rows.
+        assert_eq!(groups, 1);
         assert_eq!(one, two, "{sampler}");
         let rows: usize = one.iter().map(|b| b.num_rows()).sum();
         assert_eq!(rows, 20);

@@ -257,6 +257,10 @@ impl Campaign {
     }
 }
 
+/// Rows per row group of the final `runs.parquet` (parts hold one chunk
+/// each): bounded memory while joining, and a small footer.
+pub const RUNS_ROW_GROUP_ROWS: usize = 16_384;
+
 /// Options of one run.
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
@@ -496,13 +500,17 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
     // Join the parts, in sample order, into runs.parquet.
     let t_join = Instant::now();
     let runs = out.join("runs.parquet");
-    let mut w =
-        crate::parquet_io::Writer::create(&runs, schema, &meta, &["outcome", "failure_stage"])?;
+    let mut w = crate::parquet_io::Writer::with_row_groups(
+        &runs,
+        schema,
+        &meta,
+        &["outcome", "failure_stage"],
+        Some(RUNS_ROW_GROUP_ROWS),
+    )?;
     for p in &part_files {
         for b in read_parquet(p)? {
             w.write(&b)?;
         }
-        w.flush()?;
     }
     w.finish()?;
     summary.write_time_s += t_join.elapsed().as_secs_f64();
@@ -661,11 +669,12 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Summary, MergeError> {
                     ("envelope.samples".to_string(), m0["samples"].to_string()),
                 ];
                 writer = Some(
-                    crate::parquet_io::Writer::create(
+                    crate::parquet_io::Writer::with_row_groups(
                         &out.join("runs.parquet"),
                         b.schema(),
                         &meta,
                         &["outcome", "failure_stage"],
+                        Some(RUNS_ROW_GROUP_ROWS),
                     )
                     .map_err(io)?,
                 );
@@ -673,9 +682,6 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Summary, MergeError> {
             if let Some(w) = writer.as_mut() {
                 w.write(&b).map_err(io)?;
             }
-        }
-        if let Some(w) = writer.as_mut() {
-            w.flush().map_err(io)?;
         }
     }
     if let Some(w) = writer {

@@ -4,9 +4,11 @@
 //!   `i` (`set_stream(i)`, 2^64 independent streams), one draw per
 //!   dimension in key order, through `rand_distr`.
 //! * `lhs`: Latin hypercube. Dimension `j` has a permutation `π_j` of the
-//!   `n` strata drawn once from stream `2^63 + j`; case `i` takes
-//!   `u = (π_j(i) + U)/n` with `U` from its own stream, mapped through the
-//!   inverse CDF. Exactly one point falls in each stratum of every dimension.
+//!   `n` strata, a keyed 4-round Feistel bijection on the next power of four
+//!   with cycle walking (random access, no table: memory does not grow with
+//!   `n`), keyed from stream `2^63 + j`; case `i` takes `u = (π_j(i) + U)/n`
+//!   with `U` from its own stream, mapped through the inverse CDF. Exactly
+//!   one point falls in each stratum of every dimension.
 //! * `sobol`: Owen-scrambled Sobol points (`sobol_burley`, random access by
 //!   index; at most 65 536 points and 256 dimensions), inverse CDF.
 //! * `grid`: full factorial over each dispersion's `levels` (mixed radix,
@@ -26,8 +28,8 @@ pub const SOBOL_MAX_POINTS: u64 = 1 << 16;
 pub enum Sampler {
     /// Pseudo-random.
     Random,
-    /// Latin hypercube, with one stratum permutation per dimension.
-    Lhs(Vec<Vec<u32>>),
+    /// Latin hypercube, with one permutation key per dimension.
+    Lhs(Vec<u64>),
     /// Scrambled Sobol.
     Sobol,
     /// Full factorial.
@@ -52,21 +54,10 @@ impl Sampler {
         match name {
             "random" => Ok((Sampler::Random, samples)),
             "lhs" => {
-                if samples > u32::MAX as u64 {
-                    return Err(ConfigError::new("campaign.samples", "LHS supports at most 2^32 samples"));
-                }
-                let perms = (0..dims.len())
-                    .map(|j| {
-                        let mut rng = case_rng(seed, (1u64 << 63) + j as u64);
-                        let mut p: Vec<u32> = (0..samples as u32).collect();
-                        for k in (1..p.len()).rev() {
-                            let r = rng.random_range(0..=k);
-                            p.swap(k, r);
-                        }
-                        p
-                    })
+                let keys = (0..dims.len())
+                    .map(|j| case_rng(seed, (1u64 << 63) + j as u64).random::<u64>())
                     .collect();
-                Ok((Sampler::Lhs(perms), samples))
+                Ok((Sampler::Lhs(keys), samples))
             }
             "sobol" => {
                 if samples > SOBOL_MAX_POINTS {
@@ -109,10 +100,10 @@ impl Sampler {
                     *o = d.draw(&mut rng);
                 }
             }
-            Sampler::Lhs(perms) => {
+            Sampler::Lhs(keys) => {
                 let mut rng = case_rng(seed, i);
-                for ((o, d), p) in out.iter_mut().zip(dims).zip(perms) {
-                    let u = (p[i as usize] as f64 + rng.random::<f64>()) / n as f64;
+                for ((o, d), key) in out.iter_mut().zip(dims).zip(keys) {
+                    let u = (permute(i, n, *key) as f64 + rng.random::<f64>()) / n as f64;
                     *o = d.quantile(u);
                 }
             }
@@ -134,6 +125,37 @@ impl Sampler {
     }
 }
 
+/// SplitMix64 finaliser: the Feistel round function.
+fn mix(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// A keyed permutation of `0..n`, evaluated at `i` (`i < n`): a balanced
+/// 4-round Feistel network on `2h` bits (`4^h >= n`), cycle-walked until the
+/// image falls inside `0..n` (fewer than four walks on average).
+pub fn permute(i: u64, n: u64, key: u64) -> u64 {
+    if n <= 1 {
+        return 0;
+    }
+    let bits = 64 - (n - 1).leading_zeros();
+    let half = bits.div_ceil(2).max(1);
+    let mask = (1u64 << half) - 1;
+    let mut x = i;
+    loop {
+        let (mut l, mut r) = (x >> half, x & mask);
+        for round in 0..4u64 {
+            let f = mix(r ^ key.rotate_left(round as u32 * 16) ^ (round << 60)) & mask;
+            (l, r) = (r, l ^ f);
+        }
+        x = (l << half) | r;
+        if x < n {
+            return x;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -143,6 +165,22 @@ mod tests {
             .parse()
             .unwrap();
         Dispersion::parse(key, &t["d"]).unwrap()
+    }
+
+    #[test]
+    fn permutation_is_a_bijection() {
+        for n in [1u64, 2, 3, 7, 64, 1000, 4097] {
+            let mut seen = vec![false; n as usize];
+            for i in 0..n {
+                let p = permute(i, n, 0xdead_beef);
+                assert!(p < n && !seen[p as usize], "n {n}");
+                seen[p as usize] = true;
+            }
+        }
+        // Keys give different permutations.
+        let a: Vec<u64> = (0..100).map(|i| permute(i, 100, 1)).collect();
+        let b: Vec<u64> = (0..100).map(|i| permute(i, 100, 2)).collect();
+        assert_ne!(a, b);
     }
 
     #[test]

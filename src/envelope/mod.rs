@@ -185,21 +185,17 @@ pub fn definitions(
     Ok(out)
 }
 
-/// The columns of `runs.parquet` the envelopes need.
+/// A batch of `runs.parquet` rows: the columns the envelopes need.
 #[derive(Debug, Clone, Default)]
 pub struct Runs {
-    /// Every `Float64` column by name.
+    /// The `Float64` columns read, by name.
     pub numeric: HashMap<String, Vec<f64>>,
-    /// Numeric column names in file order.
-    pub numeric_names: Vec<String>,
     /// `sample_id`.
     pub sample_id: Vec<u64>,
     /// Outcome per row.
     pub outcome: Vec<String>,
     /// Per-mode flags.
     pub modes: [Vec<bool>; 5],
-    /// Key-value metadata of the file.
-    pub metadata: HashMap<String, String>,
 }
 
 impl Runs {
@@ -222,29 +218,75 @@ impl Runs {
     }
 }
 
-/// Read `runs.parquet`.
-pub fn read_runs(path: &Path) -> anyhow::Result<Runs> {
+/// What a `runs.parquet` holds, read from its footer alone.
+#[derive(Debug, Clone, Default)]
+pub struct Inspect {
+    /// `Float64` column names in file order.
+    pub numeric_names: Vec<String>,
+    /// Key-value metadata.
+    pub metadata: HashMap<String, String>,
+    /// Rows.
+    pub rows: u64,
+}
+
+fn open(path: &Path) -> anyhow::Result<ParquetRecordBatchReaderBuilder<File>> {
     let file =
         File::open(path).map_err(|e| anyhow::anyhow!("cannot open {}: {e}", path.display()))?;
-    let builder = ParquetRecordBatchReaderBuilder::try_new(file)?;
-    let mut runs = Runs::default();
+    Ok(ParquetRecordBatchReaderBuilder::try_new(file)?)
+}
+
+/// The footer of `runs.parquet`: columns, metadata, row count.
+pub fn inspect(path: &Path) -> anyhow::Result<Inspect> {
+    let builder = open(path)?;
+    let mut out = Inspect {
+        rows: builder.metadata().file_metadata().num_rows() as u64,
+        ..Default::default()
+    };
     if let Some(kv) = builder.metadata().file_metadata().key_value_metadata() {
         for e in kv {
-            runs.metadata
+            out.metadata
                 .insert(e.key.clone(), e.value.clone().unwrap_or_default());
         }
     }
-    let schema = builder.schema().clone();
-    for f in schema.fields() {
+    for f in builder.schema().fields() {
         if f.data_type() == &DataType::Float64 {
-            runs.numeric_names.push(f.name().clone());
+            out.numeric_names.push(f.name().clone());
         }
     }
-    for batch in builder.build()? {
+    Ok(out)
+}
+
+/// Stream `runs.parquet` batch by batch, reading only `sample_id`,
+/// `outcome`, the mode flags and the `Float64` columns in `columns`
+/// (memory is one batch, whatever the number of rows).
+pub fn scan(
+    path: &Path,
+    columns: &[String],
+    mut f: impl FnMut(&Runs) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    let builder = open(path)?;
+    let schema = builder.schema().clone();
+    let wanted: Vec<usize> = schema
+        .fields()
+        .iter()
+        .enumerate()
+        .filter(|(_, fl)| {
+            let n = fl.name().as_str();
+            n == "sample_id"
+                || n == "outcome"
+                || MODES.contains(&n)
+                || columns.iter().any(|c| c == n)
+        })
+        .map(|(i, _)| i)
+        .collect();
+    let mask =
+        parquet::arrow::ProjectionMask::roots(builder.parquet_schema(), wanted.iter().copied());
+    for batch in builder.with_projection(mask).build()? {
         let batch = batch?;
-        for (i, f) in schema.fields().iter().enumerate() {
+        let mut runs = Runs::default();
+        for (i, fl) in batch.schema().fields().iter().enumerate() {
             let col = batch.column(i);
-            match (f.name().as_str(), f.data_type()) {
+            match (fl.name().as_str(), fl.data_type()) {
                 ("sample_id", _) => {
                     let a = col
                         .as_any()
@@ -275,16 +317,14 @@ pub fn read_runs(path: &Path) -> anyhow::Result<Runs> {
                         .as_any()
                         .downcast_ref::<Float64Array>()
                         .ok_or_else(|| anyhow::anyhow!("{name} is not f64"))?;
-                    runs.numeric
-                        .entry(name.to_owned())
-                        .or_default()
-                        .extend(a.values().iter());
+                    runs.numeric.insert(name.to_owned(), a.values().to_vec());
                 }
                 _ => {}
             }
         }
+        f(&runs)?;
     }
-    Ok(runs)
+    Ok(())
 }
 
 /// One row of `envelope.parquet`.
@@ -325,16 +365,11 @@ impl BinRow {
     }
 }
 
-fn edges(values: &[f64], b: &Bins) -> Vec<f64> {
+fn edges(range: (f64, f64), b: &Bins) -> Vec<f64> {
     match b {
         Bins::Edges(e) => e.clone(),
         Bins::Count(n) => {
-            let (lo, hi) = values
-                .iter()
-                .filter(|v| v.is_finite())
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                    (a.min(*v), b.max(*v))
-                });
+            let (lo, hi) = range;
             let (lo, hi) = if lo.is_finite() {
                 (lo, if hi > lo { hi } else { lo + 1.0 })
             } else {
@@ -356,50 +391,38 @@ fn bin_of(edges: &[f64], v: f64) -> Option<usize> {
     Some(k.saturating_sub(1).min(edges.len() - 2))
 }
 
-/// Compute every table, the overall row first.
-pub fn tables(runs: &Runs, defs: &[Definition]) -> anyhow::Result<Vec<BinRow>> {
-    let mut rows = vec![BinRow {
-        envelope: "overall".into(),
-        criterion: "any_failure",
-        x: String::new(),
-        x_lo: f64::NAN,
-        x_hi: f64::NAN,
-        y: String::new(),
-        y_lo: f64::NAN,
-        y_hi: f64::NAN,
-        n: runs.len() as u64,
-        failures: (0..runs.len())
-            .filter(|i| runs.fails(*i, &Criterion::AnyFailure))
-            .count() as u64,
-        per_mode: std::array::from_fn(|k| runs.modes[k].iter().filter(|f| **f).count() as u64),
-    }];
-    for d in defs {
-        let xv = runs
-            .numeric
-            .get(&d.x.0)
-            .ok_or_else(|| anyhow::anyhow!("no column {}", d.x.0))?;
-        let xe = edges(xv, &d.x.1);
-        let (yv, ye) = match &d.y {
-            Some((y, b)) => {
-                let v = runs
-                    .numeric
-                    .get(y)
-                    .ok_or_else(|| anyhow::anyhow!("no column {y}"))?;
-                (Some(v), edges(v, b))
-            }
-            None => (None, vec![f64::NAN, f64::NAN]),
+/// One envelope's cells being filled.
+struct Table {
+    def: Definition,
+    xe: Vec<f64>,
+    ye: Vec<f64>,
+    cells: Vec<BinRow>,
+}
+
+impl Table {
+    fn new(def: &Definition, ranges: &HashMap<String, (f64, f64)>) -> Table {
+        let range = |c: &str| {
+            ranges
+                .get(c)
+                .copied()
+                .unwrap_or((f64::INFINITY, f64::NEG_INFINITY))
+        };
+        let xe = edges(range(&def.x.0), &def.x.1);
+        let ye = match &def.y {
+            Some((y, b)) => edges(range(y), b),
+            None => vec![f64::NAN, f64::NAN],
         };
         let (nx, ny) = (xe.len() - 1, ye.len() - 1);
-        let mut cells: Vec<BinRow> = (0..nx * ny)
+        let cells = (0..nx * ny)
             .map(|c| {
                 let (ix, iy) = (c / ny, c % ny);
                 BinRow {
-                    envelope: d.name.clone(),
-                    criterion: d.criterion.name(),
-                    x: d.x.0.clone(),
+                    envelope: def.name.clone(),
+                    criterion: def.criterion.name(),
+                    x: def.x.0.clone(),
                     x_lo: xe[ix],
                     x_hi: xe[ix + 1],
-                    y: d.y.as_ref().map_or(String::new(), |y| y.0.clone()),
+                    y: def.y.as_ref().map_or(String::new(), |y| y.0.clone()),
                     y_lo: ye[iy],
                     y_hi: ye[iy + 1],
                     n: 0,
@@ -408,20 +431,42 @@ pub fn tables(runs: &Runs, defs: &[Definition]) -> anyhow::Result<Vec<BinRow>> {
                 }
             })
             .collect();
+        Table {
+            def: def.clone(),
+            xe,
+            ye,
+            cells,
+        }
+    }
+
+    fn add(&mut self, runs: &Runs) -> anyhow::Result<()> {
+        let xv = runs
+            .numeric
+            .get(&self.def.x.0)
+            .ok_or_else(|| anyhow::anyhow!("no column {}", self.def.x.0))?;
+        let yv = match &self.def.y {
+            Some((y, _)) => Some(
+                runs.numeric
+                    .get(y)
+                    .ok_or_else(|| anyhow::anyhow!("no column {y}"))?,
+            ),
+            None => None,
+        };
+        let ny = self.ye.len() - 1;
         for i in 0..runs.len() {
-            let Some(ix) = bin_of(&xe, xv[i]) else {
+            let Some(ix) = bin_of(&self.xe, xv[i]) else {
                 continue;
             };
             let iy = match yv {
-                Some(v) => match bin_of(&ye, v[i]) {
+                Some(v) => match bin_of(&self.ye, v[i]) {
                     Some(iy) => iy,
                     None => continue,
                 },
                 None => 0,
             };
-            let cell = &mut cells[ix * ny + iy];
+            let cell = &mut self.cells[ix * ny + iy];
             cell.n += 1;
-            if runs.fails(i, &d.criterion) {
+            if runs.fails(i, &self.def.criterion) {
                 cell.failures += 1;
             }
             for k in 0..5 {
@@ -430,7 +475,92 @@ pub fn tables(runs: &Runs, defs: &[Definition]) -> anyhow::Result<Vec<BinRow>> {
                 }
             }
         }
-        rows.extend(cells);
+        Ok(())
+    }
+}
+
+/// Columns that need an observed range (count bins).
+fn ranged_columns(defs: &[Definition]) -> Vec<String> {
+    let mut out = Vec::new();
+    for d in defs {
+        if matches!(d.x.1, Bins::Count(_)) {
+            out.push(d.x.0.clone());
+        }
+        if let Some((y, Bins::Count(_))) = &d.y {
+            out.push(y.clone());
+        }
+    }
+    out.sort();
+    out.dedup();
+    out
+}
+
+/// Compute every table of `defs` over `path` in two streaming passes (the
+/// first only for count bins, to find the observed ranges); the overall row
+/// comes first. `extra` columns are passed to `visit` with every batch.
+pub fn tables(
+    path: &Path,
+    defs: &[Definition],
+    extra: &[String],
+    mut visit: impl FnMut(&Runs),
+) -> anyhow::Result<Vec<BinRow>> {
+    let ranged = ranged_columns(defs);
+    let mut ranges: HashMap<String, (f64, f64)> = HashMap::new();
+    if !ranged.is_empty() {
+        scan(path, &ranged, |runs| {
+            for c in &ranged {
+                if let Some(v) = runs.numeric.get(c) {
+                    let r = ranges
+                        .entry(c.clone())
+                        .or_insert((f64::INFINITY, f64::NEG_INFINITY));
+                    for x in v.iter().filter(|x| x.is_finite()) {
+                        *r = (r.0.min(*x), r.1.max(*x));
+                    }
+                }
+            }
+            Ok(())
+        })?;
+    }
+    let mut tables: Vec<Table> = defs.iter().map(|d| Table::new(d, &ranges)).collect();
+    let mut overall = BinRow {
+        envelope: "overall".into(),
+        criterion: "any_failure",
+        x: String::new(),
+        x_lo: f64::NAN,
+        x_hi: f64::NAN,
+        y: String::new(),
+        y_lo: f64::NAN,
+        y_hi: f64::NAN,
+        n: 0,
+        failures: 0,
+        per_mode: [0; 5],
+    };
+    let mut columns: Vec<String> = defs
+        .iter()
+        .flat_map(|d| std::iter::once(d.x.0.clone()).chain(d.y.iter().map(|y| y.0.clone())))
+        .collect();
+    columns.extend(extra.iter().cloned());
+    scan(path, &columns, |runs| {
+        overall.n += runs.len() as u64;
+        for i in 0..runs.len() {
+            if runs.fails(i, &Criterion::AnyFailure) {
+                overall.failures += 1;
+            }
+            for k in 0..5 {
+                if runs.modes[k][i] {
+                    overall.per_mode[k] += 1;
+                }
+            }
+        }
+        for t in &mut tables {
+            t.add(runs)?;
+        }
+        visit(runs);
+        Ok(())
+    })?;
+    let mut rows = vec![overall];
+    for t in tables {
+        rows.extend(t.cells);
     }
     Ok(rows)
 }
@@ -504,10 +634,11 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> any
 
 /// Recompute `envelope.parquet` in `dir` from its `runs.parquet`, with the
 /// envelope definitions of `config` (a TOML table) or, without one, of the
-/// config stored in the runs.
+/// config stored in the runs; keep the five worst landings on the way.
 pub fn aggregate(dir: &Path, config: Option<&toml::Table>) -> anyhow::Result<Aggregate> {
-    let runs = read_runs(&dir.join("runs.parquet"))?;
-    let stored: toml::Table = runs
+    let runs_path = dir.join("runs.parquet");
+    let info = inspect(&runs_path)?;
+    let stored: toml::Table = info
         .metadata
         .get("envelope.config")
         .map(|t| t.parse())
@@ -520,8 +651,16 @@ pub fn aggregate(dir: &Path, config: Option<&toml::Table>) -> anyhow::Result<Agg
         .and_then(|d| d.as_table())
         .map(|t| t.keys().cloned().collect())
         .unwrap_or_default();
-    let defs = definitions(table, &dispersed, &runs.numeric_names)?;
-    let rows = tables(&runs, &defs)?;
+    let defs = definitions(table, &dispersed, &info.numeric_names)?;
+    let mut extra = dispersed.clone();
+    extra.extend([
+        "min_stability_margin_deg".to_string(),
+        "max_stroke_fraction".to_string(),
+    ]);
+    let mut worst: Vec<Worst> = Vec::new();
+    let rows = tables(&runs_path, &defs, &extra, |runs| {
+        keep_worst(&mut worst, runs, &dispersed, WORST)
+    })?;
     let meta = vec![(
         "envelope.version".to_string(),
         env!("CARGO_PKG_VERSION").to_string(),
@@ -529,22 +668,25 @@ pub fn aggregate(dir: &Path, config: Option<&toml::Table>) -> anyhow::Result<Agg
     let path = dir.join("envelope.parquet");
     write(&path, &rows, &meta)?;
     Ok(Aggregate {
-        runs,
+        landings: info.rows,
         rows,
-        dispersed,
+        worst,
         path,
     })
 }
 
+/// How many worst landings a summary lists.
+pub const WORST: usize = 5;
+
 /// What `aggregate` computed.
 #[derive(Debug, Clone)]
 pub struct Aggregate {
-    /// The runs read.
-    pub runs: Runs,
+    /// Rows of runs.parquet.
+    pub landings: u64,
     /// The table rows written (overall first).
     pub rows: Vec<BinRow>,
-    /// Dispersed keys of the campaign.
-    pub dispersed: Vec<String>,
+    /// The worst landings, worst first.
+    pub worst: Vec<Worst>,
     /// `envelope.parquet`.
     pub path: std::path::PathBuf,
 }
@@ -564,38 +706,47 @@ pub struct Worst {
     pub inputs: Vec<(String, f64)>,
 }
 
-/// The `n` worst landings: failures first, each group by least stability
-/// margin, then by largest stroke fraction.
-pub fn worst(a: &Aggregate, n: usize) -> Vec<Worst> {
-    let runs = &a.runs;
-    let margin = column(runs, "min_stability_margin_deg").unwrap_or(&[]);
-    let stroke = column(runs, "max_stroke_fraction").unwrap_or(&[]);
-    let get = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(f64::NAN);
-    let mut idx: Vec<usize> = (0..runs.len()).collect();
-    idx.sort_by(|&i, &j| {
-        let fi = runs.outcome[i] != "stable";
-        let fj = runs.outcome[j] != "stable";
-        fj.cmp(&fi)
-            .then(get(margin, i).total_cmp(&get(margin, j)))
-            .then(get(stroke, j).total_cmp(&get(stroke, i)))
-    });
-    idx.into_iter()
-        .take(n)
-        .map(|i| Worst {
-            sample_id: runs.sample_id[i],
-            outcome: runs.outcome[i].clone(),
-            margin_deg: get(margin, i),
-            stroke_fraction: get(stroke, i),
-            inputs: a
-                .dispersed
-                .iter()
-                .filter_map(|k| column(runs, k).map(|c| (k.clone(), c[i])))
-                .collect(),
-        })
-        .collect()
+impl Worst {
+    /// Ordering key: failures first, then least margin, then most stroke.
+    fn worse_than(&self, other: &Worst) -> bool {
+        let (fa, fb) = (self.outcome != "stable", other.outcome != "stable");
+        if fa != fb {
+            return fa;
+        }
+        match self.margin_deg.total_cmp(&other.margin_deg) {
+            std::cmp::Ordering::Equal => self.stroke_fraction > other.stroke_fraction,
+            o => o == std::cmp::Ordering::Less,
+        }
+    }
 }
 
-/// Runs' numeric column, for summaries.
-pub fn column<'a>(runs: &'a Runs, name: &str) -> Option<&'a [f64]> {
-    runs.numeric.get(name).map(|v| v.as_slice())
+/// Keep the `n` worst landings seen so far (worst first).
+fn keep_worst(worst: &mut Vec<Worst>, runs: &Runs, dispersed: &[String], n: usize) {
+    let margin = runs.numeric.get("min_stability_margin_deg");
+    let stroke = runs.numeric.get("max_stroke_fraction");
+    for i in 0..runs.len() {
+        let w = Worst {
+            sample_id: runs.sample_id[i],
+            outcome: runs.outcome[i].clone(),
+            margin_deg: margin.map_or(f64::NAN, |m| m[i]),
+            stroke_fraction: stroke.map_or(f64::NAN, |m| m[i]),
+            inputs: Vec::new(),
+        };
+        if worst.len() == n && !w.worse_than(&worst[n - 1]) {
+            continue;
+        }
+        let at = worst
+            .iter()
+            .position(|o| w.worse_than(o))
+            .unwrap_or(worst.len());
+        let w = Worst {
+            inputs: dispersed
+                .iter()
+                .filter_map(|k| runs.numeric.get(k).map(|c| (k.clone(), c[i])))
+                .collect(),
+            ..w
+        };
+        worst.insert(at, w);
+        worst.truncate(n);
+    }
 }
