@@ -93,6 +93,12 @@ enum Command {
     },
     /// Simulate one landing: result.json, timeseries.parquet and plots.
     Simulate,
+    /// Run just the [[boundary]] sweeps: boundary.parquet.
+    Boundary {
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Recompute envelope.parquet from an existing runs.parquet.
     Aggregate {
         /// Campaign output folder.
@@ -127,6 +133,7 @@ pub fn run() -> anyhow::Result<i32> {
         Some(Command::Simulate) => cmd_simulate(&cli.common),
         Some(Command::Merge { shards }) => cmd_merge(&cli.common, &shards),
         Some(Command::Aggregate { dir }) => cmd_aggregate(&cli.common, &dir),
+        Some(Command::Boundary { threads }) => cmd_boundary(&cli.common, threads),
         None => cmd_campaign(&cli.common, &cli.campaign),
     }
 }
@@ -149,7 +156,10 @@ fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
         samples: a.samples,
         seed: a.seed,
     };
+    let campaign_doc = doc.clone();
     let campaign = envelope::campaign::Campaign::new(doc, &overrides)?;
+    // Sweeps are checked before any landing runs.
+    envelope::envelope::boundary::sweeps(&campaign_doc)?;
     let out = c
         .out
         .clone()
@@ -207,6 +217,7 @@ fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
         let agg = envelope::envelope::aggregate(&opts.out, None)?;
         summarize(&agg, config_path(c)?, &c.sets)?;
         files.push(agg.path.clone());
+        files.extend(run_boundaries(&campaign_doc, &opts.out, opts.threads)?);
     }
     for f in &files {
         outln!("  wrote {}", f.display());
@@ -251,6 +262,85 @@ fn summarize(
         outln!("      {cmd}");
     }
     Ok(())
+}
+
+/// Run the sweeps of `doc` into `dir/boundary.parquet`; prints each curve.
+fn run_boundaries(
+    doc: &envelope::config::Document,
+    dir: &Path,
+    threads: usize,
+) -> anyhow::Result<Option<PathBuf>> {
+    let sweeps = envelope::envelope::boundary::sweeps(doc)?;
+    if sweeps.is_empty() {
+        return Ok(None);
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let start = std::time::Instant::now();
+    let mut points = Vec::new();
+    for s in &sweeps {
+        points.extend(pool.install(|| s.run(doc))?);
+    }
+    let landings: u64 = points.iter().map(|p| p.landings).sum();
+    outln!(
+        "  boundaries: {} points, {landings} landings in {:.1} s",
+        points.len(),
+        start.elapsed().as_secs_f64()
+    );
+    for p in &points {
+        let series = if p.series.is_empty() {
+            String::new()
+        } else {
+            format!("{} = {:<6} ", p.series, p.series_value)
+        };
+        let flags = [
+            (p.non_monotonic, " non-monotonic"),
+            (p.fails_at_min, " fails at y_min"),
+            (p.safe_at_max, " safe to y_max"),
+        ]
+        .iter()
+        .filter(|(f, _)| *f)
+        .map(|(_, s)| *s)
+        .collect::<String>();
+        outln!(
+            "    {}{} = {:<8} critical {} = {:.4}{flags}",
+            series,
+            p.x,
+            p.x_value,
+            p.y,
+            p.y_critical
+        );
+    }
+    std::fs::create_dir_all(dir)?;
+    let path = dir.join("boundary.parquet");
+    let meta = vec![
+        (
+            "envelope.version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+        ("envelope.config".to_string(), doc.to_toml()),
+    ];
+    envelope::envelope::boundary::write(&path, &points, &meta)?;
+    Ok(Some(path))
+}
+
+fn cmd_boundary(c: &Common, threads: Option<usize>) -> anyhow::Result<i32> {
+    let mut doc = envelope::config::Document::load(config_path(c)?)?;
+    doc.apply_sets(&c.sets)?;
+    envelope::build_model(&doc)?;
+    let dir = c
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("envelopes").join(doc.name()));
+    match run_boundaries(&doc, &dir, threads.unwrap_or(0))? {
+        Some(p) => outln!("  wrote {}", p.display()),
+        None => anyhow::bail!(
+            "{} has no [[boundary]] tables to sweep",
+            config_path(c)?.display()
+        ),
+    }
+    Ok(0)
 }
 
 fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {

@@ -55,6 +55,9 @@ pub struct RawConfig {
     /// Envelope table definitions (read by the envelope aggregation).
     #[serde(default)]
     pub envelope: Option<Vec<toml::Table>>,
+    /// Boundary sweep definitions (read by the boundary sweeps).
+    #[serde(default)]
+    pub boundary: Option<Vec<toml::Table>>,
 }
 
 /// `[environment]`.

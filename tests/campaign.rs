@@ -325,3 +325,60 @@ fn envelope_bins_sum_to_the_total_and_aggregate_reproduces_them() {
         written
     );
 }
+
+/// The direct boundary sweep on the nearly rigid gear agrees with the
+/// planar rigid-pivot criterion within 5 %.
+#[test]
+fn boundary_sweep_matches_the_rigid_pivot_criterion() {
+    let (theta, vv) = (12.0, 0.6);
+    let mut doc = Document::load(&common::config_path("mars")).unwrap();
+    doc.apply_sets(&common::rigid_pivot_sets(theta, vv))
+        .unwrap();
+    let model = envelope::build_model(&doc).unwrap();
+    let expect = common::planar_critical_velocity(&model, theta, vv);
+    let sweep: toml::Table = format!(
+        "[[boundary]]\nx = \"terrain.slope_deg\"\nx_values = [{theta}]\ny = \"touchdown.horizontal_velocity_mps\"\ny_min = 0.0\ny_max = {}\ntolerance = 0.005\ncriterion = \"tip_over\"\nscan_points = 4",
+        2.0 * expect
+    )
+    .parse()
+    .unwrap();
+    doc.table
+        .insert("boundary".into(), sweep["boundary"].clone());
+    let sweeps = envelope::envelope::boundary::sweeps(&doc).unwrap();
+    let points = sweeps[0].run(&doc).unwrap();
+    let p = &points[0];
+    assert!(
+        !p.non_monotonic && !p.fails_at_min && !p.safe_at_max,
+        "{p:?}"
+    );
+    assert!(p.y_fail - p.y_safe <= 0.005 * 2.0 * expect + 1e-12);
+    assert!(
+        ((p.y_critical - expect) / expect).abs() < 0.05,
+        "sweep {} vs planar {expect}",
+        p.y_critical
+    );
+    assert!(p.landings <= 4 + 10, "{} landings", p.landings);
+}
+
+#[test]
+fn bad_boundaries_exit_2_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |sets: &[&str]| {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_envelope"));
+        cmd.arg("boundary")
+            .arg("--config")
+            .arg(common::config_path("mars"))
+            .arg("--out")
+            .arg(dir.path());
+        for s in sets {
+            cmd.args(["--set", s]);
+        }
+        cmd.output().unwrap()
+    };
+    let out = run(&["boundary.0.y_max=-1.0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("boundary.0.y_max"));
+    let out = run(&["boundary.0.criterion=wobble"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("boundary.0.criterion"));
+}

@@ -5,7 +5,6 @@ mod common;
 use common::model;
 use envelope::landing::{self, initial_state, simulate, Workspace};
 use envelope::outcome::Outcome;
-use nalgebra::Vector3;
 
 /// Free flight: with the pads free (3-DOF masses on their struts) the only
 /// forces are internal strut loads and a negligible gravity; linear momentum
@@ -294,57 +293,14 @@ fn symmetric_cases_are_symmetric() {
 /// The simulated critical horizontal velocity must lie within 5 % of it.
 #[test]
 fn rigid_pivot_tip_over_matches_planar_energy_criterion() {
-    let theta_deg: f64 = 12.0;
-    let vv = 0.6;
-    let sets = |vh: f64| {
-        vec![
-            "gear.azimuths_deg=[45.0, 135.0, 225.0, 315.0]".to_string(),
-            "terrain.downhill_azimuth_deg=0".into(),
-            format!("terrain.slope_deg={theta_deg}"),
-            "touchdown.attitude_relative_to=surface".into(),
-            format!("touchdown.vertical_velocity_mps={vv}"),
-            format!("touchdown.horizontal_velocity_mps={vh}"),
-            "touchdown.velocity_azimuth_deg=0".into(),
-            "gear.leg.main_strut.compression_stages=[]".into(),
-            "gear.leg.main_strut.stiffness_n_per_m=5e7".into(),
-            "gear.leg.drag_strut.stiffness_n_per_m=5e7".into(),
-            "gear.leg.main_strut.friction_n=0".into(),
-            "footpad.mass_kg=2.0".into(),
-            "soil.model=pressure_cutoff".into(),
-            "soil.cutoff_pressure_pa=3e6".into(),
-            "soil.cutoff_depth_m=0.002".into(),
-            "soil.unloading_stiffness_n_per_m=2e8".into(),
-            // A stiff, well-damped stick spring: the pivot pads stop without
-            // tangential rebound.
-            "soil.tangential_stiffness_n_per_m=1e7".into(),
-            "soil.friction_coefficient=5.0".into(),
-            "simulation.dt_s=1e-5".into(),
-            "simulation.max_time_s=4".into(),
-            "simulation.accel_filter_hz=0".into(),
-            "limits.max_normal_accel_g=1000".into(),
-            "limits.max_lateral_accel_g=1000".into(),
-        ]
-    };
+    let (theta_deg, vv) = (12.0, 0.6);
     let build = |vh: f64| {
-        let s = sets(vh);
+        let mut s = common::rigid_pivot_sets(theta_deg, vv);
+        s.push(format!("touchdown.horizontal_velocity_mps={vh}"));
         let refs: Vec<&str> = s.iter().map(|x| x.as_str()).collect();
         model("mars", &refs)
     };
-    let m = build(0.0);
-    // Geometry of the composite lander in the slope frame.
-    let pads: Vec<Vector3<f64>> = m.lander.legs.iter().map(|l| l.pad_m).collect();
-    let props = envelope::body::composite(&m.lander, pads.iter());
-    let h = props.cg_m.z - pads[0].z;
-    let d = pads[0].x - props.cg_m.x; // pivot edge through pads at ±45 deg
-    let r = (d * d + h * h).sqrt();
-    let k2 = props.inertia[(1, 1)] / props.mass_kg;
-    let beta0 = (d / h).atan();
-    let theta = theta_deg.to_radians();
-    let g = m.gravity_mps2;
-    let need = (2.0 * g * r * (1.0 - (beta0 - theta).cos()) * (k2 + r * r)).sqrt();
-    // (u h − w d) = need, with u = vh cos θ + vv sin θ, w = vv cos θ − vh sin θ.
-    let vh_critical =
-        (need + vv * (d * theta.cos() - h * theta.sin())) / (h * theta.cos() + d * theta.sin());
+    let vh_critical = common::planar_critical_velocity(&build(0.0), theta_deg, vv);
     // The tip-over flag, not the first failure: a hard pivot impact may
     // bottom a strut before the lander goes over.
     let tips = |vh: f64| simulate(&build(vh), None).tip_over;

@@ -4,6 +4,7 @@
 //! and by `envelope aggregate DIR`), plus the overall P(safe) with its
 //! one-sided 95 % lower bound.
 
+pub mod boundary;
 pub mod interval;
 
 use std::collections::HashMap;

@@ -20,3 +20,53 @@ pub fn model(name: &str, sets: &[&str]) -> Model {
     doc.apply_sets(&sets).expect("overrides apply");
     envelope::build_model(&doc).unwrap_or_else(|e| panic!("model builds: {e}"))
 }
+
+/// Overrides for the rigid-pivot case: four legs, between legs downhill,
+/// landing aligned with a `theta_deg` slope at `vv` m/s vertical, nearly
+/// rigid non-crushing gear, plastic soil, no-slip friction.
+pub fn rigid_pivot_sets(theta_deg: f64, vv: f64) -> Vec<String> {
+    vec![
+        "gear.azimuths_deg=[45.0, 135.0, 225.0, 315.0]".to_string(),
+        "terrain.downhill_azimuth_deg=0".into(),
+        format!("terrain.slope_deg={theta_deg}"),
+        "touchdown.attitude_relative_to=surface".into(),
+        format!("touchdown.vertical_velocity_mps={vv}"),
+        "touchdown.velocity_azimuth_deg=0".into(),
+        "gear.leg.main_strut.compression_stages=[]".into(),
+        "gear.leg.main_strut.stiffness_n_per_m=5e7".into(),
+        "gear.leg.drag_strut.stiffness_n_per_m=5e7".into(),
+        "gear.leg.main_strut.friction_n=0".into(),
+        "footpad.mass_kg=2.0".into(),
+        "soil.model=pressure_cutoff".into(),
+        "soil.cutoff_pressure_pa=3e6".into(),
+        "soil.cutoff_depth_m=0.002".into(),
+        "soil.unloading_stiffness_n_per_m=2e8".into(),
+        // A stiff, well-damped stick spring: the pivot pads stop without
+        // tangential rebound.
+        "soil.tangential_stiffness_n_per_m=1e7".into(),
+        "soil.friction_coefficient=5.0".into(),
+        "simulation.dt_s=1e-5".into(),
+        "simulation.max_time_s=4".into(),
+        "simulation.accel_filter_hz=0".into(),
+        "limits.max_normal_accel_g=1000".into(),
+        "limits.max_lateral_accel_g=1000".into(),
+    ]
+}
+
+/// The planar rigid-pivot criterion solved for the horizontal velocity:
+/// tip-over when `(u h − w d)² / (k² + r²) > 2 g r (1 − cos(β₀ − θ))`, with
+/// `u = vh cos θ + vv sin θ`, `w = vv cos θ − vh sin θ`, `r = √(d² + h²)`,
+/// `β₀ = atan(d/h)`, `k` the radius of gyration about the pivot axis through
+/// the c.g. (pivot edge through the pads at ±45 deg).
+pub fn planar_critical_velocity(m: &Model, theta_deg: f64, vv: f64) -> f64 {
+    let pads: Vec<nalgebra::Vector3<f64>> = m.lander.legs.iter().map(|l| l.pad_m).collect();
+    let props = envelope::body::composite(&m.lander, pads.iter());
+    let h = props.cg_m.z - pads[0].z;
+    let d = pads[0].x - props.cg_m.x;
+    let r = (d * d + h * h).sqrt();
+    let k2 = props.inertia[(1, 1)] / props.mass_kg;
+    let beta0 = (d / h).atan();
+    let theta = theta_deg.to_radians();
+    let need = (2.0 * m.gravity_mps2 * r * (1.0 - (beta0 - theta).cos()) * (k2 + r * r)).sqrt();
+    (need + vv * (d * theta.cos() - h * theta.sin())) / (h * theta.cos() + d * theta.sin())
+}

@@ -1,0 +1,420 @@
+//! Direct boundary sweeps: for each `x` value (and each value of an
+//! optional series key, e.g. one curve per downhill orientation) find the
+//! critical `y` at which landings start to fail, by a coarse scan from below
+//! and bisection, every other input at its configured or named value.
+//!
+//! The scan reports the *first failure from below*: `y` is scanned at
+//! `scan_points` evenly spaced values; the bracket is the last safe point
+//! below the first failing one, bisected to `tolerance × (y_max − y_min)`.
+//! A scan point above the first failure that is safe again flags the curve
+//! `non_monotonic`; `fails_at_min` and `safe_at_max` flag ends that never
+//! bracket.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use arrow::array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt64Array};
+use arrow::datatypes::{DataType, Field, Schema};
+use arrow::record_batch::RecordBatch;
+use rayon::prelude::*;
+
+use super::{Criterion, MODES};
+use crate::config::{self, Document};
+use crate::error::{ConfigError, ConfigResult};
+use crate::landing::simulate;
+use crate::outcome::LandingResult;
+use crate::parquet_io::with_unit;
+
+/// One `[[boundary]]` table.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// Name.
+    pub name: String,
+    /// The swept key and its values.
+    pub x: (String, Vec<f64>),
+    /// The key whose critical value is sought, and its range.
+    pub y: (String, f64, f64),
+    /// Optional series: one curve per value of this key.
+    pub series: Option<(String, Vec<f64>)>,
+    /// Fixed values of other keys.
+    pub set: Vec<(String, toml::Value)>,
+    /// Bisection tolerance as a fraction of the y range.
+    pub tolerance: f64,
+    /// Points of the coarse scan from below.
+    pub scan_points: usize,
+    /// Failure criterion.
+    pub criterion: Criterion,
+}
+
+/// One point of a boundary curve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    /// Sweep name.
+    pub boundary: String,
+    /// Series key ("" without).
+    pub series: String,
+    /// Series value (NaN without).
+    pub series_value: f64,
+    /// X key.
+    pub x: String,
+    /// X value.
+    pub x_value: f64,
+    /// Y key.
+    pub y: String,
+    /// Critical y: midpoint of the final bracket (NaN if never failing).
+    pub y_critical: f64,
+    /// Highest y found safe below the first failure.
+    pub y_safe: f64,
+    /// Lowest y found failing.
+    pub y_fail: f64,
+    /// Landings simulated.
+    pub landings: u64,
+    /// A safe scan point above the first failure.
+    pub non_monotonic: bool,
+    /// Fails already at `y_min`.
+    pub fails_at_min: bool,
+    /// Safe up to `y_max`.
+    pub safe_at_max: bool,
+    /// Criterion name.
+    pub criterion: &'static str,
+}
+
+fn number(v: &toml::Value) -> Option<f64> {
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
+
+fn numbers(t: &toml::Table, key: &str, path: &str) -> ConfigResult<Vec<f64>> {
+    let a = t
+        .get(key)
+        .and_then(|v| v.as_array())
+        .ok_or_else(|| ConfigError::new(format!("{path}.{key}"), "required: a list of numbers"))?;
+    let v: Option<Vec<f64>> = a.iter().map(number).collect();
+    v.filter(|v| !v.is_empty()).ok_or_else(|| {
+        ConfigError::new(
+            format!("{path}.{key}"),
+            "expected a non-empty list of numbers",
+        )
+    })
+}
+
+/// Parse and check the `[[boundary]]` tables of `doc` (each named key must
+/// build a valid model at its ends).
+pub fn sweeps(doc: &Document) -> ConfigResult<Vec<Sweep>> {
+    let Some(list) = doc.table.get("boundary") else {
+        return Ok(Vec::new());
+    };
+    let list = list
+        .as_array()
+        .ok_or_else(|| ConfigError::new("boundary", "expected [[boundary]] tables"))?;
+    let mut out = Vec::new();
+    for (i, v) in list.iter().enumerate() {
+        let path = format!("boundary.{i}");
+        let t = v
+            .as_table()
+            .ok_or_else(|| ConfigError::new(&path, "expected a table"))?;
+        const KNOWN: [&str; 12] = [
+            "name",
+            "x",
+            "x_values",
+            "y",
+            "y_min",
+            "y_max",
+            "tolerance",
+            "scan_points",
+            "criterion",
+            "series",
+            "series_values",
+            "set",
+        ];
+        if let Some(k) = t.keys().find(|k| !KNOWN.contains(&k.as_str())) {
+            return Err(ConfigError::new(
+                format!("{path}.{k}"),
+                format!("unknown field; expected one of {}", KNOWN.join(", ")),
+            ));
+        }
+        let key = |k: &str| -> ConfigResult<String> {
+            t.get(k)
+                .and_then(|v| v.as_str())
+                .map(str::to_owned)
+                .ok_or_else(|| {
+                    ConfigError::new(format!("{path}.{k}"), "required: a config key path")
+                })
+        };
+        let num = |k: &str| -> ConfigResult<f64> {
+            t.get(k)
+                .and_then(number)
+                .ok_or_else(|| ConfigError::new(format!("{path}.{k}"), "required: a number"))
+        };
+        let x = (key("x")?, numbers(t, "x_values", &path)?);
+        let y = (key("y")?, num("y_min")?, num("y_max")?);
+        if y.2.is_nan() || y.2 <= y.1 {
+            return Err(ConfigError::new(
+                format!("{path}.y_max"),
+                format!("y_max {} must exceed y_min {}", y.2, y.1),
+            ));
+        }
+        let tolerance = match t.get("tolerance") {
+            None => 0.01,
+            Some(v) => number(v).filter(|x| *x > 0.0 && *x < 1.0).ok_or_else(|| {
+                ConfigError::new(
+                    format!("{path}.tolerance"),
+                    "expected a fraction of the y range in (0, 1), e.g. 0.01",
+                )
+            })?,
+        };
+        let scan_points = match t.get("scan_points") {
+            None => 4,
+            Some(v) => v
+                .as_integer()
+                .filter(|n| (2..=100).contains(n))
+                .map(|n| n as usize)
+                .ok_or_else(|| {
+                    ConfigError::new(
+                        format!("{path}.scan_points"),
+                        "expected an integer from 2 to 100",
+                    )
+                })?,
+        };
+        let series = match t.get("series") {
+            None => None,
+            Some(_) => Some((key("series")?, numbers(t, "series_values", &path)?)),
+        };
+        let set = match t.get("set") {
+            None => Vec::new(),
+            Some(v) => v
+                .as_table()
+                .ok_or_else(|| {
+                    ConfigError::new(
+                        format!("{path}.set"),
+                        "expected a table of key path = value",
+                    )
+                })?
+                .iter()
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect(),
+        };
+        let criterion = match t
+            .get("criterion")
+            .and_then(|v| v.as_str())
+            .unwrap_or("any_failure")
+        {
+            "any_failure" => Criterion::AnyFailure,
+            m => Criterion::Mode(MODES.iter().position(|x| *x == m).ok_or_else(|| {
+                ConfigError::new(
+                    format!("{path}.criterion"),
+                    format!("expected \"any_failure\" or one of {}", MODES.join(", ")),
+                )
+            })?),
+        };
+        let name = t
+            .get("name")
+            .and_then(|v| v.as_str())
+            .map(str::to_owned)
+            .unwrap_or_else(|| format!("critical {} vs {}", y.0, x.0));
+        let sweep = Sweep {
+            name,
+            x,
+            y,
+            series,
+            set,
+            tolerance,
+            scan_points,
+            criterion,
+        };
+        // Every corner of the sweep must give a valid model.
+        let xs = [sweep.x.1[0], sweep.x.1[sweep.x.1.len() - 1]];
+        let ss: Vec<Option<f64>> = match &sweep.series {
+            Some((_, v)) => v.iter().map(|s| Some(*s)).collect(),
+            None => vec![None],
+        };
+        for xv in xs {
+            for yv in [sweep.y.1, sweep.y.2] {
+                for sv in &ss {
+                    sweep
+                        .document(doc, xv, yv, *sv)
+                        .and_then(|d| crate::build_model(&d).map(|_| ()))
+                        .map_err(|e| {
+                            ConfigError::new(
+                                &path,
+                                format!(
+                                    "at {} = {xv}, {} = {yv}: `{}`: {}",
+                                    sweep.x.0, sweep.y.0, e.key, e.message
+                                ),
+                            )
+                        })?;
+                }
+            }
+        }
+        out.push(sweep);
+    }
+    Ok(out)
+}
+
+impl Sweep {
+    fn document(
+        &self,
+        base: &Document,
+        x: f64,
+        y: f64,
+        series: Option<f64>,
+    ) -> ConfigResult<Document> {
+        let mut doc = base.clone();
+        for (k, v) in &self.set {
+            config::set_path(&mut doc.table, k, v.clone())?;
+        }
+        if let (Some((k, _)), Some(s)) = (&self.series, series) {
+            config::set_path(&mut doc.table, k, toml::Value::Float(s))?;
+        }
+        config::set_path(&mut doc.table, &self.x.0, toml::Value::Float(x))?;
+        config::set_path(&mut doc.table, &self.y.0, toml::Value::Float(y))?;
+        Ok(doc)
+    }
+
+    fn fails(&self, r: &LandingResult) -> bool {
+        match self.criterion {
+            Criterion::AnyFailure => r.outcome != crate::outcome::Outcome::Stable,
+            Criterion::Mode(k) => [
+                r.tip_over,
+                r.stroke_exceedance,
+                r.body_contact,
+                r.over_g,
+                r.numerical_failure,
+            ][k],
+        }
+    }
+
+    /// One curve point: coarse scan from below, then bisection.
+    pub fn point(&self, base: &Document, x: f64, series: Option<f64>) -> anyhow::Result<Point> {
+        let mut landings = 0u64;
+        let mut fails_at = |y: f64| -> anyhow::Result<bool> {
+            landings += 1;
+            let model = crate::build_model(&self.document(base, x, y, series)?)?;
+            Ok(self.fails(&simulate(&model, None)))
+        };
+        let (lo, hi) = (self.y.1, self.y.2);
+        let n = self.scan_points;
+        let grid: Vec<f64> = (0..n)
+            .map(|k| lo + (hi - lo) * k as f64 / (n - 1) as f64)
+            .collect();
+        let mut outcome = Vec::with_capacity(n);
+        for y in &grid {
+            outcome.push(fails_at(*y)?);
+        }
+        let first = outcome.iter().position(|f| *f);
+        let mut p = Point {
+            boundary: self.name.clone(),
+            series: self.series.as_ref().map_or(String::new(), |s| s.0.clone()),
+            series_value: series.unwrap_or(f64::NAN),
+            x: self.x.0.clone(),
+            x_value: x,
+            y: self.y.0.clone(),
+            y_critical: f64::NAN,
+            y_safe: f64::NAN,
+            y_fail: f64::NAN,
+            landings: 0,
+            non_monotonic: false,
+            fails_at_min: false,
+            safe_at_max: false,
+            criterion: self.criterion.name(),
+        };
+        match first {
+            None => {
+                p.safe_at_max = true;
+                p.y_safe = hi;
+            }
+            Some(0) => {
+                p.fails_at_min = true;
+                p.y_fail = lo;
+                p.y_critical = lo;
+            }
+            Some(k) => {
+                p.non_monotonic = outcome[k..].iter().any(|f| !f);
+                let (mut safe, mut fail) = (grid[k - 1], grid[k]);
+                while fail - safe > self.tolerance * (hi - lo) {
+                    let mid = 0.5 * (safe + fail);
+                    if fails_at(mid)? {
+                        fail = mid;
+                    } else {
+                        safe = mid;
+                    }
+                }
+                p.y_safe = safe;
+                p.y_fail = fail;
+                p.y_critical = 0.5 * (safe + fail);
+            }
+        }
+        p.landings = landings;
+        Ok(p)
+    }
+
+    /// Every point of the sweep, in parallel.
+    pub fn run(&self, base: &Document) -> anyhow::Result<Vec<Point>> {
+        let series: Vec<Option<f64>> = match &self.series {
+            Some((_, v)) => v.iter().map(|s| Some(*s)).collect(),
+            None => vec![None],
+        };
+        let jobs: Vec<(Option<f64>, f64)> = series
+            .iter()
+            .flat_map(|s| self.x.1.iter().map(move |x| (*s, *x)))
+            .collect();
+        jobs.par_iter()
+            .map(|(s, x)| self.point(base, *x, *s))
+            .collect()
+    }
+}
+
+/// Write `boundary.parquet`.
+pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> anyhow::Result<()> {
+    let fields = vec![
+        Field::new("boundary", DataType::Utf8, false),
+        Field::new("criterion", DataType::Utf8, false),
+        Field::new("series", DataType::Utf8, false),
+        Field::new("series_value", DataType::Float64, false),
+        Field::new("x", DataType::Utf8, false),
+        Field::new("x_value", DataType::Float64, false),
+        Field::new("y", DataType::Utf8, false),
+        Field::new("y_critical", DataType::Float64, false),
+        Field::new("y_safe", DataType::Float64, false),
+        Field::new("y_fail", DataType::Float64, false),
+        Field::new("landings", DataType::UInt64, false),
+        Field::new("non_monotonic", DataType::Boolean, false),
+        Field::new("fails_at_min", DataType::Boolean, false),
+        Field::new("safe_at_max", DataType::Boolean, false),
+    ];
+    let fields: Vec<Field> = fields
+        .into_iter()
+        .map(|f| with_unit(f.clone(), f.name()))
+        .collect();
+    let schema = Arc::new(Schema::new(fields));
+    let s = |f: &dyn Fn(&Point) -> String| {
+        Arc::new(StringArray::from_iter_values(points.iter().map(f))) as ArrayRef
+    };
+    let f = |g: &dyn Fn(&Point) -> f64| {
+        Arc::new(Float64Array::from_iter_values(points.iter().map(g))) as ArrayRef
+    };
+    let b = |g: &dyn Fn(&Point) -> bool| {
+        Arc::new(BooleanArray::from_iter(points.iter().map(|p| Some(g(p))))) as ArrayRef
+    };
+    let cols: Vec<ArrayRef> = vec![
+        s(&|p| p.boundary.clone()),
+        s(&|p| p.criterion.to_string()),
+        s(&|p| p.series.clone()),
+        f(&|p| p.series_value),
+        s(&|p| p.x.clone()),
+        f(&|p| p.x_value),
+        s(&|p| p.y.clone()),
+        f(&|p| p.y_critical),
+        f(&|p| p.y_safe),
+        f(&|p| p.y_fail),
+        Arc::new(UInt64Array::from_iter_values(
+            points.iter().map(|p| p.landings),
+        )),
+        b(&|p| p.non_monotonic),
+        b(&|p| p.fails_at_min),
+        b(&|p| p.safe_at_max),
+    ];
+    let batch = RecordBatch::try_new(schema.clone(), cols)?;
+    let mut w = crate::parquet_io::Writer::create(path, schema, metadata, &[])?;
+    w.write(&batch)?;
+    w.finish()
+}
