@@ -69,6 +69,14 @@ pub struct Dispersion {
     pub levels: Option<Vec<f64>>,
 }
 
+/// The CDF of the parent normal at the truncation bounds.
+fn truncation(mean: f64, std: f64, min: f64, max: f64) -> (f64, f64) {
+    (
+        normal_cdf((min - mean) / std),
+        normal_cdf((max - mean) / std),
+    )
+}
+
 /// Standard normal CDF.
 pub fn normal_cdf(x: f64) -> f64 {
     0.5 * libm::erfc(-x / std::f64::consts::SQRT_2)
@@ -308,10 +316,7 @@ impl Dispersion {
                 min,
                 max,
             } => {
-                let (a, b) = (
-                    normal_cdf((min - mean) / std),
-                    normal_cdf((max - mean) / std),
-                );
+                let (a, b) = truncation(*mean, *std, *min, *max);
                 (mean + std * normal_quantile(a + u * (b - a))).clamp(*min, *max)
             }
             Distribution::LogNormal { mu, sigma } => (mu + sigma * normal_quantile(u)).exp(),
@@ -342,10 +347,7 @@ impl Dispersion {
             } => {
                 // Rejection from the parent normal while it accepts often;
                 // the inverse CDF otherwise (far tails).
-                let (a, b) = (
-                    normal_cdf((min - mean) / std),
-                    normal_cdf((max - mean) / std),
-                );
+                let (a, b) = truncation(*mean, *std, *min, *max);
                 if b - a > 0.05 {
                     if let Ok(n) = Normal::new(*mean, *std) {
                         for _ in 0..200 {

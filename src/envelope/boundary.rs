@@ -18,7 +18,7 @@ use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 use rayon::prelude::*;
 
-use super::{Criterion, MODES};
+use super::Criterion;
 use crate::config::{self, Document};
 use crate::error::{ConfigError, ConfigResult};
 use crate::landing::simulate;
@@ -193,19 +193,7 @@ pub fn sweeps(doc: &Document) -> ConfigResult<Vec<Sweep>> {
                 .map(|(k, v)| (k.clone(), v.clone()))
                 .collect(),
         };
-        let criterion = match t
-            .get("criterion")
-            .and_then(|v| v.as_str())
-            .unwrap_or("any_failure")
-        {
-            "any_failure" => Criterion::AnyFailure,
-            m => Criterion::Mode(MODES.iter().position(|x| *x == m).ok_or_else(|| {
-                ConfigError::new(
-                    format!("{path}.criterion"),
-                    format!("expected \"any_failure\" or one of {}", MODES.join(", ")),
-                )
-            })?),
-        };
+        let criterion = Criterion::parse(t, &path)?;
         let name = t
             .get("name")
             .and_then(|v| v.as_str())

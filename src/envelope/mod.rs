@@ -51,6 +51,27 @@ pub enum Criterion {
 }
 
 impl Criterion {
+    /// Read `criterion` of the table at `path` (default `any_failure`).
+    pub fn parse(t: &toml::Table, path: &str) -> ConfigResult<Criterion> {
+        match t
+            .get("criterion")
+            .and_then(|v| v.as_str())
+            .unwrap_or("any_failure")
+        {
+            "any_failure" => Ok(Criterion::AnyFailure),
+            m => MODES
+                .iter()
+                .position(|x| *x == m)
+                .map(Criterion::Mode)
+                .ok_or_else(|| {
+                    ConfigError::new(
+                        format!("{path}.criterion"),
+                        format!("expected \"any_failure\" or one of {}", MODES.join(", ")),
+                    )
+                }),
+        }
+    }
+
     /// The column value.
     pub fn name(&self) -> &'static str {
         match self {
@@ -152,19 +173,7 @@ pub fn definitions(
         let x = column("x")?
             .ok_or_else(|| ConfigError::new(format!("{path}.x"), "required: the column to bin"))?;
         let y = column("y")?;
-        let criterion = match t
-            .get("criterion")
-            .and_then(|v| v.as_str())
-            .unwrap_or("any_failure")
-        {
-            "any_failure" => Criterion::AnyFailure,
-            m => Criterion::Mode(MODES.iter().position(|x| *x == m).ok_or_else(|| {
-                ConfigError::new(
-                    format!("{path}.criterion"),
-                    format!("expected \"any_failure\" or one of {}", MODES.join(", ")),
-                )
-            })?),
-        };
+        let criterion = Criterion::parse(t, &path)?;
         let name = t
             .get("name")
             .and_then(|v| v.as_str())
