@@ -217,7 +217,14 @@ fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
         let agg = envelope::envelope::aggregate(&opts.out, None)?;
         summarize(&agg, config_path(c)?, &c.sets)?;
         files.push(agg.path.clone());
-        files.extend(run_boundaries(&campaign_doc, &opts.out, opts.threads)?);
+        let (points, boundary_files) = run_boundaries(&campaign_doc, &opts.out, opts.threads)?;
+        files.extend(boundary_files);
+        files.extend(envelope::envelope::plot(
+            &opts.out,
+            &campaign.name(),
+            &agg,
+            &points,
+        )?);
     }
     for f in &files {
         outln!("  wrote {}", f.display());
@@ -269,10 +276,10 @@ fn run_boundaries(
     doc: &envelope::config::Document,
     dir: &Path,
     threads: usize,
-) -> anyhow::Result<Option<PathBuf>> {
+) -> anyhow::Result<(Vec<envelope::envelope::boundary::Point>, Vec<PathBuf>)> {
     let sweeps = envelope::envelope::boundary::sweeps(doc)?;
     if sweeps.is_empty() {
-        return Ok(None);
+        return Ok((Vec::new(), Vec::new()));
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -322,7 +329,62 @@ fn run_boundaries(
         ("envelope.config".to_string(), doc.to_toml()),
     ];
     envelope::envelope::boundary::write(&path, &points, &meta)?;
-    Ok(Some(path))
+    let mut files = vec![path];
+    files.extend(plot_boundaries(doc, dir, &points)?);
+    Ok((points, files))
+}
+
+/// Critical y against x, one line per series value, per sweep.
+fn plot_boundaries(
+    doc: &envelope::config::Document,
+    dir: &Path,
+    points: &[envelope::envelope::boundary::Point],
+) -> anyhow::Result<Vec<PathBuf>> {
+    let mut names: Vec<&str> = points.iter().map(|p| p.boundary.as_str()).collect();
+    names.dedup();
+    let mut files = Vec::new();
+    for (k, name) in names.iter().enumerate() {
+        let pts: Vec<_> = points.iter().filter(|p| p.boundary == *name).collect();
+        let mut series: Vec<f64> = pts.iter().map(|p| p.series_value).collect();
+        series.dedup_by(|a, b| a == b || (a.is_nan() && b.is_nan()));
+        let data: Vec<(String, Vec<f64>, Vec<f64>)> = series
+            .iter()
+            .map(|s| {
+                let of: Vec<_> = pts
+                    .iter()
+                    .filter(|p| p.series_value == *s || (s.is_nan() && p.series_value.is_nan()))
+                    .collect();
+                let label = if s.is_nan() {
+                    pts[0].y.clone()
+                } else {
+                    format!("{} = {s}", pts[0].series)
+                };
+                (
+                    label,
+                    of.iter().map(|p| p.x_value).collect(),
+                    of.iter().map(|p| p.y_critical).collect(),
+                )
+            })
+            .collect();
+        let panel = envelope::plot::Panel {
+            y_label: format!("critical {}", pts[0].y),
+            series: data
+                .iter()
+                .map(|(l, x, y)| envelope::plot::Series {
+                    label: l.clone(),
+                    x,
+                    y,
+                })
+                .collect(),
+        };
+        files.extend(envelope::plot::line_figure(
+            &dir.join(format!("boundary_{k}")),
+            &format!("{}: {name} ({})", doc.name(), pts[0].criterion),
+            &pts[0].x,
+            &[panel],
+        )?);
+    }
+    Ok(files)
 }
 
 fn cmd_boundary(c: &Common, threads: Option<usize>) -> anyhow::Result<i32> {
@@ -333,12 +395,15 @@ fn cmd_boundary(c: &Common, threads: Option<usize>) -> anyhow::Result<i32> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("envelopes").join(doc.name()));
-    match run_boundaries(&doc, &dir, threads.unwrap_or(0))? {
-        Some(p) => outln!("  wrote {}", p.display()),
-        None => anyhow::bail!(
+    let (_, files) = run_boundaries(&doc, &dir, threads.unwrap_or(0))?;
+    if files.is_empty() {
+        anyhow::bail!(
             "{} has no [[boundary]] tables to sweep",
             config_path(c)?.display()
-        ),
+        );
+    }
+    for f in files {
+        outln!("  wrote {}", f.display());
     }
     Ok(0)
 }
@@ -353,6 +418,11 @@ fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
         None => None,
     };
     let agg = envelope::envelope::aggregate(dir, config.as_ref())?;
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let plots = envelope::envelope::plot(dir, &name, &agg, &[])?;
     outln!(
         "{}: {} envelope rows from {} landings",
         dir.display(),
@@ -360,6 +430,9 @@ fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
         agg.landings
     );
     outln!("  wrote {}", agg.path.display());
+    for f in plots {
+        outln!("  wrote {}", f.display());
+    }
     Ok(0)
 }
 

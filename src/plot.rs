@@ -207,3 +207,194 @@ pub fn landing_figures(
     )?);
     Ok(files)
 }
+
+/// A colour from white (0) to deep red (1).
+fn heat(p: f64) -> RGBColor {
+    let p = if p.is_finite() {
+        p.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let g = (255.0 * (1.0 - p)) as u8;
+    let b = (255.0 * (1.0 - p) * (1.0 - 0.5 * p)) as u8;
+    RGBColor(255, g, b)
+}
+
+/// A failure-probability heat map of one 2-D envelope, cells
+/// `(x_lo, x_hi, y_lo, y_hi, p, n)`, with an optional boundary curve.
+pub fn heat_map(
+    stem: &Path,
+    title: &str,
+    labels: (&str, &str),
+    cells: &[(f64, f64, f64, f64, f64, u64)],
+    curve: &[(f64, f64)],
+) -> anyhow::Result<Vec<PathBuf>> {
+    register_font();
+    fn draw_map<DB: DrawingBackend>(
+        root: DrawingArea<DB, Shift>,
+        title: &str,
+        labels: (&str, &str),
+        cells: &[(f64, f64, f64, f64, f64, u64)],
+        curve: &[(f64, f64)],
+    ) -> anyhow::Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("{e:?}");
+        root.fill(&WHITE).map_err(e)?;
+        let (x0, x1) = bounds(cells.iter().flat_map(|c| [&c.0, &c.1]));
+        let (y0, y1) = bounds(cells.iter().flat_map(|c| [&c.2, &c.3]));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc(labels.0)
+            .y_desc(labels.1)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(e)?;
+        chart
+            .draw_series(cells.iter().map(|c| {
+                let color = if c.5 == 0 {
+                    RGBColor(230, 230, 230)
+                } else {
+                    heat(c.4)
+                };
+                Rectangle::new([(c.0, c.2), (c.1, c.3)], color.filled())
+            }))
+            .map_err(e)?;
+        chart
+            .draw_series(cells.iter().filter(|c| c.5 > 0).map(|c| {
+                Text::new(
+                    format!("{:.0}%", 100.0 * c.4),
+                    (0.5 * (c.0 + c.1), 0.5 * (c.2 + c.3)),
+                    ("sans-serif", 12),
+                )
+            }))
+            .map_err(e)?;
+        if !curve.is_empty() {
+            chart
+                .draw_series(LineSeries::new(
+                    curve.iter().copied(),
+                    BLACK.stroke_width(3),
+                ))
+                .map_err(e)?
+                .label("critical (direct sweep)")
+                .legend(|(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(3))
+                });
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()
+                .map_err(e)?;
+        }
+        root.present().map_err(e)?;
+        Ok(())
+    }
+    let svg = stem.with_extension("svg");
+    let png = stem.with_extension("png");
+    draw_map(
+        SVGBackend::new(&svg, (900, 650)).into_drawing_area(),
+        title,
+        labels,
+        cells,
+        curve,
+    )?;
+    draw_map(
+        BitMapBackend::new(&png, (900, 650)).into_drawing_area(),
+        title,
+        labels,
+        cells,
+        curve,
+    )?;
+    Ok(vec![svg, png])
+}
+
+/// Histograms, one panel each: `(label, bin edges, counts, limit)`.
+pub fn histograms(
+    stem: &Path,
+    title: &str,
+    panels: &[(String, Vec<f64>, Vec<u64>, f64)],
+) -> anyhow::Result<Vec<PathBuf>> {
+    register_font();
+    fn draw_h<DB: DrawingBackend>(
+        root: DrawingArea<DB, Shift>,
+        title: &str,
+        panels: &[(String, Vec<f64>, Vec<u64>, f64)],
+    ) -> anyhow::Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("{e:?}");
+        root.fill(&WHITE).map_err(e)?;
+        let root = root.titled(title, ("sans-serif", 22)).map_err(e)?;
+        for (area, (label, edges, counts, limit)) in
+            root.split_evenly((panels.len(), 1)).into_iter().zip(panels)
+        {
+            let top = counts.iter().copied().max().unwrap_or(1).max(1) as f64 * 1.1;
+            let (x0, x1) = (edges[0], edges[edges.len() - 1]);
+            let mut chart = ChartBuilder::on(&area)
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(70)
+                .build_cartesian_2d(x0..x1, 0.0..top)
+                .map_err(e)?;
+            chart
+                .configure_mesh()
+                .x_desc(label.as_str())
+                .y_desc("landings")
+                .label_style(("sans-serif", 14))
+                .draw()
+                .map_err(e)?;
+            chart
+                .draw_series(counts.iter().enumerate().map(|(k, c)| {
+                    Rectangle::new(
+                        [(edges[k], 0.0), (edges[k + 1], *c as f64)],
+                        COLORS[0].mix(0.7).filled(),
+                    )
+                }))
+                .map_err(e)?;
+            chart
+                .draw_series(LineSeries::new(
+                    [(*limit, 0.0), (*limit, top)],
+                    COLORS[1].stroke_width(3),
+                ))
+                .map_err(e)?
+                .label(format!("limit {limit}"))
+                .legend(|(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], COLORS[1].stroke_width(3))
+                });
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()
+                .map_err(e)?;
+        }
+        root.present().map_err(e)?;
+        Ok(())
+    }
+    let svg = stem.with_extension("svg");
+    let png = stem.with_extension("png");
+    let height = 320 * panels.len() as u32 + 40;
+    draw_h(
+        SVGBackend::new(&svg, (900, height)).into_drawing_area(),
+        title,
+        panels,
+    )?;
+    draw_h(
+        BitMapBackend::new(&png, (900, height)).into_drawing_area(),
+        title,
+        panels,
+    )?;
+    Ok(vec![svg, png])
+}

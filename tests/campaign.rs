@@ -295,7 +295,7 @@ fn envelope_bins_sum_to_the_total_and_aggregate_reproduces_them() {
     // Every configured envelope covers the whole sampled range.
     let names: std::collections::BTreeSet<&str> =
         agg.rows[1..].iter().map(|r| r.envelope.as_str()).collect();
-    assert_eq!(names.len(), 3);
+    assert_eq!(names.len(), 4);
     for name in names {
         let rows: Vec<_> = agg.rows.iter().filter(|r| r.envelope == name).collect();
         let n: u64 = rows.iter().map(|r| r.n).sum();

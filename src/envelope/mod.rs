@@ -668,8 +668,29 @@ pub fn aggregate(dir: &Path, config: Option<&toml::Table>) -> anyhow::Result<Agg
         "max_stroke_fraction".to_string(),
     ]);
     let mut worst: Vec<Worst> = Vec::new();
+    let mut histograms = vec![
+        Histogram::new(
+            "min_stability_margin_deg",
+            "least stability margin, deg",
+            -10.0,
+            60.0,
+            35,
+            0.0,
+        ),
+        Histogram::new(
+            "max_stroke_fraction",
+            "largest strut stroke, fraction of available",
+            0.0,
+            1.2,
+            24,
+            1.0,
+        ),
+    ];
     let rows = tables(&runs_path, &defs, &extra, |runs| {
-        keep_worst(&mut worst, runs, &dispersed, WORST)
+        keep_worst(&mut worst, runs, &dispersed, WORST);
+        for h in &mut histograms {
+            h.add(runs);
+        }
     })?;
     let meta = vec![(
         "envelope.version".to_string(),
@@ -681,8 +702,125 @@ pub fn aggregate(dir: &Path, config: Option<&toml::Table>) -> anyhow::Result<Agg
         landings: info.rows,
         rows,
         worst,
+        histograms,
         path,
     })
+}
+
+/// A histogram of one metric column, out-of-range values in the end bins.
+#[derive(Debug, Clone)]
+pub struct Histogram {
+    /// Column.
+    pub column: &'static str,
+    /// Axis label with unit.
+    pub label: &'static str,
+    /// Bin edges.
+    pub edges: Vec<f64>,
+    /// Counts.
+    pub counts: Vec<u64>,
+    /// The limit to draw.
+    pub limit: f64,
+}
+
+impl Histogram {
+    fn new(
+        column: &'static str,
+        label: &'static str,
+        lo: f64,
+        hi: f64,
+        bins: usize,
+        limit: f64,
+    ) -> Self {
+        Histogram {
+            column,
+            label,
+            edges: (0..=bins)
+                .map(|k| lo + (hi - lo) * k as f64 / bins as f64)
+                .collect(),
+            counts: vec![0; bins],
+            limit,
+        }
+    }
+
+    fn add(&mut self, runs: &Runs) {
+        let Some(v) = runs.numeric.get(self.column) else {
+            return;
+        };
+        let (lo, hi, n) = (
+            self.edges[0],
+            self.edges[self.edges.len() - 1],
+            self.counts.len(),
+        );
+        for x in v.iter().filter(|x| x.is_finite()) {
+            let k = (((x - lo) / (hi - lo)) * n as f64)
+                .floor()
+                .clamp(0.0, (n - 1) as f64) as usize;
+            self.counts[k] += 1;
+        }
+    }
+}
+
+/// Plots of a campaign: a heat map per 2-D envelope (with the matching
+/// boundary curve of each series drawn on it) and the margin histograms.
+pub fn plot(
+    dir: &Path,
+    name: &str,
+    agg: &Aggregate,
+    boundary: &[boundary::Point],
+) -> anyhow::Result<Vec<std::path::PathBuf>> {
+    let mut files = Vec::new();
+    let mut names: Vec<&str> = agg.rows[1..]
+        .iter()
+        .filter(|r| !r.y.is_empty())
+        .map(|r| r.envelope.as_str())
+        .collect();
+    names.dedup();
+    for (k, env) in names.iter().enumerate() {
+        let rows: Vec<&BinRow> = agg.rows.iter().filter(|r| r.envelope == *env).collect();
+        let cells: Vec<_> = rows
+            .iter()
+            .map(|r| (r.x_lo, r.x_hi, r.y_lo, r.y_hi, r.p_failure(), r.n))
+            .collect();
+        let (x, y) = (rows[0].x.as_str(), rows[0].y.as_str());
+        let curve: Vec<(f64, f64)> = boundary
+            .iter()
+            .filter(|p| {
+                p.x == x && p.y == y && p.criterion == rows[0].criterion && p.y_critical.is_finite()
+            })
+            .filter(|p| {
+                p.series_value.is_nan()
+                    || Some(p.series_value)
+                        == boundary.iter().find(|q| q.x == x).map(|q| q.series_value)
+            })
+            .map(|p| (p.x_value, p.y_critical))
+            .collect();
+        let title = format!("{name}: P({}) — {env}", rows[0].criterion);
+        files.extend(crate::plot::heat_map(
+            &dir.join(format!("envelope_{k}")),
+            &title,
+            (x, y),
+            &cells,
+            &curve,
+        )?);
+    }
+    let panels: Vec<_> = agg
+        .histograms
+        .iter()
+        .map(|h| {
+            (
+                h.label.to_string(),
+                h.edges.clone(),
+                h.counts.clone(),
+                h.limit,
+            )
+        })
+        .collect();
+    files.extend(crate::plot::histograms(
+        &dir.join("margins"),
+        &format!("{name}: margins over {} landings", agg.landings),
+        &panels,
+    )?);
+    Ok(files)
 }
 
 /// How many worst landings a summary lists.
@@ -697,6 +835,8 @@ pub struct Aggregate {
     pub rows: Vec<BinRow>,
     /// The worst landings, worst first.
     pub worst: Vec<Worst>,
+    /// Margin histograms.
+    pub histograms: Vec<Histogram>,
     /// `envelope.parquet`.
     pub path: std::path::PathBuf,
 }
