@@ -217,6 +217,7 @@ fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
         let agg = envelope::envelope::aggregate(&opts.out, None)?;
         summarize(&agg, config_path(c)?, &c.sets)?;
         files.push(agg.path.clone());
+        files.push(agg.sensitivity_path.clone());
         let (points, boundary_files) = run_boundaries(&campaign_doc, &opts.out, opts.threads)?;
         files.extend(boundary_files);
         files.extend(envelope::envelope::plot(
@@ -250,6 +251,27 @@ fn summarize(
         overall.n,
         100.0 * bound
     );
+    for mode in ["any_failure", "tip_over", "stroke_exceedance"] {
+        let mut drivers: Vec<_> = agg
+            .sensitivity
+            .iter()
+            .filter(|r| r.method == "logistic" && r.target == mode && r.value.is_finite())
+            .collect();
+        drivers.sort_by(|a, b| b.value.abs().total_cmp(&a.value.abs()));
+        if let Some(top) = drivers.first() {
+            let list: Vec<String> = drivers
+                .iter()
+                .take(3)
+                .map(|r| format!("{} ({:+.2})", r.input, r.value))
+                .collect();
+            outln!(
+                "  {mode} is driven by {} (log-odds per std, {} landings, {} events)",
+                list.join(", "),
+                top.n,
+                top.events
+            );
+        }
+    }
     outln!("  worst landings (replay with the command shown):");
     for w in &agg.worst {
         let mut cmd = format!("envelope simulate --config {}", config.display());
@@ -430,6 +452,7 @@ fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
         agg.landings
     );
     outln!("  wrote {}", agg.path.display());
+    outln!("  wrote {}", agg.sensitivity_path.display());
     for f in plots {
         outln!("  wrote {}", f.display());
     }

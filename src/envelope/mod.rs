@@ -6,6 +6,7 @@
 
 pub mod boundary;
 pub mod interval;
+pub mod sensitivity;
 
 use std::collections::HashMap;
 use std::fs::File;
@@ -698,12 +699,17 @@ pub fn aggregate(dir: &Path, config: Option<&toml::Table>) -> anyhow::Result<Agg
     )];
     let path = dir.join("envelope.parquet");
     write(&path, &rows, &meta)?;
+    let sens = sensitivity::analyse(&runs_path, &dispersed, info.rows)?;
+    let sensitivity_path = dir.join("sensitivity.parquet");
+    sensitivity::write(&sensitivity_path, &sens, &meta)?;
     Ok(Aggregate {
         landings: info.rows,
         rows,
         worst,
         histograms,
         path,
+        sensitivity: sens,
+        sensitivity_path,
     })
 }
 
@@ -839,6 +845,10 @@ pub struct Aggregate {
     pub histograms: Vec<Histogram>,
     /// `envelope.parquet`.
     pub path: std::path::PathBuf,
+    /// Sensitivities.
+    pub sensitivity: Vec<sensitivity::Row>,
+    /// `sensitivity.parquet`.
+    pub sensitivity_path: std::path::PathBuf,
 }
 
 /// One of the worst landings.

@@ -1,0 +1,283 @@
+//! Sensitivities: which inputs drive each margin and each failure mode.
+//!
+//! * Spearman rank correlation of every dispersed input with every margin
+//!   metric (Pearson correlation of the ranks, ties averaged).
+//! * A multivariate logistic regression per failure mode on the
+//!   standardised inputs (Newton–IRLS with a small ridge term so that a
+//!   separable mode still converges); the coefficient is the change in
+//!   log-odds per standard deviation of the input.
+//!
+//! At most [`MAX_ROWS`] landings are used (every k-th sample id), and the
+//! number used is reported.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use arrow::array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt64Array};
+use arrow::datatypes::{DataType, Field, Schema};
+use arrow::record_batch::RecordBatch;
+use nalgebra::{DMatrix, DVector};
+
+use super::{scan, Criterion, MODES};
+
+/// Most landings a sensitivity analysis reads.
+pub const MAX_ROWS: u64 = 20_000;
+
+/// Margin metrics correlated with the inputs.
+pub const TARGETS: [&str; 5] = [
+    "min_stability_margin_m",
+    "min_stability_margin_deg",
+    "max_stroke_fraction",
+    "peak_cg_accel_g",
+    "min_body_clearance_m",
+];
+
+/// One row of `sensitivity.parquet`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Dispersed input.
+    pub input: String,
+    /// Margin metric or failure mode.
+    pub target: String,
+    /// `spearman` or `logistic`.
+    pub method: &'static str,
+    /// Rank correlation, or log-odds change per input standard deviation.
+    pub value: f64,
+    /// Landings used.
+    pub n: u64,
+    /// Failures of the mode (logistic), else 0.
+    pub events: u64,
+    /// Whether the regression converged (always true for correlations).
+    pub converged: bool,
+}
+
+fn ranks(v: &[f64]) -> Vec<f64> {
+    let mut idx: Vec<usize> = (0..v.len()).collect();
+    idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
+    let mut r = vec![0.0; v.len()];
+    let mut i = 0;
+    while i < idx.len() {
+        let mut j = i;
+        while j + 1 < idx.len() && v[idx[j + 1]] == v[idx[i]] {
+            j += 1;
+        }
+        let avg = 0.5 * (i + j) as f64;
+        for k in i..=j {
+            r[idx[k]] = avg;
+        }
+        i = j + 1;
+    }
+    r
+}
+
+fn pearson(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma) * (x - ma);
+        sbb += (y - mb) * (y - mb);
+    }
+    if saa == 0.0 || sbb == 0.0 {
+        f64::NAN
+    } else {
+        sab / (saa * sbb).sqrt()
+    }
+}
+
+/// Spearman rank correlation.
+pub fn spearman(a: &[f64], b: &[f64]) -> f64 {
+    pearson(&ranks(a), &ranks(b))
+}
+
+/// Logistic regression of `y` on the columns `x` (standardised inside);
+/// returns the coefficients (no intercept) and whether Newton converged.
+pub fn logistic(x: &[Vec<f64>], y: &[bool]) -> (Vec<f64>, bool) {
+    let (n, d) = (y.len(), x.len());
+    let mut m = DMatrix::<f64>::zeros(n, d + 1);
+    for i in 0..n {
+        m[(i, 0)] = 1.0;
+    }
+    for (j, col) in x.iter().enumerate() {
+        let mean = col.iter().sum::<f64>() / n as f64;
+        let sd = (col.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+        for i in 0..n {
+            m[(i, j + 1)] = if sd > 0.0 { (col[i] - mean) / sd } else { 0.0 };
+        }
+    }
+    let yv = DVector::from_iterator(n, y.iter().map(|b| if *b { 1.0 } else { 0.0 }));
+    let mut beta = DVector::<f64>::zeros(d + 1);
+    let ridge = 1e-3 * n as f64 / 1000.0;
+    let mut converged = false;
+    for _ in 0..50 {
+        let eta = &m * &beta;
+        let p = eta.map(|e| 1.0 / (1.0 + (-e).exp()));
+        let w = p.map(|q| (q * (1.0 - q)).max(1e-12));
+        let grad = m.transpose() * (&yv - &p) - &beta * ridge;
+        // Mᵀ W M without forming the n × n diagonal.
+        let mut wm = m.clone();
+        for (i, wi) in w.iter().enumerate() {
+            wm.row_mut(i).scale_mut(*wi);
+        }
+        let mut h = m.transpose() * wm;
+        for k in 0..=d {
+            h[(k, k)] += ridge;
+        }
+        let Some(step) = h.cholesky().map(|c| c.solve(&grad)) else {
+            break;
+        };
+        beta += &step;
+        if step.amax() < 1e-8 {
+            converged = true;
+            break;
+        }
+    }
+    (beta.iter().skip(1).copied().collect(), converged)
+}
+
+/// Compute every sensitivity from `runs.parquet`.
+pub fn analyse(
+    runs_path: &Path,
+    dispersed: &[String],
+    rows_total: u64,
+) -> anyhow::Result<Vec<Row>> {
+    let stride = rows_total.div_ceil(MAX_ROWS).max(1);
+    let mut columns: Vec<String> = dispersed.to_vec();
+    columns.extend(TARGETS.iter().map(|s| s.to_string()));
+    let mut inputs: Vec<Vec<f64>> = vec![Vec::new(); dispersed.len()];
+    let mut targets: Vec<Vec<f64>> = vec![Vec::new(); TARGETS.len()];
+    let mut modes: Vec<Vec<bool>> = vec![Vec::new(); MODES.len() + 1];
+    scan(runs_path, &columns, |b| {
+        for i in 0..b.len() {
+            if b.sample_id[i] % stride != 0 {
+                continue;
+            }
+            let row_ok = TARGETS
+                .iter()
+                .all(|t| b.numeric.get(*t).is_some_and(|v| v[i].is_finite()));
+            if !row_ok {
+                continue;
+            }
+            for (j, k) in dispersed.iter().enumerate() {
+                inputs[j].push(b.numeric.get(k).map_or(f64::NAN, |v| v[i]));
+            }
+            for (j, t) in TARGETS.iter().enumerate() {
+                targets[j].push(b.numeric[*t][i]);
+            }
+            for (k, m) in modes.iter_mut().enumerate() {
+                let c = if k == 0 {
+                    Criterion::AnyFailure
+                } else {
+                    Criterion::Mode(k - 1)
+                };
+                m.push(b.fails(i, &c));
+            }
+        }
+        Ok(())
+    })?;
+    let n = inputs.first().map_or(0, |v| v.len()) as u64;
+    let mut out = Vec::new();
+    for (j, k) in dispersed.iter().enumerate() {
+        for (t, tv) in TARGETS.iter().zip(&targets) {
+            out.push(Row {
+                input: k.clone(),
+                target: t.to_string(),
+                method: "spearman",
+                value: spearman(&inputs[j], tv),
+                n,
+                events: 0,
+                converged: true,
+            });
+        }
+    }
+    for (k, y) in modes.iter().enumerate() {
+        let name = if k == 0 { "any_failure" } else { MODES[k - 1] };
+        let events = y.iter().filter(|f| **f).count() as u64;
+        let (beta, converged) = if events == 0 || events == n || inputs.is_empty() {
+            (vec![f64::NAN; inputs.len()], false)
+        } else {
+            logistic(&inputs, y)
+        };
+        for (j, key) in dispersed.iter().enumerate() {
+            out.push(Row {
+                input: key.clone(),
+                target: name.to_string(),
+                method: "logistic",
+                value: beta[j],
+                n,
+                events,
+                converged,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Write `sensitivity.parquet`.
+pub fn write(path: &Path, rows: &[Row], metadata: &[(String, String)]) -> anyhow::Result<()> {
+    let schema = Arc::new(Schema::new(vec![
+        Field::new("input", DataType::Utf8, false),
+        Field::new("target", DataType::Utf8, false),
+        Field::new("method", DataType::Utf8, false),
+        Field::new("value", DataType::Float64, false),
+        Field::new("n", DataType::UInt64, false),
+        Field::new("events", DataType::UInt64, false),
+        Field::new("converged", DataType::Boolean, false),
+    ]));
+    let cols: Vec<ArrayRef> = vec![
+        Arc::new(StringArray::from_iter_values(
+            rows.iter().map(|r| r.input.clone()),
+        )),
+        Arc::new(StringArray::from_iter_values(
+            rows.iter().map(|r| r.target.clone()),
+        )),
+        Arc::new(StringArray::from_iter_values(rows.iter().map(|r| r.method))),
+        Arc::new(Float64Array::from_iter_values(rows.iter().map(|r| r.value))),
+        Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.n))),
+        Arc::new(UInt64Array::from_iter_values(rows.iter().map(|r| r.events))),
+        Arc::new(BooleanArray::from_iter(
+            rows.iter().map(|r| Some(r.converged)),
+        )),
+    ];
+    let batch = RecordBatch::try_new(schema.clone(), cols)?;
+    let mut w = crate::parquet_io::Writer::create(path, schema, metadata, &[])?;
+    w.write(&batch)?;
+    w.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spearman_is_one_for_monotone_and_handles_ties() {
+        let a: Vec<f64> = (0..50).map(|i| i as f64).collect();
+        let b: Vec<f64> = a.iter().map(|x| x.powi(3)).collect();
+        assert!((spearman(&a, &b) - 1.0).abs() < 1e-12);
+        let c: Vec<f64> = a.iter().map(|x| -x.exp()).collect();
+        assert!((spearman(&a, &c) + 1.0).abs() < 1e-12);
+        assert_eq!(ranks(&[1.0, 2.0, 2.0, 3.0]), vec![0.0, 1.5, 1.5, 3.0]);
+    }
+
+    #[test]
+    fn logistic_recovers_a_known_slope() {
+        // y ~ Bernoulli(sigmoid(2 z)), z standard: coefficient ≈ 2 on the
+        // driver and ≈ 0 on noise.
+        use rand::{RngExt as _, SeedableRng};
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(3);
+        let n = 20_000;
+        let z: Vec<f64> = (0..n)
+            .map(|_| crate::campaign::dispersion::normal_quantile(rng.random::<f64>()))
+            .collect();
+        let noise: Vec<f64> = (0..n).map(|_| rng.random::<f64>()).collect();
+        let y: Vec<bool> = z
+            .iter()
+            .map(|zi| rng.random::<f64>() < 1.0 / (1.0 + (-2.0 * zi).exp()))
+            .collect();
+        let (beta, ok) = logistic(&[z, noise], &y);
+        assert!(ok);
+        assert!((beta[0] - 2.0).abs() < 0.1, "{beta:?}");
+        assert!(beta[1].abs() < 0.1, "{beta:?}");
+    }
+}
