@@ -350,7 +350,7 @@ fn run_boundaries(
         ),
         ("envelope.config".to_string(), doc.to_toml()),
     ];
-    envelope::envelope::boundary::write(&path, &points, &meta)?;
+    envelope::envelope::boundary::write_replacing(&path, "sweep", &points, &meta)?;
     let mut files = vec![path];
     files.extend(plot_boundaries(doc, dir, &points)?);
     Ok((points, files))

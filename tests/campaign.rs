@@ -382,3 +382,95 @@ fn bad_boundaries_exit_2_naming_the_key() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("boundary.0.criterion"));
 }
+
+/// The Monte Carlo boundary (isotonic fit of the binned failure
+/// probability, crossing 0.5, Wilson band) and the direct sweep agree
+/// within the Monte Carlo uncertainty, with only the two swept inputs
+/// dispersed.
+#[test]
+fn monte_carlo_boundary_agrees_with_the_sweep() {
+    let mut doc = Document::load(&common::config_path("mars")).unwrap();
+    doc.apply_sets(&["simulation.max_time_s=2.0".to_string()])
+        .unwrap();
+    let extra: toml::Table = r#"
+[campaign]
+samples = 400
+seed = 11
+sampler = "lhs"
+[dispersions."terrain.slope_deg"]
+distribution = "uniform"
+min = 0.0
+max = 10.0
+[dispersions."touchdown.vertical_velocity_mps"]
+distribution = "uniform"
+min = 2.0
+max = 4.5
+[[envelope]]
+name = "stroke"
+x = "terrain.slope_deg"
+x_bins = [0.0, 5.0, 10.0]
+y = "touchdown.vertical_velocity_mps"
+y_bins = 10
+criterion = "stroke_exceedance"
+levels = [0.5]
+[[boundary]]
+name = "sweep"
+x = "terrain.slope_deg"
+x_values = [2.5, 7.5]
+y = "touchdown.vertical_velocity_mps"
+y_min = 2.0
+y_max = 4.5
+tolerance = 0.01
+criterion = "stroke_exceedance"
+"#
+    .parse()
+    .unwrap();
+    for (k, v) in extra {
+        doc.table.insert(k, v);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let c = Campaign::new(doc.clone(), &Overrides::default()).unwrap();
+    campaign::run(
+        &c,
+        &RunOptions {
+            out: dir.path().to_path_buf(),
+            quiet: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let agg = envelope::envelope::aggregate(dir.path(), None).unwrap();
+    let sweep = envelope::envelope::boundary::sweeps(&doc).unwrap()[0]
+        .run(&doc)
+        .unwrap();
+    assert_eq!(agg.monte_carlo.len(), 2);
+    for (mc, sw) in agg.monte_carlo.iter().zip(&sweep) {
+        assert_eq!(mc.x_value, sw.x_value);
+        assert!(
+            mc.y_critical.is_finite() && sw.y_critical.is_finite(),
+            "{mc:?} {sw:?}"
+        );
+        // The band, widened by half a y bin (the fit interpolates between
+        // bin centres), holds the swept critical value.
+        let half_bin = 0.5 * 2.5 / 10.0;
+        assert!(
+            sw.y_critical >= mc.y_safe - half_bin && sw.y_critical <= mc.y_fail + half_bin,
+            "sweep {} outside MC band [{}, {}] (MC {})",
+            sw.y_critical,
+            mc.y_safe,
+            mc.y_fail,
+            mc.y_critical
+        );
+    }
+    // Both kinds of rows are in boundary.parquet after a campaign-style write.
+    envelope::envelope::boundary::write_replacing(
+        &dir.path().join("boundary.parquet"),
+        "sweep",
+        &sweep,
+        &[],
+    )
+    .unwrap();
+    let all = envelope::envelope::boundary::read(&dir.path().join("boundary.parquet")).unwrap();
+    assert_eq!(all.iter().filter(|p| p.method == "monte_carlo").count(), 2);
+    assert_eq!(all.iter().filter(|p| p.method == "sweep").count(), 2);
+}

@@ -386,6 +386,17 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
         if parts.exists() {
             std::fs::remove_dir_all(&parts)?;
         }
+        // Tables of an earlier run in this folder would be stale.
+        for old in [
+            "boundary.parquet",
+            "envelope.parquet",
+            "sensitivity.parquet",
+        ] {
+            let p = out.join(old);
+            if p.exists() {
+                std::fs::remove_file(p)?;
+            }
+        }
         std::fs::write(&progress, serde_json::to_string_pretty(&id)?)?;
     }
     std::fs::create_dir_all(&parts)?;

@@ -49,7 +49,11 @@ pub struct Sweep {
 /// One point of a boundary curve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Point {
-    /// Sweep name.
+    /// `sweep` (direct bisection) or `monte_carlo` (from an envelope).
+    pub method: &'static str,
+    /// Failure-probability level of a Monte Carlo boundary (NaN: sweep).
+    pub level: f64,
+    /// Sweep or envelope name.
     pub boundary: String,
     /// Series key ("" without).
     pub series: String,
@@ -290,6 +294,8 @@ impl Sweep {
         }
         let first = outcome.iter().position(|f| *f);
         let mut p = Point {
+            method: "sweep",
+            level: f64::NAN,
             boundary: self.name.clone(),
             series: self.series.as_ref().map_or(String::new(), |s| s.0.clone()),
             series_value: series.unwrap_or(f64::NAN),
@@ -354,6 +360,8 @@ impl Sweep {
 /// Write `boundary.parquet`.
 pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> anyhow::Result<()> {
     let fields = vec![
+        Field::new("method", DataType::Utf8, false),
+        Field::new("level", DataType::Float64, false),
         Field::new("boundary", DataType::Utf8, false),
         Field::new("criterion", DataType::Utf8, false),
         Field::new("series", DataType::Utf8, false),
@@ -384,6 +392,8 @@ pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> an
         Arc::new(BooleanArray::from_iter(points.iter().map(|p| Some(g(p))))) as ArrayRef
     };
     let cols: Vec<ArrayRef> = vec![
+        s(&|p| p.method.to_string()),
+        f(&|p| p.level),
         s(&|p| p.boundary.clone()),
         s(&|p| p.criterion.to_string()),
         s(&|p| p.series.clone()),
@@ -405,4 +415,120 @@ pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> an
     let mut w = crate::parquet_io::Writer::create(path, schema, metadata, &[])?;
     w.write(&batch)?;
     w.finish()
+}
+
+/// Read `boundary.parquet` back (for replacing one method's rows).
+pub fn read(path: &Path) -> anyhow::Result<Vec<Point>> {
+    use arrow::array::Array;
+    let file = std::fs::File::open(path)?;
+    let reader =
+        parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)?.build()?;
+    let mut out = Vec::new();
+    for b in reader {
+        let b = b?;
+        let col = |n: &str| {
+            b.column_by_name(n)
+                .ok_or_else(|| anyhow::anyhow!("boundary.parquet has no column {n}"))
+        };
+        let st = |n: &str| -> anyhow::Result<StringArray> {
+            Ok(col(n)?
+                .as_any()
+                .downcast_ref::<StringArray>()
+                .ok_or_else(|| anyhow::anyhow!("{n} is not a string"))?
+                .clone())
+        };
+        let fl = |n: &str| -> anyhow::Result<Float64Array> {
+            Ok(col(n)?
+                .as_any()
+                .downcast_ref::<Float64Array>()
+                .ok_or_else(|| anyhow::anyhow!("{n} is not f64"))?
+                .clone())
+        };
+        let bo = |n: &str| -> anyhow::Result<BooleanArray> {
+            Ok(col(n)?
+                .as_any()
+                .downcast_ref::<BooleanArray>()
+                .ok_or_else(|| anyhow::anyhow!("{n} is not bool"))?
+                .clone())
+        };
+        let (method, boundary, criterion, series, x, y) = (
+            st("method")?,
+            st("boundary")?,
+            st("criterion")?,
+            st("series")?,
+            st("x")?,
+            st("y")?,
+        );
+        let (level, sv, xv, yc, ys, yf) = (
+            fl("level")?,
+            fl("series_value")?,
+            fl("x_value")?,
+            fl("y_critical")?,
+            fl("y_safe")?,
+            fl("y_fail")?,
+        );
+        let (nm, fm, sm) = (
+            bo("non_monotonic")?,
+            bo("fails_at_min")?,
+            bo("safe_at_max")?,
+        );
+        let landings = col("landings")?
+            .as_any()
+            .downcast_ref::<UInt64Array>()
+            .ok_or_else(|| anyhow::anyhow!("landings is not u64"))?
+            .clone();
+        for i in 0..b.num_rows() {
+            let name = |v: &str| -> &'static str {
+                match v {
+                    "sweep" => "sweep",
+                    "monte_carlo" => "monte_carlo",
+                    "any_failure" => "any_failure",
+                    other => super::MODES
+                        .iter()
+                        .find(|m| **m == other)
+                        .copied()
+                        .unwrap_or("any_failure"),
+                }
+            };
+            out.push(Point {
+                method: name(method.value(i)),
+                level: level.value(i),
+                boundary: boundary.value(i).to_owned(),
+                series: series.value(i).to_owned(),
+                series_value: sv.value(i),
+                x: x.value(i).to_owned(),
+                x_value: xv.value(i),
+                y: y.value(i).to_owned(),
+                y_critical: yc.value(i),
+                y_safe: ys.value(i),
+                y_fail: yf.value(i),
+                landings: landings.value(i),
+                non_monotonic: nm.value(i),
+                fails_at_min: fm.value(i),
+                safe_at_max: sm.value(i),
+                criterion: name(criterion.value(i)),
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Write `boundary.parquet` with `points` replacing the rows of their
+/// method, keeping the other method's rows already in the file.
+pub fn write_replacing(
+    path: &Path,
+    method: &str,
+    points: &[Point],
+    metadata: &[(String, String)],
+) -> anyhow::Result<()> {
+    let mut all: Vec<Point> = if path.exists() {
+        read(path)?
+            .into_iter()
+            .filter(|p| p.method != method)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    all.extend(points.iter().cloned());
+    write(path, &all, metadata)
 }
