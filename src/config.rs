@@ -58,6 +58,9 @@ pub struct RawConfig {
     /// Boundary sweep definitions (read by the boundary sweeps).
     #[serde(default)]
     pub boundary: Option<Vec<toml::Table>>,
+    /// Static gear analysis settings (read by `envelope gear`).
+    #[serde(default)]
+    pub gear_analysis: Option<toml::Table>,
 }
 
 /// `[environment]`.

@@ -4,7 +4,9 @@
 //! Pipeline: config (TOML, [`config`]) ⇒ validated model ([`model`]) ⇒ one
 //! landing ([`landing`]) built from the laws in [`strut`], [`soil`],
 //! [`gear`], [`body`] and [`stability`] ⇒ results ([`outcome`]) and time
-//! histories ([`timeseries`]) ⇒ Parquet and plots.
+//! histories ([`timeseries`]) ⇒ Parquet and plots. Campaigns ([`campaign`])
+//! and envelopes ([`envelope`]) build on single landings; the static
+//! Large-Displacement Gear Analysis ([`gear_analysis`]) sizes one gear.
 #![warn(missing_docs)]
 
 pub mod body;
@@ -15,6 +17,7 @@ pub mod envelope;
 pub mod error;
 pub mod filter;
 pub mod gear;
+pub mod gear_analysis;
 pub mod landing;
 pub mod model;
 pub mod outcome;

@@ -477,18 +477,21 @@ fn build_lander(raw: &RawConfig) -> ConfigResult<Lander> {
     })
 }
 
+/// `gear.kind` ⇒ whether the gear is a cantilever.
+pub fn is_cantilever(kind: &str) -> ConfigResult<bool> {
+    match kind {
+        "inverted_tripod" => Ok(false),
+        "cantilever" => Ok(true),
+        other => Err(ConfigError::new(
+            "gear.kind",
+            format!("expected \"inverted_tripod\" or \"cantilever\", got \"{other}\""),
+        )),
+    }
+}
+
 fn build_legs(raw: &RawConfig) -> ConfigResult<Vec<Leg>> {
     let g = &raw.gear;
-    let cantilever = match g.kind.as_str() {
-        "inverted_tripod" => false,
-        "cantilever" => true,
-        other => {
-            return Err(ConfigError::new(
-                "gear.kind",
-                format!("expected \"inverted_tripod\" or \"cantilever\", got \"{other}\""),
-            ))
-        }
-    };
+    let cantilever = is_cantilever(&g.kind)?;
     let n = g.azimuths_deg.len();
     if !(3..=MAX_LEGS).contains(&n) {
         return Err(ConfigError::new(
@@ -539,73 +542,78 @@ fn build_legs(raw: &RawConfig) -> ConfigResult<Vec<Leg>> {
     let mut legs = Vec::with_capacity(n);
     for (i, (value, key)) in per_leg.into_iter().enumerate() {
         let rl: config::RawLeg = config::from_value(value, &key)?;
-        let az = g.azimuths_deg[i].to_radians();
-        let rot = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), az);
-        let mirror = |p: [f64; 3]| Vector3::new(p[0], -p[1], p[2]);
-        let main_upper = rot * v3(rl.main_upper_attach_m);
-        let drag = [
-            rot * v3(rl.drag_upper_attach_m),
-            rot * mirror(rl.drag_upper_attach_m),
-        ];
-        let pad = rot * v3(rl.footpad_m);
-        let junction = if cantilever {
-            let j = rl.junction_from_upper_m.ok_or_else(|| {
-                ConfigError::new(
-                    format!("{key}.junction_from_upper_m"),
-                    "required for a cantilever gear",
-                )
-            })?;
-            let lm = (pad - main_upper).norm();
-            if !(j > 0.0 && j < lm) {
-                return Err(ConfigError::new(
-                    format!("{key}.junction_from_upper_m"),
-                    format!("must lie on the main strut, between 0 and its length {lm:.3} m"),
-                ));
-            }
-            Junction::OnMainStrut(j)
-        } else {
-            Junction::Pad
-        };
-        let junction_point = match junction {
-            Junction::Pad => pad,
-            Junction::OnMainStrut(j) => main_upper + (pad - main_upper).normalize() * j,
-        };
-        let lengths = [
-            (pad - main_upper).norm(),
-            (junction_point - drag[0]).norm(),
-            (junction_point - drag[1]).norm(),
-        ];
-        if lengths.iter().any(|l| l.is_nan() || *l <= 1e-3) {
-            return Err(ConfigError::new(
-                &key,
-                "a strut has zero length: attach points coincide with the footpad or junction",
-            ));
-        }
-        if pad.z >= main_upper.z.min(drag[0].z) {
-            return Err(ConfigError::new(
-                format!("{key}.footpad_m"),
-                "the footpad must lie below the strut attach points (a footpad inside the body?)",
-            ));
-        }
-        if (pad.x * pad.x + pad.y * pad.y).sqrt() < 0.05 {
-            return Err(ConfigError::new(
-                format!("{key}.footpad_m"),
-                "footpad on the body axis: a leg must reach outward",
-            ));
-        }
-        let main = strut_law(&format!("{key}.main_strut"), &rl.main_strut)?;
-        let dragl = strut_law(&format!("{key}.drag_strut"), &rl.drag_strut)?;
-        legs.push(Leg {
-            azimuth_rad: az,
-            main_upper_m: main_upper,
-            drag_upper_m: drag,
-            pad_m: pad,
-            junction,
-            struts: [main, dragl.clone(), dragl],
-            lengths_m: lengths,
-        });
+        legs.push(leg(&rl, &key, cantilever, g.azimuths_deg[i].to_radians())?);
     }
     Ok(legs)
+}
+
+/// One validated leg from its leg-axes table, turned to azimuth `az` (rad);
+/// `key` names the table in messages.
+pub fn leg(rl: &config::RawLeg, key: &str, cantilever: bool, az: f64) -> ConfigResult<Leg> {
+    let rot = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), az);
+    let mirror = |p: [f64; 3]| Vector3::new(p[0], -p[1], p[2]);
+    let main_upper = rot * v3(rl.main_upper_attach_m);
+    let drag = [
+        rot * v3(rl.drag_upper_attach_m),
+        rot * mirror(rl.drag_upper_attach_m),
+    ];
+    let pad = rot * v3(rl.footpad_m);
+    let junction = if cantilever {
+        let j = rl.junction_from_upper_m.ok_or_else(|| {
+            ConfigError::new(
+                format!("{key}.junction_from_upper_m"),
+                "required for a cantilever gear",
+            )
+        })?;
+        let lm = (pad - main_upper).norm();
+        if !(j > 0.0 && j < lm) {
+            return Err(ConfigError::new(
+                format!("{key}.junction_from_upper_m"),
+                format!("must lie on the main strut, between 0 and its length {lm:.3} m"),
+            ));
+        }
+        Junction::OnMainStrut(j)
+    } else {
+        Junction::Pad
+    };
+    let junction_point = match junction {
+        Junction::Pad => pad,
+        Junction::OnMainStrut(j) => main_upper + (pad - main_upper).normalize() * j,
+    };
+    let lengths = [
+        (pad - main_upper).norm(),
+        (junction_point - drag[0]).norm(),
+        (junction_point - drag[1]).norm(),
+    ];
+    if lengths.iter().any(|l| l.is_nan() || *l <= 1e-3) {
+        return Err(ConfigError::new(
+            key,
+            "a strut has zero length: attach points coincide with the footpad or junction",
+        ));
+    }
+    if pad.z >= main_upper.z.min(drag[0].z) {
+        return Err(ConfigError::new(
+            format!("{key}.footpad_m"),
+            "the footpad must lie below the strut attach points (a footpad inside the body?)",
+        ));
+    }
+    if (pad.x * pad.x + pad.y * pad.y).sqrt() < 0.05 {
+        return Err(ConfigError::new(
+            format!("{key}.footpad_m"),
+            "footpad on the body axis: a leg must reach outward",
+        ));
+    }
+    let main = strut_law(&format!("{key}.main_strut"), &rl.main_strut)?;
+    let dragl = strut_law(&format!("{key}.drag_strut"), &rl.drag_strut)?;
+    Ok(Leg {
+        azimuth_rad: az,
+        main_upper_m: main_upper,
+        drag_upper_m: drag,
+        pad_m: pad,
+        junction,
+        struts: [main, dragl.clone(), dragl],
+        lengths_m: lengths,
+    })
 }
 
 fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {

@@ -132,6 +132,39 @@ impl StrutLaw {
         f + self.stop_load(s)
     }
 
+    /// As [`StrutLaw::law_load`], also returning the tangent slope dF/ds
+    /// (N/m): zero on a crush plateau (the load at the crush load of a stage
+    /// that is not used up; continued crushing is assumed there, the
+    /// horizontal portion of Fig. 3), the elastic slope otherwise (elastic
+    /// rise, unloading, reloading), plus the stop's slope past the available
+    /// stroke. This is the elastic stiffness a static (finite-element) gear
+    /// analysis needs.
+    pub fn law_load_tangent(&self, state: &mut StrutState, s: f64) -> (f64, f64) {
+        let f = self.law_load(state, s);
+        let law = f - self.stop_load(s);
+        let crushing = (law > 0.0
+            && on_plateau(&self.compression, state.crushed_compression_m, law))
+            || (law < 0.0 && on_plateau(&self.tension, state.crushed_tension_m, -law));
+        let elastic = if crushing {
+            0.0
+        } else {
+            self.stiffness_n_per_m
+        };
+        let stop = if self.exceeded(s) {
+            self.bottoming_stiffness_n_per_m
+        } else {
+            0.0
+        };
+        (f, elastic + stop)
+    }
+
+    /// Energy dissipated by crushing honeycomb so far, J: each stage's crush
+    /// load times the stroke consumed within it, both directions.
+    pub fn plastic_energy(&self, state: &StrutState) -> f64 {
+        consumed_energy(&self.compression, state.crushed_compression_m)
+            + consumed_energy(&self.tension, state.crushed_tension_m)
+    }
+
     /// Load of the mechanical stop at stroke `s`, N (zero inside the
     /// available stroke).
     pub fn stop_load(&self, s: f64) -> f64 {
@@ -212,6 +245,33 @@ fn flow(stages: &[Stage], consumed: &mut f64, mut f: f64, reach: f64, k: f64) ->
         f = k * (reach - *consumed);
     }
     f
+}
+
+/// Whether a load magnitude `f` sits on the crush plateau of the stage that
+/// `consumed` lies in (a used-up stage's end is the next stage's elastic
+/// rise, not a plateau).
+fn on_plateau(stages: &[Stage], consumed: f64, f: f64) -> bool {
+    let mut start = 0.0;
+    for stage in stages {
+        if consumed >= start && consumed < stage.end_stroke_m {
+            return (f - stage.crush_load_n).abs() <= 1e-9 * stage.crush_load_n;
+        }
+        start = stage.end_stroke_m;
+    }
+    false
+}
+
+fn consumed_energy(stages: &[Stage], consumed: f64) -> f64 {
+    let mut start = 0.0;
+    let mut energy = 0.0;
+    for stage in stages {
+        let end = stage.end_stroke_m.min(consumed);
+        if end > start {
+            energy += stage.crush_load_n * (end - start);
+        }
+        start = stage.end_stroke_m;
+    }
+    energy
 }
 
 fn capacity(stages: &[Stage], available: f64) -> f64 {
@@ -335,6 +395,7 @@ mod tests {
         let c = st.crushed_compression_m;
         let plastic_c = 1000.0 * c.min(0.10) + 2000.0 * (c - 0.10).max(0.0);
         let plastic_t = 500.0 * st.crushed_tension_m;
+        assert!((law.plastic_energy(&st) - plastic_c - plastic_t).abs() < 1e-9);
         let stored = law.stored_energy(&st, 0.12);
         let expected = plastic_c + plastic_t + stored;
         assert!(
@@ -358,6 +419,28 @@ mod tests {
         assert!((down + up).abs() < 1e-9);
         assert!(law.rate_load(0.0).abs() < 1e-12);
         assert!((law.rate_load(0.5e-3) - (5e-3 + 1.25e-8 + 25.0)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn tangent_is_zero_on_a_plateau_and_elastic_elsewhere() {
+        let law = fig3();
+        let mut st = StrutState::default();
+        assert_eq!(law.law_load_tangent(&mut st, 0.005).1, 1e5);
+        // Crushing on stage 1.
+        assert_eq!(law.law_load_tangent(&mut st, 0.05).1, 0.0);
+        // At rest on the plateau crushing is assumed to continue.
+        assert_eq!(law.law_load_tangent(&mut st, 0.05).1, 0.0);
+        // Unloading from the plateau is elastic.
+        assert_eq!(law.law_load_tangent(&mut st, 0.045).1, 1e5);
+        // The elastic rise after stage 1 is used up (point 7).
+        let mut st = StrutState::default();
+        assert_eq!(law.law_load_tangent(&mut st, 0.115).1, 1e5);
+        // Tension plateau.
+        let mut st = StrutState::default();
+        assert_eq!(law.law_load_tangent(&mut st, -0.02).1, 0.0);
+        // Past the stop the stop's slope adds.
+        let mut st = StrutState::default();
+        assert_eq!(law.law_load_tangent(&mut st, 0.26).1, 1e5 + 1e7);
     }
 
     #[test]
