@@ -489,12 +489,17 @@ impl Structure {
     /// step; commits the plastic memory of the converged state.
     pub fn step(&self, start: &State, dd: f64, c: &Controls) -> Result<Step, StepError> {
         let mut contact = start.contact;
+        if self.friction == 0.0 {
+            // A frictionless surface never holds the pad.
+            contact = Contact::Slide(Vector2::x());
+        }
         let mut iterations = 0;
         let mut tried_stick_after_slide = false;
         for _pass in 0..12 {
             let (mut s, e, history, it) = self.solve(start, dd, contact, c)?;
             iterations += it;
             let next = match contact {
+                _ if self.friction == 0.0 => None,
                 Contact::Stick => {
                     let limit = self.friction * e.normal.max(0.0);
                     let t = e.tangential;
