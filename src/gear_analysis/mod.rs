@@ -552,9 +552,14 @@ impl Analysis {
                 let r = &step.response;
                 let dd = step.state.d - state.d;
                 let d_energy = 0.5 * (prev.normal_n + r.normal_n) * dd;
-                let du = r.pad_u_m - prev.pad_u_m;
-                let d_friction = -0.5 * (prev.tangential_n + r.tangential_n).dot(&du);
                 let sliding = matches!(step.state.contact, Contact::Slide(_));
+                // A sticking pad does not move in the surface plane.
+                let du = if sliding {
+                    r.pad_u_m - prev.pad_u_m
+                } else {
+                    nalgebra::Vector2::zeros()
+                };
+                let d_friction = -0.5 * (prev.tangential_n + r.tangential_n).dot(&du);
                 // Stroke limit crossed in this step: interpolate to it.
                 let mut alpha = f64::INFINITY;
                 for (m, mem) in st.members.iter().enumerate() {
