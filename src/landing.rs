@@ -57,6 +57,11 @@ pub struct Pad {
     pub contact: ContactState,
     /// Strut memories (main, drag, drag).
     pub struts: [StrutState; 3],
+    /// Footpad honeycomb memory.
+    pub crush: StrutState,
+    /// Footpad honeycomb stroke, m: the soil sees the pad's base this much
+    /// above the pad's reference point.
+    pub crush_stroke_m: f64,
 }
 
 /// The state of one landing (small, `Clone`).
@@ -89,8 +94,10 @@ pub struct LegScratch {
     pub loads: [StrutLoad; 3],
     /// Forces on pad and body.
     pub forces: LegForces,
-    /// Penetration, m.
+    /// Penetration of the pad's base into the soil, m.
     pub penetration_m: f64,
+    /// Footpad honeycomb stroke, m.
+    pub crush_stroke_m: f64,
     /// Soil normal force, N.
     pub soil_normal_n: f64,
     /// Soil tangential force (surface axes), N.
@@ -109,6 +116,7 @@ struct LegHistory {
     law_n: [f64; 3],
     rate_n: [f64; 3],
     penetration_m: f64,
+    crush_stroke_m: f64,
     normal_n: f64,
     surface_xy_m: Vector2<f64>,
     tangential_n: Vector2<f64>,
@@ -249,6 +257,8 @@ pub fn initial_state(model: &Model) -> LandingState {
                 vel: vel + omega.cross(&(p - pos)),
                 contact: ContactState::default(),
                 struts: [StrutState::default(); 3],
+                crush: StrutState::default(),
+                crush_stroke_m: 0.0,
             }
         })
         .collect();
@@ -374,7 +384,7 @@ fn contact_transitions(
         let pad = s.pads[i];
         if pad.attached {
             let p = origin + rot * pad.rel_b;
-            let depth = -surface.height(&p);
+            let depth = -surface.height(&p) - pad.crush_stroke_m;
             if depth > model.soil.floor_depth(&pad.contact) {
                 // Detach: the pad leaves the composite with the velocity of
                 // its body point; momentum is unchanged.
@@ -389,7 +399,7 @@ fn contact_transitions(
                 ws.history[i].valid = false;
             }
         } else {
-            let depth = -surface.height(&pad.pos);
+            let depth = -surface.height(&pad.pos) - pad.crush_stroke_m;
             let rate = -surface.n.dot(&pad.vel);
             let unloaded = ws.legs[i].soil_normal_n <= 0.0;
             let relative = (pad.vel - s.vel - omega.cross(&(pad.pos - s.pos))).norm();
@@ -549,7 +559,14 @@ fn soil_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: 
         let pad = &mut s.pads[i];
         let depth = -surface.height(&pad.pos);
         let rate = -surface.n.dot(&pad.vel);
-        let normal = model.soil.normal_force(&mut pad.contact, depth, rate);
+        let (normal, depth) = match &model.lander.pad_crush {
+            None => (
+                model.soil.normal_force(&mut pad.contact, depth, rate),
+                depth,
+            ),
+            Some(law) => honeycomb_on_soil(model, law, pad, depth, rate),
+        };
+        scratch.crush_stroke_m = pad.crush_stroke_m;
         let xy = surface.xy(&pad.pos);
         // In-plane velocity the pad reaches under its other forces.
         let mp = model.lander.pad_mass_kg;
@@ -565,6 +582,57 @@ fn soil_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: 
         scratch.soil_tangential_n = tangential;
         scratch.surface_xy_m = xy;
     }
+}
+
+/// The footpad honeycomb in series with the soil: the massless base between
+/// them carries the same force, `F_h(c) = F_soil(d − c, ḋ − ċ)`, with `d`
+/// the pad's depth, `c` the honeycomb stroke and `ċ = (c − c_prev)/dt`
+/// (implicit). `F_h` rises with `c` and `F_soil` falls with it, so the root
+/// is unique: bisection between the honeycomb's plastic set (no load) and the
+/// stroke that lifts the base to the crater floor (no soil load). Commits
+/// both memories; returns the force and the base's depth.
+fn honeycomb_on_soil(
+    model: &Model,
+    law: &crate::strut::StrutLaw,
+    pad: &mut Pad,
+    depth: f64,
+    rate: f64,
+) -> (f64, f64) {
+    let dt = model.sim.dt_s;
+    let c_prev = pad.crush_stroke_m;
+    let lo0 = pad.crush.crushed_compression_m;
+    let hi0 = depth - model.soil.floor_depth(&pad.contact) + 1e-9;
+    let eval = |c: f64| {
+        let (mut h, mut soil) = (pad.crush, pad.contact);
+        let fh = law.law_load(&mut h, c);
+        let fs = model
+            .soil
+            .normal_force(&mut soil, depth - c, rate - (c - c_prev) / dt);
+        (fh - fs, h, soil, fs)
+    };
+    let c = if hi0 <= lo0 {
+        // The base is off the soil even with the honeycomb unloaded.
+        lo0
+    } else {
+        let (mut lo, mut hi) = (lo0, hi0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if eval(mid).0 > 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+            if hi - lo < 1e-12 {
+                break;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    let (_, h, soil, fs) = eval(c);
+    pad.crush = h;
+    pad.contact = soil;
+    pad.crush_stroke_m = c;
+    (fs, depth - c)
 }
 
 /// Stage 5: forces ⇒ semi-implicit Euler update of body and free pads.
@@ -693,6 +761,8 @@ impl Monitor {
                 book_struts(&work, &mut self.energy, Some(&mut self.struts[i]));
                 let dd = l.penetration_m - hist.penetration_m;
                 self.energy.soil_j += 0.5 * (hist.normal_n + l.soil_normal_n) * dd;
+                let dc = l.crush_stroke_m - hist.crush_stroke_m;
+                self.energy.footpad_crush_j += 0.5 * (hist.normal_n + l.soil_normal_n) * dc;
                 let dx = l.surface_xy_m - hist.surface_xy_m;
                 self.energy.friction_j -= 0.5 * (hist.tangential_n + l.soil_tangential_n).dot(&dx);
             }
@@ -702,6 +772,7 @@ impl Monitor {
                 law_n: [l.loads[0].law_n, l.loads[1].law_n, l.loads[2].law_n],
                 rate_n: [l.loads[0].rate_n, l.loads[1].rate_n, l.loads[2].rate_n],
                 penetration_m: l.penetration_m,
+                crush_stroke_m: l.crush_stroke_m,
                 normal_n: l.soil_normal_n,
                 surface_xy_m: l.surface_xy_m,
                 tangential_n: l.soil_tangential_n,

@@ -51,6 +51,8 @@ pub struct Lander {
     pub pad_diameter_m: f64,
     /// Off-surface footpad treatment.
     pub pad_dynamics: PadDynamics,
+    /// Crushable honeycomb on each footpad's base, in series with the soil.
+    pub pad_crush: Option<StrutLaw>,
     /// Legs in ascending azimuth.
     pub legs: Vec<Leg>,
 }
@@ -455,15 +457,10 @@ fn build_lander(raw: &RawConfig) -> ConfigResult<Lander> {
             ))
         }
     };
-    // The footpad honeycomb (a crush element in series with the soil) is
-    // not in the dynamics yet: refuse it rather than ignore it.
-    if let Some(c) = &raw.footpad.crush {
-        strut_law("footpad.crush", c)?;
-        return Err(ConfigError::new(
-            "footpad.crush",
-            "footpad crush honeycomb is not modelled yet; remove the table (strut honeycomb is supported)",
-        ));
-    }
+    let pad_crush = match &raw.footpad.crush {
+        Some(c) => Some(pad_crush_law("footpad.crush", c)?),
+        None => None,
+    };
     let legs = build_legs(raw)?;
     Ok(Lander {
         body_mass_kg: mass,
@@ -473,8 +470,30 @@ fn build_lander(raw: &RawConfig) -> ConfigResult<Lander> {
         pad_mass_kg: pad_mass,
         pad_diameter_m: pad_diameter,
         pad_dynamics,
+        pad_crush,
         legs,
     })
+}
+
+/// A footpad honeycomb: the strut law in compression only, without rate
+/// terms (it sits between the pad and the soil and cannot pull).
+pub fn pad_crush_law(key: &str, raw: &RawStrut) -> ConfigResult<StrutLaw> {
+    let law = strut_law(key, raw)?;
+    if !law.tension.is_empty() {
+        return Err(ConfigError::new(
+            format!("{key}.tension_stages"),
+            "a footpad honeycomb crushes in compression only: remove tension_stages",
+        ));
+    }
+    if law.damping_n_s_per_m != 0.0 || law.cubic_damping_n_s3_per_m3 != 0.0 || law.friction_n != 0.0
+    {
+        return Err(ConfigError::new(
+            key,
+            "a footpad honeycomb has no damping or friction load: remove damping_n_s_per_m, \
+             cubic_damping_n_s3_per_m3 and friction_n",
+        ));
+    }
+    Ok(law)
 }
 
 /// `gear.kind` ⇒ whether the gear is a cantilever.

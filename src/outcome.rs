@@ -81,6 +81,8 @@ pub struct Energy {
     pub soil_j: f64,
     /// Tangential (friction) work.
     pub friction_j: f64,
+    /// Footpad honeycomb work (stored + crushed).
+    pub footpad_crush_j: f64,
     /// Strut rate terms, and pad re-attachment impacts.
     pub damping_j: f64,
     /// Work done by residual thrust (an input).
@@ -96,6 +98,7 @@ impl Energy {
                 + self.strut_j
                 + self.soil_j
                 + self.friction_j
+                + self.footpad_crush_j
                 + self.damping_j)
     }
 }

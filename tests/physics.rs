@@ -434,3 +434,51 @@ fn divergence_is_a_numerical_failure_not_a_panic() {
     assert!(r.failure_stage.is_some());
     assert!(r.simulated_time_s < m.sim.max_time_s);
 }
+
+/// A footpad honeycomb in series with the soil: the soil never carries more
+/// than the honeycomb's crush load while it crushes, the honeycomb absorbs
+/// energy, and the energy balance still closes on every soil model.
+#[test]
+fn footpad_honeycomb_caps_the_soil_force_and_closes_the_energy_balance() {
+    let crush = 4000.0;
+    let honeycomb = format!(
+        "footpad.crush={{stiffness_n_per_m=5e6, \
+         compression_stages=[{{crush_load_n={crush}, end_stroke_m=0.3}}], \
+         stroke_compression_m=0.3, stroke_extension_m=0.001}}"
+    );
+    let soils: [&[&str]; 2] = [
+        &["soil.model=rigid", "soil.stiffness_n_per_m=2e6"],
+        &["soil.model=bearing_capacity"],
+    ];
+    for soil in soils {
+        let mut sets = soil.to_vec();
+        sets.extend_from_slice(&["touchdown.vertical_velocity_mps=3.0", &honeycomb]);
+        let m = model("mars", &sets);
+        let mut rec = envelope::timeseries::Recorder::for_model(&m);
+        let r = simulate(&m, Some(&mut rec));
+        let residual = r.energy.residual(r.initial_kinetic_j);
+        assert!(
+            residual.abs() < 0.005 * r.initial_kinetic_j,
+            "{sets:?}: residual {residual} J of {} J",
+            r.initial_kinetic_j
+        );
+        assert!(
+            r.energy.footpad_crush_j > 0.1 * crush * 0.01,
+            "{sets:?}: {:?}",
+            r.energy
+        );
+        for i in 0..3 {
+            let normal = rec.column(&format!("pad{i}_soil_normal_n")).unwrap();
+            let peak = normal.iter().cloned().fold(0.0, f64::max);
+            assert!(peak <= crush * (1.0 + 1e-6), "{sets:?} pad {i}: {peak} N");
+            assert!(
+                peak > 0.9 * crush,
+                "{sets:?} pad {i}: {peak} N should reach the crush load"
+            );
+        }
+        // Without the honeycomb the soil sees more.
+        let bare = simulate(&model("mars", &sets[..sets.len() - 1]), None);
+        assert!(bare.energy.footpad_crush_j == 0.0);
+        assert!(bare.peak_cg_accel_g > r.peak_cg_accel_g, "{sets:?}");
+    }
+}

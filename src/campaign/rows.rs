@@ -17,7 +17,7 @@ use crate::parquet_io::with_unit;
 type Metric = (&'static str, fn(&LandingResult) -> f64);
 
 /// Scalar metrics, in column order.
-const METRICS: [Metric; 17] = [
+const METRICS: [Metric; 18] = [
     ("first_failure_time_s", |r| r.first_failure_time_s),
     ("settle_time_s", |r| r.settle_time_s),
     ("max_stroke_fraction", |r| r.max_stroke_fraction),
@@ -34,6 +34,7 @@ const METRICS: [Metric; 17] = [
     ("initial_kinetic_energy_j", |r| r.initial_kinetic_j),
     ("strut_energy_j", |r| r.energy.strut_j),
     ("soil_energy_j", |r| r.energy.soil_j),
+    ("footpad_crush_energy_j", |r| r.energy.footpad_crush_j),
     ("simulated_time_s", |r| r.simulated_time_s),
 ];
 

@@ -286,16 +286,7 @@ impl Analysis {
             [0.0, 0.0]
         };
         let pad_crush = match &a.footpad_crush {
-            Some(r) => {
-                let law = model::strut_law(&key("footpad_crush"), r)?;
-                if !law.tension.is_empty() {
-                    return Err(ConfigError::new(
-                        key("footpad_crush.tension_stages"),
-                        "footpad honeycomb crushes in compression only: remove tension_stages",
-                    ));
-                }
-                Some(law)
-            }
+            Some(r) => Some(model::pad_crush_law(&key("footpad_crush"), r)?),
             None => None,
         };
         let mut cases = Vec::new();
