@@ -215,12 +215,12 @@ impl StrutLaw {
     /// Crush energy capacity in compression: the area under the crush
     /// plateaus up to the available stroke, J.
     pub fn compression_capacity_j(&self) -> f64 {
-        capacity(&self.compression, self.stroke_compression_m)
+        consumed_energy(&self.compression, self.stroke_compression_m)
     }
 
     /// Crush energy capacity in tension, J.
     pub fn tension_capacity_j(&self) -> f64 {
-        capacity(&self.tension, self.stroke_extension_m)
+        consumed_energy(&self.tension, self.stroke_extension_m)
     }
 }
 
@@ -261,24 +261,13 @@ fn on_plateau(stages: &[Stage], consumed: f64, f: f64) -> bool {
     false
 }
 
+/// Crush energy of the stages up to a consumed plastic stroke, J (at the
+/// available stroke: the capacity).
 fn consumed_energy(stages: &[Stage], consumed: f64) -> f64 {
     let mut start = 0.0;
     let mut energy = 0.0;
     for stage in stages {
         let end = stage.end_stroke_m.min(consumed);
-        if end > start {
-            energy += stage.crush_load_n * (end - start);
-        }
-        start = stage.end_stroke_m;
-    }
-    energy
-}
-
-fn capacity(stages: &[Stage], available: f64) -> f64 {
-    let mut start = 0.0;
-    let mut energy = 0.0;
-    for stage in stages {
-        let end = stage.end_stroke_m.min(available);
         if end > start {
             energy += stage.crush_load_n * (end - start);
         }

@@ -89,6 +89,16 @@ fn attached_free_flight_keeps_angular_momentum_and_energy() {
 /// Energy balance on each soil model for landings that crush the struts:
 /// initial energy = kinetic + potential change + strut + soil + friction +
 /// damping work, within 0.5 % of the initial kinetic energy.
+fn assert_energy_closes(r: &envelope::outcome::LandingResult, sets: &[&str]) {
+    let residual = r.energy.residual(r.initial_kinetic_j);
+    assert!(
+        residual.abs() < 0.005 * r.initial_kinetic_j,
+        "{sets:?}: residual {residual} J of {} J",
+        r.initial_kinetic_j
+    );
+}
+
+/// The energy balance on every soil model, on a crushing landing.
 #[test]
 fn energy_balance_closes_on_every_soil_model() {
     let soils: [&[&str]; 3] = [
@@ -113,12 +123,7 @@ fn energy_balance_closes_on_every_soil_model() {
             sets.extend_from_slice(extra);
             let m = model("mars", &sets);
             let r = simulate(&m, None);
-            let residual = r.energy.residual(r.initial_kinetic_j);
-            assert!(
-                residual.abs() < 0.005 * r.initial_kinetic_j,
-                "{sets:?}: residual {residual} J of {} J",
-                r.initial_kinetic_j
-            );
+            assert_energy_closes(&r, &sets);
             assert!(
                 r.energy_error_fraction < 0.005,
                 "{sets:?}: {}",
@@ -456,12 +461,7 @@ fn footpad_honeycomb_caps_the_soil_force_and_closes_the_energy_balance() {
         let m = model("mars", &sets);
         let mut rec = envelope::timeseries::Recorder::for_model(&m);
         let r = simulate(&m, Some(&mut rec));
-        let residual = r.energy.residual(r.initial_kinetic_j);
-        assert!(
-            residual.abs() < 0.005 * r.initial_kinetic_j,
-            "{sets:?}: residual {residual} J of {} J",
-            r.initial_kinetic_j
-        );
+        assert_energy_closes(&r, &sets);
         assert!(
             r.energy.footpad_crush_j > 0.1 * crush * 0.01,
             "{sets:?}: {:?}",
