@@ -92,7 +92,12 @@ enum Command {
         json: bool,
     },
     /// Simulate one landing: result.json, timeseries.parquet and plots.
-    Simulate,
+    Simulate {
+        /// Also run the same config with a rigid body
+        /// (body.flexible.enabled=false) and overlay both (paper's Fig. 9).
+        #[arg(long)]
+        compare_rigid: bool,
+    },
     /// Run just the [[boundary]] sweeps: boundary.parquet.
     Boundary {
         /// Worker threads (default: all cores).
@@ -133,7 +138,7 @@ pub fn run() -> anyhow::Result<i32> {
     };
     match cli.command {
         Some(Command::Check { json }) => cmd_check(&cli.common, json),
-        Some(Command::Simulate) => cmd_simulate(&cli.common),
+        Some(Command::Simulate { compare_rigid }) => cmd_simulate(&cli.common, compare_rigid),
         Some(Command::Gear) => cmd_gear(&cli.common),
         Some(Command::Merge { shards }) => cmd_merge(&cli.common, &shards),
         Some(Command::Aggregate { dir }) => cmd_aggregate(&cli.common, &dir),
@@ -148,7 +153,7 @@ fn cmd_check(c: &Common, json: bool) -> anyhow::Result<i32> {
     if json {
         outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        print!("{report}");
+        outln!("{}", report.to_string().trim_end());
     }
     Ok(0)
 }
@@ -542,7 +547,7 @@ fn cmd_gear(c: &Common) -> anyhow::Result<i32> {
     Ok(if failed > 0 { 1 } else { 0 })
 }
 
-fn cmd_simulate(c: &Common) -> anyhow::Result<i32> {
+fn cmd_simulate(c: &Common, compare_rigid: bool) -> anyhow::Result<i32> {
     let (doc, model) = envelope::load_model(config_path(c)?, &c.sets)?;
     let dir = c.out.clone().unwrap_or_else(|| {
         PathBuf::from("envelopes")
@@ -572,7 +577,28 @@ fn cmd_simulate(c: &Common) -> anyhow::Result<i32> {
     ];
     let ts_path = dir.join("timeseries.parquet");
     rec.write_parquet(&ts_path, &meta)?;
-    let figures = plot::landing_figures(&dir, &model.name, &rec, model.lander.legs.len())?;
+    let mut figures = plot::landing_figures(&dir, &model.name, &rec, model.lander.legs.len())?;
+    let mut rigid_summary = None;
+    if compare_rigid {
+        if model.lander.flexible.is_none() {
+            anyhow::bail!(
+                "--compare-rigid needs a flexible body: set body.flexible.enabled = true \
+                 (e.g. configs/mars-flexible.toml)"
+            );
+        }
+        let mut rigid_model = model.clone();
+        rigid_model.lander.flexible = None;
+        let mut rigid_rec = Recorder::for_model(&rigid_model);
+        let rigid = simulate(&rigid_model, Some(&mut rigid_rec));
+        figures.extend(plot::compare_rigid(
+            &dir,
+            &model.name,
+            &rec,
+            &rigid_rec,
+            &model.lander.output_points,
+        )?);
+        rigid_summary = Some(rigid);
+    }
     outln!("{}: {}", model.name, result.outcome.name());
     outln!(
         "  margin   {:.3} m / {:.2} deg (least over the landing)",
@@ -585,10 +611,32 @@ fn cmd_simulate(c: &Common) -> anyhow::Result<i32> {
         result.peak_normal_accel_g,
         result.peak_lateral_accel_g
     );
+    for (p, k) in model.lander.output_points.iter().zip(&result.output_points) {
+        outln!(
+            "  {}  peak {:.2} g (normal {:.2}, lateral {:.2})",
+            p.name,
+            k.peak_accel_g,
+            k.peak_normal_accel_g,
+            k.peak_lateral_accel_g
+        );
+    }
     outln!(
         "  stroke   {:.1} % of available (max over struts)",
         100.0 * result.max_stroke_fraction
     );
+    if let Some(r) = &rigid_summary {
+        outln!(
+            "  rigid    {}: peak g {:.2} at the c.g., stroke {:.1} %{}",
+            r.outcome.name(),
+            r.peak_cg_accel_g,
+            100.0 * r.max_stroke_fraction,
+            r.output_points
+                .iter()
+                .zip(&model.lander.output_points)
+                .map(|(k, p)| format!(", {} {:.2} g", p.name, k.peak_accel_g))
+                .collect::<String>()
+        );
+    }
     outln!(
         "  time     {:.3} s simulated in {} steps ({:.3} s wall){}",
         result.simulated_time_s,

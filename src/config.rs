@@ -85,6 +85,57 @@ pub struct RawBody {
     /// Lowest structure points in body axes, m (body contact).
     #[serde(default)]
     pub clearance_points_m: Vec<[f64; 3]>,
+    /// Named output points (accelerometers, instrument mounts).
+    #[serde(default)]
+    pub output_points: Vec<RawOutputPoint>,
+    /// Free-free normal modes of the center body.
+    #[serde(default)]
+    pub flexible: Option<RawFlexible>,
+}
+
+/// One output point.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOutputPoint {
+    /// Column-name stem, e.g. `payload`.
+    pub name: String,
+    /// Position in body axes from the reference point, m.
+    pub position_m: [f64; 3],
+    /// Judge `over_g` here too (with the `[limits]` accelerations).
+    #[serde(default)]
+    pub over_g: bool,
+}
+
+/// `[body.flexible]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFlexible {
+    /// Superpose the modes (false: the same config, rigid).
+    pub enabled: bool,
+    /// The modes.
+    #[serde(default)]
+    pub modes: Vec<RawMode>,
+}
+
+/// One free-free mode, mass-normalised (`φᵀ M φ = 1`, shapes in 1/√kg).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMode {
+    /// Natural frequency, Hz.
+    pub frequency_hz: f64,
+    /// Damping ratio (fraction of critical).
+    #[serde(default)]
+    pub damping_ratio: f64,
+    /// Translation of each leg's main-strut attach point per unit modal
+    /// coordinate, body axes, 1/√kg (one entry per leg).
+    pub main_attach_shape: Vec<[f64; 3]>,
+    /// Translations of each leg's two drag-strut attach points (+y side,
+    /// −y side), body axes, 1/√kg.
+    pub drag_attach_shape: Vec<[[f64; 3]; 2]>,
+    /// Translation of each output point, in `body.output_points` order
+    /// (missing entries are zero), 1/√kg.
+    #[serde(default)]
+    pub output_shape: Vec<[f64; 3]>,
 }
 
 /// Inertia tensor components (the off-diagonal keys are tensor entries,

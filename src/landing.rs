@@ -31,9 +31,10 @@ use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector2, Vector3};
 
 use crate::body::{composite, MassProps};
 use crate::filter::LowPass;
+use crate::flexible::{MAX_MODES, MAX_POINTS};
 use crate::gear::{self, LegForces, LegKinematics, LegPoints};
 use crate::model::{AttitudeReference, Model, PadDynamics};
-use crate::outcome::{Energy, LandingResult, Outcome, PadStats, StrutStats};
+use crate::outcome::{Energy, LandingResult, Outcome, PadStats, PointPeaks, StrutStats};
 use crate::soil::ContactState;
 use crate::stability;
 use crate::strut::{StrutLoad, StrutState};
@@ -81,6 +82,10 @@ pub struct LandingState {
     pub h: Vector3<f64>,
     /// Footpads.
     pub pads: Vec<Pad>,
+    /// Modal coordinates of the flexible body, √kg·m.
+    pub modal_q: [f64; MAX_MODES],
+    /// Modal velocities, √kg·m/s.
+    pub modal_v: [f64; MAX_MODES],
 }
 
 /// Per-leg scratch of one step.
@@ -165,6 +170,12 @@ pub struct Workspace {
     pub origin: Vector3<f64>,
     /// Net non-gravity force on the composite, N.
     pub body_force: Vector3<f64>,
+    /// Angular acceleration of the last step, world, rad/s².
+    pub alpha: Vector3<f64>,
+    /// Modal accelerations of the last step.
+    pub modal_accel: [f64; MAX_MODES],
+    /// Work of the modal forces over the last step, J.
+    pub modal_work_j: f64,
     thrust_point: Vector3<f64>,
     thrust_force: Vector3<f64>,
     surface: Surface,
@@ -270,6 +281,8 @@ pub fn initial_state(model: &Model) -> LandingState {
         q,
         h,
         pads,
+        modal_q: [0.0; MAX_MODES],
+        modal_v: [0.0; MAX_MODES],
     }
 }
 
@@ -285,6 +298,14 @@ impl Workspace {
             ..Default::default()
         }
     }
+}
+
+/// Filtered acceleration and peaks at one output point.
+#[derive(Debug, Clone)]
+struct PointMonitor {
+    filters: [LowPass; 3],
+    accel_g: Vector3<f64>,
+    peaks: PointPeaks,
 }
 
 /// Running extremes, energy and verdict of one landing.
@@ -303,6 +324,8 @@ struct Monitor {
     peaks: [f64; 5],
     filters: [LowPass; 3],
     accel_g: Vector3<f64>,
+    points: Vec<PointMonitor>,
+    modal_input_j: f64,
     first: [f64; 5],
     failure_stage: Option<&'static str>,
     quiet_since: Option<f64>,
@@ -499,6 +522,12 @@ fn body_kinematics(model: &Model, s: &LandingState, ws: &mut Workspace) {
         let p = ws.origin + ws.rot * b;
         (p, s.vel + ws.omega.cross(&(p - s.pos)))
     };
+    // A body point displaced by the modes `(u, u̇)` (body axes).
+    let moved = |b: &Vector3<f64>, (u, du): (Vector3<f64>, Vector3<f64>), ws: &Workspace| {
+        let p = ws.origin + ws.rot * (b + u);
+        (p, s.vel + ws.omega.cross(&(p - s.pos)) + ws.rot * du)
+    };
+    let flex = model.lander.flexible.as_ref();
     for (i, leg) in model.lander.legs.iter().enumerate() {
         let pad = &s.pads[i];
         let (pad_p, pad_v) = if pad.attached {
@@ -511,9 +540,28 @@ fn body_kinematics(model: &Model, s: &LandingState, ws: &mut Workspace) {
             ws.legs[i].points = None;
             continue;
         }
-        let (main, main_v) = point(&leg.main_upper_m, ws);
-        let (d0, d0v) = point(&leg.drag_upper_m[0], ws);
-        let (d1, d1v) = point(&leg.drag_upper_m[1], ws);
+        let (main, main_v, d0, d0v, d1, d1v) = match flex {
+            None => {
+                let (main, main_v) = point(&leg.main_upper_m, ws);
+                let (d0, d0v) = point(&leg.drag_upper_m[0], ws);
+                let (d1, d1v) = point(&leg.drag_upper_m[1], ws);
+                (main, main_v, d0, d0v, d1, d1v)
+            }
+            Some(f) => {
+                let mut u = [(Vector3::zeros(), Vector3::zeros()); 3];
+                for (k, m) in f.modes.iter().enumerate() {
+                    let (q, v) = (s.modal_q[k], s.modal_v[k]);
+                    for (j, phi) in [m.main[i], m.drag[i][0], m.drag[i][1]].iter().enumerate() {
+                        u[j].0 += phi * q;
+                        u[j].1 += phi * v;
+                    }
+                }
+                let (main, main_v) = moved(&leg.main_upper_m, u[0], ws);
+                let (d0, d0v) = moved(&leg.drag_upper_m[0], u[1], ws);
+                let (d1, d1v) = moved(&leg.drag_upper_m[1], u[2], ws);
+                (main, main_v, d0, d0v, d1, d1v)
+            }
+        };
         ws.legs[i].points = Some(LegPoints {
             main,
             drag: [d0, d1],
@@ -664,10 +712,44 @@ fn integrate(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: &
     s.pos += s.vel * dt;
     s.h += torque * dt;
     let omega = omega_of(s, &ws.rot);
+    ws.alpha = (omega - ws.omega) / dt;
+    if let Some(f) = &model.lander.flexible {
+        integrate_modes(f, dt, s, ws);
+    }
     s.q = UnitQuaternion::new_normalize(
         (UnitQuaternion::from_scaled_axis(omega * dt) * s.q).into_inner(),
     );
     s.t += dt;
+}
+
+/// The modal forces `Σ φ · F` of this step's strut loads on the body
+/// (body axes), held over the step: exact transition of each mode.
+fn integrate_modes(
+    f: &crate::flexible::Flexible,
+    dt: f64,
+    s: &mut LandingState,
+    ws: &mut Workspace,
+) {
+    let mut work = 0.0;
+    for (k, m) in f.modes.iter().enumerate() {
+        let mut force = 0.0;
+        for (i, l) in ws.legs.iter().enumerate() {
+            if !l.active || l.points.is_none() {
+                continue;
+            }
+            let lf = &l.forces;
+            force += m.main[i].dot(&(ws.rot.transpose() * lf.main))
+                + m.drag[i][0].dot(&(ws.rot.transpose() * lf.drag[0]))
+                + m.drag[i][1].dot(&(ws.rot.transpose() * lf.drag[1]));
+        }
+        let (q0, v0) = (s.modal_q[k], s.modal_v[k]);
+        let (q1, v1) = m.advance(q0, v0, force);
+        work += force * (q1 - q0);
+        ws.modal_accel[k] = (v1 - v0) / dt;
+        s.modal_q[k] = q1;
+        s.modal_v[k] = v1;
+    }
+    ws.modal_work_j = work;
 }
 
 fn finite3(v: &Vector3<f64>) -> bool {
@@ -693,7 +775,8 @@ fn check_loads(ws: &Workspace) -> Option<&'static str> {
 /// Guard after integration: a non-finite or absurd state.
 fn check_state(s: &LandingState) -> bool {
     let absurd = |v: &Vector3<f64>, lim: f64| !finite3(v) || v.norm() > lim;
-    let body_ok = !(absurd(&s.pos, 1e4) || absurd(&s.vel, 1e3) || absurd(&s.h, 1e12));
+    let body_ok = !(absurd(&s.pos, 1e4) || absurd(&s.vel, 1e3) || absurd(&s.h, 1e12))
+        && s.modal_q.iter().chain(&s.modal_v).all(|x| x.is_finite());
     body_ok
         && !s
             .pads
@@ -721,6 +804,17 @@ impl Monitor {
             peaks: [0.0; 5],
             filters: [lp(), lp(), lp()],
             accel_g: Vector3::zeros(),
+            points: model
+                .lander
+                .output_points
+                .iter()
+                .map(|_| PointMonitor {
+                    filters: [lp(), lp(), lp()],
+                    accel_g: Vector3::zeros(),
+                    peaks: PointPeaks::default(),
+                })
+                .collect(),
+            modal_input_j: 0.0,
             first: [f64::NAN; 5],
             failure_stage: None,
             quiet_since: None,
@@ -864,6 +958,52 @@ impl Monitor {
         {
             self.flag(OVER_G, t);
         }
+        // Output points: the rigid-body specific force at the point plus
+        // the modal accelerations there, body axes.
+        let flex = model.lander.flexible.as_ref();
+        let mut over = false;
+        for (k, p) in model.lander.output_points.iter().enumerate() {
+            let r = ws.origin + ws.rot * p.position_m - s.pos;
+            let rigid = ws.body_force / s.props.mass_kg
+                + ws.alpha.cross(&r)
+                + ws.omega.cross(&ws.omega.cross(&r));
+            let mut a_b = ws.rot.transpose() * rigid;
+            if let Some(f) = flex {
+                for (i, m) in f.modes.iter().enumerate() {
+                    a_b += m.outputs[k] * ws.modal_accel[i];
+                }
+            }
+            let pm = &mut self.points[k];
+            let a = Vector3::new(
+                pm.filters[0].step(a_b.x / G0),
+                pm.filters[1].step(a_b.y / G0),
+                pm.filters[2].step(a_b.z / G0),
+            );
+            pm.accel_g = a;
+            let lateral = (a.x * a.x + a.y * a.y).sqrt();
+            pm.peaks.peak_accel_g = pm.peaks.peak_accel_g.max(a.norm());
+            pm.peaks.peak_normal_accel_g = pm.peaks.peak_normal_accel_g.max(a.z.abs());
+            pm.peaks.peak_lateral_accel_g = pm.peaks.peak_lateral_accel_g.max(lateral);
+            over |= p.over_g
+                && (a.z.abs() > model.limits.max_normal_accel_g
+                    || lateral > model.limits.max_lateral_accel_g);
+        }
+        if over {
+            self.flag(OVER_G, t);
+        }
+        // Modal energy: what the modal forces put in and did not leave as
+        // elastic energy was dissipated by modal damping.
+        if let Some(f) = flex {
+            self.modal_input_j += ws.modal_work_j;
+            let elastic: f64 = f
+                .modes
+                .iter()
+                .enumerate()
+                .map(|(i, m)| m.energy(s.modal_q[i], s.modal_v[i]))
+                .sum();
+            self.energy.elastic_j = elastic;
+            self.energy.modal_damping_j = self.modal_input_j - elastic;
+        }
         // Energy balance.
         let (ke, pe) = mechanical_energy(model, s, &ws.omega);
         self.energy.kinetic_j = ke;
@@ -944,6 +1084,7 @@ impl Monitor {
             peak_longitudinal_accel_g: self.peaks[2],
             peak_transverse_accel_g: self.peaks[3],
             peak_lateral_accel_g: self.peaks[4],
+            output_points: self.points.iter().map(|p| p.peaks).collect(),
             min_body_clearance_m: self.min_clearance_m,
             final_tilt_deg: body_z.z.clamp(-1.0, 1.0).acos().to_degrees(),
             energy_error_fraction: self.max_residual_j / self.energy_scale_j,
@@ -1045,6 +1186,8 @@ pub struct MonitorView {
     pub margin_rad: f64,
     /// Current least clearance, m.
     pub clearance_m: f64,
+    /// Filtered acceleration at each output point in body axes, g.
+    pub points_g: [Vector3<f64>; MAX_POINTS],
 }
 
 fn mon_view(m: &Monitor) -> MonitorView {
@@ -1055,6 +1198,7 @@ fn mon_view(m: &Monitor) -> MonitorView {
         margin_m: m.margin_m,
         margin_rad: m.margin_rad,
         clearance_m: m.clearance_m,
+        points_g: std::array::from_fn(|k| m.points.get(k).map_or(Vector3::zeros(), |p| p.accel_g)),
     }
 }
 

@@ -16,6 +16,7 @@ pub mod config;
 pub mod envelope;
 pub mod error;
 pub mod filter;
+pub mod flexible;
 pub mod gear;
 pub mod gear_analysis;
 pub mod landing;

@@ -5,6 +5,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::config::{self, RawConfig, RawStrut};
 use crate::error::{ConfigError, ConfigResult};
+use crate::flexible::{Flexible, OutputPoint};
 use crate::soil::{effective_friction_angle, BearingFactors, NormalLaw, Soil};
 use crate::strut::{Stage, StrutLaw};
 
@@ -53,6 +54,10 @@ pub struct Lander {
     pub pad_dynamics: PadDynamics,
     /// Crushable honeycomb on each footpad's base, in series with the soil.
     pub pad_crush: Option<StrutLaw>,
+    /// Named output points.
+    pub output_points: Vec<OutputPoint>,
+    /// Free-free modes of the center body, when enabled.
+    pub flexible: Option<Flexible>,
     /// Legs in ascending azimuth.
     pub legs: Vec<Leg>,
 }
@@ -462,6 +467,8 @@ fn build_lander(raw: &RawConfig) -> ConfigResult<Lander> {
         None => None,
     };
     let legs = build_legs(raw)?;
+    let (output_points, flexible) =
+        crate::flexible::build(b, legs.len(), raw.simulation.dt_s.max(1e-12))?;
     Ok(Lander {
         body_mass_kg: mass,
         body_cg_m: cg,
@@ -471,6 +478,8 @@ fn build_lander(raw: &RawConfig) -> ConfigResult<Lander> {
         pad_diameter_m: pad_diameter,
         pad_dynamics,
         pad_crush,
+        output_points,
+        flexible,
         legs,
     })
 }

@@ -83,6 +83,10 @@ pub struct Energy {
     pub friction_j: f64,
     /// Footpad honeycomb work (stored + crushed).
     pub footpad_crush_j: f64,
+    /// Elastic energy of the flexible body's modes (kinetic + strain).
+    pub elastic_j: f64,
+    /// Work dissipated by modal damping.
+    pub modal_damping_j: f64,
     /// Strut rate terms, and pad re-attachment impacts.
     pub damping_j: f64,
     /// Work done by residual thrust (an input).
@@ -99,8 +103,21 @@ impl Energy {
                 + self.soil_j
                 + self.friction_j
                 + self.footpad_crush_j
+                + self.elastic_j
+                + self.modal_damping_j
                 + self.damping_j)
     }
+}
+
+/// Peak accelerations at one output point (filtered if set), g.
+#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
+pub struct PointPeaks {
+    /// Magnitude.
+    pub peak_accel_g: f64,
+    /// Normal (body z).
+    pub peak_normal_accel_g: f64,
+    /// Lateral (body x-y).
+    pub peak_lateral_accel_g: f64,
 }
 
 /// Everything one landing reports.
@@ -142,6 +159,9 @@ pub struct LandingResult {
     pub peak_transverse_accel_g: f64,
     /// Peak lateral (body x-y) c.g. acceleration, g.
     pub peak_lateral_accel_g: f64,
+    /// Peak accelerations at each output point (`body.output_points`
+    /// order).
+    pub output_points: Vec<PointPeaks>,
     /// Least clearance of the body's clearance points, m.
     pub min_body_clearance_m: f64,
     /// Final angle between body z and the vertical, deg.

@@ -208,6 +208,72 @@ pub fn landing_figures(
     Ok(files)
 }
 
+/// The paper's Fig. 9 comparison: normal and longitudinal c.g.
+/// accelerations of the flexible and the rigid run of one config, plus the
+/// same at every output point; returns the paths.
+pub fn compare_rigid(
+    dir: &Path,
+    name: &str,
+    flexible: &Recorder,
+    rigid: &Recorder,
+    points: &[crate::flexible::OutputPoint],
+) -> anyhow::Result<Vec<PathBuf>> {
+    let mut quantities: Vec<(String, String)> = vec![
+        ("accel_normal_g".into(), "c.g. normal accel, g".into()),
+        (
+            "accel_longitudinal_g".into(),
+            "c.g. longitudinal accel, g".into(),
+        ),
+    ];
+    for p in points {
+        quantities.push((
+            format!("{}_accel_normal_g", p.name),
+            format!("{} normal accel, g", p.name),
+        ));
+        quantities.push((
+            format!("{}_accel_longitudinal_g", p.name),
+            format!("{} longitudinal accel, g", p.name),
+        ));
+    }
+    let col = |r: &'_ Recorder, n: &str| -> Vec<f64> { r.column(n).unwrap_or(&[]).to_vec() };
+    let data: Vec<[Vec<f64>; 4]> = quantities
+        .iter()
+        .map(|(q, _)| {
+            [
+                col(flexible, "time_s"),
+                col(flexible, q),
+                col(rigid, "time_s"),
+                col(rigid, q),
+            ]
+        })
+        .collect();
+    let panels: Vec<Panel> = quantities
+        .iter()
+        .zip(&data)
+        .map(|((_, label), d)| Panel {
+            y_label: label.clone(),
+            series: vec![
+                Series {
+                    label: "flexible body".into(),
+                    x: &d[0],
+                    y: &d[1],
+                },
+                Series {
+                    label: "rigid body".into(),
+                    x: &d[2],
+                    y: &d[3],
+                },
+            ],
+        })
+        .collect();
+    line_figure(
+        &dir.join("compare_rigid"),
+        &format!("{name}: flexible and rigid center body"),
+        "time, s",
+        &panels,
+    )
+}
+
 /// A colour from white (0) to deep red (1).
 fn heat(p: f64) -> RGBColor {
     let p = if p.is_finite() {

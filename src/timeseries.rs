@@ -77,11 +77,28 @@ impl Recorder {
             "energy_damping_j",
             "energy_thrust_j",
             "energy_residual_j",
+            "energy_elastic_j",
+            "energy_modal_damping_j",
             "stability_margin_m",
             "stability_margin_deg",
             "body_clearance_m",
         ] {
             names.push(q.to_string());
+        }
+        for p in &model.lander.output_points {
+            for q in [
+                "accel_normal_g",
+                "accel_longitudinal_g",
+                "accel_transverse_g",
+            ] {
+                names.push(format!("{}_{q}", p.name));
+            }
+        }
+        if let Some(f) = &model.lander.flexible {
+            for i in 0..f.modes.len() {
+                names.push(format!("mode{i}_q"));
+                names.push(format!("mode{i}_qdot"));
+            }
         }
         let rows = (model.sim.max_time_s / model.sim.record_interval_s).ceil() as usize + 2;
         let columns = names
@@ -162,11 +179,24 @@ impl Recorder {
             e.damping_j,
             e.thrust_j,
             e.residual(m.initial_kinetic_j),
+            e.elastic_j,
+            e.modal_damping_j,
             m.margin_m,
             m.margin_rad.to_degrees(),
             m.clearance_m,
         ] {
             self.push(v);
+        }
+        for a in &m.points_g[..model.lander.output_points.len()] {
+            self.push(a.z);
+            self.push(a.x);
+            self.push(a.y);
+        }
+        if let Some(f) = &model.lander.flexible {
+            for i in 0..f.modes.len() {
+                self.push(s.modal_q[i]);
+                self.push(s.modal_v[i]);
+            }
         }
     }
 

@@ -249,11 +249,12 @@ impl Campaign {
         self.doc.name()
     }
 
-    /// Number of legs of the base model (per-leg columns).
-    pub fn legs(&self) -> usize {
+    /// Legs and output points of the base model (per-leg and per-point
+    /// columns).
+    pub fn layout(&self) -> rows::Layout {
         crate::build_model(&self.doc)
-            .map(|m| m.lander.legs.len())
-            .unwrap_or(0)
+            .map(|m| rows::Layout::of(&m))
+            .unwrap_or_default()
     }
 }
 
@@ -363,8 +364,8 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
         .num_threads(opts.threads)
         .build()?;
     let threads = pool.current_num_threads();
-    let legs = campaign.legs();
-    let schema = rows::schema(&campaign.spec.dims, legs);
+    let layout = campaign.layout();
+    let schema = rows::schema(&campaign.spec.dims, &layout);
     let parts = out.join("parts");
     let progress = out.join("progress.json");
     let id = identity(campaign, opts.shard);
@@ -485,7 +486,7 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
             &meta,
             &["outcome", "failure_stage"],
         )?;
-        w.write(&rows::batch(&schema, &chunk, legs)?)?;
+        w.write(&rows::batch(&schema, &chunk, &layout)?)?;
         w.finish()?;
         write_time += t_write.elapsed().as_secs_f64();
         ran += chunk.len() as u64;

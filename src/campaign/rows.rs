@@ -59,6 +59,39 @@ fn flag(r: &LandingResult, k: usize) -> bool {
     ][k]
 }
 
+/// What the per-leg and per-output-point columns depend on.
+#[derive(Debug, Clone, Default)]
+pub struct Layout {
+    /// Legs.
+    pub legs: usize,
+    /// Output point names.
+    pub points: Vec<String>,
+}
+
+impl Layout {
+    /// The layout of `model`.
+    pub fn of(model: &crate::Model) -> Layout {
+        Layout {
+            legs: model.lander.legs.len(),
+            points: model
+                .lander
+                .output_points
+                .iter()
+                .map(|p| p.name.clone())
+                .collect(),
+        }
+    }
+}
+
+type PointMetric = (&'static str, fn(&crate::outcome::PointPeaks) -> f64);
+
+/// Peak accelerations per output point: `<name>_peak_accel_g`, ...
+const POINT_METRICS: [PointMetric; 3] = [
+    ("peak_accel_g", |p| p.peak_accel_g),
+    ("peak_normal_accel_g", |p| p.peak_normal_accel_g),
+    ("peak_lateral_accel_g", |p| p.peak_lateral_accel_g),
+];
+
 /// Per-leg column names and accessors.
 fn leg_columns(legs: usize) -> Vec<(String, usize, usize)> {
     // (name, leg, kind): kind 0..9 strut metrics, 9..11 pad metrics.
@@ -86,8 +119,9 @@ fn leg_value(r: &LandingResult, leg: usize, kind: usize) -> f64 {
     }
 }
 
-/// The Arrow schema for `dims` and `legs`.
-pub fn schema(dims: &[Dispersion], legs: usize) -> SchemaRef {
+/// The Arrow schema for `dims` and a layout.
+pub fn schema(dims: &[Dispersion], layout: &Layout) -> SchemaRef {
+    let legs = layout.legs;
     let dict = DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8));
     let mut fields = vec![Field::new("sample_id", DataType::UInt64, false)];
     for d in dims {
@@ -111,6 +145,15 @@ pub fn schema(dims: &[Dispersion], legs: usize) -> SchemaRef {
             &name,
         ));
     }
+    for p in &layout.points {
+        for (m, _) in POINT_METRICS {
+            let name = format!("{p}_{m}");
+            fields.push(with_unit(
+                Field::new(&name, DataType::Float64, false),
+                &name,
+            ));
+        }
+    }
     fields.push(Field::new("steps", DataType::UInt64, false));
     Arc::new(Schema::new(fields))
 }
@@ -129,7 +172,8 @@ fn dictionary(values: Vec<&str>) -> ArrayRef {
 }
 
 /// One record batch of rows.
-pub fn batch(schema: &SchemaRef, rows: &[Row], legs: usize) -> anyhow::Result<RecordBatch> {
+pub fn batch(schema: &SchemaRef, rows: &[Row], layout: &Layout) -> anyhow::Result<RecordBatch> {
+    let legs = layout.legs;
     let mut cols: Vec<ArrayRef> = Vec::with_capacity(schema.fields().len());
     cols.push(Arc::new(UInt64Array::from_iter_values(
         rows.iter().map(|r| r.sample_id),
@@ -169,6 +213,17 @@ pub fn batch(schema: &SchemaRef, rows: &[Row], legs: usize) -> anyhow::Result<Re
             rows.iter()
                 .map(|r| value(r, &|l: &LandingResult| leg_value(l, leg, kind))),
         )));
+    }
+    for k in 0..layout.points.len() {
+        for (_, f) in POINT_METRICS {
+            cols.push(Arc::new(Float64Array::from_iter_values(rows.iter().map(
+                |r| {
+                    value(r, &|l: &LandingResult| {
+                        l.output_points.get(k).map_or(f64::NAN, f)
+                    })
+                },
+            ))));
+        }
     }
     cols.push(Arc::new(UInt64Array::from_iter_values(
         rows.iter()

@@ -1,0 +1,217 @@
+//! Flexible center body: whole landings with normal modes superposed on the
+//! rigid-body motion (`configs/mars-flexible.toml`). The single-mode closed
+//! forms (frequency, amplitude `Fφ/ω²`, decay `ζω`) are unit tests in
+//! `src/flexible.rs`.
+
+mod common;
+
+use std::fs::File;
+
+use common::model;
+use envelope::campaign::{self, Campaign, Overrides, RunOptions};
+use envelope::config::Document;
+use envelope::landing::simulate;
+use envelope::outcome::LandingResult;
+use envelope::timeseries::Recorder;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+const CASES: [&[&str]; 2] = [
+    &["touchdown.vertical_velocity_mps=3.0"],
+    &[
+        "touchdown.horizontal_velocity_mps=1.0",
+        "touchdown.pitch_deg=5",
+        "terrain.slope_deg=6",
+    ],
+];
+
+fn max_stroke(r: &LandingResult) -> f64 {
+    r.struts
+        .iter()
+        .flat_map(|l| l.iter().map(|s| s.max_compression_m))
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn energy_balance_closes_with_modes_active() {
+    for case in CASES {
+        let m = model("mars-flexible", case);
+        let mut rec = Recorder::for_model(&m);
+        let r = simulate(&m, Some(&mut rec));
+        let residual = r.energy.residual(r.initial_kinetic_j);
+        assert!(
+            residual.abs() < 0.005 * r.initial_kinetic_j,
+            "{case:?}: residual {residual} J of {} J",
+            r.initial_kinetic_j
+        );
+        assert!(r.energy_error_fraction < 0.005, "{case:?}");
+        // The modes were excited and damped.
+        assert!(r.energy.modal_damping_j > 0.1, "{case:?}: {:?}", r.energy);
+        let q = rec.column("mode1_q").unwrap();
+        assert!(q.iter().any(|v| v.abs() > 1e-4), "{case:?}");
+    }
+}
+
+#[test]
+fn stiff_modes_converge_to_the_rigid_landing() {
+    for case in CASES {
+        let rigid = simulate(
+            &model(
+                "mars-flexible",
+                &[case, &["body.flexible.enabled=false"]].concat(),
+            ),
+            None,
+        );
+        let mut sets: Vec<String> = case.iter().map(|s| s.to_string()).collect();
+        for (i, f) in [34.6, 48.2, 101.0].iter().enumerate() {
+            sets.push(format!(
+                "body.flexible.modes.{i}.frequency_hz={}",
+                f * 100.0
+            ));
+        }
+        let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+        let stiff = simulate(&model("mars-flexible", &sets), None);
+        let soft = simulate(&model("mars-flexible", case), None);
+        let close = |a: f64, b: f64| (a - b).abs() <= 0.01 * b.abs();
+        assert!(
+            close(max_stroke(&stiff), max_stroke(&rigid)),
+            "{case:?}: stroke {} vs {}",
+            max_stroke(&stiff),
+            max_stroke(&rigid)
+        );
+        assert!(
+            close(stiff.peak_cg_accel_g, rigid.peak_cg_accel_g),
+            "{case:?}: {} vs {} g",
+            stiff.peak_cg_accel_g,
+            rigid.peak_cg_accel_g
+        );
+        let acc = |r: &LandingResult| r.output_points[0].peak_accel_g;
+        assert!(close(acc(&stiff), acc(&rigid)), "{case:?}");
+        // The real modes do change the accelerometer's reading.
+        assert!(
+            (acc(&soft) - acc(&rigid)).abs() > 0.02 * acc(&rigid),
+            "{case:?}: flexible {} vs rigid {}",
+            acc(&soft),
+            acc(&rigid)
+        );
+    }
+}
+
+#[test]
+fn zero_mode_shapes_give_exactly_the_rigid_result() {
+    for case in CASES {
+        let mut flex = model("mars-flexible", case);
+        for m in &mut flex.lander.flexible.as_mut().unwrap().modes {
+            m.main.iter_mut().for_each(|v| v.fill(0.0));
+            m.drag.iter_mut().flatten().for_each(|v| v.fill(0.0));
+            m.outputs.iter_mut().for_each(|v| v.fill(0.0));
+        }
+        let mut rigid = flex.clone();
+        rigid.lander.flexible = None;
+        let a = serde_json::to_value(simulate(&flex, None)).unwrap();
+        let b = serde_json::to_value(simulate(&rigid, None)).unwrap();
+        assert_eq!(a, b, "{case:?}");
+    }
+}
+
+#[test]
+fn output_point_at_the_cg_of_a_rigid_body_reads_the_cg_acceleration() {
+    // Rigid body: the specific force at the c.g. is the c.g. acceleration;
+    // a point off the c.g. adds the rotational terms.
+    let m = model(
+        "mars",
+        &[
+            "touchdown.horizontal_velocity_mps=1.0",
+            "touchdown.pitch_deg=5",
+            "body.output_points=[{name=\"at_cg\", position_m=[0.0, 0.0, 0.4]}, \
+             {name=\"rim\", position_m=[0.7, 0.0, 0.0], over_g=true}]",
+        ],
+    );
+    let r = simulate(&m, None);
+    // The body's c.g. is within 9 mm of the composite c.g. (attached pads
+    // move it), so the readings agree to the small rotational terms.
+    let p = &r.output_points[0];
+    assert!((p.peak_normal_accel_g - r.peak_normal_accel_g).abs() < 0.02 * r.peak_normal_accel_g);
+    assert!(
+        (p.peak_lateral_accel_g - r.peak_lateral_accel_g).abs() < 0.03 * r.peak_lateral_accel_g,
+        "{} vs {}",
+        p.peak_lateral_accel_g,
+        r.peak_lateral_accel_g
+    );
+    assert!((r.output_points[1].peak_accel_g - r.peak_cg_accel_g).abs() > 1e-3);
+    // over_g is judged at the rim only when asked: a normal limit between
+    // the c.g.'s peak and the rim's trips it there and nowhere else.
+    let (cg, rim) = (
+        r.peak_normal_accel_g,
+        r.output_points[1].peak_normal_accel_g,
+    );
+    assert!(rim > 1.01 * cg, "rim {rim} g, c.g. {cg} g");
+    let limit = format!("limits.max_normal_accel_g={}", 0.5 * (cg + rim));
+    let with = |judge: bool| {
+        let points = format!(
+            "body.output_points=[{{name=\"rim\", position_m=[0.7, 0.0, 0.0], over_g={judge}}}]"
+        );
+        simulate(
+            &model(
+                "mars",
+                &[
+                    "touchdown.horizontal_velocity_mps=1.0",
+                    "touchdown.pitch_deg=5",
+                    "limits.max_lateral_accel_g=100",
+                    &limit,
+                    &points,
+                ],
+            ),
+            None,
+        )
+        .over_g
+    };
+    assert!(with(true));
+    assert!(!with(false));
+}
+
+#[test]
+fn campaign_rows_are_deterministic_with_modes_on() {
+    let mut doc = Document::load(&common::config_path("mars-flexible")).unwrap();
+    doc.apply_sets(&[
+        "simulation.max_time_s=1.0".to_string(),
+        "campaign.chunk_size=5".to_string(),
+    ])
+    .unwrap();
+    let c = Campaign::new(
+        doc,
+        &Overrides {
+            samples: Some(12),
+            seed: Some(3),
+        },
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let run = |threads: usize| {
+        let out = dir.path().join(format!("t{threads}"));
+        campaign::run(
+            &c,
+            &RunOptions {
+                out: out.clone(),
+                threads,
+                quiet: true,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let reader =
+            ParquetRecordBatchReaderBuilder::try_new(File::open(out.join("runs.parquet")).unwrap())
+                .unwrap()
+                .build()
+                .unwrap();
+        reader.map(|b| b.unwrap()).collect::<Vec<_>>()
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one, two);
+    let schema = one[0].schema();
+    for col in [
+        "body.flexible.modes.0.frequency_hz",
+        "cg_accelerometer_peak_accel_g",
+    ] {
+        assert!(schema.field_with_name(col).is_ok(), "{col}");
+    }
+}
