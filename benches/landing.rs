@@ -27,7 +27,12 @@ fn bench_config(c: &mut Criterion, name: &str, config: &str, sets: &[&str]) {
 
 fn landings(c: &mut Criterion) {
     bench_config(c, "mars_nominal_landing", "configs/mars.toml", &[]);
-    bench_config(c, "mars_flexible_landing", "configs/mars-flexible.toml", &[]);
+    bench_config(
+        c,
+        "mars_flexible_landing",
+        "configs/mars-flexible.toml",
+        &[],
+    );
     bench_config(
         c,
         "mars_flexible_config_rigid_landing",

@@ -48,8 +48,10 @@ struct CampaignArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
-    /// Run only shard K of N (1-based K, e.g. `--shard 2/4`).
-    #[arg(long, value_name = "K/N")]
+    /// Run only shard K of N (1-based K, e.g. `--shard 2/4`), or `slurm`:
+    /// K and N from the job array (SLURM_ARRAY_TASK_ID, _COUNT), threads
+    /// from SLURM_CPUS_PER_TASK.
+    #[arg(long, value_name = "K/N|slurm")]
     shard: Option<String>,
     /// Continue an interrupted run in the output folder.
     #[arg(long)]
@@ -112,6 +114,25 @@ enum Command {
     /// Large-Displacement Gear Analysis of the [gear] leg under
     /// [gear_analysis]: gear_history.parquet, gear_capability.parquet, plots.
     Gear,
+    /// Write (and with --submit, submit) a Slurm job array of shards and a
+    /// merge job that depends on it.
+    Slurm {
+        /// Array tasks (shards); give each thousands of landings.
+        #[arg(long)]
+        tasks: u64,
+        /// Partition.
+        #[arg(long)]
+        partition: Option<String>,
+        /// Time limit per task, HH:MM:SS or D-HH:MM:SS.
+        #[arg(long)]
+        time: Option<String>,
+        /// CPUs per task (threads per shard).
+        #[arg(long, default_value_t = 2)]
+        cpus_per_task: u32,
+        /// Submit with sbatch (otherwise print the commands).
+        #[arg(long)]
+        submit: bool,
+    },
     /// Join finished shard folders into one runs.parquet.
     Merge {
         /// Shard output folders.
@@ -140,6 +161,27 @@ pub fn run() -> anyhow::Result<i32> {
         Some(Command::Check { json }) => cmd_check(&cli.common, json),
         Some(Command::Simulate { compare_rigid }) => cmd_simulate(&cli.common, compare_rigid),
         Some(Command::Gear) => cmd_gear(&cli.common),
+        Some(Command::Slurm {
+            tasks,
+            partition,
+            time,
+            cpus_per_task,
+            submit,
+        }) => cmd_slurm(
+            &cli.common,
+            &cli.campaign,
+            envelope::slurm::Plan {
+                name: String::new(),
+                binary: PathBuf::new(),
+                config: PathBuf::new(),
+                out: PathBuf::new(),
+                tasks,
+                partition,
+                time,
+                cpus_per_task,
+            },
+            submit,
+        ),
         Some(Command::Merge { shards }) => cmd_merge(&cli.common, &shards),
         Some(Command::Aggregate { dir }) => cmd_aggregate(&cli.common, &dir),
         Some(Command::Boundary { threads }) => cmd_boundary(&cli.common, threads),
@@ -173,7 +215,20 @@ fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("envelopes").join(campaign.name()));
-    let shard = a.shard.as_deref().map(parse_shard).transpose()?;
+    let from_env = |k: &str| std::env::var(k).ok();
+    let slurm = a.shard.as_deref() == Some("slurm");
+    let shard = match a.shard.as_deref() {
+        Some("slurm") => {
+            Some(envelope::slurm::shard_from_env(from_env).map_err(anyhow::Error::msg)?)
+        }
+        Some(s) => Some(parse_shard(s)?),
+        None => None,
+    };
+    let threads = match a.threads {
+        Some(t) => Some(t),
+        None if slurm => envelope::slurm::cpus_from_env(from_env).map_err(anyhow::Error::msg)?,
+        None => None,
+    };
     if let Some((k, n)) = shard {
         if n > campaign.cases {
             anyhow::bail!(
@@ -191,7 +246,7 @@ fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
     }
     let opts = envelope::campaign::RunOptions {
         out,
-        threads: a.threads.unwrap_or(0),
+        threads: threads.unwrap_or(0),
         quiet: a.quiet,
         shard,
         resume: a.resume,
@@ -486,6 +541,119 @@ fn cmd_merge(c: &Common, shards: &[PathBuf]) -> anyhow::Result<i32> {
         }
         Err(e) => Err(anyhow::anyhow!("merge: {e}")),
     }
+}
+
+fn absolute(p: &Path) -> anyhow::Result<PathBuf> {
+    std::path::absolute(p).map_err(|e| anyhow::anyhow!("cannot resolve {}: {e}", p.display()))
+}
+
+fn cmd_slurm(
+    c: &Common,
+    a: &CampaignArgs,
+    mut plan: envelope::slurm::Plan,
+    submit: bool,
+) -> anyhow::Result<i32> {
+    let mut doc = envelope::config::Document::load(config_path(c)?)?;
+    doc.apply_sets(&c.sets)?;
+    if let Some(n) = a.samples {
+        doc.apply_sets(&[format!("campaign.samples={n}")])?;
+    }
+    if let Some(s) = a.seed {
+        doc.apply_sets(&[format!("campaign.seed={s}")])?;
+    }
+    if !doc.table.contains_key("name") {
+        doc.table
+            .insert("name".into(), toml::Value::String(doc.stem.clone()));
+    }
+    // The whole campaign is validated before anything is written.
+    let campaign =
+        envelope::campaign::Campaign::new(doc.clone(), &envelope::campaign::Overrides::default())?;
+    envelope::envelope::boundary::sweeps(&doc)?;
+    if plan.tasks == 0 || plan.tasks > campaign.cases {
+        anyhow::bail!(
+            "--tasks {}: give 1 to {} tasks (the campaign's samples); each task should run \
+             thousands of landings",
+            plan.tasks,
+            campaign.cases
+        );
+    }
+    if plan.cpus_per_task == 0 {
+        anyhow::bail!("--cpus-per-task 0: give at least 1");
+    }
+    if let Some(t) = &plan.time {
+        envelope::slurm::check_time(t).map_err(anyhow::Error::msg)?;
+    }
+    if let Some(p) = &plan.partition {
+        if p.is_empty() || p.contains(char::is_whitespace) {
+            anyhow::bail!("--partition {p:?}: expected a partition name");
+        }
+    }
+    let out = c
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("envelopes").join(campaign.name()));
+    plan.out = absolute(&out)?;
+    plan.name = campaign.name();
+    plan.binary = std::env::current_exe()?;
+    let dir = plan.dir();
+    std::fs::create_dir_all(dir.join("logs"))
+        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
+    plan.config = dir.join("config.toml");
+    std::fs::write(&plan.config, doc.to_toml())?;
+    let array = dir.join("array.sbatch");
+    let merge = dir.join("merge.sbatch");
+    std::fs::write(&array, plan.array_script())?;
+    std::fs::write(&merge, plan.merge_script())?;
+    let per_task = campaign.cases.div_ceil(plan.tasks);
+    outln!(
+        "{}: {} landings in {} tasks (about {} each, {} CPUs per task)",
+        plan.name,
+        campaign.cases,
+        plan.tasks,
+        per_task,
+        plan.cpus_per_task
+    );
+    outln!("  wrote {}", plan.config.display());
+    outln!("        {}", array.display());
+    outln!("        {}", merge.display());
+    if !submit {
+        outln!("submit with:");
+        outln!("  jid=$(sbatch --parsable {})", array.display());
+        outln!(
+            "  sbatch --dependency=afterok:${{jid%%;*}} {}",
+            merge.display()
+        );
+        return Ok(0);
+    }
+    let sbatch = |args: &[&str]| -> anyhow::Result<String> {
+        let o = std::process::Command::new("sbatch")
+            .args(args)
+            .output()
+            .map_err(|e| anyhow::anyhow!("cannot run sbatch ({e}): is Slurm installed here?"))?;
+        if !o.status.success() {
+            anyhow::bail!(
+                "sbatch {} failed: {}",
+                args.join(" "),
+                String::from_utf8_lossy(&o.stderr).trim()
+            );
+        }
+        let id = String::from_utf8_lossy(&o.stdout).trim().to_string();
+        Ok(id.split(';').next().unwrap_or("").to_string())
+    };
+    let array_str = array.to_string_lossy();
+    let merge_str = merge.to_string_lossy();
+    let array_id = sbatch(&["--parsable", &array_str])?;
+    let dep = format!("--dependency=afterok:{array_id}");
+    let merge_id = sbatch(&["--parsable", &dep, &merge_str])?;
+    outln!("array job: {array_id}");
+    outln!("merge job: {merge_id}");
+    outln!("watch with: squeue -j {array_id},{merge_id}");
+    outln!("logs in {}", dir.join("logs").display());
+    outln!(
+        "a failed task K reruns alone with: sbatch --array=K {}",
+        array.display()
+    );
+    Ok(0)
 }
 
 fn cmd_gear(c: &Common) -> anyhow::Result<i32> {

@@ -24,6 +24,7 @@ pub mod model;
 pub mod outcome;
 pub mod parquet_io;
 pub mod plot;
+pub mod slurm;
 pub mod soil;
 pub mod stability;
 pub mod strut;

@@ -1,0 +1,124 @@
+#!/usr/bin/env bash
+# A real single-node Slurm cluster on localhost (Debian's slurmctld, slurmd,
+# munge; no systemd): a small campaign as a 4-task job array with the merge
+# job that depends on it, its merged rows compared with a single-machine run.
+# The daemons started here are stopped by their pids on exit, also when a
+# step fails.
+#
+# Usage: .ci/slurm.sh BIN (the release build of envelope)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bin=$(realpath "$1")
+work=$(realpath -m target/ci-slurm)
+rm -rf "$work"
+mkdir -p "$work"
+
+pids=()
+cleanup() {
+  local rc=$?
+  for p in "${pids[@]}"; do
+    kill "$p" 2>/dev/null || true
+  done
+  for p in "${pids[@]}"; do
+    wait "$p" 2>/dev/null || true
+  done
+  if [ "$rc" -ne 0 ]; then
+    echo "slurm CI failed ($rc); logs:" >&2
+    tail -n 40 "$work"/*.out /var/log/slurm/*.log "$work"/out/slurm/logs/* 2>/dev/null >&2 || true
+  fi
+  exit "$rc"
+}
+trap cleanup EXIT
+
+if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends slurmctld slurmd slurm-client munge >/dev/null
+fi
+
+# munge: the package made the user and the key, not the run folder.
+mkdir -p /run/munge /var/lib/munge /var/log/munge
+chown munge:munge /run/munge /var/lib/munge /var/log/munge /etc/munge/munge.key
+chmod 0755 /run/munge
+chmod 0600 /etc/munge/munge.key
+setpriv --reuid=munge --regid=munge --init-groups /usr/sbin/munged --foreground --force >"$work/munged.out" 2>&1 &
+pids+=($!)
+
+# slurm.conf for one node on localhost with this machine's hardware.
+mkdir -p /etc/slurm /var/spool/slurmctld /var/spool/slurmd /var/log/slurm
+chown slurm:slurm /var/spool/slurmctld /var/log/slurm
+hw=$(slurmd -C | head -n 1 | sed -e 's/^NodeName=[^ ]*/NodeName=localhost NodeAddr=127.0.0.1/')
+cat > /etc/slurm/slurm.conf <<EOF
+ClusterName=ci
+SlurmctldHost=localhost
+SlurmUser=slurm
+StateSaveLocation=/var/spool/slurmctld
+SlurmdSpoolDir=/var/spool/slurmd
+SlurmctldPidFile=/run/slurmctld.pid
+SlurmdPidFile=/run/slurmd.pid
+SlurmctldLogFile=/var/log/slurm/slurmctld.log
+SlurmdLogFile=/var/log/slurm/slurmd.log
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_Core
+AccountingStorageType=accounting_storage/none
+JobCompType=jobcomp/filetxt
+JobCompLoc=/var/log/slurm/jobcomp.txt
+MpiDefault=none
+MailProg=/bin/true
+ReturnToService=2
+$hw State=UNKNOWN
+PartitionName=ci Nodes=localhost Default=YES MaxTime=INFINITE State=UP
+EOF
+# Wait for munge's socket before the daemons need it.
+for _ in $(seq 50); do
+  [ -S /run/munge/munge.socket.2 ] && break
+  sleep 0.1
+done
+slurmctld -D -i >"$work/slurmctld.out" 2>&1 &
+pids+=($!)
+slurmd -D -N localhost >"$work/slurmd.out" 2>&1 &
+pids+=($!)
+for _ in $(seq 60); do
+  if sinfo -h -o '%T' 2>/dev/null | grep -q idle; then
+    break
+  fi
+  sleep 1
+done
+sinfo
+
+# The campaign, small: as a 4-task array plus merge, and on one machine.
+sets=(--set campaign.samples=240 --set campaign.chunk_size=20 --set simulation.max_time_s=2.5)
+"$bin" slurm --config configs/mars.toml "${sets[@]}" --tasks 4 --cpus-per-task 1 \
+  --time 00:10:00 --out "$work/out" --submit | tee "$work/submit.txt"
+array=$(sed -n 's/^array job: //p' "$work/submit.txt")
+merge=$(sed -n 's/^merge job: //p' "$work/submit.txt")
+"$bin" --config configs/mars.toml "${sets[@]}" --quiet --out "$work/single" >/dev/null
+# sbatch --wait polls slowly: poll squeue until both jobs have left it.
+for _ in $(seq 300); do
+  if [ -z "$(squeue -h -j "$array,$merge" 2>/dev/null)" ]; then
+    break
+  fi
+  sleep 1
+done
+if [ -n "$(squeue -h -j "$array,$merge" 2>/dev/null)" ]; then
+  echo "jobs still queued after 300 s" >&2
+  squeue >&2
+  exit 1
+fi
+test -s "$work/out/runs.parquet"
+test -s "$work/out/envelope.parquet"
+python3 - "$work/out/runs.parquet" "$work/single/runs.parquet" <<'EOF'
+import sys
+
+import pyarrow.parquet as pq
+
+merged = pq.read_table(sys.argv[1])
+single = pq.read_table(sys.argv[2])
+assert merged.num_rows == single.num_rows == 240, (merged.num_rows, single.num_rows)
+assert merged.schema.equals(single.schema, check_metadata=False)
+# pandas' equals treats NaN in the same place as equal (Arrow's does not).
+assert merged.to_pandas().equals(single.to_pandas()), "merged Slurm rows differ from the single-machine run"
+print(f"slurm ok: {merged.num_rows} rows from a 4-task array equal the single-machine run")
+EOF
