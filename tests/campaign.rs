@@ -3,13 +3,11 @@
 
 mod common;
 
-use std::fs::File;
 use std::process::Command;
 
 use arrow::record_batch::RecordBatch;
 use envelope::campaign::{self, Campaign, Overrides, RunOptions};
 use envelope::config::Document;
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 fn small_campaign(extra: &[&str]) -> Campaign {
     let mut doc = Document::load(&common::config_path("mars")).unwrap();
@@ -29,15 +27,7 @@ fn small_campaign(extra: &[&str]) -> Campaign {
     .unwrap()
 }
 
-/// Row groups and batches of a Parquet file.
-fn read(path: &std::path::Path) -> (usize, Vec<RecordBatch>) {
-    let builder = ParquetRecordBatchReaderBuilder::try_new(File::open(path).unwrap()).unwrap();
-    let groups = builder.metadata().num_row_groups();
-    (
-        groups,
-        builder.build().unwrap().map(|b| b.unwrap()).collect(),
-    )
-}
+use common::read_parquet as read;
 
 #[test]
 fn rows_are_identical_for_one_and_two_threads() {
@@ -45,20 +35,8 @@ fn rows_are_identical_for_one_and_two_threads() {
         let set = format!("campaign.sampler={sampler}");
         let c = small_campaign(&[&set]);
         let dir = tempfile::tempdir().unwrap();
-        let run = |threads: usize, name: &str| {
-            let out = dir.path().join(name);
-            campaign::run(
-                &c,
-                &RunOptions {
-                    out: out.clone(),
-                    threads,
-                    quiet: true,
-                    ..Default::default()
-                },
-            )
-            .unwrap();
-            read(&out.join("runs.parquet"))
-        };
+        let run =
+            |threads: usize, name: &str| common::run_campaign(&c, &dir.path().join(name), threads);
         let (groups, one) = run(1, "one");
         let (_, two) = run(2, "two");
         // Landings ran in 3 chunks of at most 7; runs.parquet joins them

@@ -5,15 +5,12 @@
 
 mod common;
 
-use std::fs::File;
-
 use common::model;
-use envelope::campaign::{self, Campaign, Overrides, RunOptions};
+use envelope::campaign::{Campaign, Overrides};
 use envelope::config::Document;
 use envelope::landing::simulate;
 use envelope::outcome::LandingResult;
 use envelope::timeseries::Recorder;
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 const CASES: [&[&str]; 2] = [
     &["touchdown.vertical_velocity_mps=3.0"],
@@ -187,23 +184,7 @@ fn campaign_rows_are_deterministic_with_modes_on() {
     .unwrap();
     let dir = tempfile::tempdir().unwrap();
     let run = |threads: usize| {
-        let out = dir.path().join(format!("t{threads}"));
-        campaign::run(
-            &c,
-            &RunOptions {
-                out: out.clone(),
-                threads,
-                quiet: true,
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        let reader =
-            ParquetRecordBatchReaderBuilder::try_new(File::open(out.join("runs.parquet")).unwrap())
-                .unwrap()
-                .build()
-                .unwrap();
-        reader.map(|b| b.unwrap()).collect::<Vec<_>>()
+        common::run_campaign(&c, &dir.path().join(format!("t{threads}")), threads).1
     };
     let (one, two) = (run(1), run(2));
     assert_eq!(one, two);

@@ -70,3 +70,35 @@ pub fn planar_critical_velocity(m: &Model, theta_deg: f64, vv: f64) -> f64 {
     let need = (2.0 * m.gravity_mps2 * r * (1.0 - (beta0 - theta).cos()) * (k2 + r * r)).sqrt();
     (need + vv * (d * theta.cos() - h * theta.sin())) / (h * theta.cos() + d * theta.sin())
 }
+
+/// Run a campaign on `threads` threads into `out`; returns the row groups
+/// and batches of its `runs.parquet`.
+pub fn run_campaign(
+    c: &envelope::campaign::Campaign,
+    out: &std::path::Path,
+    threads: usize,
+) -> (usize, Vec<arrow::record_batch::RecordBatch>) {
+    envelope::campaign::run(
+        c,
+        &envelope::campaign::RunOptions {
+            out: out.to_path_buf(),
+            threads,
+            quiet: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    read_parquet(&out.join("runs.parquet"))
+}
+
+/// Row groups and batches of a Parquet file.
+pub fn read_parquet(path: &std::path::Path) -> (usize, Vec<arrow::record_batch::RecordBatch>) {
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    let builder =
+        ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(path).unwrap()).unwrap();
+    let groups = builder.metadata().num_row_groups();
+    (
+        groups,
+        builder.build().unwrap().map(|b| b.unwrap()).collect(),
+    )
+}
