@@ -57,6 +57,12 @@ pub struct Report {
     pub gear_crush_capacity_j: f64,
     /// Touchdown kinetic energy of the configured case, J.
     pub touchdown_kinetic_energy_j: f64,
+    /// Footpad honeycomb crush capacity per pad, J (0 without one).
+    pub footpad_crush_capacity_j: f64,
+    /// Modal frequencies of the flexible body, Hz (empty: rigid).
+    pub mode_frequencies_hz: Vec<f64>,
+    /// Output point names.
+    pub output_points: Vec<String>,
 }
 
 /// Derive the report.
@@ -118,6 +124,17 @@ pub fn report(model: &Model) -> Report {
         struts,
         gear_crush_capacity_j: capacity,
         touchdown_kinetic_energy_j: 0.5 * props.mass_kg * v2,
+        footpad_crush_capacity_j: l
+            .pad_crush
+            .as_ref()
+            .map_or(0.0, |c| c.compression_capacity_j()),
+        mode_frequencies_hz: l.flexible.as_ref().map_or(Vec::new(), |f| {
+            f.modes
+                .iter()
+                .map(|m| m.omega_radps / (2.0 * std::f64::consts::PI))
+                .collect()
+        }),
+        output_points: l.output_points.iter().map(|p| p.name.clone()).collect(),
     }
 }
 
@@ -147,6 +164,24 @@ impl std::fmt::Display for Report {
             "  touchdown KE      {:10.1} J, gear crush capacity {:.1} J",
             self.touchdown_kinetic_energy_j, self.gear_crush_capacity_j
         )?;
+        if self.footpad_crush_capacity_j > 0.0 {
+            writeln!(
+                f,
+                "  footpad crush     {:10.1} J capacity per pad",
+                self.footpad_crush_capacity_j
+            )?;
+        }
+        if !self.mode_frequencies_hz.is_empty() {
+            let list: Vec<String> = self
+                .mode_frequencies_hz
+                .iter()
+                .map(|h| format!("{h:.1}"))
+                .collect();
+            writeln!(f, "  flexible body     {} Hz modes", list.join(", "))?;
+        }
+        if !self.output_points.is_empty() {
+            writeln!(f, "  output points     {}", self.output_points.join(", "))?;
+        }
         writeln!(
             f,
             "  struts: leg strut   length_m  stroke_c_m  stroke_e_m  capacity_c_j  capacity_t_j"
