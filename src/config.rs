@@ -247,7 +247,9 @@ pub struct RawStrut {
     /// Constant friction load, N.
     #[serde(default)]
     pub friction_n: f64,
-    /// Regularisation speed of the friction load, m/s.
+    /// Regularisation speed of the friction load, m/s (raised to at least
+    /// `friction_n · dt_s / footpad.mass_kg`, which keeps it stable at the
+    /// step).
     #[serde(default = "default_friction_velocity")]
     pub friction_velocity_mps: f64,
 }

@@ -466,7 +466,15 @@ fn build_lander(raw: &RawConfig) -> ConfigResult<Lander> {
         Some(c) => Some(pad_crush_law("footpad.crush", c)?),
         None => None,
     };
-    let legs = build_legs(raw)?;
+    let mut legs = build_legs(raw)?;
+    let dt = raw.simulation.dt_s;
+    if dt.is_finite() && dt > 0.0 {
+        for leg in &mut legs {
+            for s in &mut leg.struts {
+                stabilise_friction(s, pad_mass, dt);
+            }
+        }
+    }
     let (output_points, flexible) =
         crate::flexible::build(b, legs.len(), raw.simulation.dt_s.max(1e-12))?;
     Ok(Lander {
@@ -503,6 +511,19 @@ pub fn pad_crush_law(key: &str, raw: &RawStrut) -> ConfigResult<StrutLaw> {
         ));
     }
     Ok(law)
+}
+
+/// Keep a strut's regularised friction stable at the step: below its
+/// regularisation speed the friction load acts as a damper `c = F/v_r` on
+/// the footpad (the body is much heavier), and an explicit step of a damper
+/// on a mass `m` overshoots (and chatters forever) once `c dt/m > 1`. The
+/// regularisation speed is therefore at least `F dt/m`: 10 mm/s for 100 N on
+/// a 2 kg pad at 0.2 ms. Faster stroking, where the friction is the constant
+/// load, is unchanged.
+pub fn stabilise_friction(law: &mut StrutLaw, pad_mass_kg: f64, dt_s: f64) {
+    law.friction_velocity_mps = law
+        .friction_velocity_mps
+        .max(law.friction_n * dt_s / pad_mass_kg);
 }
 
 /// `gear.kind` ⇒ whether the gear is a cantilever.
