@@ -170,13 +170,21 @@ fn halving_the_step_changes_stroke_under_one_percent() {
                 .iter()
                 .map(|l| l[0].max_compression_m)
                 .fold(0.0, f64::max);
-            (stroke, r.outcome)
+            (stroke, r.outcome, r.settle_time_s)
         };
         // The configured step against half of it.
         let dt = model("mars", &[]).sim.dt_s;
-        let (coarse, o1) = max_stroke(&format!("simulation.dt_s={dt}"));
-        let (fine, o2) = max_stroke(&format!("simulation.dt_s={}", 0.5 * dt));
+        let (coarse, o1, t1) = max_stroke(&format!("simulation.dt_s={dt}"));
+        let (fine, o2, t2) = max_stroke(&format!("simulation.dt_s={}", 0.5 * dt));
         assert_eq!(o1, o2, "{case:?}");
+        // A stable landing comes to rest at nearly the same time: no
+        // numerical chatter keeps the coarser one moving.
+        if o1 == Outcome::Stable {
+            assert!(
+                (t1 - t2).abs() < 0.35 * t2,
+                "{case:?}: settled at {t1} s and {t2} s"
+            );
+        }
         assert!(
             ((coarse - fine) / fine).abs() < 0.01,
             "{case:?}: {coarse} vs {fine}"
