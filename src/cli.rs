@@ -116,29 +116,33 @@ enum Command {
     Gear,
     /// Write (and with --submit, submit) a Slurm job array of shards and a
     /// merge job that depends on it.
-    Slurm {
-        /// Array tasks (shards); give each thousands of landings.
-        #[arg(long)]
-        tasks: u64,
-        /// Partition.
-        #[arg(long)]
-        partition: Option<String>,
-        /// Time limit per task, HH:MM:SS or D-HH:MM:SS.
-        #[arg(long)]
-        time: Option<String>,
-        /// CPUs per task (threads per shard).
-        #[arg(long, default_value_t = 2)]
-        cpus_per_task: u32,
-        /// Submit with sbatch (otherwise print the commands).
-        #[arg(long)]
-        submit: bool,
-    },
+    Slurm(SlurmArgs),
     /// Join finished shard folders into one runs.parquet.
     Merge {
         /// Shard output folders.
         #[arg(required = true)]
         shards: Vec<PathBuf>,
     },
+}
+
+/// `envelope slurm`.
+#[derive(Debug, Args, Clone)]
+struct SlurmArgs {
+    /// Array tasks (shards); give each thousands of landings.
+    #[arg(long)]
+    tasks: u64,
+    /// Partition.
+    #[arg(long)]
+    partition: Option<String>,
+    /// Time limit per task, HH:MM:SS or D-HH:MM:SS.
+    #[arg(long)]
+    time: Option<String>,
+    /// CPUs per task (threads per shard).
+    #[arg(long, default_value_t = 2)]
+    cpus_per_task: u32,
+    /// Submit with sbatch (otherwise print the commands).
+    #[arg(long)]
+    submit: bool,
 }
 
 fn config_path(c: &Common) -> anyhow::Result<&Path> {
@@ -161,27 +165,7 @@ pub fn run() -> anyhow::Result<i32> {
         Some(Command::Check { json }) => cmd_check(&cli.common, json),
         Some(Command::Simulate { compare_rigid }) => cmd_simulate(&cli.common, compare_rigid),
         Some(Command::Gear) => cmd_gear(&cli.common),
-        Some(Command::Slurm {
-            tasks,
-            partition,
-            time,
-            cpus_per_task,
-            submit,
-        }) => cmd_slurm(
-            &cli.common,
-            &cli.campaign,
-            envelope::slurm::Plan {
-                name: String::new(),
-                binary: PathBuf::new(),
-                config: PathBuf::new(),
-                out: PathBuf::new(),
-                tasks,
-                partition,
-                time,
-                cpus_per_task,
-            },
-            submit,
-        ),
+        Some(Command::Slurm(s)) => cmd_slurm(&cli.common, &cli.campaign, s),
         Some(Command::Merge { shards }) => cmd_merge(&cli.common, &shards),
         Some(Command::Aggregate { dir }) => cmd_aggregate(&cli.common, &dir),
         Some(Command::Boundary { threads }) => cmd_boundary(&cli.common, threads),
@@ -547,19 +531,14 @@ fn absolute(p: &Path) -> anyhow::Result<PathBuf> {
     std::path::absolute(p).map_err(|e| anyhow::anyhow!("cannot resolve {}: {e}", p.display()))
 }
 
-fn cmd_slurm(
-    c: &Common,
-    a: &CampaignArgs,
-    mut plan: envelope::slurm::Plan,
-    submit: bool,
-) -> anyhow::Result<i32> {
+fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i32> {
     let mut doc = envelope::config::Document::load(config_path(c)?)?;
     doc.apply_sets(&c.sets)?;
     if let Some(n) = a.samples {
         doc.apply_sets(&[format!("campaign.samples={n}")])?;
     }
-    if let Some(s) = a.seed {
-        doc.apply_sets(&[format!("campaign.seed={s}")])?;
+    if let Some(seed) = a.seed {
+        doc.apply_sets(&[format!("campaign.seed={seed}")])?;
     }
     if !doc.table.contains_key("name") {
         doc.table
@@ -569,21 +548,21 @@ fn cmd_slurm(
     let campaign =
         envelope::campaign::Campaign::new(doc.clone(), &envelope::campaign::Overrides::default())?;
     envelope::envelope::boundary::sweeps(&doc)?;
-    if plan.tasks == 0 || plan.tasks > campaign.cases {
+    if s.tasks == 0 || s.tasks > campaign.cases {
         anyhow::bail!(
             "--tasks {}: give 1 to {} tasks (the campaign's samples); each task should run \
              thousands of landings",
-            plan.tasks,
+            s.tasks,
             campaign.cases
         );
     }
-    if plan.cpus_per_task == 0 {
+    if s.cpus_per_task == 0 {
         anyhow::bail!("--cpus-per-task 0: give at least 1");
     }
-    if let Some(t) = &plan.time {
+    if let Some(t) = &s.time {
         envelope::slurm::check_time(t).map_err(anyhow::Error::msg)?;
     }
-    if let Some(p) = &plan.partition {
+    if let Some(p) = &s.partition {
         if p.is_empty() || p.contains(char::is_whitespace) {
             anyhow::bail!("--partition {p:?}: expected a partition name");
         }
@@ -592,14 +571,19 @@ fn cmd_slurm(
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("envelopes").join(campaign.name()));
-    plan.out = absolute(&out)?;
-    plan.name = campaign.name();
-    plan.binary = std::env::current_exe()?;
+    let plan = envelope::slurm::Plan {
+        name: campaign.name(),
+        binary: std::env::current_exe()?,
+        out: absolute(&out)?,
+        tasks: s.tasks,
+        partition: s.partition,
+        time: s.time,
+        cpus_per_task: s.cpus_per_task,
+    };
     let dir = plan.dir();
     std::fs::create_dir_all(dir.join("logs"))
         .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
-    plan.config = dir.join("config.toml");
-    std::fs::write(&plan.config, doc.to_toml())?;
+    std::fs::write(plan.config(), doc.to_toml())?;
     let array = dir.join("array.sbatch");
     let merge = dir.join("merge.sbatch");
     std::fs::write(&array, plan.array_script())?;
@@ -613,10 +597,10 @@ fn cmd_slurm(
         per_task,
         plan.cpus_per_task
     );
-    outln!("  wrote {}", plan.config.display());
+    outln!("  wrote {}", plan.config().display());
     outln!("        {}", array.display());
     outln!("        {}", merge.display());
-    if !submit {
+    if !s.submit {
         outln!("submit with:");
         outln!("  jid=$(sbatch --parsable {})", array.display());
         outln!(

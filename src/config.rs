@@ -650,6 +650,43 @@ pub fn from_value<T: serde::de::DeserializeOwned>(
     })
 }
 
+/// The `[[key]]` tables of `table` with their key paths (`key.0`, ...);
+/// `None` when there are none.
+pub fn table_array<'a>(
+    table: &'a toml::Table,
+    key: &str,
+) -> ConfigResult<Option<Vec<(String, &'a toml::Table)>>> {
+    let Some(list) = table.get(key) else {
+        return Ok(None);
+    };
+    let list = list
+        .as_array()
+        .ok_or_else(|| ConfigError::new(key, format!("expected [[{key}]] tables")))?;
+    list.iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let path = format!("{key}.{i}");
+            match v.as_table() {
+                Some(t) => Ok((path, t)),
+                None => Err(ConfigError::new(path, "expected a table")),
+            }
+        })
+        .collect::<ConfigResult<Vec<_>>>()
+        .map(Some)
+}
+
+/// Refuse a key of the hand-read table `t` (at `path`) that is not in
+/// `known`, naming it and listing the expected ones.
+pub fn check_keys(t: &toml::Table, path: &str, known: &[&str]) -> ConfigResult<()> {
+    match t.keys().find(|k| !known.contains(&k.as_str())) {
+        Some(k) => Err(ConfigError::new(
+            format!("{path}.{k}"),
+            format!("unknown field; expected one of {}", known.join(", ")),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// Deep-merge `over` into `base` (tables merge, everything else replaces).
 pub fn merge(base: &mut toml::Table, over: &toml::Table) {
     for (k, v) in over {

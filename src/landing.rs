@@ -731,6 +731,7 @@ fn integrate_modes(
     ws: &mut Workspace,
 ) {
     let mut work = 0.0;
+    let to_body = ws.rot.transpose();
     for (k, m) in f.modes.iter().enumerate() {
         let mut force = 0.0;
         for (i, l) in ws.legs.iter().enumerate() {
@@ -738,9 +739,9 @@ fn integrate_modes(
                 continue;
             }
             let lf = &l.forces;
-            force += m.main[i].dot(&(ws.rot.transpose() * lf.main))
-                + m.drag[i][0].dot(&(ws.rot.transpose() * lf.drag[0]))
-                + m.drag[i][1].dot(&(ws.rot.transpose() * lf.drag[1]));
+            force += m.main[i].dot(&(to_body * lf.main))
+                + m.drag[i][0].dot(&(to_body * lf.drag[0]))
+                + m.drag[i][1].dot(&(to_body * lf.drag[1]));
         }
         let (q0, v0) = (s.modal_q[k], s.modal_v[k]);
         let (q1, v1) = m.advance(q0, v0, force);

@@ -42,6 +42,34 @@ pub fn unit_of(name: &str) -> Option<&'static str> {
         .map(|(_, unit)| *unit)
 }
 
+/// A column of `array` (one column of a batch named `name`) as its Arrow
+/// array type, or an error naming the column and the type expected.
+pub fn typed<'a, T: arrow::array::Array + 'static>(
+    array: &'a dyn arrow::array::Array,
+    name: &str,
+) -> anyhow::Result<&'a T> {
+    array.as_any().downcast_ref::<T>().ok_or_else(|| {
+        anyhow::anyhow!(
+            "column {name} is {}, expected {}",
+            array.data_type(),
+            std::any::type_name::<T>().rsplit("::").next().unwrap_or("")
+        )
+    })
+}
+
+/// Column `name` of a batch as its Arrow array type (`file` names the table
+/// in the error).
+pub fn column<'a, T: arrow::array::Array + 'static>(
+    batch: &'a RecordBatch,
+    name: &str,
+    file: &str,
+) -> anyhow::Result<&'a T> {
+    let c = batch
+        .column_by_name(name)
+        .ok_or_else(|| anyhow::anyhow!("{file} has no column {name}"))?;
+    typed(c.as_ref(), name)
+}
+
 /// Attach `unit` field metadata when the name carries one.
 pub fn with_unit(field: Field, name: &str) -> Field {
     match unit_of(name) {

@@ -22,6 +22,39 @@ fn register_font() {
     });
 }
 
+/// Draw one figure twice, as `stem.svg` and `stem.png`, with
+/// `draw(area, args...)`; evaluates to the two paths.
+macro_rules! svg_and_png {
+    ($stem:expr, $size:expr, $draw:ident($($arg:expr),* $(,)?)) => {{
+        register_font();
+        let svg = $stem.with_extension("svg");
+        let png = $stem.with_extension("png");
+        $draw(SVGBackend::new(&svg, $size).into_drawing_area(), $($arg),*)?;
+        $draw(BitMapBackend::new(&png, $size).into_drawing_area(), $($arg),*)?;
+        Ok(vec![svg, png])
+    }};
+}
+
+/// The legend box every chart here uses.
+fn legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<
+        'a,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(|e| anyhow::anyhow!("{e:?}"))
+}
+
 /// One line of a panel.
 pub struct Series<'a> {
     /// Legend label.
@@ -112,13 +145,7 @@ where
                     PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        legend(&mut chart)?;
     }
     root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
     Ok(())
@@ -132,23 +159,8 @@ pub fn line_figure(
     x_label: &str,
     panels: &[Panel],
 ) -> anyhow::Result<Vec<PathBuf>> {
-    register_font();
     let height = 300 * panels.len() as u32 + 40;
-    let svg = stem.with_extension("svg");
-    let png = stem.with_extension("png");
-    draw(
-        SVGBackend::new(&svg, (900, height)).into_drawing_area(),
-        title,
-        x_label,
-        panels,
-    )?;
-    draw(
-        BitMapBackend::new(&png, (900, height)).into_drawing_area(),
-        title,
-        x_label,
-        panels,
-    )?;
-    Ok(vec![svg, png])
+    svg_and_png!(stem, (900, height), draw(title, x_label, panels))
 }
 
 /// The paper's Figs. 9 and 10 for one landing: c.g. accelerations, and main
@@ -295,7 +307,6 @@ pub fn heat_map(
     cells: &[(f64, f64, f64, f64, f64, u64)],
     curve: &[(f64, f64)],
 ) -> anyhow::Result<Vec<PathBuf>> {
-    register_font();
     fn draw_map<DB: DrawingBackend>(
         root: DrawingArea<DB, Shift>,
         title: &str,
@@ -354,34 +365,12 @@ pub fn heat_map(
                 .legend(|(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(3))
                 });
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()
-                .map_err(e)?;
+            legend(&mut chart)?;
         }
         root.present().map_err(e)?;
         Ok(())
     }
-    let svg = stem.with_extension("svg");
-    let png = stem.with_extension("png");
-    draw_map(
-        SVGBackend::new(&svg, (900, 650)).into_drawing_area(),
-        title,
-        labels,
-        cells,
-        curve,
-    )?;
-    draw_map(
-        BitMapBackend::new(&png, (900, 650)).into_drawing_area(),
-        title,
-        labels,
-        cells,
-        curve,
-    )?;
-    Ok(vec![svg, png])
+    svg_and_png!(stem, (900, 650), draw_map(title, labels, cells, curve))
 }
 
 /// Histograms, one panel each: `(label, bin edges, counts, limit)`.
@@ -390,7 +379,6 @@ pub fn histograms(
     title: &str,
     panels: &[(String, Vec<f64>, Vec<u64>, f64)],
 ) -> anyhow::Result<Vec<PathBuf>> {
-    register_font();
     fn draw_h<DB: DrawingBackend>(
         root: DrawingArea<DB, Shift>,
         title: &str,
@@ -438,29 +426,11 @@ pub fn histograms(
                 .legend(|(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], COLORS[1].stroke_width(3))
                 });
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()
-                .map_err(e)?;
+            legend(&mut chart)?;
         }
         root.present().map_err(e)?;
         Ok(())
     }
-    let svg = stem.with_extension("svg");
-    let png = stem.with_extension("png");
     let height = 320 * panels.len() as u32 + 40;
-    draw_h(
-        SVGBackend::new(&svg, (900, height)).into_drawing_area(),
-        title,
-        panels,
-    )?;
-    draw_h(
-        BitMapBackend::new(&png, (900, height)).into_drawing_area(),
-        title,
-        panels,
-    )?;
-    Ok(vec![svg, png])
+    svg_and_png!(stem, (900, height), draw_h(title, panels))
 }

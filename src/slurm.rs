@@ -66,8 +66,6 @@ pub struct Plan {
     pub name: String,
     /// The `envelope` binary (on the shared file system).
     pub binary: PathBuf,
-    /// The resolved config the tasks read.
-    pub config: PathBuf,
     /// Output folder (shared).
     pub out: PathBuf,
     /// Array tasks (shards).
@@ -115,6 +113,11 @@ impl Plan {
     /// Folder of the scripts, the resolved config and the logs.
     pub fn dir(&self) -> PathBuf {
         self.out.join("slurm")
+    }
+
+    /// The resolved config the tasks read.
+    pub fn config(&self) -> PathBuf {
+        self.dir().join("config.toml")
     }
 
     /// Output folder of shard `k` (1-based).
@@ -174,7 +177,7 @@ exec {bin} --config {config} --shard slurm --quiet --out "$shard" "${{resume[@]}
             shards = q(&self.out.join("shards")),
             script = q(&self.dir().join("array.sbatch")),
             bin = q(&self.binary),
-            config = q(&self.config),
+            config = q(&self.config()),
         );
         s
     }
@@ -196,7 +199,7 @@ set -euo pipefail
             n = self.tasks,
             out = q(&self.out),
             bin = q(&self.binary),
-            config = q(&self.config),
+            config = q(&self.config()),
             shards = shards.join(" \\\n  "),
         );
         s

@@ -209,12 +209,7 @@ impl Dispersion {
             "levels",
             "unit",
         ];
-        if let Some(k) = t.keys().find(|k| !KNOWN.contains(&k.as_str())) {
-            return Err(ConfigError::new(
-                format!("{path}.{k}"),
-                format!("unknown field; expected one of {}", KNOWN.join(", ")),
-            ));
-        }
+        crate::config::check_keys(t, &path, &KNOWN)?;
         let dist = t.get("distribution").and_then(|v| v.as_str()).ok_or_else(|| {
             ConfigError::new(
                 format!("{path}.distribution"),

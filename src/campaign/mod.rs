@@ -102,12 +102,7 @@ impl Campaign {
             None => &empty,
         };
         const KNOWN: [&str; 4] = ["samples", "seed", "sampler", "chunk_size"];
-        if let Some(k) = c.keys().find(|k| !KNOWN.contains(&k.as_str())) {
-            return Err(ConfigError::new(
-                format!("campaign.{k}"),
-                format!("unknown field; expected one of {}", KNOWN.join(", ")),
-            ));
-        }
+        crate::config::check_keys(c, "campaign", &KNOWN)?;
         let samples = ov.samples.map_or_else(|| int(c, "samples", 1000), Ok)?;
         let seed = ov.seed.map_or_else(|| int(c, "seed", 0), Ok)?;
         let chunk = int(c, "chunk_size", 1024)?.max(1);
@@ -337,10 +332,7 @@ fn count_outcomes(
             .column_by_name("outcome")
             .ok_or_else(|| anyhow::anyhow!("a part has no outcome column"))?;
         let strings = arrow::compute::cast(col, &arrow::datatypes::DataType::Utf8)?;
-        let strings = strings
-            .as_any()
-            .downcast_ref::<arrow::array::StringArray>()
-            .ok_or_else(|| anyhow::anyhow!("outcome is not a string column"))?;
+        let strings = crate::parquet_io::typed::<arrow::array::StringArray>(&strings, "outcome")?;
         for v in strings.iter().flatten() {
             *counts.entry(v.to_string()).or_insert(0) += 1;
         }

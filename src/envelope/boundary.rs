@@ -104,18 +104,11 @@ fn numbers(t: &toml::Table, key: &str, path: &str) -> ConfigResult<Vec<f64>> {
 /// Parse and check the `[[boundary]]` tables of `doc` (each named key must
 /// build a valid model at its ends).
 pub fn sweeps(doc: &Document) -> ConfigResult<Vec<Sweep>> {
-    let Some(list) = doc.table.get("boundary") else {
+    let Some(list) = crate::config::table_array(&doc.table, "boundary")? else {
         return Ok(Vec::new());
     };
-    let list = list
-        .as_array()
-        .ok_or_else(|| ConfigError::new("boundary", "expected [[boundary]] tables"))?;
     let mut out = Vec::new();
-    for (i, v) in list.iter().enumerate() {
-        let path = format!("boundary.{i}");
-        let t = v
-            .as_table()
-            .ok_or_else(|| ConfigError::new(&path, "expected a table"))?;
+    for (path, t) in list {
         const KNOWN: [&str; 12] = [
             "name",
             "x",
@@ -130,12 +123,7 @@ pub fn sweeps(doc: &Document) -> ConfigResult<Vec<Sweep>> {
             "series_values",
             "set",
         ];
-        if let Some(k) = t.keys().find(|k| !KNOWN.contains(&k.as_str())) {
-            return Err(ConfigError::new(
-                format!("{path}.{k}"),
-                format!("unknown field; expected one of {}", KNOWN.join(", ")),
-            ));
-        }
+        crate::config::check_keys(t, &path, &KNOWN)?;
         let key = |k: &str| -> ConfigResult<String> {
             t.get(k)
                 .and_then(|v| v.as_str())
@@ -419,38 +407,16 @@ pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> an
 
 /// Read `boundary.parquet` back (for replacing one method's rows).
 pub fn read(path: &Path) -> anyhow::Result<Vec<Point>> {
-    use arrow::array::Array;
     let file = std::fs::File::open(path)?;
     let reader =
         parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)?.build()?;
     let mut out = Vec::new();
     for b in reader {
         let b = b?;
-        let col = |n: &str| {
-            b.column_by_name(n)
-                .ok_or_else(|| anyhow::anyhow!("boundary.parquet has no column {n}"))
-        };
-        let st = |n: &str| -> anyhow::Result<StringArray> {
-            Ok(col(n)?
-                .as_any()
-                .downcast_ref::<StringArray>()
-                .ok_or_else(|| anyhow::anyhow!("{n} is not a string"))?
-                .clone())
-        };
-        let fl = |n: &str| -> anyhow::Result<Float64Array> {
-            Ok(col(n)?
-                .as_any()
-                .downcast_ref::<Float64Array>()
-                .ok_or_else(|| anyhow::anyhow!("{n} is not f64"))?
-                .clone())
-        };
-        let bo = |n: &str| -> anyhow::Result<BooleanArray> {
-            Ok(col(n)?
-                .as_any()
-                .downcast_ref::<BooleanArray>()
-                .ok_or_else(|| anyhow::anyhow!("{n} is not bool"))?
-                .clone())
-        };
+        use crate::parquet_io::column;
+        let st = |n: &str| column::<StringArray>(&b, n, "boundary.parquet");
+        let fl = |n: &str| column::<Float64Array>(&b, n, "boundary.parquet");
+        let bo = |n: &str| column::<BooleanArray>(&b, n, "boundary.parquet");
         let (method, boundary, criterion, series, x, y) = (
             st("method")?,
             st("boundary")?,
@@ -472,11 +438,7 @@ pub fn read(path: &Path) -> anyhow::Result<Vec<Point>> {
             bo("fails_at_min")?,
             bo("safe_at_max")?,
         );
-        let landings = col("landings")?
-            .as_any()
-            .downcast_ref::<UInt64Array>()
-            .ok_or_else(|| anyhow::anyhow!("landings is not u64"))?
-            .clone();
+        let landings = column::<UInt64Array>(&b, "landings", "boundary.parquet")?;
         for i in 0..b.num_rows() {
             let name = |v: &str| -> &'static str {
                 match v {

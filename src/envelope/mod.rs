@@ -19,7 +19,7 @@ use arrow::record_batch::RecordBatch;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 use crate::error::{ConfigError, ConfigResult};
-use crate::parquet_io::with_unit;
+use crate::parquet_io::{typed, with_unit};
 
 /// Failure modes in the order of their flag columns.
 pub const MODES: [&str; 5] = [
@@ -129,7 +129,7 @@ pub fn definitions(
     dispersed: &[String],
     columns: &[String],
 ) -> ConfigResult<Vec<Definition>> {
-    let Some(list) = table.get("envelope") else {
+    let Some(list) = crate::config::table_array(table, "envelope")? else {
         return Ok(dispersed
             .iter()
             .map(|k| Definition {
@@ -141,22 +141,10 @@ pub fn definitions(
             })
             .collect());
     };
-    let list = list
-        .as_array()
-        .ok_or_else(|| ConfigError::new("envelope", "expected [[envelope]] tables"))?;
     let mut out = Vec::new();
-    for (i, v) in list.iter().enumerate() {
-        let path = format!("envelope.{i}");
-        let t = v
-            .as_table()
-            .ok_or_else(|| ConfigError::new(&path, "expected a table"))?;
+    for (path, t) in list {
         const KNOWN: [&str; 7] = ["name", "x", "y", "x_bins", "y_bins", "criterion", "levels"];
-        if let Some(k) = t.keys().find(|k| !KNOWN.contains(&k.as_str())) {
-            return Err(ConfigError::new(
-                format!("{path}.{k}"),
-                format!("unknown field; expected one of {}", KNOWN.join(", ")),
-            ));
-        }
+        crate::config::check_keys(t, &path, &KNOWN)?;
         let column = |key: &str| -> ConfigResult<Option<String>> {
             match t.get(key) {
                 None => Ok(None),
@@ -430,35 +418,23 @@ pub fn scan(
             let col = batch.column(i);
             match (fl.name().as_str(), fl.data_type()) {
                 ("sample_id", _) => {
-                    let a = col
-                        .as_any()
-                        .downcast_ref::<UInt64Array>()
-                        .ok_or_else(|| anyhow::anyhow!("sample_id is not UInt64"))?;
+                    let a = typed::<UInt64Array>(col.as_ref(), "sample_id")?;
                     runs.sample_id.extend(a.values().iter());
                 }
                 ("outcome", _) => {
                     let s = arrow::compute::cast(col, &DataType::Utf8)?;
-                    let s = s
-                        .as_any()
-                        .downcast_ref::<StringArray>()
-                        .ok_or_else(|| anyhow::anyhow!("outcome is not a string"))?;
+                    let s = typed::<StringArray>(s.as_ref(), "outcome")?;
                     runs.outcome
                         .extend(s.iter().map(|v| v.unwrap_or("").to_owned()));
                 }
                 (name, DataType::Boolean) => {
                     if let Some(k) = MODES.iter().position(|m| *m == name) {
-                        let a = col
-                            .as_any()
-                            .downcast_ref::<BooleanArray>()
-                            .ok_or_else(|| anyhow::anyhow!("{name} is not boolean"))?;
+                        let a = typed::<BooleanArray>(col.as_ref(), name)?;
                         runs.modes[k].extend(a.iter().map(|v| v.unwrap_or(false)));
                     }
                 }
                 (name, DataType::Float64) => {
-                    let a = col
-                        .as_any()
-                        .downcast_ref::<Float64Array>()
-                        .ok_or_else(|| anyhow::anyhow!("{name} is not f64"))?;
+                    let a = typed::<Float64Array>(col.as_ref(), name)?;
                     runs.numeric.insert(name.to_owned(), a.values().to_vec());
                 }
                 _ => {}
