@@ -22,6 +22,11 @@ cleanup() {
   for p in "${pids[@]}"; do
     wait "$p" 2>/dev/null || true
   done
+  # Job step helpers that slurmd forked end on their own shortly after.
+  for _ in $(seq 20); do
+    pgrep -x slurmstepd >/dev/null || break
+    sleep 0.5
+  done
   if [ "$rc" -ne 0 ]; then
     echo "slurm CI failed ($rc); logs:" >&2
     tail -n 40 "$work"/*.out /var/log/slurm/*.log "$work"/out/slurm/logs/* 2>/dev/null >&2 || true
