@@ -63,6 +63,18 @@ pub struct Report {
     pub mode_frequencies_hz: Vec<f64>,
     /// Output point names.
     pub output_points: Vec<String>,
+    /// The configured step, s.
+    pub dt_s: f64,
+    /// The explicit-stability limit of the step, s.
+    pub step_limit_s: f64,
+    /// The config key of the element that sets it.
+    pub step_limit_element: String,
+    /// Energy to tip the lander over its nearest edge from rest on level
+    /// ground, J (the tip-over margin's scale).
+    pub tip_reference_energy_j: f64,
+    /// Body clearance at rest on level ground, m (the body-contact
+    /// margin's scale).
+    pub rest_clearance_m: Option<f64>,
 }
 
 /// Derive the report.
@@ -112,6 +124,7 @@ pub fn report(model: &Model) -> Report {
             });
         }
     }
+    let limit = crate::step_limit::explicit_limit(l, &model.soil);
     let td = &model.touchdown;
     let v2 = td.vertical_velocity_mps.powi(2) + td.horizontal_velocity_mps.powi(2);
     Report {
@@ -135,6 +148,11 @@ pub fn report(model: &Model) -> Report {
                 .collect()
         }),
         output_points: l.output_points.iter().map(|p| p.name.clone()).collect(),
+        dt_s: model.sim.dt_s,
+        step_limit_s: limit.dt_max_s,
+        step_limit_element: limit.dominant_key,
+        tip_reference_energy_j: l.tip_reference_energy_j,
+        rest_clearance_m: l.rest_clearance_m,
     }
 }
 
@@ -163,6 +181,19 @@ impl std::fmt::Display for Report {
             f,
             "  touchdown KE      {:10.1} J, gear crush capacity {:.1} J",
             self.touchdown_kinetic_energy_j, self.gear_crush_capacity_j
+        )?;
+        writeln!(
+            f,
+            "  tip reference     {:10.1} J to tip over the nearest edge from rest",
+            self.tip_reference_energy_j
+        )?;
+        if let Some(c) = self.rest_clearance_m {
+            writeln!(f, "  body clearance    {c:10.3} m at rest on level ground")?;
+        }
+        writeln!(
+            f,
+            "  step              {:10.2e} s, explicit-stability limit {:.2e} s ({})",
+            self.dt_s, self.step_limit_s, self.step_limit_element
         )?;
         if self.footpad_crush_capacity_j > 0.0 {
             writeln!(

@@ -9,6 +9,7 @@ use std::sync::Arc;
 use clap::{Args, Parser, Subcommand};
 
 use envelope::landing::simulate;
+use envelope::outcome::Outcome;
 use envelope::timeseries::Recorder;
 use envelope::{check, plot};
 
@@ -266,6 +267,7 @@ fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
         summarize(&agg, config_path(c)?, &c.sets)?;
         files.push(agg.path.clone());
         files.push(agg.sensitivity_path.clone());
+        files.push(agg.worst_path.clone());
         let (points, boundary_files) = run_boundaries(&campaign_doc, &opts.out, opts.threads)?;
         files.extend(boundary_files);
         files.extend(envelope::envelope::plot(
@@ -320,26 +322,62 @@ fn summarize(
             );
         }
     }
-    outln!("  worst landings (replay with the command shown):");
-    for w in &agg.worst {
-        let mut cmd = format!("envelope simulate --config {}", config.display());
-        for s in sets {
-            cmd.push_str(&format!(" --set '{s}'"));
+    for h in &agg.histograms {
+        if h.n > 0 {
+            outln!(
+                "  {:<26} least {:+8.3}, {} failed ({:.2} %), {} within {} of the boundary",
+                h.column,
+                h.min,
+                h.below,
+                100.0 * h.below as f64 / h.n as f64,
+                h.near,
+                envelope::envelope::NEAR_BOUNDARY
+            );
         }
-        for (k, v) in &w.inputs {
-            cmd.push_str(&format!(" --set {k}={v:?}"));
-        }
+    }
+    let per_mode = &overall.per_mode;
+    let unsettled = per_mode[Outcome::Unsettled];
+    if unsettled > 0 {
         outln!(
-            "    #{:<6} {:<18} margin {:7.2} deg  stroke {:5.1} %",
-            w.sample_id,
-            w.outcome,
-            w.margin_deg,
-            100.0 * w.stroke_fraction
+            "  {unsettled} landings did not settle by simulation.max_time_s: they have no \
+             verdict of their own; raise max_time_s to decide them"
         );
-        outln!("      {cmd}");
+    }
+    let numeric = per_mode[Outcome::NumericalFailure];
+    if numeric > 0 {
+        outln!(
+            "  {numeric} landings failed numerically (non-finite state or energy balance): they \
+             have no margins; lower simulation.dt_s"
+        );
+    }
+    outln!(
+        "  worst landings per mode, by its margin (all {} in worst.parquet; replay with the command shown):",
+        envelope::envelope::worst::WORST
+    );
+    for (mode, list) in &agg.worst.lists {
+        for w in list.iter().take(SUMMARY_WORST) {
+            let mut cmd = format!("envelope simulate --config {}", config.display());
+            for s in sets {
+                cmd.push_str(&format!(" --set '{s}'"));
+            }
+            for (k, v) in &w.inputs {
+                cmd.push_str(&format!(" --set {k}={v:?}"));
+            }
+            outln!(
+                "    {:<18} #{:<6} margin {:+8.3}  outcome {}",
+                mode.name(),
+                w.sample_id,
+                w.margin,
+                w.outcome
+            );
+            outln!("      {cmd}");
+        }
     }
     Ok(())
 }
+
+/// Worst landings per mode printed in the summary.
+const SUMMARY_WORST: usize = 3;
 
 /// Run the sweeps of `doc` into `dir/boundary.parquet`; prints each curve.
 fn run_boundaries(
@@ -501,6 +539,7 @@ fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
     );
     outln!("  wrote {}", agg.path.display());
     outln!("  wrote {}", agg.sensitivity_path.display());
+    outln!("  wrote {}", agg.worst_path.display());
     for f in plots {
         outln!("  wrote {}", f.display());
     }
@@ -712,7 +751,7 @@ fn cmd_simulate(c: &Common, compare_rigid: bool) -> anyhow::Result<i32> {
     let start = std::time::Instant::now();
     let result = simulate(&model, Some(&mut rec));
     let wall = start.elapsed().as_secs_f64();
-    let mut json = serde_json::to_value(&result)?;
+    let mut json = result.to_json();
     if let serde_json::Value::Object(map) = &mut json {
         map.insert("config".into(), model.name.clone().into());
         map.insert("wall_time_s".into(), wall.into());

@@ -404,7 +404,7 @@ pub struct RawThrust {
 }
 
 /// `[limits]`.
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawLimits {
     /// Over-g limit on the normal (body z) c.g. acceleration, g.
@@ -413,6 +413,32 @@ pub struct RawLimits {
     /// Over-g limit on the lateral (body x-y) c.g. acceleration, g.
     #[serde(default)]
     pub max_lateral_accel_g: Option<f64>,
+    /// Largest net slide of the lander along the surface after first
+    /// contact (the least over its footpads that touched), m (default
+    /// [`DEFAULT_MAX_SLIDE_M`]); beyond it the landing is `sliding`.
+    #[serde(default = "d_max_slide")]
+    pub max_slide_m: f64,
+}
+
+/// Default `limits.max_slide_m`, m: about one footpad-circle radius of a
+/// Viking- or LM-class lander. A lander that has moved that far after
+/// touchdown no longer stands on the site (slope, rocks) its landing was
+/// judged on. An assumption of this tool; set the key to the mission's own
+/// requirement.
+pub const DEFAULT_MAX_SLIDE_M: f64 = 1.0;
+
+fn d_max_slide() -> f64 {
+    DEFAULT_MAX_SLIDE_M
+}
+
+impl Default for RawLimits {
+    fn default() -> Self {
+        RawLimits {
+            max_normal_accel_g: None,
+            max_lateral_accel_g: None,
+            max_slide_m: DEFAULT_MAX_SLIDE_M,
+        }
+    }
 }
 
 /// `[simulation]`.
@@ -437,9 +463,17 @@ pub struct RawSimulation {
     /// Rate below which the body counts as not rotating, deg/s.
     #[serde(default = "d_rate")]
     pub settle_rate_dps: f64,
-    /// Angle past a pivot edge that confirms a tip-over, deg.
+    /// Rotation past a pivot edge (the c.g. beyond the vertical over it)
+    /// that decides a tip-over, deg: by then the rotational energy can no
+    /// longer bring the c.g. back over the edge.
     #[serde(default = "d_tip")]
     pub tip_confirm_deg: f64,
+    /// Largest energy-balance residual, as a fraction of the energy scale
+    /// (touchdown energy plus potential released, at least the tip
+    /// reference energy), before the landing is a `numerical_failure`
+    /// (`failure_stage = "energy_balance"`).
+    #[serde(default = "d_energy")]
+    pub max_energy_error_fraction: f64,
     /// Time-history sample interval of `simulate`, s.
     #[serde(default = "d_record")]
     pub record_interval_s: f64,
@@ -466,6 +500,15 @@ fn d_tip() -> f64 {
 fn d_record() -> f64 {
     1e-3
 }
+/// Default `simulation.max_energy_error_fraction`: 3 %, an order of
+/// magnitude above the residual of a converged landing (at most 0.6 % over
+/// the 8000 landings of `configs/mars.toml`), well below the residual of a
+/// landing whose step has gone unstable (tens to thousands of times the
+/// touchdown energy).
+pub const DEFAULT_MAX_ENERGY_ERROR_FRACTION: f64 = 0.03;
+fn d_energy() -> f64 {
+    DEFAULT_MAX_ENERGY_ERROR_FRACTION
+}
 
 impl Default for RawSimulation {
     fn default() -> Self {
@@ -477,6 +520,7 @@ impl Default for RawSimulation {
             settle_speed_mps: d_speed(),
             settle_rate_dps: d_rate(),
             tip_confirm_deg: d_tip(),
+            max_energy_error_fraction: d_energy(),
             record_interval_s: d_record(),
         }
     }

@@ -27,6 +27,7 @@ pub mod plot;
 pub mod slurm;
 pub mod soil;
 pub mod stability;
+pub mod step_limit;
 pub mod strut;
 pub mod timeseries;
 
@@ -45,8 +46,17 @@ pub fn load_model(path: &Path, sets: &[String]) -> anyhow::Result<(config::Docum
 
 /// Build the model from a parsed document.
 pub fn build_model(doc: &config::Document) -> Result<Model, ConfigError> {
+    build_model_with(doc, model::Checks::default())
+}
+
+/// Build the model with a chosen set of input checks (tests of the
+/// integrator switch some off; every command uses [`build_model`]).
+pub fn build_model_with(
+    doc: &config::Document,
+    checks: model::Checks,
+) -> Result<Model, ConfigError> {
     let raw = doc.raw()?;
-    let mut model = Model::try_from(&raw)?;
+    let mut model = Model::build(&raw, checks)?;
     model.name = doc.name();
     Ok(model)
 }

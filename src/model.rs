@@ -60,6 +60,14 @@ pub struct Lander {
     pub flexible: Option<Flexible>,
     /// Legs in ascending azimuth.
     pub legs: Vec<Leg>,
+    /// Energy to tip the lander over its nearest edge from rest on level
+    /// ground (gear unstroked), `m g Δh`, J: the scale of the tip-over
+    /// margin.
+    pub tip_reference_energy_j: f64,
+    /// Least body clearance at rest on level ground (gear unstroked), m;
+    /// `None` without clearance points: the scale of the body-contact
+    /// margin.
+    pub rest_clearance_m: Option<f64>,
 }
 
 /// Off-surface footpad treatment.
@@ -188,6 +196,8 @@ pub struct Limits {
     pub max_normal_accel_g: f64,
     /// Lateral over-g limit, g.
     pub max_lateral_accel_g: f64,
+    /// Largest net slide of the lander after first contact, m.
+    pub max_slide_m: f64,
 }
 
 /// Integrator and stopping rules.
@@ -205,8 +215,10 @@ pub struct SimOptions {
     pub settle_speed_mps: f64,
     /// Settle rate, rad/s.
     pub settle_rate_radps: f64,
-    /// Tip-over confirmation angle, rad.
+    /// Rotation past a pivot edge that decides a tip-over, rad.
     pub tip_confirm_rad: f64,
+    /// Largest energy residual as a fraction of the energy scale.
+    pub max_energy_error_fraction: f64,
     /// Time-history interval, s.
     pub record_interval_s: f64,
 }
@@ -308,13 +320,61 @@ pub fn strut_law(key: &str, raw: &RawStrut) -> ConfigResult<StrutLaw> {
     })
 }
 
+/// Input checks that tests of the integrator itself may switch off; every
+/// command runs with all of them ([`Checks::default`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Checks {
+    /// Refuse a `simulation.dt_s` above the explicit-stability limit.
+    pub step_limit: bool,
+    /// Refuse a touchdown moving away from the surface.
+    pub touchdown_direction: bool,
+}
+
+impl Default for Checks {
+    fn default() -> Self {
+        Checks {
+            step_limit: true,
+            touchdown_direction: true,
+        }
+    }
+}
+
+impl Checks {
+    /// No optional check (tests of the integrator and of free flight only).
+    pub fn none() -> Self {
+        Checks {
+            step_limit: false,
+            touchdown_direction: false,
+        }
+    }
+}
+
 impl TryFrom<&RawConfig> for Model {
     type Error = ConfigError;
 
     fn try_from(raw: &RawConfig) -> ConfigResult<Model> {
+        Model::build(raw, Checks::default())
+    }
+}
+
+impl Model {
+    /// Validate `raw` into a model with the given checks.
+    pub fn build(raw: &RawConfig, checks: Checks) -> ConfigResult<Model> {
         let g = positive("environment.gravity_mps2", raw.environment.gravity_mps2)?;
-        let lander = build_lander(raw)?;
+        let mut lander = build_lander(raw, g)?;
         let soil = build_soil(raw, g, &lander)?;
+        let dt = positive("simulation.dt_s", raw.simulation.dt_s)?;
+        if checks.step_limit {
+            let limit = crate::step_limit::explicit_limit(&lander, &soil);
+            if dt > limit.dt_max_s {
+                return Err(ConfigError::new("simulation.dt_s", limit.refusal(dt)));
+            }
+        }
+        for leg in &mut lander.legs {
+            for s in &mut leg.struts {
+                stabilise_friction(s, lander.pad_mass_kg, dt);
+            }
+        }
         let t = &raw.terrain;
         let slope = finite("terrain.slope_deg", t.slope_deg)?;
         if !(0.0..80.0).contains(&slope) {
@@ -339,11 +399,19 @@ impl TryFrom<&RawConfig> for Model {
                 ))
             }
         };
-        let touchdown = Touchdown {
-            vertical_velocity_mps: finite(
+        let vv = finite("touchdown.vertical_velocity_mps", td.vertical_velocity_mps)?;
+        if checks.touchdown_direction && vv < 0.0 {
+            return Err(ConfigError::new(
                 "touchdown.vertical_velocity_mps",
-                td.vertical_velocity_mps,
-            )?,
+                format!(
+                    "{vv} m/s moves the lander away from the surface (the velocity is downward \
+                     positive); use a value >= 0 (0 releases the lander at rest with its lowest \
+                     footpad on the surface)"
+                ),
+            ));
+        }
+        let touchdown = Touchdown {
+            vertical_velocity_mps: vv,
             horizontal_velocity_mps: non_negative(
                 "touchdown.horizontal_velocity_mps",
                 td.horizontal_velocity_mps,
@@ -381,15 +449,9 @@ impl TryFrom<&RawConfig> for Model {
                 Some(v) => positive("limits.max_lateral_accel_g", v)?,
                 None => f64::INFINITY,
             },
+            max_slide_m: positive("limits.max_slide_m", lim.max_slide_m)?,
         };
         let s = &raw.simulation;
-        let dt = positive("simulation.dt_s", s.dt_s)?;
-        if dt > 0.01 {
-            return Err(ConfigError::new(
-                "simulation.dt_s",
-                format!("{dt} s is far too coarse for contact dynamics; use 1e-4 or less"),
-            ));
-        }
         let max_time = positive("simulation.max_time_s", s.max_time_s)?;
         if max_time / dt > 1e9 {
             return Err(ConfigError::new(
@@ -407,6 +469,10 @@ impl TryFrom<&RawConfig> for Model {
                 .to_radians(),
             tip_confirm_rad: positive("simulation.tip_confirm_deg", s.tip_confirm_deg)?
                 .to_radians(),
+            max_energy_error_fraction: positive(
+                "simulation.max_energy_error_fraction",
+                s.max_energy_error_fraction,
+            )?,
             record_interval_s: positive("simulation.record_interval_s", s.record_interval_s)?,
         };
         if sim.accel_filter_hz > 0.0 && sim.accel_filter_hz * dt > 0.25 {
@@ -432,7 +498,7 @@ impl TryFrom<&RawConfig> for Model {
     }
 }
 
-fn build_lander(raw: &RawConfig) -> ConfigResult<Lander> {
+fn build_lander(raw: &RawConfig, g: f64) -> ConfigResult<Lander> {
     let b = &raw.body;
     let mass = positive("body.mass_kg", b.mass_kg)?;
     let i = &b.inertia_kgm2;
@@ -466,22 +532,16 @@ fn build_lander(raw: &RawConfig) -> ConfigResult<Lander> {
         Some(c) => Some(pad_crush_law("footpad.crush", c)?),
         None => None,
     };
-    let mut legs = build_legs(raw)?;
-    let dt = raw.simulation.dt_s;
-    if dt.is_finite() && dt > 0.0 {
-        for leg in &mut legs {
-            for s in &mut leg.struts {
-                stabilise_friction(s, pad_mass, dt);
-            }
-        }
-    }
+    let legs = build_legs(raw)?;
     let (output_points, flexible) =
         crate::flexible::build(b, legs.len(), raw.simulation.dt_s.max(1e-12))?;
-    Ok(Lander {
+    let clearance_points_m: Vec<Vector3<f64>> =
+        b.clearance_points_m.iter().map(|p| v3(*p)).collect();
+    let mut lander = Lander {
         body_mass_kg: mass,
         body_cg_m: cg,
         body_inertia: inertia,
-        clearance_points_m: b.clearance_points_m.iter().map(|p| v3(*p)).collect(),
+        clearance_points_m,
         pad_mass_kg: pad_mass,
         pad_diameter_m: pad_diameter,
         pad_dynamics,
@@ -489,7 +549,55 @@ fn build_lander(raw: &RawConfig) -> ConfigResult<Lander> {
         output_points,
         flexible,
         legs,
-    })
+        tip_reference_energy_j: 0.0,
+        rest_clearance_m: None,
+    };
+    let (tip, rest) = rest_references(&lander, g);
+    if !(tip > 0.0) {
+        return Err(ConfigError::new(
+            "body.cg_m",
+            "the c.g. is not above the footprint: the lander cannot stand on level ground",
+        ));
+    }
+    if let Some(c) = rest.filter(|c| !(*c > 0.0)) {
+        return Err(ConfigError::new(
+            "body.clearance_points_m",
+            format!(
+                "a clearance point is {:.3} m below the footpads at rest on level ground: the body \
+                 would stand on it",
+                -c
+            ),
+        ));
+    }
+    lander.tip_reference_energy_j = tip;
+    lander.rest_clearance_m = rest;
+    Ok(lander)
+}
+
+/// The lander at rest on level ground, gear unstroked: the energy to tip it
+/// over its nearest edge, J, and its least body clearance, m.
+fn rest_references(l: &Lander, g: f64) -> (f64, Option<f64>) {
+    let pads: Vec<Vector3<f64>> = l.legs.iter().map(|leg| leg.pad_m).collect();
+    let props = crate::body::composite(l, pads.iter());
+    let still = crate::stability::Inertial {
+        mass_kg: props.mass_kg,
+        inertia: props.inertia,
+        omega: Vector3::zeros(),
+        gravity_mps2: g,
+    };
+    let pivot = crate::stability::pivot(&pads, &props.cg_m, &still);
+    let ground = pads.iter().map(|p| p.z).sum::<f64>() / pads.len() as f64;
+    let clearance = l
+        .clearance_points_m
+        .iter()
+        .map(|c| c.z - ground)
+        .reduce(f64::min);
+    let tip = if pivot.margin_m > 0.0 {
+        pivot.potential_to_tip_j
+    } else {
+        0.0
+    };
+    (tip, clearance)
 }
 
 /// A footpad honeycomb: the strut law in compression only, without rate

@@ -1,28 +1,73 @@
 //! What one landing ends as, and the metrics it reports.
+//!
+//! The failure modes are listed once, in [`Outcome::FAILURES`], with their
+//! metadata ([`Outcome::name`], [`Outcome::margin_column`],
+//! [`Outcome::terminal`]); the landing monitor, the `runs.parquet` columns,
+//! the envelope and boundary criteria, the summary and the tests iterate that
+//! list. Per-mode values live in a [`PerMode`], indexed by the mode itself.
+//!
+//! **Priority rule** (the verdict of a landing with several flags):
+//! `numerical_failure` first, whenever it is flagged: a blow-up is never
+//! reported as a physical mode, and nothing after it can be trusted; else
+//! the physical failure that happened first in time, ties broken by the
+//! order of [`Outcome::FAILURES`]; `unsettled` (flagged at `max_time_s`) is
+//! therefore last; `stable` only when no mode is flagged and the lander
+//! settled.
+//!
+//! **Margins** (`margin_<mode>`, dimensionless, positive safe, negative
+//! failed, `margin < 0` exactly when the mode's flag is set): see
+//! [`Margins`]. They are computed from the physical quantities, independently
+//! of the flags; a landing that ends on a terminal failure of another mode
+//! reports the margins reached until then.
+
+use std::ops::{Index, IndexMut};
 
 use serde::Serialize;
 
-/// The verdict of one landing: the first failure in time, else stable.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+/// The verdict of one landing: the first failure by the priority rule, else
+/// stable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, PartialOrd, Ord)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
-    /// Settled (or ran out of time) upright, no failure.
+    /// Settled before `max_time_s` on the surface, at rest, every limit
+    /// respected.
     Stable,
-    /// The c.g. left the support polygon and the lander rotated past the
-    /// pivot edge.
+    /// The c.g. passed a pivot edge and the lander went over it.
     TipOver,
     /// A strut went beyond its available stroke.
     StrokeExceedance,
     /// A clearance point reached the surface.
     BodyContact,
-    /// A c.g. acceleration exceeded its limit.
+    /// An acceleration exceeded its limit.
     OverG,
-    /// The state became non-finite or absurd.
+    /// The lander travelled more than `limits.max_slide_m` along the
+    /// surface after first contact (on every footpad that touched).
+    Sliding,
+    /// Not settled at `max_time_s` (a slow slide under the limit, rocking,
+    /// hopping): the landing needs a longer `max_time_s`.
+    Unsettled,
+    /// Non-finite state or an energy residual past its limit: the landing
+    /// needs a smaller step; never a physical verdict.
     NumericalFailure,
 }
 
+/// Number of failure modes.
+pub const MODE_COUNT: usize = 7;
+
 impl Outcome {
-    /// The column value.
+    /// The failure modes in tie-break order (every outcome but `Stable`).
+    pub const FAILURES: [Outcome; MODE_COUNT] = [
+        Outcome::TipOver,
+        Outcome::StrokeExceedance,
+        Outcome::BodyContact,
+        Outcome::OverG,
+        Outcome::Sliding,
+        Outcome::Unsettled,
+        Outcome::NumericalFailure,
+    ];
+
+    /// The `outcome` column value, the mode's flag column and its criterion
+    /// name.
     pub fn name(self) -> &'static str {
         match self {
             Outcome::Stable => "stable",
@@ -30,18 +75,129 @@ impl Outcome {
             Outcome::StrokeExceedance => "stroke_exceedance",
             Outcome::BodyContact => "body_contact",
             Outcome::OverG => "over_g",
+            Outcome::Sliding => "sliding",
+            Outcome::Unsettled => "unsettled",
             Outcome::NumericalFailure => "numerical_failure",
         }
     }
 
-    /// The failure modes (every outcome but `Stable`).
-    pub const FAILURES: [Outcome; 5] = [
-        Outcome::TipOver,
-        Outcome::StrokeExceedance,
-        Outcome::BodyContact,
-        Outcome::OverG,
-        Outcome::NumericalFailure,
-    ];
+    /// The margin column of a physical mode (`unsettled` and
+    /// `numerical_failure` have none: they say the landing needs a longer
+    /// `max_time_s` or a smaller step).
+    pub fn margin_column(self) -> Option<&'static str> {
+        match self {
+            Outcome::TipOver => Some("margin_tip_over"),
+            Outcome::StrokeExceedance => Some("margin_stroke_exceedance"),
+            Outcome::BodyContact => Some("margin_body_contact"),
+            Outcome::OverG => Some("margin_over_g"),
+            Outcome::Sliding => Some("margin_sliding"),
+            _ => None,
+        }
+    }
+
+    /// Whether the landing stops when this mode is flagged (`body_contact`
+    /// first follows the structure to its deepest point, see the monitor).
+    pub fn terminal(self) -> bool {
+        matches!(
+            self,
+            Outcome::TipOver | Outcome::BodyContact | Outcome::NumericalFailure
+        )
+    }
+
+    /// The outcome of a column value or criterion name.
+    pub fn from_name(name: &str) -> Option<Outcome> {
+        std::iter::once(Outcome::Stable)
+            .chain(Outcome::FAILURES)
+            .find(|o| o.name() == name)
+    }
+
+    /// The failure modes that have a margin.
+    pub fn with_margins() -> impl Iterator<Item = Outcome> {
+        Outcome::FAILURES
+            .into_iter()
+            .filter(|m| m.margin_column().is_some())
+    }
+
+    fn index(self) -> usize {
+        Outcome::FAILURES
+            .iter()
+            .position(|m| *m == self)
+            .expect("`Stable` has no per-mode slot")
+    }
+}
+
+/// One value per failure mode, indexed by the mode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PerMode<T>(pub [T; MODE_COUNT]);
+
+impl<T: Copy> PerMode<T> {
+    /// Every mode set to `v`.
+    pub fn splat(v: T) -> Self {
+        PerMode([v; MODE_COUNT])
+    }
+}
+
+impl<T: Default> Default for PerMode<T> {
+    fn default() -> Self {
+        PerMode(std::array::from_fn(|_| T::default()))
+    }
+}
+
+impl<T> PerMode<T> {
+    /// `(mode, value)` in [`Outcome::FAILURES`] order.
+    pub fn iter(&self) -> impl Iterator<Item = (Outcome, &T)> {
+        Outcome::FAILURES.into_iter().zip(self.0.iter())
+    }
+}
+
+impl<T> Index<Outcome> for PerMode<T> {
+    type Output = T;
+    fn index(&self, m: Outcome) -> &T {
+        &self.0[m.index()]
+    }
+}
+
+impl<T> IndexMut<Outcome> for PerMode<T> {
+    fn index_mut(&mut self, m: Outcome) -> &mut T {
+        &mut self.0[m.index()]
+    }
+}
+
+/// The signed limit-state margins of one landing (dimensionless; `None`
+/// where the mode cannot occur or the landing failed numerically).
+///
+/// * tip-over: the energy margin about the current pivot edge over the
+///   lander's tip reference energy `E_ref` (the energy to tip it over its
+///   nearest edge at rest on level ground, `m g Δh`). Safe landings: the
+///   least potential energy the c.g. still needed to reach a tipping point
+///   over the landing (at a rotation's turning point this is exactly the
+///   potential still needed minus the rotational energy about the edge).
+///   Tip-overs: minus the rotational kinetic energy about the edge when
+///   the c.g. crossed it, which is again that difference (the potential
+///   needed is zero there). For rigid pivoting both equal the conserved
+///   `(m g Δh − ½ I_e ω²)/E_ref` of the pivot, and the margin is continuous
+///   through the boundary.
+/// * stroke: `1 − max stroke / available` over all struts (either way).
+/// * body contact: least clearance over the clearance at rest on level
+///   ground (after a contact the structure is followed to its deepest
+///   point, so the margin keeps growing past the boundary).
+/// * over-g: `1 − peak / limit`, worst configured limit.
+/// * sliding: `1 − net slide / limits.max_slide_m`, the net slide being
+///   the least over the footpads that touched of their travel from first
+///   to latest contact, largest over the landing.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Margins(pub PerMode<Option<f64>>);
+
+impl Margins {
+    /// The least of the mode margins (`None` when there is none).
+    pub fn any(&self) -> Option<f64> {
+        self.0
+             .0
+            .iter()
+            .flatten()
+            .copied()
+            .fold(None, |m, v| Some(m.map_or(v, |m: f64| m.min(v))))
+    }
 }
 
 /// Extremes of one strut over the landing.
@@ -64,8 +220,12 @@ pub struct StrutStats {
 pub struct PadStats {
     /// Deepest penetration, m.
     pub max_penetration_m: f64,
-    /// Distance slid on the surface, m.
-    pub slide_m: f64,
+    /// Net in-plane displacement of the pad from its first contact to its
+    /// last, m.
+    pub net_slide_m: f64,
+    /// Path length of the pad's friction anchor over the landing, m (every
+    /// slip, micro-slip included).
+    pub slide_path_m: f64,
 }
 
 /// Energy terms, J: where the touchdown energy went.
@@ -123,22 +283,22 @@ pub struct PointPeaks {
 /// Everything one landing reports.
 #[derive(Debug, Clone, Serialize)]
 pub struct LandingResult {
-    /// The verdict.
+    /// The verdict (the priority rule of this module).
     pub outcome: Outcome,
     /// Per-mode flags (modes combine).
-    pub tip_over: bool,
-    /// Any strut beyond its available stroke.
-    pub stroke_exceedance: bool,
-    /// Body reached the surface.
-    pub body_contact: bool,
-    /// Acceleration over a limit.
-    pub over_g: bool,
-    /// Numerical failure.
-    pub numerical_failure: bool,
-    /// Stage that failed numerically, if any.
+    #[serde(skip)]
+    pub flags: PerMode<bool>,
+    /// Per-mode margins.
+    #[serde(skip)]
+    pub margins: Margins,
+    /// Stage that failed numerically, if any (`energy_balance`,
+    /// `strut_loads`, `soil_loads`, `integrate`).
     pub failure_stage: Option<&'static str>,
     /// Time of the first failure, s (NaN: none).
     pub first_failure_time_s: f64,
+    /// Time the c.g. crossed the pivot edge it tipped over, s (NaN: no
+    /// tip-over).
+    pub tip_time_s: f64,
     /// Whether the settle criterion was met.
     pub settled: bool,
     /// Time at which the lander came to rest, s (NaN: did not).
@@ -149,6 +309,10 @@ pub struct LandingResult {
     pub min_stability_margin_m: f64,
     /// Least stability margin over the landing, deg.
     pub min_stability_margin_deg: f64,
+    /// The tip-over margin in joules (`margin_tip_over × E_ref`), J.
+    pub tip_energy_margin_j: f64,
+    /// The tip reference energy `E_ref` of the lander, J.
+    pub tip_reference_energy_j: f64,
     /// Peak c.g. acceleration magnitude (filtered if set), g.
     pub peak_cg_accel_g: f64,
     /// Peak normal (body z) c.g. acceleration, g.
@@ -164,9 +328,14 @@ pub struct LandingResult {
     pub output_points: Vec<PointPeaks>,
     /// Least clearance of the body's clearance points, m.
     pub min_body_clearance_m: f64,
+    /// The lander's net slide along the surface, m: the least net slide
+    /// over the footpads that have touched, largest over the landing.
+    pub net_slide_m: f64,
     /// Final angle between body z and the vertical, deg.
     pub final_tilt_deg: f64,
-    /// Largest energy balance residual as a fraction of the energy to absorb.
+    /// Largest energy balance residual as a fraction of the energy scale
+    /// (touchdown energy plus the potential energy released, at least the
+    /// tip reference energy).
     pub energy_error_fraction: f64,
     /// Energy terms at the end.
     pub energy: Energy,
@@ -180,4 +349,54 @@ pub struct LandingResult {
     pub struts: Vec<[StrutStats; 3]>,
     /// Per footpad.
     pub pads: Vec<PadStats>,
+}
+
+impl LandingResult {
+    /// Whether `mode` was flagged.
+    pub fn failed(&self, mode: Outcome) -> bool {
+        self.flags[mode]
+    }
+
+    /// `result.json`: every field, plus one key per mode flag and per
+    /// margin (`tip_over`, `margin_tip_over`, ..., `margin_any`).
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut v = serde_json::to_value(self).unwrap_or_default();
+        if let serde_json::Value::Object(map) = &mut v {
+            for (mode, flag) in self.flags.iter() {
+                map.insert(mode.name().into(), (*flag).into());
+                if let Some(col) = mode.margin_column() {
+                    map.insert(col.into(), self.margins.0[mode].into());
+                }
+            }
+            map.insert("margin_any".into(), self.margins.any().into());
+        }
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn modes_round_trip_by_name_and_index() {
+        for m in Outcome::FAILURES {
+            assert_eq!(Outcome::from_name(m.name()), Some(m));
+            let mut p = PerMode::splat(false);
+            p[m] = true;
+            assert_eq!(p.iter().filter(|(_, f)| **f).count(), 1);
+            assert!(p[m]);
+        }
+        assert_eq!(Outcome::from_name("stable"), Some(Outcome::Stable));
+        assert_eq!(Outcome::with_margins().count(), 5);
+    }
+
+    #[test]
+    fn margin_any_is_the_least_present_margin() {
+        let mut m = Margins::default();
+        assert_eq!(m.any(), None);
+        m.0[Outcome::TipOver] = Some(0.4);
+        m.0[Outcome::Sliding] = Some(-0.2);
+        assert_eq!(m.any(), Some(-0.2));
+    }
 }

@@ -8,7 +8,7 @@ use arrow::array::{ArrayRef, Float64Array};
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 
-use crate::landing::{yaw_pitch_roll, LandingState, MonitorView, Workspace};
+use crate::landing::{yaw_pitch_roll, LandingState, MonitorView, Observer, Workspace};
 use crate::model::Model;
 use crate::parquet_io;
 
@@ -23,6 +23,12 @@ pub struct Recorder {
 }
 
 const STRUTS: [&str; 3] = ["main", "drag_a", "drag_b"];
+
+impl Observer for Recorder {
+    fn sample(&mut self, model: &Model, s: &LandingState, ws: &Workspace, view: &MonitorView) {
+        self.record(model, s, ws, view);
+    }
+}
 
 impl Recorder {
     /// Columns for `model`, with room for the whole run.
@@ -118,7 +124,7 @@ impl Recorder {
     }
 
     /// Append one row.
-    pub fn sample(&mut self, model: &Model, s: &LandingState, ws: &Workspace, m: &MonitorView) {
+    pub fn record(&mut self, model: &Model, s: &LandingState, ws: &Workspace, m: &MonitorView) {
         self.cursor = 0;
         self.push(s.t);
         for v in [s.pos.x, s.pos.y, s.pos.z, s.vel.x, s.vel.y, s.vel.z] {

@@ -279,11 +279,10 @@ fn envelope_bins_sum_to_the_total_and_aggregate_reproduces_them() {
         let n: u64 = rows.iter().map(|r| r.n).sum();
         assert_eq!(n, overall.n, "{name}");
         let k: u64 = rows.iter().map(|r| r.failures).sum();
-        let expect = match rows[0].criterion {
-            "any_failure" => overall.failures,
-            "tip_over" => overall.per_mode[0],
-            "stroke_exceedance" => overall.per_mode[1],
-            other => panic!("{other}"),
+        let expect = match envelope::outcome::Outcome::from_name(rows[0].criterion) {
+            _ if rows[0].criterion == "any_failure" => overall.failures,
+            Some(mode) => overall.per_mode[mode],
+            None => panic!("{}", rows[0].criterion),
         };
         assert_eq!(k, expect, "{name}");
     }

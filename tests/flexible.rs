@@ -160,7 +160,7 @@ fn output_point_at_the_cg_of_a_rigid_body_reads_the_cg_acceleration() {
             ),
             None,
         )
-        .over_g
+        .flags[envelope::outcome::Outcome::OverG]
     };
     assert!(with(true));
     assert!(!with(false));

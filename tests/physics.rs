@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::model;
+use common::{model, model_unchecked};
 use envelope::landing::{self, initial_state, simulate, Workspace};
 use envelope::outcome::Outcome;
 
@@ -15,7 +15,8 @@ use envelope::outcome::Outcome;
 /// or the integrator is wrong.
 #[test]
 fn free_flight_conserves_momentum_and_angular_momentum() {
-    let m = model(
+    // Moving up, off the ground: refused as a touchdown, hence unchecked.
+    let m = model_unchecked(
         "mars",
         &[
             "footpad.dynamics=free",
@@ -61,7 +62,7 @@ fn free_flight_conserves_momentum_and_angular_momentum() {
 /// The same tumbling body with the pads attached is a single rigid body.
 #[test]
 fn attached_free_flight_keeps_angular_momentum_and_energy() {
-    let m = model(
+    let m = model_unchecked(
         "mars",
         &[
             "environment.gravity_mps2=1e-12",
@@ -325,7 +326,7 @@ fn rigid_pivot_tip_over_matches_planar_energy_criterion() {
     let vh_critical = common::planar_critical_velocity(&build(0.0), theta_deg, vv);
     // The tip-over flag, not the first failure: a hard pivot impact may
     // bottom a strut before the lander goes over.
-    let tips = |vh: f64| simulate(&build(vh), None).tip_over;
+    let tips = |vh: f64| simulate(&build(vh), None).flags[Outcome::TipOver];
     let (mut lo, mut hi) = (0.0, 1.5 * vh_critical);
     assert!(!tips(lo) && tips(hi), "bracket");
     while hi - lo > 0.005 * vh_critical {
@@ -436,25 +437,28 @@ fn regression_relanding_pad_anchors_friction_where_it_lands() {
 }
 
 /// A landing that diverges ends as `numerical_failure` naming the stage,
-/// never a panic: here a step far too coarse for a very stiff gear.
+/// never a panic and never a physical mode: here a step far beyond the
+/// stability limit of a very stiff gear (a config the step check refuses,
+/// built with the check off).
 #[test]
 fn divergence_is_a_numerical_failure_not_a_panic() {
-    let m = model(
-        "mars",
-        &[
-            "simulation.dt_s=0.005",
-            "simulation.accel_filter_hz=0",
-            "gear.leg.main_strut.stiffness_n_per_m=1e10",
-            "gear.leg.drag_strut.stiffness_n_per_m=1e10",
-        ],
-    );
+    let sets = [
+        "simulation.dt_s=0.005",
+        "simulation.accel_filter_hz=0",
+        "gear.leg.main_strut.stiffness_n_per_m=1e10",
+        "gear.leg.drag_strut.stiffness_n_per_m=1e10",
+    ];
+    let m = model_unchecked("mars", &sets);
     let r = simulate(&m, None);
-    // The outcome is the first failure in time (the struts blow through
-    // their stroke as the state explodes); the numerical failure is flagged
-    // and names its stage, and the landing ends there.
-    assert!(r.numerical_failure, "{:?}", r.outcome);
+    assert_eq!(r.outcome, Outcome::NumericalFailure);
     assert!(r.failure_stage.is_some());
     assert!(r.simulated_time_s < m.sim.max_time_s);
+    assert!(Outcome::with_margins().all(|mode| r.margins.0[mode].is_none()));
+    // The step check refuses the same config, naming the step key.
+    let mut doc = envelope::config::Document::load(&common::config_path("mars")).unwrap();
+    doc.apply_sets(&sets.map(String::from)).unwrap();
+    let e = envelope::build_model(&doc).unwrap_err();
+    assert_eq!(e.key, "simulation.dt_s", "{e}");
 }
 
 /// A footpad honeycomb in series with the soil: the soil never carries more

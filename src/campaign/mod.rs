@@ -24,7 +24,7 @@ use rayon::prelude::*;
 
 use crate::config::{self, Document};
 use crate::error::{ConfigError, ConfigResult};
-use crate::landing::simulate;
+use crate::landing::{simulate_in, Workspace};
 use crate::outcome::LandingResult;
 use dispersion::Dispersion;
 use sampler::Sampler;
@@ -86,7 +86,29 @@ pub struct Row {
     /// Dispersed input values (after `relative` scaling).
     pub inputs: Vec<f64>,
     /// The landing, or why there is none.
-    pub result: Result<LandingResult, String>,
+    pub result: Result<LandingResult, CaseError>,
+}
+
+/// Why a case has no landing (its row is a `numerical_failure` whose
+/// `failure_stage` names the kind).
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum CaseError {
+    /// The sampled values do not make a valid model.
+    #[error("model: {0}")]
+    Model(ConfigError),
+    /// The landing panicked (a bug; the campaign goes on).
+    #[error("panic: {0}")]
+    Panic(String),
+}
+
+impl CaseError {
+    /// The `failure_stage` of the row.
+    pub fn stage(&self) -> &'static str {
+        match self {
+            CaseError::Model(_) => "model",
+            CaseError::Panic(_) => "panic",
+        }
+    }
 }
 
 impl Campaign {
@@ -219,18 +241,23 @@ impl Campaign {
 
     /// Run case `i`. A model the case cannot build, or a landing that
     /// panics, becomes a `numerical_failure` row; the campaign goes on.
-    pub fn run_case(&self, i: u64) -> Row {
+    pub fn run_case(&self, i: u64, ws: &mut Workspace) -> Row {
         let (doc, inputs) = self.case_document(i);
         let result = match crate::build_model(&doc) {
-            Err(e) => Err(format!("model: {e}")),
-            Ok(model) => catch_unwind(AssertUnwindSafe(|| simulate(&model, None))).map_err(|p| {
-                let msg = p
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| p.downcast_ref::<String>().cloned())
-                    .unwrap_or_default();
-                format!("panic: {msg}")
-            }),
+            Err(e) => Err(CaseError::Model(e)),
+            Ok(model) => {
+                catch_unwind(AssertUnwindSafe(|| simulate_in(&model, ws))).map_err(|p| {
+                    let msg = p
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| p.downcast_ref::<String>().cloned())
+                        .unwrap_or_default();
+                    // The workspace may be half-written: start the next case
+                    // from a fresh one.
+                    *ws = Workspace::default();
+                    CaseError::Panic(msg)
+                })
+            }
         };
         Row {
             sample_id: i,
@@ -448,11 +475,11 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
         let chunk: Vec<Option<Row>> = pool.install(|| {
             (first..last)
                 .into_par_iter()
-                .map(|i| {
+                .map_init(Workspace::default, |ws, i| {
                     if stopped() {
                         return None;
                     }
-                    let r = campaign.run_case(i);
+                    let r = campaign.run_case(i, ws);
                     bar.inc(1);
                     Some(r)
                 })

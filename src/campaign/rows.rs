@@ -17,47 +17,36 @@ use crate::parquet_io::with_unit;
 type Metric = (&'static str, fn(&LandingResult) -> f64);
 
 /// Scalar metrics, in column order.
-const METRICS: [Metric; 18] = [
+const METRICS: [Metric; 23] = [
     ("first_failure_time_s", |r| r.first_failure_time_s),
+    ("tip_time_s", |r| r.tip_time_s),
     ("settle_time_s", |r| r.settle_time_s),
     ("max_stroke_fraction", |r| r.max_stroke_fraction),
     ("min_stability_margin_m", |r| r.min_stability_margin_m),
     ("min_stability_margin_deg", |r| r.min_stability_margin_deg),
+    ("tip_energy_margin_j", |r| r.tip_energy_margin_j),
+    ("tip_reference_energy_j", |r| r.tip_reference_energy_j),
     ("peak_cg_accel_g", |r| r.peak_cg_accel_g),
     ("peak_normal_accel_g", |r| r.peak_normal_accel_g),
     ("peak_longitudinal_accel_g", |r| r.peak_longitudinal_accel_g),
     ("peak_transverse_accel_g", |r| r.peak_transverse_accel_g),
     ("peak_lateral_accel_g", |r| r.peak_lateral_accel_g),
     ("min_body_clearance_m", |r| r.min_body_clearance_m),
+    ("net_slide_m", |r| r.net_slide_m),
     ("final_tilt_deg", |r| r.final_tilt_deg),
     ("energy_error_fraction", |r| r.energy_error_fraction),
     ("initial_kinetic_energy_j", |r| r.initial_kinetic_j),
     ("strut_energy_j", |r| r.energy.strut_j),
     ("soil_energy_j", |r| r.energy.soil_j),
+    ("friction_energy_j", |r| r.energy.friction_j),
     ("footpad_crush_energy_j", |r| r.energy.footpad_crush_j),
     ("simulated_time_s", |r| r.simulated_time_s),
 ];
 
-const FLAGS: [&str; 6] = [
-    "tip_over",
-    "stroke_exceedance",
-    "body_contact",
-    "over_g",
-    "numerical_failure",
-    "settled",
-];
 const STRUTS: [&str; 3] = ["main", "drag_a", "drag_b"];
 
-fn flag(r: &LandingResult, k: usize) -> bool {
-    [
-        r.tip_over,
-        r.stroke_exceedance,
-        r.body_contact,
-        r.over_g,
-        r.numerical_failure,
-        r.settled,
-    ][k]
-}
+/// The overall margin column: the least of the mode margins.
+pub const MARGIN_ANY: &str = "margin_any";
 
 /// What the per-leg and per-output-point columns depend on.
 #[derive(Debug, Clone, Default)]
@@ -94,7 +83,7 @@ const POINT_METRICS: [PointMetric; 3] = [
 
 /// Per-leg column names and accessors.
 fn leg_columns(legs: usize) -> Vec<(String, usize, usize)> {
-    // (name, leg, kind): kind 0..9 strut metrics, 9..11 pad metrics.
+    // (name, leg, kind): kind 0..9 strut metrics, 9..12 pad metrics.
     let mut out = Vec::new();
     for i in 0..legs {
         for (j, s) in STRUTS.iter().enumerate() {
@@ -103,7 +92,8 @@ fn leg_columns(legs: usize) -> Vec<(String, usize, usize)> {
             out.push((format!("leg{i}_{s}_max_stroke_fraction"), i, 3 * j + 2));
         }
         out.push((format!("pad{i}_max_penetration_m"), i, 9));
-        out.push((format!("pad{i}_slide_m"), i, 10));
+        out.push((format!("pad{i}_net_slide_m"), i, 10));
+        out.push((format!("pad{i}_slide_path_m"), i, 11));
     }
     out
 }
@@ -112,11 +102,28 @@ fn leg_value(r: &LandingResult, leg: usize, kind: usize) -> f64 {
     if kind < 9 {
         let s = &r.struts[leg][kind / 3];
         [s.max_compression_m, s.max_load_n, s.max_stroke_fraction][kind % 3]
-    } else if kind == 9 {
-        r.pads[leg].max_penetration_m
     } else {
-        r.pads[leg].slide_m
+        let p = &r.pads[leg];
+        [p.max_penetration_m, p.net_slide_m, p.slide_path_m][kind - 9]
     }
+}
+
+/// The margin columns in order: one per mode with a margin, then
+/// [`MARGIN_ANY`].
+pub fn margin_columns() -> Vec<&'static str> {
+    Outcome::with_margins()
+        .filter_map(|m| m.margin_column())
+        .chain(std::iter::once(MARGIN_ANY))
+        .collect()
+}
+
+fn margin_of(r: &LandingResult, column: &str) -> Option<f64> {
+    if column == MARGIN_ANY {
+        return r.margins.any();
+    }
+    Outcome::with_margins()
+        .find(|m| m.margin_column() == Some(column))
+        .and_then(|m| r.margins.0[m])
 }
 
 /// The Arrow schema for `dims` and a layout.
@@ -132,9 +139,16 @@ pub fn schema(dims: &[Dispersion], layout: &Layout) -> SchemaRef {
         ));
     }
     fields.push(Field::new("outcome", dict.clone(), false));
-    fields.push(Field::new("failure_stage", dict, false));
-    for f in FLAGS {
-        fields.push(Field::new(f, DataType::Boolean, false));
+    fields.push(Field::new("failure_stage", dict, true));
+    for m in Outcome::FAILURES {
+        fields.push(Field::new(m.name(), DataType::Boolean, false));
+    }
+    fields.push(Field::new("settled", DataType::Boolean, false));
+    for name in margin_columns() {
+        fields.push(with_unit(
+            Field::new(name, DataType::Float64, true),
+            "_fraction",
+        ));
     }
     for (name, _) in METRICS {
         fields.push(with_unit(Field::new(name, DataType::Float64, false), name));
@@ -166,7 +180,7 @@ pub fn outcome_name(r: &Row) -> &'static str {
     }
 }
 
-fn dictionary(values: Vec<&str>) -> ArrayRef {
+fn dictionary(values: Vec<Option<&str>>) -> ArrayRef {
     let d: DictionaryArray<Int32Type> = values.into_iter().collect();
     Arc::new(d)
 }
@@ -184,22 +198,32 @@ pub fn batch(schema: &SchemaRef, rows: &[Row], layout: &Layout) -> anyhow::Resul
             rows.iter().map(|r| r.inputs[j]),
         )));
     }
-    cols.push(dictionary(rows.iter().map(outcome_name).collect()));
+    cols.push(dictionary(
+        rows.iter().map(|r| Some(outcome_name(r))).collect(),
+    ));
     cols.push(dictionary(
         rows.iter()
             .map(|r| match &r.result {
-                Ok(l) => l.failure_stage.unwrap_or(""),
-                Err(e) if e.starts_with("model") => "model",
-                Err(_) => "panic",
+                Ok(l) => l.failure_stage,
+                Err(e) => Some(e.stage()),
             })
             .collect(),
     ));
-    for (k, name) in FLAGS.iter().enumerate() {
+    for m in Outcome::FAILURES {
         cols.push(Arc::new(BooleanArray::from_iter(rows.iter().map(|r| {
             Some(match &r.result {
-                Ok(l) => flag(l, k),
-                Err(_) => *name == "numerical_failure",
+                Ok(l) => l.flags[m],
+                Err(_) => m == Outcome::NumericalFailure,
             })
+        }))));
+    }
+    cols.push(Arc::new(BooleanArray::from_iter(
+        rows.iter()
+            .map(|r| Some(r.result.as_ref().is_ok_and(|l| l.settled))),
+    )));
+    for name in margin_columns() {
+        cols.push(Arc::new(Float64Array::from_iter(rows.iter().map(|r| {
+            r.result.as_ref().ok().and_then(|l| margin_of(l, name))
         }))));
     }
     let value = |r: &Row, f: &dyn Fn(&LandingResult) -> f64| r.result.as_ref().map_or(f64::NAN, f);

@@ -251,16 +251,7 @@ impl Sweep {
     }
 
     fn fails(&self, r: &LandingResult) -> bool {
-        match self.criterion {
-            Criterion::AnyFailure => r.outcome != crate::outcome::Outcome::Stable,
-            Criterion::Mode(k) => [
-                r.tip_over,
-                r.stroke_exceedance,
-                r.body_contact,
-                r.over_g,
-                r.numerical_failure,
-            ][k],
-        }
+        self.criterion.fails(r)
     }
 
     /// One curve point: coarse scan from below, then bisection.
@@ -440,20 +431,17 @@ pub fn read(path: &Path) -> anyhow::Result<Vec<Point>> {
         );
         let landings = column::<UInt64Array>(&b, "landings", "boundary.parquet")?;
         for i in 0..b.num_rows() {
-            let name = |v: &str| -> &'static str {
-                match v {
-                    "sweep" => "sweep",
-                    "monte_carlo" => "monte_carlo",
-                    "any_failure" => "any_failure",
-                    other => super::MODES
-                        .iter()
-                        .find(|m| **m == other)
-                        .copied()
-                        .unwrap_or("any_failure"),
-                }
+            let method = match method.value(i) {
+                "monte_carlo" => "monte_carlo",
+                _ => "sweep",
             };
+            let criterion = Criterion::from_name(criterion.value(i))
+                .ok_or_else(|| {
+                    anyhow::anyhow!("boundary.parquet: unknown criterion {}", criterion.value(i))
+                })?
+                .name();
             out.push(Point {
-                method: name(method.value(i)),
+                method,
                 level: level.value(i),
                 boundary: boundary.value(i).to_owned(),
                 series: series.value(i).to_owned(),
@@ -468,7 +456,7 @@ pub fn read(path: &Path) -> anyhow::Result<Vec<Point>> {
                 non_monotonic: nm.value(i),
                 fails_at_min: fm.value(i),
                 safe_at_max: sm.value(i),
-                criterion: name(criterion.value(i)),
+                criterion,
             });
         }
     }

@@ -7,6 +7,7 @@
 pub mod boundary;
 pub mod interval;
 pub mod sensitivity;
+pub mod worst;
 
 use std::collections::HashMap;
 use std::fs::File;
@@ -19,16 +20,8 @@ use arrow::record_batch::RecordBatch;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 use crate::error::{ConfigError, ConfigResult};
+use crate::outcome::{LandingResult, Outcome, PerMode};
 use crate::parquet_io::{typed, with_unit};
-
-/// Failure modes in the order of their flag columns.
-pub const MODES: [&str; 5] = [
-    "tip_over",
-    "stroke_exceedance",
-    "body_contact",
-    "over_g",
-    "numerical_failure",
-];
 
 /// Confidence level of every interval here.
 pub const ALPHA: f64 = 0.05;
@@ -43,12 +36,12 @@ pub enum Bins {
 }
 
 /// What counts as a failure in an envelope.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Criterion {
     /// Any outcome but `stable`.
     AnyFailure,
     /// One mode's flag.
-    Mode(usize),
+    Mode(Outcome),
 }
 
 impl Criterion {
@@ -60,16 +53,24 @@ impl Criterion {
             .unwrap_or("any_failure")
         {
             "any_failure" => Ok(Criterion::AnyFailure),
-            m => MODES
-                .iter()
-                .position(|x| *x == m)
-                .map(Criterion::Mode)
-                .ok_or_else(|| {
-                    ConfigError::new(
-                        format!("{path}.criterion"),
-                        format!("expected \"any_failure\" or one of {}", MODES.join(", ")),
-                    )
-                }),
+            m => Criterion::from_name(m).ok_or_else(|| {
+                let names: Vec<&str> = Outcome::FAILURES.iter().map(|m| m.name()).collect();
+                ConfigError::new(
+                    format!("{path}.criterion"),
+                    format!("expected \"any_failure\" or one of {}", names.join(", ")),
+                )
+            }),
+        }
+    }
+
+    /// The criterion of a column value (`any_failure` or a mode name).
+    pub fn from_name(name: &str) -> Option<Criterion> {
+        match name {
+            "any_failure" => Some(Criterion::AnyFailure),
+            m => Outcome::FAILURES
+                .into_iter()
+                .find(|x| x.name() == m)
+                .map(Criterion::Mode),
         }
     }
 
@@ -77,7 +78,15 @@ impl Criterion {
     pub fn name(&self) -> &'static str {
         match self {
             Criterion::AnyFailure => "any_failure",
-            Criterion::Mode(k) => MODES[*k],
+            Criterion::Mode(m) => m.name(),
+        }
+    }
+
+    /// Whether a landing fails this criterion.
+    pub fn fails(&self, r: &LandingResult) -> bool {
+        match self {
+            Criterion::AnyFailure => r.outcome != Outcome::Stable,
+            Criterion::Mode(m) => r.flags[*m],
         }
     }
 }
@@ -325,7 +334,7 @@ pub struct Runs {
     /// Outcome per row.
     pub outcome: Vec<String>,
     /// Per-mode flags.
-    pub modes: [Vec<bool>; 5],
+    pub modes: PerMode<Vec<bool>>,
 }
 
 impl Runs {
@@ -343,7 +352,7 @@ impl Runs {
     pub fn fails(&self, i: usize, criterion: &Criterion) -> bool {
         match criterion {
             Criterion::AnyFailure => self.outcome[i] != "stable",
-            Criterion::Mode(k) => self.modes[*k][i],
+            Criterion::Mode(m) => self.modes[*m][i],
         }
     }
 }
@@ -404,7 +413,7 @@ pub fn scan(
             let n = fl.name().as_str();
             n == "sample_id"
                 || n == "outcome"
-                || MODES.contains(&n)
+                || Outcome::from_name(n).is_some()
                 || columns.iter().any(|c| c == n)
         })
         .map(|(i, _)| i)
@@ -428,14 +437,18 @@ pub fn scan(
                         .extend(s.iter().map(|v| v.unwrap_or("").to_owned()));
                 }
                 (name, DataType::Boolean) => {
-                    if let Some(k) = MODES.iter().position(|m| *m == name) {
+                    if let Some(m) = Outcome::from_name(name).filter(|m| *m != Outcome::Stable) {
                         let a = typed::<BooleanArray>(col.as_ref(), name)?;
-                        runs.modes[k].extend(a.iter().map(|v| v.unwrap_or(false)));
+                        runs.modes[m].extend(a.iter().map(|v| v.unwrap_or(false)));
                     }
                 }
                 (name, DataType::Float64) => {
+                    // Nulls (a margin a mode does not have) read as NaN.
                     let a = typed::<Float64Array>(col.as_ref(), name)?;
-                    runs.numeric.insert(name.to_owned(), a.values().to_vec());
+                    runs.numeric.insert(
+                        name.to_owned(),
+                        a.iter().map(|v| v.unwrap_or(f64::NAN)).collect(),
+                    );
                 }
                 _ => {}
             }
@@ -469,7 +482,7 @@ pub struct BinRow {
     /// Landings failing the criterion.
     pub failures: u64,
     /// Landings per mode flag (modes combine).
-    pub per_mode: [u64; 5],
+    pub per_mode: PerMode<u64>,
 }
 
 impl BinRow {
@@ -545,7 +558,7 @@ impl Table {
                     y_hi: ye[iy + 1],
                     n: 0,
                     failures: 0,
-                    per_mode: [0; 5],
+                    per_mode: PerMode::default(),
                 }
             })
             .collect();
@@ -587,9 +600,9 @@ impl Table {
             if runs.fails(i, &self.def.criterion) {
                 cell.failures += 1;
             }
-            for k in 0..5 {
-                if runs.modes[k][i] {
-                    cell.per_mode[k] += 1;
+            for m in Outcome::FAILURES {
+                if runs.modes[m][i] {
+                    cell.per_mode[m] += 1;
                 }
             }
         }
@@ -651,7 +664,7 @@ pub fn tables(
         y_hi: f64::NAN,
         n: 0,
         failures: 0,
-        per_mode: [0; 5],
+        per_mode: PerMode::default(),
     };
     let mut columns: Vec<String> = defs
         .iter()
@@ -664,9 +677,9 @@ pub fn tables(
             if runs.fails(i, &Criterion::AnyFailure) {
                 overall.failures += 1;
             }
-            for k in 0..5 {
-                if runs.modes[k][i] {
-                    overall.per_mode[k] += 1;
+            for m in Outcome::FAILURES {
+                if runs.modes[m][i] {
+                    overall.per_mode[m] += 1;
                 }
             }
         }
@@ -710,8 +723,12 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> any
             "_fraction",
         ));
     }
-    for m in MODES {
-        fields.push(Field::new(format!("n_{m}"), DataType::UInt64, false));
+    for m in Outcome::FAILURES {
+        fields.push(Field::new(
+            format!("n_{}", m.name()),
+            DataType::UInt64,
+            false,
+        ));
     }
     let schema = Arc::new(Schema::new(fields));
     let s = |f: &dyn Fn(&BinRow) -> String| {
@@ -741,8 +758,8 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> any
         f(&|r| interval::clopper_pearson(r.failures, r.n, ALPHA).1),
         f(&|r| 1.0 - interval::clopper_pearson_upper(r.failures, r.n, ALPHA)),
     ];
-    for k in 0..5 {
-        cols.push(u(&|r| r.per_mode[k]));
+    for m in Outcome::FAILURES {
+        cols.push(u(&|r| r.per_mode[m]));
     }
     let batch = RecordBatch::try_new(schema.clone(), cols)?;
     let mut w = crate::parquet_io::Writer::create(path, schema, metadata, &[])?;
@@ -752,7 +769,8 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> any
 
 /// Recompute `envelope.parquet` in `dir` from its `runs.parquet`, with the
 /// envelope definitions of `config` (a TOML table) or, without one, of the
-/// config stored in the runs; keep the five worst landings on the way.
+/// config stored in the runs; rank the worst landings per mode on the way
+/// (`worst.parquet`).
 pub fn aggregate(dir: &Path, config: Option<&toml::Table>) -> anyhow::Result<Aggregate> {
     let runs_path = dir.join("runs.parquet");
     let info = inspect(&runs_path)?;
@@ -771,31 +789,15 @@ pub fn aggregate(dir: &Path, config: Option<&toml::Table>) -> anyhow::Result<Agg
         .unwrap_or_default();
     let defs = definitions(table, &dispersed, &info.numeric_names)?;
     let mut extra = dispersed.clone();
-    extra.extend([
-        "min_stability_margin_deg".to_string(),
-        "max_stroke_fraction".to_string(),
-    ]);
-    let mut worst: Vec<Worst> = Vec::new();
-    let mut histograms = vec![
-        Histogram::new(
-            "min_stability_margin_deg",
-            "least stability margin, deg",
-            -10.0,
-            60.0,
-            35,
-            0.0,
-        ),
-        Histogram::new(
-            "max_stroke_fraction",
-            "largest strut stroke, fraction of available",
-            0.0,
-            1.2,
-            24,
-            1.0,
-        ),
-    ];
+    extra.extend(worst::columns());
+    let mut ranking = worst::Ranking::new();
+    let mut histograms: Vec<Histogram> = Outcome::with_margins()
+        .filter_map(|m| m.margin_column())
+        .filter(|c| info.numeric_names.iter().any(|n| n == c))
+        .map(|c| Histogram::new(c, c, -1.0, 1.0, 40, 0.0))
+        .collect();
     let rows = tables(&runs_path, &defs, &extra, |runs| {
-        keep_worst(&mut worst, runs, &dispersed, WORST);
+        ranking.add(runs, &dispersed);
         for h in &mut histograms {
             h.add(runs);
         }
@@ -818,10 +820,13 @@ pub fn aggregate(dir: &Path, config: Option<&toml::Table>) -> anyhow::Result<Agg
     let sens = sensitivity::analyse(&runs_path, &dispersed, info.rows)?;
     let sensitivity_path = dir.join("sensitivity.parquet");
     sensitivity::write(&sensitivity_path, &sens, &meta)?;
+    let worst_path = dir.join("worst.parquet");
+    worst::write(&worst_path, &ranking, &meta)?;
     Ok(Aggregate {
         landings: info.rows,
         rows,
-        worst,
+        worst: ranking,
+        worst_path,
         histograms,
         path,
         sensitivity: sens,
@@ -843,7 +848,18 @@ pub struct Histogram {
     pub counts: Vec<u64>,
     /// The limit to draw.
     pub limit: f64,
+    /// Finite values seen.
+    pub n: u64,
+    /// Least finite value seen.
+    pub min: f64,
+    /// Values below the limit (failed).
+    pub below: u64,
+    /// Values within [`NEAR_BOUNDARY`] of the limit.
+    pub near: u64,
 }
+
+/// How close to its limit a margin counts as at the boundary.
+pub const NEAR_BOUNDARY: f64 = 0.05;
 
 impl Histogram {
     fn new(
@@ -862,6 +878,10 @@ impl Histogram {
                 .collect(),
             counts: vec![0; bins],
             limit,
+            n: 0,
+            min: f64::INFINITY,
+            below: 0,
+            near: 0,
         }
     }
 
@@ -879,6 +899,10 @@ impl Histogram {
                 .floor()
                 .clamp(0.0, (n - 1) as f64) as usize;
             self.counts[k] += 1;
+            self.n += 1;
+            self.min = self.min.min(*x);
+            self.below += u64::from(*x < self.limit);
+            self.near += u64::from((x - self.limit).abs() < NEAR_BOUNDARY);
         }
     }
 }
@@ -946,9 +970,6 @@ pub fn plot(
     Ok(files)
 }
 
-/// How many worst landings a summary lists.
-pub const WORST: usize = 5;
-
 /// What `aggregate` computed.
 #[derive(Debug, Clone)]
 pub struct Aggregate {
@@ -956,8 +977,10 @@ pub struct Aggregate {
     pub landings: u64,
     /// The table rows written (overall first).
     pub rows: Vec<BinRow>,
-    /// The worst landings, worst first.
-    pub worst: Vec<Worst>,
+    /// The worst landings per mode, worst first.
+    pub worst: worst::Ranking,
+    /// `worst.parquet`.
+    pub worst_path: std::path::PathBuf,
     /// Margin histograms.
     pub histograms: Vec<Histogram>,
     /// `envelope.parquet`.
@@ -968,66 +991,6 @@ pub struct Aggregate {
     pub sensitivity_path: std::path::PathBuf,
     /// Monte Carlo boundary points of the 2-D envelopes.
     pub monte_carlo: Vec<boundary::Point>,
-}
-
-/// One of the worst landings.
-#[derive(Debug, Clone)]
-pub struct Worst {
-    /// Case index.
-    pub sample_id: u64,
-    /// Outcome.
-    pub outcome: String,
-    /// Least stability margin, deg.
-    pub margin_deg: f64,
-    /// Largest stroke fraction.
-    pub stroke_fraction: f64,
-    /// Dispersed inputs (key, value) that replay the case.
-    pub inputs: Vec<(String, f64)>,
-}
-
-impl Worst {
-    /// Ordering key: failures first, then least margin, then most stroke.
-    fn worse_than(&self, other: &Worst) -> bool {
-        let (fa, fb) = (self.outcome != "stable", other.outcome != "stable");
-        if fa != fb {
-            return fa;
-        }
-        match self.margin_deg.total_cmp(&other.margin_deg) {
-            std::cmp::Ordering::Equal => self.stroke_fraction > other.stroke_fraction,
-            o => o == std::cmp::Ordering::Less,
-        }
-    }
-}
-
-/// Keep the `n` worst landings seen so far (worst first).
-fn keep_worst(worst: &mut Vec<Worst>, runs: &Runs, dispersed: &[String], n: usize) {
-    let margin = runs.numeric.get("min_stability_margin_deg");
-    let stroke = runs.numeric.get("max_stroke_fraction");
-    for i in 0..runs.len() {
-        let w = Worst {
-            sample_id: runs.sample_id[i],
-            outcome: runs.outcome[i].clone(),
-            margin_deg: margin.map_or(f64::NAN, |m| m[i]),
-            stroke_fraction: stroke.map_or(f64::NAN, |m| m[i]),
-            inputs: Vec::new(),
-        };
-        if worst.len() == n && !w.worse_than(&worst[n - 1]) {
-            continue;
-        }
-        let at = worst
-            .iter()
-            .position(|o| w.worse_than(o))
-            .unwrap_or(worst.len());
-        let w = Worst {
-            inputs: dispersed
-                .iter()
-                .filter_map(|k| runs.numeric.get(k).map(|c| (k.clone(), c[i])))
-                .collect(),
-            ..w
-        };
-        worst.insert(at, w);
-        worst.truncate(n);
-    }
 }
 
 #[cfg(test)]

@@ -18,7 +18,8 @@ use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 use nalgebra::{DMatrix, DVector};
 
-use super::{scan, Criterion, MODES};
+use super::{scan, Criterion};
+use crate::outcome::Outcome;
 
 /// Most landings a sensitivity analysis reads.
 pub const MAX_ROWS: u64 = 20_000;
@@ -147,7 +148,10 @@ pub fn analyse(
     columns.extend(TARGETS.iter().map(|s| s.to_string()));
     let mut inputs: Vec<Vec<f64>> = vec![Vec::new(); dispersed.len()];
     let mut targets: Vec<Vec<f64>> = vec![Vec::new(); TARGETS.len()];
-    let mut modes: Vec<Vec<bool>> = vec![Vec::new(); MODES.len() + 1];
+    let criteria: Vec<Criterion> = std::iter::once(Criterion::AnyFailure)
+        .chain(Outcome::FAILURES.into_iter().map(Criterion::Mode))
+        .collect();
+    let mut modes: Vec<Vec<bool>> = vec![Vec::new(); criteria.len()];
     scan(runs_path, &columns, |b| {
         for i in 0..b.len() {
             if b.sample_id[i] % stride != 0 {
@@ -165,13 +169,8 @@ pub fn analyse(
             for (j, t) in TARGETS.iter().enumerate() {
                 targets[j].push(b.numeric[*t][i]);
             }
-            for (k, m) in modes.iter_mut().enumerate() {
-                let c = if k == 0 {
-                    Criterion::AnyFailure
-                } else {
-                    Criterion::Mode(k - 1)
-                };
-                m.push(b.fails(i, &c));
+            for (m, c) in modes.iter_mut().zip(&criteria) {
+                m.push(b.fails(i, c));
             }
         }
         Ok(())
@@ -191,8 +190,8 @@ pub fn analyse(
             });
         }
     }
-    for (k, y) in modes.iter().enumerate() {
-        let name = if k == 0 { "any_failure" } else { MODES[k - 1] };
+    for (y, c) in modes.iter().zip(&criteria) {
+        let name = c.name();
         let events = y.iter().filter(|f| **f).count() as u64;
         let (beta, converged) = if events == 0 || events == n || inputs.is_empty() {
             (vec![f64::NAN; inputs.len()], false)

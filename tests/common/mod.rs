@@ -21,6 +21,16 @@ pub fn model(name: &str, sets: &[&str]) -> Model {
     envelope::build_model(&doc).unwrap_or_else(|e| panic!("model builds: {e}"))
 }
 
+/// As [`model`] without the optional input checks (step limit, upward
+/// touchdown): for tests of the integrator itself.
+pub fn model_unchecked(name: &str, sets: &[&str]) -> Model {
+    let mut doc = Document::load(&config_path(name)).expect("config loads");
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    doc.apply_sets(&sets).expect("overrides apply");
+    envelope::build_model_with(&doc, envelope::model::Checks::none())
+        .unwrap_or_else(|e| panic!("model builds: {e}"))
+}
+
 /// Overrides for the rigid-pivot case: four legs, between legs downhill,
 /// landing aligned with a `theta_deg` slope at `vv` m/s vertical, nearly
 /// rigid non-crushing gear, plastic soil, no-slip friction.

@@ -1,0 +1,623 @@
+//! The monitor of one landing: state ⇒ extremes, energy balance, flags,
+//! margins and the verdict.
+//!
+//! Each step [`Monitor::observe`] runs, in order:
+//!
+//! 1. **energy balance** — the residual of the balance over the energy
+//!    scale; past `simulation.max_energy_error_fraction` the landing ends as
+//!    `numerical_failure` (`energy_balance`) before any physical verdict is
+//!    taken from this step;
+//! 2. **struts and pads** — strokes, loads, penetrations, slides;
+//!    `stroke_exceedance` beyond the available stroke;
+//! 3. **tip-over** — margins and energies about the support polygon's
+//!    edges ([`crate::stability::pivot`]). A tip-over is decided
+//!    physically: once the c.g. has crossed an edge the run goes on until
+//!    it is back inside (no tip-over) or has rotated `tip_confirm_deg` past
+//!    the edge, where the rotational energy can no longer bring it back; a
+//!    run that ends (`max_time_s`) with the c.g. still outside is a
+//!    tip-over too. The flag's time is the crossing, `tip_time_s`;
+//! 4. **body clearance** — `body_contact` when a clearance point reaches
+//!    the surface. The surface exerts no force on the body, so after a
+//!    contact the run follows the structure (every other monitor frozen)
+//!    until its clearance has risen [`FOLLOW_RISE_M`] above its least value
+//!    or [`FOLLOW_MAX_S`] has passed: the margin then says how far below
+//!    the surface the body would have gone;
+//! 5. **accelerations** — filtered c.g. and output-point accelerations
+//!    against the `[limits]`; `over_g`;
+//! 6. **slide** — how far the lander has travelled along the surface: the
+//!    least net slide (first to latest contact position) over the footpads
+//!    that have touched, so that the c.g. swinging over a pivot edge or the
+//!    legs scrubbing as they stroke is not a slide, while a lander moving
+//!    on all its pads is; `sliding` beyond `limits.max_slide_m`;
+//! 7. **settle** — every pad stuck (in-plane slip speed below
+//!    `settle_speed_mps`, whatever its force ratio: a pad at rest on its
+//!    friction cone is stuck) and the body at rest (speed, rate and the
+//!    whole lander's kinetic energy) for `settle_hold_s`.
+//!
+//! At the end ([`Monitor::finish`]) a lander that did not settle and did
+//! not end on a terminal failure is `unsettled`; the verdict follows the
+//! priority rule of [`crate::outcome`], and every margin is derived from the
+//! physical extremes, independently of the flags (see
+//! [`crate::outcome::Margins`]).
+
+use nalgebra::{Vector2, Vector3};
+
+use super::state::{book_struts, mechanical_energy, omega_of, LandingState, Surface, Workspace};
+use crate::filter::LowPass;
+use crate::flexible::MAX_POINTS;
+use crate::model::Model;
+use crate::outcome::{
+    Energy, LandingResult, Margins, Outcome, PadStats, PerMode, PointPeaks, StrutStats,
+};
+use crate::stability::{self, Inertial};
+
+/// Standard gravity used to express accelerations in g, m/s².
+pub const G0: f64 = 9.80665;
+
+/// Rise of the body's clearance above its least value that ends the
+/// follow-through after a body contact, m: a millimetre, well above the
+/// step-to-step motion of a body at rest and well below any rebound.
+pub const FOLLOW_RISE_M: f64 = 1e-3;
+
+/// Longest follow-through after a body contact, s: a lander that has
+/// sunk onto its body settles within this at Mars or lunar gravity.
+pub const FOLLOW_MAX_S: f64 = 0.5;
+
+/// Smallest rotational energy of a tip-over's crossing, as a fraction of
+/// the tip reference energy: keeps the margin of a lander that crossed
+/// with no rotation about the edge (the polygon moved under it) strictly
+/// negative.
+const TINY_TIP_FRACTION: f64 = 1e-9;
+
+/// Filtered acceleration and peaks at one output point.
+#[derive(Debug, Clone)]
+struct PointMonitor {
+    filters: [LowPass; 3],
+    accel_g: Vector3<f64>,
+    peaks: PointPeaks,
+}
+
+/// One footpad's record over the landing.
+#[derive(Debug, Clone, Copy, Default)]
+struct PadTrack {
+    stats: PadStats,
+    first_xy: Option<Vector2<f64>>,
+}
+
+/// The tip-over watch: energy margin while inside, crossing while outside.
+#[derive(Debug, Clone, Copy)]
+struct TipWatch {
+    /// Least potential energy still needed to tip, over the phases with
+    /// the c.g. inside the support polygon, J.
+    min_potential_j: f64,
+    /// Time and tipping kinetic energy of the current crossing (the c.g.
+    /// outside since then), J.
+    outside_since: Option<(f64, f64)>,
+}
+
+/// Running extremes, energy and verdict of one landing.
+#[derive(Debug, Clone)]
+pub(crate) struct Monitor {
+    pub energy: Energy,
+    pub struts: Vec<[StrutStats; 3]>,
+    pub failure_stage: Option<&'static str>,
+    initial_kinetic_j: f64,
+    initial_potential_j: f64,
+    energy_scale_j: f64,
+    max_residual_j: f64,
+    pads: Vec<PadTrack>,
+    min_margin_m: f64,
+    min_margin_rad: f64,
+    margin_m: f64,
+    margin_rad: f64,
+    tip: TipWatch,
+    min_clearance_m: f64,
+    clearance_m: f64,
+    peaks: [f64; 5],
+    worst_g_ratio: f64,
+    filters: [LowPass; 3],
+    accel_g: Vector3<f64>,
+    points: Vec<PointMonitor>,
+    max_slide_m: f64,
+    modal_input_j: f64,
+    first: PerMode<f64>,
+    quiet_since: Option<f64>,
+    settle_time_s: f64,
+    touched: bool,
+    following_since: Option<f64>,
+    thrust_prev: Option<(Vector3<f64>, Vector3<f64>)>,
+}
+
+/// What an observer (the time-history recorder) may read of the monitor.
+#[derive(Debug, Clone, Copy)]
+pub struct MonitorView {
+    /// Filtered c.g. acceleration in body axes, g.
+    pub accel_g: Vector3<f64>,
+    /// Energy terms.
+    pub energy: Energy,
+    /// Initial kinetic energy, J.
+    pub initial_kinetic_j: f64,
+    /// Current margin, m.
+    pub margin_m: f64,
+    /// Current margin, rad.
+    pub margin_rad: f64,
+    /// Current least clearance, m.
+    pub clearance_m: f64,
+    /// Filtered acceleration at each output point in body axes, g.
+    pub points_g: [Vector3<f64>; MAX_POINTS],
+}
+
+impl Monitor {
+    pub fn new(model: &Model, s: &LandingState) -> Monitor {
+        let rot = s.q.to_rotation_matrix().into_inner();
+        let (ke, pe) = mechanical_energy(model, s, &omega_of(s, &rot));
+        let n = model.lander.legs.len();
+        let lp = || LowPass::new(model.sim.accel_filter_hz, model.sim.dt_s);
+        Monitor {
+            energy: Energy::default(),
+            struts: vec![[StrutStats::default(); 3]; n],
+            failure_stage: None,
+            initial_kinetic_j: ke,
+            initial_potential_j: pe,
+            energy_scale_j: ke.max(model.lander.tip_reference_energy_j),
+            max_residual_j: 0.0,
+            pads: vec![PadTrack::default(); n],
+            min_margin_m: f64::INFINITY,
+            min_margin_rad: f64::INFINITY,
+            margin_m: f64::INFINITY,
+            margin_rad: f64::INFINITY,
+            tip: TipWatch {
+                min_potential_j: f64::INFINITY,
+                outside_since: None,
+            },
+            min_clearance_m: f64::INFINITY,
+            clearance_m: f64::INFINITY,
+            peaks: [0.0; 5],
+            worst_g_ratio: 0.0,
+            filters: [lp(), lp(), lp()],
+            accel_g: Vector3::zeros(),
+            points: model
+                .lander
+                .output_points
+                .iter()
+                .map(|_| PointMonitor {
+                    filters: [lp(), lp(), lp()],
+                    accel_g: Vector3::zeros(),
+                    peaks: PointPeaks::default(),
+                })
+                .collect(),
+            max_slide_m: 0.0,
+            modal_input_j: 0.0,
+            first: PerMode::splat(f64::NAN),
+            quiet_since: None,
+            settle_time_s: f64::NAN,
+            touched: false,
+            following_since: None,
+            thrust_prev: None,
+        }
+    }
+
+    fn flag(&mut self, mode: Outcome, t: f64) {
+        if self.first[mode].is_nan() {
+            self.first[mode] = t;
+        }
+    }
+
+    fn failed(&self, mode: Outcome) -> bool {
+        !self.first[mode].is_nan()
+    }
+
+    /// A load or state guard tripped at `t` in `stage`. During the
+    /// follow-through after a body contact the verdict is already taken,
+    /// so the follow-through just ends.
+    pub fn numerical_failure(&mut self, stage: &'static str, t: f64) {
+        if self.following_since.is_none() {
+            self.failure_stage = Some(stage);
+            self.flag(Outcome::NumericalFailure, t);
+        }
+    }
+
+    /// Book the work of this step's forces over the displacement since the
+    /// previous evaluation (trapezoid rule).
+    pub fn book_work(&mut self, ws: &mut Workspace) {
+        if let Some((f, p)) = self.thrust_prev {
+            self.energy.thrust_j += 0.5 * (f + ws.thrust_force).dot(&(ws.thrust_point - p));
+        }
+        self.thrust_prev = Some((ws.thrust_force, ws.thrust_point));
+        for i in 0..ws.legs.len() {
+            let l = &ws.legs[i];
+            if !l.active {
+                continue;
+            }
+            let hist = &mut ws.history[i];
+            if hist.valid {
+                let work = hist.strut_work(&l.kin.stroke_m, &l.loads);
+                book_struts(&work, &mut self.energy, Some(&mut self.struts[i]));
+                let dd = l.penetration_m - hist.penetration_m;
+                self.energy.soil_j += 0.5 * (hist.normal_n + l.soil_normal_n) * dd;
+                let dc = l.crush_stroke_m - hist.crush_stroke_m;
+                self.energy.footpad_crush_j += 0.5 * (hist.normal_n + l.soil_normal_n) * dc;
+                let dx = l.surface_xy_m - hist.surface_xy_m;
+                self.energy.friction_j -= 0.5 * (hist.tangential_n + l.soil_tangential_n).dot(&dx);
+            }
+            *hist = super::state::LegHistory {
+                valid: true,
+                stroke_m: l.kin.stroke_m,
+                law_n: [l.loads[0].law_n, l.loads[1].law_n, l.loads[2].law_n],
+                rate_n: [l.loads[0].rate_n, l.loads[1].rate_n, l.loads[2].rate_n],
+                penetration_m: l.penetration_m,
+                crush_stroke_m: l.crush_stroke_m,
+                normal_n: l.soil_normal_n,
+                surface_xy_m: l.surface_xy_m,
+                tangential_n: l.soil_tangential_n,
+            };
+        }
+    }
+
+    /// One step's observation; true when the landing is over.
+    pub fn observe(
+        &mut self,
+        model: &Model,
+        s: &LandingState,
+        ws: &Workspace,
+        surface: &Surface,
+    ) -> bool {
+        let t = s.t;
+        let balanced = self.energy_balance(model, s, ws);
+        if let Some(since) = self.following_since {
+            self.clearance(model, ws, surface);
+            return !balanced
+                || self.clearance_m > self.min_clearance_m + FOLLOW_RISE_M
+                || t - since >= FOLLOW_MAX_S;
+        }
+        if !balanced {
+            self.failure_stage = Some("energy_balance");
+            self.flag(Outcome::NumericalFailure, t);
+            return true;
+        }
+        self.struts_and_pads(model, s, ws);
+        if self.tip_over(model, s, ws) {
+            return true;
+        }
+        if self.clearance(model, ws, surface) < 0.0 {
+            self.flag(Outcome::BodyContact, t);
+            self.following_since = Some(t);
+            return false;
+        }
+        self.accelerations(model, s, ws);
+        self.slide(model, t);
+        self.settle(model, s, ws, surface)
+    }
+
+    /// Stage 1: modal and mechanical energy ⇒ balance residual; false when
+    /// it is past the limit.
+    fn energy_balance(&mut self, model: &Model, s: &LandingState, ws: &Workspace) -> bool {
+        // Modal energy: what the modal forces put in and did not leave as
+        // elastic energy was dissipated by modal damping.
+        if let Some(f) = &model.lander.flexible {
+            self.modal_input_j += ws.modal_work_j;
+            let elastic: f64 = f
+                .modes
+                .iter()
+                .enumerate()
+                .map(|(i, m)| m.energy(s.modal_q[i], s.modal_v[i]))
+                .sum();
+            self.energy.elastic_j = elastic;
+            self.energy.modal_damping_j = self.modal_input_j - elastic;
+        }
+        let (ke, pe) = mechanical_energy(model, s, &ws.omega);
+        self.energy.kinetic_j = ke;
+        self.energy.potential_j = pe - self.initial_potential_j;
+        self.energy_scale_j = self
+            .energy_scale_j
+            .max(self.initial_kinetic_j - self.energy.potential_j);
+        let residual = self.energy.residual(self.initial_kinetic_j).abs();
+        self.max_residual_j = self.max_residual_j.max(residual);
+        residual <= model.sim.max_energy_error_fraction * self.energy_scale_j
+    }
+
+    /// Stage 2: strokes, loads, penetrations and slides; stroke exceedance.
+    fn struts_and_pads(&mut self, model: &Model, s: &LandingState, ws: &Workspace) {
+        let t = s.t;
+        for (i, leg) in model.lander.legs.iter().enumerate() {
+            let l = &ws.legs[i];
+            if !l.active {
+                continue;
+            }
+            for j in 0..3 {
+                let law = &leg.struts[j];
+                let st = &mut self.struts[i][j];
+                let stroke = l.kin.stroke_m[j];
+                st.max_compression_m = st.max_compression_m.max(stroke);
+                st.max_extension_m = st.max_extension_m.max(-stroke);
+                st.max_stroke_fraction = st
+                    .max_stroke_fraction
+                    .max(stroke / law.stroke_compression_m)
+                    .max(-stroke / law.stroke_extension_m);
+                st.max_load_n = st.max_load_n.max(l.loads[j].total().abs());
+                if law.exceeded(stroke) {
+                    self.flag(Outcome::StrokeExceedance, t);
+                }
+            }
+            let pad = &mut self.pads[i];
+            pad.stats.max_penetration_m = pad.stats.max_penetration_m.max(l.penetration_m);
+            pad.stats.slide_path_m = s.pads[i].contact.slide_m;
+            if l.soil_normal_n > 0.0 {
+                self.touched = true;
+                let first = *pad.first_xy.get_or_insert(l.surface_xy_m);
+                pad.stats.net_slide_m = (l.surface_xy_m - first).norm();
+            }
+        }
+    }
+
+    /// Stage 3: support polygon ⇒ margins, tip energy, tip-over decision;
+    /// true when the lander has gone over.
+    fn tip_over(&mut self, model: &Model, s: &LandingState, ws: &Workspace) -> bool {
+        let (mass, cg) = s.whole_cg(model.lander.pad_mass_kg);
+        let body = Inertial {
+            mass_kg: mass,
+            inertia: ws.rot * s.props.inertia * ws.rot.transpose(),
+            omega: ws.omega,
+            gravity_mps2: model.gravity_mps2,
+        };
+        let p = stability::pivot(&ws.pad_points, &cg, &body);
+        self.margin_m = p.margin_m;
+        self.margin_rad = p.margin_rad;
+        self.min_margin_m = self.min_margin_m.min(p.margin_m);
+        self.min_margin_rad = self.min_margin_rad.min(p.margin_rad);
+        if p.margin_rad >= 0.0 {
+            // Inside (again): a crossing that came back is no tip-over.
+            self.tip.outside_since = None;
+            self.tip.min_potential_j = self.tip.min_potential_j.min(p.potential_to_tip_j);
+            return false;
+        }
+        let (since, _) = *self
+            .tip
+            .outside_since
+            .get_or_insert((s.t, p.tipping_kinetic_j));
+        if p.margin_rad < -model.sim.tip_confirm_rad {
+            self.flag(Outcome::TipOver, since);
+            return true;
+        }
+        false
+    }
+
+    /// Stage 4: body clearance points ⇒ least clearance (returned), m.
+    fn clearance(&mut self, model: &Model, ws: &Workspace, surface: &Surface) -> f64 {
+        let mut clearance = f64::INFINITY;
+        for c in &model.lander.clearance_points_m {
+            clearance = clearance.min(surface.height(&(ws.origin + ws.rot * c)));
+        }
+        self.clearance_m = clearance;
+        self.min_clearance_m = self.min_clearance_m.min(clearance);
+        clearance
+    }
+
+    /// Stage 5: forces ⇒ filtered accelerations, peaks, over-g.
+    fn accelerations(&mut self, model: &Model, s: &LandingState, ws: &Workspace) {
+        let lim = &model.limits;
+        let ratio = |a: &Vector3<f64>| {
+            let lateral = (a.x * a.x + a.y * a.y).sqrt();
+            (a.z.abs() / lim.max_normal_accel_g).max(lateral / lim.max_lateral_accel_g)
+        };
+        // Specific force at the c.g. in body axes, filtered, in g.
+        let a_body = ws.rot.transpose() * (ws.body_force / s.props.mass_kg) / G0;
+        let a = Vector3::new(
+            self.filters[0].step(a_body.x),
+            self.filters[1].step(a_body.y),
+            self.filters[2].step(a_body.z),
+        );
+        self.accel_g = a;
+        let lateral = (a.x * a.x + a.y * a.y).sqrt();
+        for (peak, v) in
+            self.peaks
+                .iter_mut()
+                .zip([a.norm(), a.z.abs(), a.x.abs(), a.y.abs(), lateral])
+        {
+            *peak = peak.max(v);
+        }
+        let mut worst = ratio(&a);
+        // Output points: the rigid-body specific force at the point plus
+        // the modal accelerations there, body axes.
+        let flex = model.lander.flexible.as_ref();
+        for (k, p) in model.lander.output_points.iter().enumerate() {
+            let r = ws.origin + ws.rot * p.position_m - s.pos;
+            let rigid = ws.body_force / s.props.mass_kg
+                + ws.alpha.cross(&r)
+                + ws.omega.cross(&ws.omega.cross(&r));
+            let mut a_b = ws.rot.transpose() * rigid;
+            if let Some(f) = flex {
+                for (i, m) in f.modes.iter().enumerate() {
+                    a_b += m.outputs[k] * ws.modal_accel[i];
+                }
+            }
+            let pm = &mut self.points[k];
+            let a = Vector3::new(
+                pm.filters[0].step(a_b.x / G0),
+                pm.filters[1].step(a_b.y / G0),
+                pm.filters[2].step(a_b.z / G0),
+            );
+            pm.accel_g = a;
+            let lateral = (a.x * a.x + a.y * a.y).sqrt();
+            pm.peaks.peak_accel_g = pm.peaks.peak_accel_g.max(a.norm());
+            pm.peaks.peak_normal_accel_g = pm.peaks.peak_normal_accel_g.max(a.z.abs());
+            pm.peaks.peak_lateral_accel_g = pm.peaks.peak_lateral_accel_g.max(lateral);
+            if p.over_g {
+                worst = worst.max(ratio(&a));
+            }
+        }
+        self.worst_g_ratio = self.worst_g_ratio.max(worst);
+        if worst > 1.0 {
+            self.flag(Outcome::OverG, s.t);
+        }
+    }
+
+    /// Stage 6: pad contact positions ⇒ the lander's net slide; sliding.
+    fn slide(&mut self, model: &Model, t: f64) {
+        let slide = self
+            .pads
+            .iter()
+            .filter(|p| p.first_xy.is_some())
+            .map(|p| p.stats.net_slide_m)
+            .reduce(f64::min);
+        if let Some(slide) = slide {
+            self.max_slide_m = self.max_slide_m.max(slide);
+            if self.max_slide_m > model.limits.max_slide_m {
+                self.flag(Outcome::Sliding, t);
+            }
+        }
+    }
+
+    /// Stage 7: every pad stuck and the body at rest for the hold time ⇒
+    /// settled (true).
+    fn settle(
+        &mut self,
+        model: &Model,
+        s: &LandingState,
+        ws: &Workspace,
+        surface: &Surface,
+    ) -> bool {
+        let speed = model.sim.settle_speed_mps;
+        let mp = model.lander.pad_mass_kg;
+        let total_mass =
+            s.props.mass_kg + mp * s.pads.iter().filter(|p| !p.attached).count() as f64;
+        let stuck = |v: &Vector3<f64>| (v - surface.n * surface.n.dot(v)).norm() < speed;
+        let quiet = self.touched
+            && s.vel.norm() < speed
+            && ws.omega.norm() < model.sim.settle_rate_radps
+            && self.energy.kinetic_j < 0.5 * total_mass * speed * speed
+            && s.pads.iter().all(|p| p.attached || stuck(&p.vel));
+        if !quiet {
+            self.quiet_since = None;
+            return false;
+        }
+        let since = *self.quiet_since.get_or_insert(s.t);
+        if s.t - since >= model.sim.settle_hold_s {
+            self.settle_time_s = since;
+            return true;
+        }
+        false
+    }
+
+    /// What an observer may read now.
+    pub fn view(&self) -> MonitorView {
+        MonitorView {
+            accel_g: self.accel_g,
+            energy: self.energy,
+            initial_kinetic_j: self.initial_kinetic_j,
+            margin_m: self.margin_m,
+            margin_rad: self.margin_rad,
+            clearance_m: self.clearance_m,
+            points_g: std::array::from_fn(|k| {
+                self.points.get(k).map_or(Vector3::zeros(), |p| p.accel_g)
+            }),
+        }
+    }
+
+    /// End-of-run verdicts, the outcome and the margins.
+    pub fn finish(mut self, model: &Model, s: &LandingState, steps: u64) -> LandingResult {
+        let settled = !self.settle_time_s.is_nan();
+        let numeric = self.failed(Outcome::NumericalFailure);
+        // Still outside the support polygon at the end: going over.
+        if let Some((since, _)) = self.tip.outside_since {
+            if !settled && !numeric && self.following_since.is_none() {
+                self.flag(Outcome::TipOver, since);
+            }
+        }
+        let terminal = Outcome::FAILURES
+            .iter()
+            .any(|m| m.terminal() && self.failed(*m));
+        if !settled && !terminal {
+            self.flag(Outcome::Unsettled, s.t);
+        }
+        let outcome = if numeric {
+            Outcome::NumericalFailure
+        } else {
+            // FAILURES is in tie-break order: the first strictly earliest.
+            let mut best: Option<(Outcome, f64)> = None;
+            for (m, t) in self.first.iter() {
+                if !t.is_nan() && best.is_none_or(|(_, b)| *t < b) {
+                    best = Some((m, *t));
+                }
+            }
+            best.map_or(Outcome::Stable, |(m, _)| m)
+        };
+        let flags = PerMode(self.first.0.map(|t| !t.is_nan()));
+        let margins = if numeric {
+            Margins::default()
+        } else {
+            self.margins(model, &flags)
+        };
+        debug_assert!(
+            Outcome::with_margins().all(|m| margins.0[m].is_none_or(|v| (v < 0.0) == flags[m])),
+            "margins {margins:?} against flags {flags:?}"
+        );
+        let body_z = s.q * Vector3::z();
+        let max_fraction = self
+            .struts
+            .iter()
+            .flat_map(|l| l.iter().map(|st| st.max_stroke_fraction))
+            .fold(0.0, f64::max);
+        let first_t = self.first.0.iter().copied().fold(f64::NAN, f64::min);
+        let e_ref = model.lander.tip_reference_energy_j;
+        LandingResult {
+            outcome,
+            flags,
+            margins,
+            failure_stage: self.failure_stage,
+            first_failure_time_s: first_t,
+            tip_time_s: self.first[Outcome::TipOver],
+            settled,
+            settle_time_s: self.settle_time_s,
+            max_stroke_fraction: max_fraction,
+            min_stability_margin_m: self.min_margin_m,
+            min_stability_margin_deg: self.min_margin_rad.to_degrees(),
+            tip_energy_margin_j: margins.0[Outcome::TipOver].map_or(f64::NAN, |m| m * e_ref),
+            tip_reference_energy_j: e_ref,
+            peak_cg_accel_g: self.peaks[0],
+            peak_normal_accel_g: self.peaks[1],
+            peak_longitudinal_accel_g: self.peaks[2],
+            peak_transverse_accel_g: self.peaks[3],
+            peak_lateral_accel_g: self.peaks[4],
+            output_points: self.points.iter().map(|p| p.peaks).collect(),
+            min_body_clearance_m: self.min_clearance_m,
+            net_slide_m: self.max_slide_m,
+            final_tilt_deg: body_z.z.clamp(-1.0, 1.0).acos().to_degrees(),
+            energy_error_fraction: self.max_residual_j / self.energy_scale_j,
+            energy: self.energy,
+            initial_kinetic_j: self.initial_kinetic_j,
+            steps,
+            simulated_time_s: s.t,
+            struts: self.struts,
+            pads: self.pads.iter().map(|p| p.stats).collect(),
+        }
+    }
+
+    /// The margins of a landing that did not fail numerically, from the
+    /// physical extremes (the tip-over margin's sign from the decision the
+    /// watch took).
+    fn margins(&self, model: &Model, flags: &PerMode<bool>) -> Margins {
+        let l = &model.lander;
+        let e_ref = l.tip_reference_energy_j;
+        let mut m = Margins::default();
+        m.0[Outcome::TipOver] = Some(if flags[Outcome::TipOver] {
+            let crossing = self.tip.outside_since.map_or(0.0, |(_, k)| k);
+            -crossing.max(TINY_TIP_FRACTION * e_ref) / e_ref
+        } else {
+            self.tip.min_potential_j / e_ref
+        });
+        let max_fraction = self
+            .struts
+            .iter()
+            .flat_map(|l| l.iter().map(|st| st.max_stroke_fraction))
+            .fold(0.0, f64::max);
+        m.0[Outcome::StrokeExceedance] = Some(1.0 - max_fraction);
+        m.0[Outcome::BodyContact] = l.rest_clearance_m.map(|c| self.min_clearance_m / c);
+        let lim = &model.limits;
+        if lim.max_normal_accel_g.is_finite() || lim.max_lateral_accel_g.is_finite() {
+            m.0[Outcome::OverG] = Some(1.0 - self.worst_g_ratio);
+        }
+        m.0[Outcome::Sliding] = Some(1.0 - self.max_slide_m / lim.max_slide_m);
+        m
+    }
+}

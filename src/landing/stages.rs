@@ -1,0 +1,460 @@
+//! The stages of one step, each `inputs ⇒ outputs`, in the order
+//! [`forces`] calls them, then the integrator and the state guards.
+//!
+//! Energy bookkeeping uses the trapezoid rule on realised displacements,
+//! `W += ½ (F_{n−1} + F_n) · (x_n − x_{n−1})`, which for symplectic Euler
+//! matches the kinetic-energy change of a point mass exactly up to boundary
+//! terms, so the balance residual measures the integration error only.
+
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+
+use super::state::{
+    book_struts, mechanical_energy, omega_of, LandingState, Pad, Surface, Workspace,
+};
+use crate::body::{composite, MassProps};
+use crate::gear::{self, LegPoints};
+use crate::model::{Model, PadDynamics};
+use crate::outcome::{Energy, StrutStats};
+use crate::strut::StrutLoad;
+
+/// Stage 1: pad penetration ⇒ attached set and composite mass properties.
+///
+/// An unloaded pad moving away from the soil re-attaches once it moves with
+/// its body point (relative speed below [`ATTACH_SPEED_MPS`]) or has risen
+/// [`LIFT_GAP_M`] above the crater floor, so that the momentary unloading
+/// of a pad vibrating on its struts is not mistaken for a lift-off, and a
+/// pad that has lifted does not vibrate on in flight. Kinetic energy lost in the merge is booked as damping, and the
+/// last half step of the leg's strut work (the trapezoid's open end) as
+/// strut work.
+fn contact_transitions(
+    model: &Model,
+    s: &mut LandingState,
+    ws: &mut Workspace,
+    surface: &Surface,
+    energy: &mut Energy,
+    mut strut_stats: Option<&mut [[StrutStats; 3]]>,
+) {
+    if model.lander.pad_dynamics == PadDynamics::Free {
+        return;
+    }
+    // Attitude and reference point are unchanged by a transition; ω is
+    // unchanged by a detach and recomputed after an attach.
+    let (rot, origin) = (ws.rot, ws.origin);
+    let mut omega = ws.omega;
+    for i in 0..s.pads.len() {
+        let pad = s.pads[i];
+        if pad.attached {
+            let p = origin + rot * pad.rel_b;
+            let depth = -surface.height(&p) - pad.crush_stroke_m;
+            if depth > model.soil.floor_depth(&pad.contact) {
+                // Detach: the pad leaves the composite with the velocity of
+                // its body point; momentum is unchanged.
+                let v = s.vel + omega.cross(&(p - s.pos));
+                s.pads[i].attached = false;
+                s.pads[i].pos = p;
+                s.pads[i].vel = v;
+                // A new touchdown: friction anchors where the pad lands.
+                s.pads[i].contact.anchored = false;
+                s.pads[i].contact.slipping = false;
+                rebase(model, s, &rot, origin, omega);
+                ws.history[i].valid = false;
+            }
+        } else {
+            let depth = -surface.height(&pad.pos) - pad.crush_stroke_m;
+            let rate = -surface.n.dot(&pad.vel);
+            let unloaded = ws.legs[i].soil_normal_n <= 0.0;
+            let relative = (pad.vel - s.vel - omega.cross(&(pad.pos - s.pos))).norm();
+            let floor = model.soil.floor_depth(&pad.contact);
+            let lifted = depth < floor - LIFT_GAP_M || relative < ATTACH_SPEED_MPS;
+            if unloaded && rate < 0.0 && depth < floor && lifted {
+                // Close the strut work trapezoid at the current strokes.
+                let leg = &model.lander.legs[i];
+                let at = |b: &Vector3<f64>| origin + rot * b;
+                let points = LegPoints {
+                    main: at(&leg.main_upper_m),
+                    drag: [at(&leg.drag_upper_m[0]), at(&leg.drag_upper_m[1])],
+                    pad: pad.pos,
+                    main_v: Vector3::zeros(),
+                    drag_v: [Vector3::zeros(); 2],
+                    pad_v: Vector3::zeros(),
+                };
+                let kin = gear::kinematics(leg, &points);
+                let hist = &mut ws.history[i];
+                if hist.valid {
+                    let work = hist.strut_work(&kin.stroke_m, &[StrutLoad::default(); 3]);
+                    book_struts(
+                        &work,
+                        energy,
+                        strut_stats.as_deref_mut().map(|st| &mut st[i]),
+                    );
+                }
+                hist.valid = false;
+                // Attach: a plastic impact of the pad with its body point.
+                let (ke0, _) = mechanical_energy(model, s, &omega);
+                let mp = model.lander.pad_mass_kg;
+                let m0 = s.props.mass_kg;
+                let m1 = m0 + mp;
+                let pos1 = (s.pos * m0 + pad.pos * mp) / m1;
+                let vel1 = (s.vel * m0 + pad.vel * mp) / m1;
+                let h1 = s.h
+                    + (s.pos - pos1).cross(&(s.vel * m0))
+                    + (pad.pos - pos1).cross(&(pad.vel * mp));
+                s.pads[i].attached = true;
+                s.pads[i].rel_b = rot.transpose() * (pad.pos - origin);
+                s.props = props_of(model, s);
+                s.pos = origin + rot * s.props.cg_m;
+                debug_assert!((s.pos - pos1).norm() < 1e-9);
+                s.vel = vel1;
+                s.h = h1;
+                omega = omega_of(s, &rot);
+                let (ke1, _) = mechanical_energy(model, s, &omega);
+                energy.damping_j += ke0 - ke1;
+                ws.legs[i].active = false;
+            }
+        }
+    }
+    ws.omega = omega;
+}
+
+/// Relative speed below which an unloaded pad re-attaches to the body, m/s.
+pub const ATTACH_SPEED_MPS: f64 = 0.05;
+
+/// Height above the crater floor at which an unloaded pad moving away has
+/// clearly lifted off and re-attaches whatever its vibration, m.
+pub const LIFT_GAP_M: f64 = 2e-3;
+
+fn props_of(model: &Model, s: &LandingState) -> MassProps {
+    composite(
+        &model.lander,
+        s.pads.iter().filter(|p| p.attached).map(|p| &p.rel_b),
+    )
+}
+
+/// Recompute the composite after pads left it, keeping the rigid motion.
+fn rebase(
+    model: &Model,
+    s: &mut LandingState,
+    rot: &Matrix3<f64>,
+    origin: Vector3<f64>,
+    omega: Vector3<f64>,
+) {
+    s.props = props_of(model, s);
+    let pos1 = origin + rot * s.props.cg_m;
+    s.vel += omega.cross(&(pos1 - s.pos));
+    s.pos = pos1;
+    s.h = rot * (s.props.inertia * (rot.transpose() * omega));
+}
+
+/// Stage 0: (q, h) ⇒ rotation, angular velocity, body reference point.
+fn body_frame(s: &LandingState, ws: &mut Workspace) {
+    ws.rot = s.q.to_rotation_matrix().into_inner();
+    ws.omega = omega_of(s, &ws.rot);
+    ws.origin = s.pos - ws.rot * s.props.cg_m;
+}
+
+/// Stage 2: body frame ⇒ thrust, leg end points.
+fn body_kinematics(model: &Model, s: &LandingState, ws: &mut Workspace) {
+    ws.thrust_point = ws.origin + ws.rot * model.lander.body_cg_m;
+    ws.thrust_force = ws.rot.column(2) * model.thrust.at(s.t);
+    let point = |b: &Vector3<f64>, ws: &Workspace| {
+        let p = ws.origin + ws.rot * b;
+        (p, s.vel + ws.omega.cross(&(p - s.pos)))
+    };
+    // A body point displaced by the modes `(u, u̇)` (body axes).
+    let moved = |b: &Vector3<f64>, (u, du): (Vector3<f64>, Vector3<f64>), ws: &Workspace| {
+        let p = ws.origin + ws.rot * (b + u);
+        (p, s.vel + ws.omega.cross(&(p - s.pos)) + ws.rot * du)
+    };
+    let flex = model.lander.flexible.as_ref();
+    for (i, leg) in model.lander.legs.iter().enumerate() {
+        let pad = &s.pads[i];
+        let (pad_p, pad_v) = if pad.attached {
+            point(&pad.rel_b, ws)
+        } else {
+            (pad.pos, pad.vel)
+        };
+        ws.pad_points[i] = pad_p;
+        if pad.attached {
+            ws.legs[i].points = None;
+            continue;
+        }
+        let (main, main_v, d0, d0v, d1, d1v) = match flex {
+            None => {
+                let (main, main_v) = point(&leg.main_upper_m, ws);
+                let (d0, d0v) = point(&leg.drag_upper_m[0], ws);
+                let (d1, d1v) = point(&leg.drag_upper_m[1], ws);
+                (main, main_v, d0, d0v, d1, d1v)
+            }
+            Some(f) => {
+                let mut u = [(Vector3::zeros(), Vector3::zeros()); 3];
+                for (k, m) in f.modes.iter().enumerate() {
+                    let (q, v) = (s.modal_q[k], s.modal_v[k]);
+                    for (j, phi) in [m.main[i], m.drag[i][0], m.drag[i][1]].iter().enumerate() {
+                        u[j].0 += phi * q;
+                        u[j].1 += phi * v;
+                    }
+                }
+                let (main, main_v) = moved(&leg.main_upper_m, u[0], ws);
+                let (d0, d0v) = moved(&leg.drag_upper_m[0], u[1], ws);
+                let (d1, d1v) = moved(&leg.drag_upper_m[1], u[2], ws);
+                (main, main_v, d0, d0v, d1, d1v)
+            }
+        };
+        ws.legs[i].points = Some(LegPoints {
+            main,
+            drag: [d0, d1],
+            pad: pad_p,
+            main_v,
+            drag_v: [d0v, d1v],
+            pad_v,
+        });
+    }
+}
+
+/// Stage 3: leg points ⇒ strokes, rates, strut loads and leg forces.
+fn strut_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
+    for (i, leg) in model.lander.legs.iter().enumerate() {
+        let Some(points) = ws.legs[i].points else {
+            ws.legs[i].active = false;
+            continue;
+        };
+        let kin = gear::kinematics(leg, &points);
+        let mut totals = [0.0; 3];
+        let mut loads = [StrutLoad::default(); 3];
+        for j in 0..3 {
+            loads[j] =
+                leg.struts[j].load(&mut s.pads[i].struts[j], kin.stroke_m[j], kin.rate_mps[j]);
+            totals[j] = loads[j].total();
+        }
+        let scratch = &mut ws.legs[i];
+        scratch.kin = kin;
+        scratch.loads = loads;
+        scratch.forces = gear::forces(leg, &kin, &totals);
+        scratch.active = true;
+    }
+}
+
+/// Stage 4: pad points ⇒ soil normal and tangential forces on free pads.
+fn soil_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: &Surface) {
+    let gravity = Vector3::new(0.0, 0.0, -model.gravity_mps2);
+    for i in 0..s.pads.len() {
+        let scratch = &mut ws.legs[i];
+        if !scratch.active {
+            continue;
+        }
+        let pad = &mut s.pads[i];
+        let depth = -surface.height(&pad.pos);
+        let rate = -surface.n.dot(&pad.vel);
+        let (normal, depth) = match &model.lander.pad_crush {
+            None => (
+                model.soil.normal_force(&mut pad.contact, depth, rate),
+                depth,
+            ),
+            Some(law) => honeycomb_on_soil(model, law, pad, depth, rate),
+        };
+        scratch.crush_stroke_m = pad.crush_stroke_m;
+        let xy = surface.xy(&pad.pos);
+        // In-plane velocity the pad reaches under its other forces.
+        let mp = model.lander.pad_mass_kg;
+        let h = model.sim.dt_s / mp;
+        let other = scratch.forces.pad + surface.n * normal + gravity * mp;
+        let v_xy = surface.xy(&(pad.vel + other * h));
+        let tangential =
+            model
+                .soil
+                .tangential_force(&mut pad.contact, xy, v_xy, normal, depth.max(0.0), h);
+        scratch.penetration_m = depth;
+        scratch.soil_normal_n = normal;
+        scratch.soil_tangential_n = tangential;
+        scratch.surface_xy_m = xy;
+    }
+}
+
+/// The footpad honeycomb in series with the soil: the massless base between
+/// them carries the same force, `F_h(c) = F_soil(d − c, ḋ − ċ)`, with `d`
+/// the pad's depth, `c` the honeycomb stroke and `ċ = (c − c_prev)/dt`
+/// (implicit). `F_h` rises with `c` and `F_soil` falls with it, so the root
+/// is unique: bisection between the honeycomb's plastic set (no load) and the
+/// stroke that lifts the base to the crater floor (no soil load). Commits
+/// both memories; returns the force and the base's depth.
+fn honeycomb_on_soil(
+    model: &Model,
+    law: &crate::strut::StrutLaw,
+    pad: &mut Pad,
+    depth: f64,
+    rate: f64,
+) -> (f64, f64) {
+    let dt = model.sim.dt_s;
+    let c_prev = pad.crush_stroke_m;
+    let lo0 = pad.crush.crushed_compression_m;
+    let hi0 = depth - model.soil.floor_depth(&pad.contact) + 1e-9;
+    let eval = |c: f64| {
+        let (mut h, mut soil) = (pad.crush, pad.contact);
+        let fh = law.law_load(&mut h, c);
+        let fs = model
+            .soil
+            .normal_force(&mut soil, depth - c, rate - (c - c_prev) / dt);
+        (fh - fs, h, soil, fs)
+    };
+    let c = if hi0 <= lo0 {
+        // The base is off the soil even with the honeycomb unloaded.
+        lo0
+    } else {
+        let (mut lo, mut hi) = (lo0, hi0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if eval(mid).0 > 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+            if hi - lo < 1e-12 {
+                break;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    let (_, h, soil, fs) = eval(c);
+    pad.crush = h;
+    pad.contact = soil;
+    pad.crush_stroke_m = c;
+    (fs, depth - c)
+}
+
+/// Stage 5: forces ⇒ semi-implicit Euler update of body and free pads.
+pub(crate) fn integrate(
+    model: &Model,
+    s: &mut LandingState,
+    ws: &mut Workspace,
+    surface: &Surface,
+) {
+    let dt = model.sim.dt_s;
+    let g = Vector3::new(0.0, 0.0, -model.gravity_mps2);
+    let mp = model.lander.pad_mass_kg;
+    let mut force = ws.thrust_force;
+    let mut torque = (ws.thrust_point - s.pos).cross(&ws.thrust_force);
+    for i in 0..s.pads.len() {
+        let scratch = &ws.legs[i];
+        if !scratch.active {
+            continue;
+        }
+        let (Some(points), f) = (scratch.points, scratch.forces) else {
+            continue;
+        };
+        force += f.main + f.drag[0] + f.drag[1];
+        torque += (points.main - s.pos).cross(&f.main)
+            + (points.drag[0] - s.pos).cross(&f.drag[0])
+            + (points.drag[1] - s.pos).cross(&f.drag[1]);
+        let soil = surface.n * scratch.soil_normal_n + surface.world(&scratch.soil_tangential_n);
+        let pad = &mut s.pads[i];
+        pad.vel += (f.pad + soil) * (dt / mp) + g * dt;
+        pad.pos += pad.vel * dt;
+    }
+    ws.body_force = force;
+    s.vel += force * (dt / s.props.mass_kg) + g * dt;
+    s.pos += s.vel * dt;
+    s.h += torque * dt;
+    let omega = omega_of(s, &ws.rot);
+    ws.alpha = (omega - ws.omega) / dt;
+    if let Some(f) = &model.lander.flexible {
+        integrate_modes(f, dt, s, ws);
+    }
+    s.q = UnitQuaternion::new_normalize(
+        (UnitQuaternion::from_scaled_axis(omega * dt) * s.q).into_inner(),
+    );
+    s.t += dt;
+}
+
+/// The modal forces `Σ φ · F` of this step's strut loads on the body
+/// (body axes), held over the step: exact transition of each mode.
+fn integrate_modes(
+    f: &crate::flexible::Flexible,
+    dt: f64,
+    s: &mut LandingState,
+    ws: &mut Workspace,
+) {
+    let mut work = 0.0;
+    let to_body = ws.rot.transpose();
+    for (k, m) in f.modes.iter().enumerate() {
+        let mut force = 0.0;
+        for (i, l) in ws.legs.iter().enumerate() {
+            if !l.active || l.points.is_none() {
+                continue;
+            }
+            let lf = &l.forces;
+            force += m.main[i].dot(&(to_body * lf.main))
+                + m.drag[i][0].dot(&(to_body * lf.drag[0]))
+                + m.drag[i][1].dot(&(to_body * lf.drag[1]));
+        }
+        let (q0, v0) = (s.modal_q[k], s.modal_v[k]);
+        let (q1, v1) = m.advance(q0, v0, force);
+        work += force * (q1 - q0);
+        ws.modal_accel[k] = (v1 - v0) / dt;
+        s.modal_q[k] = q1;
+        s.modal_v[k] = v1;
+    }
+    ws.modal_work_j = work;
+}
+
+fn finite3(v: &Vector3<f64>) -> bool {
+    v.x.is_finite() && v.y.is_finite() && v.z.is_finite()
+}
+
+/// Guard after the load stages: the first whose output is not finite.
+pub(crate) fn check_loads(ws: &Workspace) -> Option<&'static str> {
+    for l in ws.legs.iter().filter(|l| l.active) {
+        if !l.loads.iter().all(|x| x.total().is_finite()) {
+            return Some("strut_loads");
+        }
+        if !(l.soil_normal_n.is_finite()
+            && l.soil_tangential_n.x.is_finite()
+            && l.soil_tangential_n.y.is_finite())
+        {
+            return Some("soil_loads");
+        }
+    }
+    None
+}
+
+/// Largest c.g. or footpad distance from the touchdown point a landing can
+/// reach before its state is called absurd, m: ten kilometres, far beyond
+/// any slide in `max_time_s`.
+pub const ABSURD_DISTANCE_M: f64 = 1e4;
+
+/// Largest speed a landing can reach before its state is called absurd,
+/// m/s: a kilometre a second, two orders above any touchdown speed.
+pub const ABSURD_SPEED_MPS: f64 = 1e3;
+
+/// Largest angular momentum before the state is called absurd, kg·m²/s: a
+/// ton-class lander spinning at thousands of rad/s.
+pub const ABSURD_ANGULAR_MOMENTUM: f64 = 1e12;
+
+/// Guard after integration: a non-finite or absurd state.
+pub(crate) fn check_state(s: &LandingState) -> bool {
+    let absurd = |v: &Vector3<f64>, lim: f64| !finite3(v) || v.norm() > lim;
+    let body_ok = !(absurd(&s.pos, ABSURD_DISTANCE_M)
+        || absurd(&s.vel, ABSURD_SPEED_MPS)
+        || absurd(&s.h, ABSURD_ANGULAR_MOMENTUM))
+        && s.modal_q.iter().chain(&s.modal_v).all(|x| x.is_finite());
+    body_ok
+        && !s.pads.iter().any(|p| {
+            !p.attached && (absurd(&p.pos, ABSURD_DISTANCE_M) || absurd(&p.vel, ABSURD_SPEED_MPS))
+        })
+}
+
+/// Stages 0 to 4: state ⇒ every force of this step (and the bookkeeping of
+/// contact transitions).
+pub(crate) fn forces(
+    model: &Model,
+    s: &mut LandingState,
+    ws: &mut Workspace,
+    energy: &mut Energy,
+    strut_stats: Option<&mut [[StrutStats; 3]]>,
+) {
+    let surface = ws.surface;
+    body_frame(s, ws);
+    contact_transitions(model, s, ws, &surface, energy, strut_stats);
+    body_kinematics(model, s, ws);
+    strut_loads(model, s, ws);
+    soil_loads(model, s, ws, &surface);
+}

@@ -1,0 +1,370 @@
+//! The state of one landing (small, `Clone`), its touchdown value, and the
+//! scratch workspace reused by every step.
+//!
+//! The composite rigid body (center body plus every footpad attached to it)
+//! is carried as its c.g. position and velocity, its attitude quaternion and
+//! its angular momentum about the c.g. in world axes; the angular velocity
+//! is derived, `ω = R I⁻¹ Rᵀ h`. Carrying `h` makes free flight conserve
+//! linear and angular momentum to round-off. Each footpad in contact (or
+//! every footpad, with `footpad.dynamics = "free"`) is a 3-DOF point mass.
+
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector2, Vector3};
+
+use crate::body::{composite, MassProps};
+use crate::flexible::MAX_MODES;
+use crate::gear::{LegForces, LegKinematics, LegPoints};
+use crate::model::{AttitudeReference, Model, PadDynamics};
+use crate::outcome::{Energy, StrutStats};
+use crate::soil::ContactState;
+use crate::strut::{StrutLoad, StrutState};
+
+/// One footpad and its leg's plastic memory.
+#[derive(Debug, Clone, Copy)]
+pub struct Pad {
+    /// Part of the composite body (off the surface, attached mode).
+    pub attached: bool,
+    /// Position in body axes from the reference point while attached, m.
+    pub rel_b: Vector3<f64>,
+    /// World position (valid while free), m.
+    pub pos: Vector3<f64>,
+    /// World velocity (valid while free), m/s.
+    pub vel: Vector3<f64>,
+    /// Soil contact memory.
+    pub contact: ContactState,
+    /// Strut memories (main, drag, drag).
+    pub struts: [StrutState; 3],
+    /// Footpad honeycomb memory.
+    pub crush: StrutState,
+    /// Footpad honeycomb stroke, m: the soil sees the pad's base this much
+    /// above the pad's reference point.
+    pub crush_stroke_m: f64,
+}
+
+/// The state of one landing (small, `Clone`).
+#[derive(Debug, Clone)]
+pub struct LandingState {
+    /// Time since touchdown, s.
+    pub t: f64,
+    /// Composite mass properties.
+    pub props: MassProps,
+    /// Composite c.g. position, m.
+    pub pos: Vector3<f64>,
+    /// Composite c.g. velocity, m/s.
+    pub vel: Vector3<f64>,
+    /// Attitude, body to world.
+    pub q: UnitQuaternion<f64>,
+    /// Angular momentum about the composite c.g., world, kg·m²/s.
+    pub h: Vector3<f64>,
+    /// Footpads.
+    pub pads: Vec<Pad>,
+    /// Modal coordinates of the flexible body, √kg·m.
+    pub modal_q: [f64; MAX_MODES],
+    /// Modal velocities, √kg·m/s.
+    pub modal_v: [f64; MAX_MODES],
+}
+
+/// Per-leg scratch of one step.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LegScratch {
+    /// End points.
+    pub points: Option<LegPoints>,
+    /// Strokes and rates.
+    pub kin: LegKinematics,
+    /// Strut loads.
+    pub loads: [StrutLoad; 3],
+    /// Forces on pad and body.
+    pub forces: LegForces,
+    /// Penetration of the pad's base into the soil, m.
+    pub penetration_m: f64,
+    /// Footpad honeycomb stroke, m.
+    pub crush_stroke_m: f64,
+    /// Soil normal force, N.
+    pub soil_normal_n: f64,
+    /// Soil tangential force (surface axes), N.
+    pub soil_tangential_n: Vector2<f64>,
+    /// Pad in-plane position (surface axes), m.
+    pub surface_xy_m: Vector2<f64>,
+    /// Whether this leg's struts and soil were evaluated this step.
+    pub active: bool,
+}
+
+/// Bookkeeping carried from one step to the next, per leg: the previous
+/// evaluation's displacements and forces, for the trapezoid work.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct LegHistory {
+    pub valid: bool,
+    pub stroke_m: [f64; 3],
+    pub law_n: [f64; 3],
+    pub rate_n: [f64; 3],
+    pub penetration_m: f64,
+    pub crush_stroke_m: f64,
+    pub normal_n: f64,
+    pub surface_xy_m: Vector2<f64>,
+    pub tangential_n: Vector2<f64>,
+}
+
+impl LegHistory {
+    /// Trapezoid work `(law, rate)` of each strut from the stored strokes
+    /// and loads to `stroke` under `loads`, J.
+    pub fn strut_work(&self, stroke: &[f64; 3], loads: &[StrutLoad; 3]) -> [(f64, f64); 3] {
+        std::array::from_fn(|j| {
+            let ds = stroke[j] - self.stroke_m[j];
+            (
+                0.5 * (self.law_n[j] + loads[j].law_n) * ds,
+                0.5 * (self.rate_n[j] + loads[j].rate_n) * ds,
+            )
+        })
+    }
+}
+
+/// Book strut work into the energy terms and, when given, the per-strut
+/// totals.
+pub(crate) fn book_struts(
+    work: &[(f64, f64); 3],
+    energy: &mut Energy,
+    stats: Option<&mut [StrutStats; 3]>,
+) {
+    for (law, rate) in work {
+        energy.strut_j += law;
+        energy.damping_j += rate;
+    }
+    if let Some(stats) = stats {
+        for (st, (law, rate)) in stats.iter_mut().zip(work) {
+            st.energy_j += law + rate;
+        }
+    }
+}
+
+/// Scratch reused by every step of a landing (and across landings).
+#[derive(Debug, Clone, Default)]
+pub struct Workspace {
+    /// Per leg.
+    pub legs: Vec<LegScratch>,
+    pub(crate) history: Vec<LegHistory>,
+    pub(crate) pad_points: Vec<Vector3<f64>>,
+    /// Rotation body to world.
+    pub rot: Matrix3<f64>,
+    /// Angular velocity, world, rad/s.
+    pub omega: Vector3<f64>,
+    /// Body reference point, world, m.
+    pub origin: Vector3<f64>,
+    /// Net non-gravity force on the composite, N.
+    pub body_force: Vector3<f64>,
+    /// Angular acceleration of the last step, world, rad/s².
+    pub alpha: Vector3<f64>,
+    /// Modal accelerations of the last step.
+    pub modal_accel: [f64; MAX_MODES],
+    /// Work of the modal forces over the last step, J.
+    pub modal_work_j: f64,
+    pub(crate) thrust_point: Vector3<f64>,
+    pub(crate) thrust_force: Vector3<f64>,
+    pub(crate) surface: Surface,
+}
+
+impl Workspace {
+    /// Size the scratch for `model`.
+    pub fn for_model(model: &Model) -> Workspace {
+        let n = model.lander.legs.len();
+        Workspace {
+            legs: vec![LegScratch::default(); n],
+            history: vec![LegHistory::default(); n],
+            pad_points: vec![Vector3::zeros(); n],
+            surface: Surface::new(model),
+            ..Default::default()
+        }
+    }
+
+    /// Make this workspace ready for a new landing of `model`, keeping its
+    /// allocations when the leg count matches.
+    pub fn reset(&mut self, model: &Model) {
+        let n = model.lander.legs.len();
+        self.legs.clear();
+        self.legs.resize(n, LegScratch::default());
+        self.history.clear();
+        self.history.resize(n, LegHistory::default());
+        self.pad_points.clear();
+        self.pad_points.resize(n, Vector3::zeros());
+        self.surface = Surface::new(model);
+        self.rot = Matrix3::zeros();
+        self.omega = Vector3::zeros();
+        self.origin = Vector3::zeros();
+        self.body_force = Vector3::zeros();
+        self.alpha = Vector3::zeros();
+        self.modal_accel = [0.0; MAX_MODES];
+        self.modal_work_j = 0.0;
+        self.thrust_point = Vector3::zeros();
+        self.thrust_force = Vector3::zeros();
+    }
+
+    /// World position of pad `i` at the last evaluated step, m.
+    pub fn pad_point(&self, i: usize) -> Vector3<f64> {
+        self.pad_points[i]
+    }
+}
+
+/// Surface frame: unit normal and two in-plane axes (world).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Surface {
+    pub n: Vector3<f64>,
+    pub t1: Vector3<f64>,
+    pub t2: Vector3<f64>,
+}
+
+impl Surface {
+    pub fn new(model: &Model) -> Surface {
+        let n = model.terrain.normal();
+        let t1 = model.terrain.downhill();
+        Surface {
+            n,
+            t1,
+            t2: n.cross(&t1),
+        }
+    }
+    /// Height of `p` above the surface plane, m.
+    pub fn height(&self, p: &Vector3<f64>) -> f64 {
+        self.n.dot(p)
+    }
+    /// In-plane coordinates of `p` (downhill, then across), m.
+    pub fn xy(&self, p: &Vector3<f64>) -> Vector2<f64> {
+        Vector2::new(self.t1.dot(p), self.t2.dot(p))
+    }
+    /// World vector of in-plane components `v`.
+    pub fn world(&self, v: &Vector2<f64>) -> Vector3<f64> {
+        self.t1 * v.x + self.t2 * v.y
+    }
+}
+
+/// Attitude at touchdown (body to world).
+pub fn initial_attitude(model: &Model) -> UnitQuaternion<f64> {
+    let [yaw, pitch, roll] = model.touchdown.yaw_pitch_roll_rad;
+    let ypr = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
+        * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), pitch)
+        * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), roll);
+    match model.touchdown.reference {
+        AttitudeReference::Vertical => ypr,
+        AttitudeReference::Surface => {
+            let n = model.terrain.normal();
+            let r = UnitQuaternion::rotation_between(&Vector3::z(), &n)
+                .unwrap_or_else(UnitQuaternion::identity);
+            r * ypr
+        }
+    }
+}
+
+/// Build the touchdown state: attitude and velocity as configured, the
+/// lowest footpad just touching the surface.
+pub fn initial_state(model: &Model) -> LandingState {
+    let l = &model.lander;
+    let surface = Surface::new(model);
+    let q = initial_attitude(model);
+    let rot = q.to_rotation_matrix();
+    let attached = l.pad_dynamics == PadDynamics::Attached;
+    let lowest = l
+        .legs
+        .iter()
+        .map(|leg| surface.height(&(rot * leg.pad_m)))
+        .fold(f64::INFINITY, f64::min);
+    // Reference point placed so that the lowest pad is at height zero.
+    let origin = -surface.n * lowest;
+    let props = if attached {
+        composite(l, l.legs.iter().map(|leg| &leg.pad_m))
+    } else {
+        composite(l, std::iter::empty())
+    };
+    let td = &model.touchdown;
+    let vel = Vector3::new(
+        td.horizontal_velocity_mps * td.velocity_azimuth_rad.cos(),
+        td.horizontal_velocity_mps * td.velocity_azimuth_rad.sin(),
+        -td.vertical_velocity_mps,
+    );
+    let omega = rot * td.body_rates_radps;
+    let pos = origin + rot * props.cg_m;
+    let h = rot * (props.inertia * (rot.transpose() * omega));
+    let pads = l
+        .legs
+        .iter()
+        .map(|leg| {
+            let p = origin + rot * leg.pad_m;
+            Pad {
+                attached,
+                rel_b: leg.pad_m,
+                pos: p,
+                vel: vel + omega.cross(&(p - pos)),
+                contact: ContactState::default(),
+                struts: [StrutState::default(); 3],
+                crush: StrutState::default(),
+                crush_stroke_m: 0.0,
+            }
+        })
+        .collect();
+    LandingState {
+        t: 0.0,
+        props,
+        pos,
+        vel,
+        q,
+        h,
+        pads,
+        modal_q: [0.0; MAX_MODES],
+        modal_v: [0.0; MAX_MODES],
+    }
+}
+
+impl LandingState {
+    /// Angular velocity, world axes, rad/s (derived from `h`).
+    pub fn angular_velocity(&self) -> Vector3<f64> {
+        omega_of(self, &self.q.to_rotation_matrix().into_inner())
+    }
+
+    /// Linear momentum and angular momentum about the world origin of the
+    /// whole lander (composite and free pads).
+    pub fn momenta(&self, pad_mass_kg: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let mut p = self.vel * self.props.mass_kg;
+        let mut l = self.h + self.pos.cross(&p);
+        for pad in self.pads.iter().filter(|p| !p.attached) {
+            p += pad.vel * pad_mass_kg;
+            l += pad.pos.cross(&(pad.vel * pad_mass_kg));
+        }
+        (p, l)
+    }
+
+    /// Mass (kg) and c.g. (m, world) of the whole lander: the composite
+    /// and every free footpad.
+    pub fn whole_cg(&self, pad_mass_kg: f64) -> (f64, Vector3<f64>) {
+        let mut m = self.props.mass_kg;
+        let mut first = self.pos * m;
+        for p in self.pads.iter().filter(|p| !p.attached) {
+            m += pad_mass_kg;
+            first += p.pos * pad_mass_kg;
+        }
+        (m, first / m)
+    }
+}
+
+/// Angular velocity from the angular momentum, world, rad/s.
+pub(crate) fn omega_of(s: &LandingState, rot: &Matrix3<f64>) -> Vector3<f64> {
+    rot * (s.props.inertia_inv * (rot.transpose() * s.h))
+}
+
+/// Kinetic and potential energy of the whole lander, J.
+pub(crate) fn mechanical_energy(
+    model: &Model,
+    s: &LandingState,
+    omega: &Vector3<f64>,
+) -> (f64, f64) {
+    let g = model.gravity_mps2;
+    let mp = model.lander.pad_mass_kg;
+    let mut ke = 0.5 * s.props.mass_kg * s.vel.norm_squared() + 0.5 * omega.dot(&s.h);
+    let mut pe = g * s.props.mass_kg * s.pos.z;
+    for p in s.pads.iter().filter(|p| !p.attached) {
+        ke += 0.5 * mp * p.vel.norm_squared();
+        pe += g * mp * p.pos.z;
+    }
+    (ke, pe)
+}
+
+/// Yaw, pitch, roll (Z-Y-X) of a rotation, rad.
+pub fn yaw_pitch_roll(q: &UnitQuaternion<f64>) -> [f64; 3] {
+    let (roll, pitch, yaw) = Rotation3::from(*q).euler_angles();
+    [yaw, pitch, roll]
+}
