@@ -28,8 +28,23 @@ assert str(df["outcome"].dtype) == "category", df["outcome"].dtype
 assert str(df["tip_over"].dtype) == "bool", df["tip_over"].dtype
 assert str(df["peak_cg_accel_g"].dtype) == "float64"
 assert df["sample_id"].is_monotonic_increasing and df["sample_id"].is_unique
-assert set(df["outcome"].cat.categories) <= {
-    "stable", "tip_over", "stroke_exceedance", "body_contact", "over_g", "numerical_failure"}
+modes = ["tip_over", "stroke_exceedance", "body_contact", "over_g", "sliding", "unsettled",
+         "numerical_failure"]
+assert set(df["outcome"].cat.categories) <= {"stable", *modes}
+for m in modes:
+    assert str(df[m].dtype) == "bool", (m, df[m].dtype)
+# Margins: float64 (null where a mode has none), positive safe, negative
+# failed, their sign agreeing with the mode's flag; margin_any the least.
+margins = [f"margin_{m}" for m in modes[:5]]
+for c in margins + ["margin_any"]:
+    assert str(df[c].dtype) == "float64", (c, df[c].dtype)
+ok = ~df["numerical_failure"]
+for m in modes[:5]:
+    g = df[f"margin_{m}"]
+    assert ((g[ok] < 0) == df[m][ok]).all(), m
+assert (df["margin_any"][ok] - df[margins][ok].min(axis=1)).abs().max() == 0.0
+worst = pd.read_parquet(sys.argv[1] + "/worst.parquet")
+assert set(worst["mode"]) <= set(modes[:5]) and (worst["rank"] >= 1).all()
 
 p = pl.read_parquet(path)
 assert p.schema["sample_id"] == pl.UInt64

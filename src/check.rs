@@ -150,7 +150,7 @@ pub fn report(model: &Model) -> Report {
         output_points: l.output_points.iter().map(|p| p.name.clone()).collect(),
         dt_s: model.sim.dt_s,
         step_limit_s: limit.dt_max_s,
-        step_limit_element: limit.dominant_key,
+        step_limit_element: format!("{} at leg {}", limit.dominant_key, limit.leg),
         tip_reference_energy_j: l.tip_reference_energy_j,
         rest_clearance_m: l.rest_clearance_m,
     }

@@ -301,7 +301,8 @@ fn summarize(
         overall.n,
         100.0 * bound
     );
-    for mode in ["any_failure", "tip_over", "stroke_exceedance"] {
+    let criteria = std::iter::once("any_failure").chain(Outcome::FAILURES.iter().map(|m| m.name()));
+    for mode in criteria {
         let mut drivers: Vec<_> = agg
             .sensitivity
             .iter()

@@ -553,13 +553,13 @@ fn build_lander(raw: &RawConfig, g: f64) -> ConfigResult<Lander> {
         rest_clearance_m: None,
     };
     let (tip, rest) = rest_references(&lander, g);
-    if !(tip > 0.0) {
+    if tip.is_nan() || tip <= 0.0 {
         return Err(ConfigError::new(
             "body.cg_m",
             "the c.g. is not above the footprint: the lander cannot stand on level ground",
         ));
     }
-    if let Some(c) = rest.filter(|c| !(*c > 0.0)) {
+    if let Some(c) = rest.filter(|c| c.is_nan() || *c <= 0.0) {
         return Err(ConfigError::new(
             "body.clearance_points_m",
             format!(

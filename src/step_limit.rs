@@ -7,25 +7,25 @@
 //! lever), on the soil (normal stiffness `k_n`, the steeper of its loading
 //! and unloading slopes) and on its stick spring `k_t` in the surface plane.
 //! By Weyl's inequality the largest stiffness it meets in any direction is
-//! at most `K = λ_max(K_s) + max(k_n, k_t)`, and the explicit dampers on it
-//! (strut viscous terms, strut friction below its regularisation speed,
-//! rigid-soil damping) at most `C`. Symplectic Euler on
-//! `m ẍ = −K x − C ẋ` is stable while
+//! at most `K = λ_max(K_s) + max(k_n, k_t)`, and the explicit linear dampers
+//! on it (strut viscous terms, rigid-soil damping) at most `C`. Symplectic
+//! Euler on `m ẍ = −K x − C ẋ` is stable while
 //!
 //! ```text
 //! (K/m) dt² + 2 (C/m) dt < 4
 //! ```
 //!
 //! (trace and determinant of its one-step matrix; `ω dt < 2` undamped).
-//! The strut friction damper is `F / max(v_r, F dt/m)` (see
-//! [`crate::model::stabilise_friction`]), so `C dt` grows with `dt` and the
-//! limit is found by bisection. The stick spring's damper is linearly
-//! implicit and the flexible modes are advanced exactly, so neither limits
-//! the step; the center body on its gear is hundreds of times heavier than
-//! a pad and stable at any step the pads allow. The strut stops beyond the
-//! available stroke are left out: a strut there has already failed, and if
-//! the stop blows the step up the energy check makes the landing a
-//! `numerical_failure`.
+//! The stick spring's damper is linearly implicit and the flexible modes
+//! are advanced exactly, so neither limits the step; the center body on its
+//! gear is hundreds of times heavier than a pad and stable at any step the
+//! pads allow. Strut friction below its regularisation speed is a damper
+//! whose force is capped at the friction load, so a step too coarse for it
+//! chatters at a bounded speed rather than diverging;
+//! [`crate::model::stabilise_friction`] keeps it from chattering. The strut
+//! stops beyond the available stroke are left out: a strut there has
+//! already failed, and if the stop blows the step up the energy check makes
+//! the landing a `numerical_failure`.
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -40,6 +40,8 @@ pub struct StepLimit {
     pub dt_max_s: f64,
     /// The config key of the stiffest element in the bound.
     pub dominant_key: String,
+    /// The leg whose pad sets the limit (the first of equal ones).
+    pub leg: usize,
     /// Bound on the strut stiffness at a pad, N/m.
     pub strut_stiffness_n_per_m: f64,
     /// Soil normal stiffness, N/m.
@@ -58,7 +60,7 @@ impl StepLimit {
         format!(
             "{dt:e} s is above the explicit-stability limit {:.3e} s of the {} kg footpad on its \
              stiff elements (struts up to {:.3e} N/m, soil {:.3e} N/m, stick spring {:.3e} N/m, \
-             explicit damping {:.3e} N s/m; `{}` dominates): use dt_s <= {:.3e}",
+             explicit damping {:.3e} N s/m; `{}` dominates, leg {}): use dt_s <= {:.3e}",
             self.dt_max_s,
             self.pad_mass_kg,
             self.strut_stiffness_n_per_m,
@@ -66,6 +68,7 @@ impl StepLimit {
             self.stick_stiffness_n_per_m,
             self.damping_n_s_per_m,
             self.dominant_key,
+            self.leg,
             self.dt_max_s
         )
     }
@@ -105,31 +108,16 @@ fn soil_terms(soil: &Soil) -> (f64, f64, &'static str) {
     }
 }
 
-/// The largest `dt` with `(k/m) dt² + 2 (c(dt)/m) dt < 4`, for a damping
-/// `c(dt)` with `c(dt) dt` non-decreasing (bisection from the undamped
-/// limit `2 √(m/k)`, which damping only lowers), s.
-fn largest_stable_step(k: f64, m: f64, c: &dyn Fn(f64) -> f64) -> f64 {
-    let stable = |dt: f64| (k / m) * dt * dt + 2.0 * c(dt) / m * dt < 4.0;
-    let (mut lo, mut hi) = (0.0, 2.0 * (m / k).sqrt());
-    if stable(hi) {
-        return hi;
-    }
-    for _ in 0..80 {
-        let mid = 0.5 * (lo + hi);
-        if stable(mid) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    lo
+/// The largest `dt` with `(k/m) dt² + 2 (c/m) dt < 4`: the positive root
+/// of `k dt² + 2 c dt − 4 m = 0`, s (`2 √(m/k)` undamped).
+fn largest_stable_step(k: f64, m: f64, c: f64) -> f64 {
+    // The root in the form that stays accurate for small c.
+    4.0 * m / (c + (c * c + 4.0 * k * m).sqrt())
 }
 
 const STRUT_KEYS: [&str; 3] = ["main_strut", "drag_strut", "drag_strut"];
 
-/// The step limit of `lander` on `soil`, from its strut laws as configured
-/// (before [`crate::model::stabilise_friction`] widens the friction
-/// regularisation for the step).
+/// The step limit of `lander` on `soil`.
 pub fn explicit_limit(lander: &Lander, soil: &Soil) -> StepLimit {
     let m = lander.pad_mass_kg;
     let (k_n, c_n, soil_key) = soil_terms(soil);
@@ -159,18 +147,8 @@ pub fn explicit_limit(lander: &Lander, soil: &Soil) -> StepLimit {
         };
         let k_s = matrix(&|j| leg.struts[j].stiffness_n_per_m);
         let k = k_s + k_n.max(k_t);
-        let damping = |dt: f64| {
-            matrix(&|j| {
-                let s = &leg.struts[j];
-                let friction = if s.friction_n > 0.0 {
-                    s.friction_n / s.friction_velocity_mps.max(s.friction_n * dt / m)
-                } else {
-                    0.0
-                };
-                s.damping_n_s_per_m + friction
-            }) + c_n
-        };
-        let lo = largest_stable_step(k, m, &damping);
+        let c = matrix(&|j| leg.struts[j].damping_n_s_per_m) + c_n;
+        let lo = largest_stable_step(k, m, c);
         let strongest = (0..3)
             .max_by(|a, b| {
                 let ka = leg.struts[*a].stiffness_n_per_m * grads[*a].norm_squared();
@@ -179,25 +157,28 @@ pub fn explicit_limit(lander: &Lander, soil: &Soil) -> StepLimit {
             })
             .unwrap_or(0);
         let dominant_key = if k_s >= k_n.max(k_t) {
-            format!(
-                "gear.leg.{}.stiffness_n_per_m (leg {i})",
-                STRUT_KEYS[strongest]
-            )
+            format!("gear.leg.{}.stiffness_n_per_m", STRUT_KEYS[strongest])
         } else if k_n >= k_t {
             soil_key.to_owned()
         } else {
             "soil.tangential_stiffness_n_per_m".to_owned()
         };
         let limit = StepLimit {
+            leg: i,
             dt_max_s: lo,
             dominant_key,
             strut_stiffness_n_per_m: k_s,
             soil_stiffness_n_per_m: k_n,
             stick_stiffness_n_per_m: k_t,
-            damping_n_s_per_m: damping(lo),
+            damping_n_s_per_m: c,
             pad_mass_kg: m,
         };
-        if worst.as_ref().is_none_or(|w| limit.dt_max_s < w.dt_max_s) {
+        // Legs built alike differ only by round-off: keep the first.
+        let tolerance = 1.0 - 1e-9;
+        if worst
+            .as_ref()
+            .is_none_or(|w| limit.dt_max_s < w.dt_max_s * tolerance)
+        {
             worst = Some(limit);
         }
     }
@@ -213,11 +194,14 @@ mod tests {
     #[test]
     fn stable_step_matches_the_closed_forms() {
         let (k, m) = (4e6, 2.0);
-        let undamped = largest_stable_step(k, m, &|_| 0.0);
+        let undamped = largest_stable_step(k, m, 0.0);
         assert!((undamped - 2.0 * (m / k).sqrt()).abs() < 1e-15);
         let c = 1500.0;
-        let damped = largest_stable_step(k, m, &|_| c);
+        let damped = largest_stable_step(k, m, c);
         let root = (-c + (c * c + 4.0 * k * m).sqrt()) / k;
+        // The step is stable just below the root and not just above it.
+        let grows = |dt: f64| (k / m) * dt * dt + 2.0 * c / m * dt >= 4.0;
+        assert!(!grows(0.999 * root) && grows(1.001 * root));
         assert!(((damped - root) / root).abs() < 1e-12, "{damped} vs {root}");
         assert!(damped < undamped);
     }

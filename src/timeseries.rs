@@ -88,6 +88,8 @@ impl Recorder {
             "stability_margin_m",
             "stability_margin_deg",
             "body_clearance_m",
+            "tip_potential_j",
+            "tip_kinetic_j",
         ] {
             names.push(q.to_string());
         }
@@ -190,6 +192,8 @@ impl Recorder {
             m.margin_m,
             m.margin_rad.to_degrees(),
             m.clearance_m,
+            m.potential_to_tip_j,
+            m.tipping_kinetic_j,
         ] {
             self.push(v);
         }

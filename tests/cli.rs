@@ -66,6 +66,17 @@ fn simulate_writes_result_timeseries_and_plots() {
         "stroke_exceedance",
         "body_contact",
         "over_g",
+        "sliding",
+        "unsettled",
+        "margin_tip_over",
+        "margin_stroke_exceedance",
+        "margin_body_contact",
+        "margin_over_g",
+        "margin_sliding",
+        "margin_any",
+        "tip_energy_margin_j",
+        "tip_time_s",
+        "net_slide_m",
         "max_stroke_fraction",
         "min_stability_margin_m",
         "min_stability_margin_deg",
@@ -120,6 +131,16 @@ fn bad_configs_exit_2_naming_the_key() {
         "touchdown.vertical_velocity_mps",
     );
     bad(&["soil.model=mud"], "soil.model");
+    // A touchdown moving away from the surface, and a step past the
+    // explicit-stability limit.
+    bad(
+        &["touchdown.vertical_velocity_mps=-3"],
+        "touchdown.vertical_velocity_mps",
+    );
+    bad(
+        &["simulation.dt_s=0.002", "simulation.accel_filter_hz=0"],
+        "simulation.dt_s",
+    );
     bad(
         &[
             "soil.model=pressure_cutoff",

@@ -139,9 +139,11 @@ mod tests {
         let col = Outcome::TipOver.margin_column().unwrap();
         for batch in [vec![0.5, -0.2, 0.1, 0.9], vec![-0.7, 0.3, f64::NAN, 0.0]] {
             let n = batch.len();
-            let mut runs = Runs::default();
-            runs.sample_id = (0..n as u64).collect();
-            runs.outcome = vec!["stable".into(); n];
+            let mut runs = Runs {
+                sample_id: (0..n as u64).collect(),
+                outcome: vec!["stable".into(); n],
+                ..Default::default()
+            };
             runs.numeric.insert(col.to_owned(), batch);
             r.add(&runs, &[]);
         }

@@ -110,6 +110,7 @@ pub(crate) struct Monitor {
     min_margin_rad: f64,
     margin_m: f64,
     margin_rad: f64,
+    pivot: stability::Pivot,
     tip: TipWatch,
     min_clearance_m: f64,
     clearance_m: f64,
@@ -143,6 +144,10 @@ pub struct MonitorView {
     pub margin_rad: f64,
     /// Current least clearance, m.
     pub clearance_m: f64,
+    /// Potential energy the c.g. still needs to tip over an edge now, J.
+    pub potential_to_tip_j: f64,
+    /// Rotational kinetic energy carrying it over the pivot edge now, J.
+    pub tipping_kinetic_j: f64,
     /// Filtered acceleration at each output point in body axes, g.
     pub points_g: [Vector3<f64>; MAX_POINTS],
 }
@@ -166,6 +171,12 @@ impl Monitor {
             min_margin_rad: f64::INFINITY,
             margin_m: f64::INFINITY,
             margin_rad: f64::INFINITY,
+            pivot: stability::Pivot {
+                margin_m: f64::INFINITY,
+                margin_rad: f64::INFINITY,
+                potential_to_tip_j: f64::INFINITY,
+                tipping_kinetic_j: 0.0,
+            },
             tip: TipWatch {
                 min_potential_j: f64::INFINITY,
                 outside_since: None,
@@ -361,6 +372,7 @@ impl Monitor {
             gravity_mps2: model.gravity_mps2,
         };
         let p = stability::pivot(&ws.pad_points, &cg, &body);
+        self.pivot = p;
         self.margin_m = p.margin_m;
         self.margin_rad = p.margin_rad;
         self.min_margin_m = self.min_margin_m.min(p.margin_m);
@@ -508,6 +520,8 @@ impl Monitor {
             margin_m: self.margin_m,
             margin_rad: self.margin_rad,
             clearance_m: self.clearance_m,
+            potential_to_tip_j: self.pivot.potential_to_tip_j,
+            tipping_kinetic_j: self.pivot.tipping_kinetic_j,
             points_g: std::array::from_fn(|k| {
                 self.points.get(k).map_or(Vector3::zeros(), |p| p.accel_g)
             }),
