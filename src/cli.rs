@@ -816,6 +816,12 @@ fn cmd_simulate(c: &Common, compare_rigid: bool) -> anyhow::Result<i32> {
         "  stroke   {:.1} % of available (max over struts)",
         100.0 * result.max_stroke_fraction
     );
+    let margins: Vec<String> = Outcome::with_margins()
+        .filter_map(|m| result.margins.0[m].map(|v| format!("{} {v:+.3}", m.name())))
+        .collect();
+    if !margins.is_empty() {
+        outln!("  margins  {} (negative: failed)", margins.join(", "));
+    }
     if let Some(r) = &rigid_summary {
         outln!(
             "  rigid    {}: peak g {:.2} at the c.g., stroke {:.1} %{}",

@@ -24,8 +24,15 @@ use crate::outcome::Outcome;
 /// Most landings a sensitivity analysis reads.
 pub const MAX_ROWS: u64 = 20_000;
 
-/// Margin metrics correlated with the inputs.
-pub const TARGETS: [&str; 5] = [
+/// Metrics correlated with the inputs: the mode margins (the limit-state
+/// functions), then physical extremes.
+pub const TARGETS: [&str; 11] = [
+    "margin_any",
+    "margin_tip_over",
+    "margin_stroke_exceedance",
+    "margin_body_contact",
+    "margin_over_g",
+    "margin_sliding",
     "min_stability_margin_m",
     "min_stability_margin_deg",
     "max_stroke_fraction",
@@ -157,17 +164,21 @@ pub fn analyse(
             if b.sample_id[i] % stride != 0 {
                 continue;
             }
-            let row_ok = TARGETS
-                .iter()
-                .all(|t| b.numeric.get(*t).is_some_and(|v| v[i].is_finite()));
-            if !row_ok {
+            // Landings without a landing (a model or panic row) have no
+            // metrics; a margin a mode does not have is NaN and is skipped
+            // per target below.
+            if !b
+                .numeric
+                .get("max_stroke_fraction")
+                .is_some_and(|v| v[i].is_finite())
+            {
                 continue;
             }
             for (j, k) in dispersed.iter().enumerate() {
                 inputs[j].push(b.numeric.get(k).map_or(f64::NAN, |v| v[i]));
             }
             for (j, t) in TARGETS.iter().enumerate() {
-                targets[j].push(b.numeric[*t][i]);
+                targets[j].push(b.numeric.get(*t).map_or(f64::NAN, |v| v[i]));
             }
             for (m, c) in modes.iter_mut().zip(&criteria) {
                 m.push(b.fails(i, c));
@@ -179,12 +190,21 @@ pub fn analyse(
     let mut out = Vec::new();
     for (j, k) in dispersed.iter().enumerate() {
         for (t, tv) in TARGETS.iter().zip(&targets) {
+            let (a, b): (Vec<f64>, Vec<f64>) = inputs[j]
+                .iter()
+                .zip(tv)
+                .filter(|(_, y)| y.is_finite())
+                .map(|(x, y)| (*x, *y))
+                .unzip();
+            if a.is_empty() {
+                continue;
+            }
             out.push(Row {
                 input: k.clone(),
                 target: t.to_string(),
                 method: "spearman",
-                value: spearman(&inputs[j], tv),
-                n,
+                value: spearman(&a, &b),
+                n: a.len() as u64,
                 events: 0,
                 converged: true,
             });
