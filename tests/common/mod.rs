@@ -112,3 +112,51 @@ pub fn read_parquet(path: &std::path::Path) -> (usize, Vec<arrow::record_batch::
         builder.build().unwrap().map(|b| b.unwrap()).collect(),
     )
 }
+
+/// A stable 64-bit digest (FNV-1a) of every value of every column of
+/// `batches`, in order: floats by their bits, strings and dictionary
+/// values by their text, nulls marked. Independent of the Parquet file's
+/// metadata (config text, version), so it pins the rows alone.
+pub fn rows_digest(batches: &[arrow::record_batch::RecordBatch]) -> u64 {
+    use arrow::array::{Array, BooleanArray, Float64Array, StringArray, UInt64Array};
+    use arrow::datatypes::DataType;
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for b in bytes {
+            h ^= *b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    for b in batches {
+        for (f, c) in b.schema().fields().iter().zip(b.columns()) {
+            eat(f.name().as_bytes());
+            let c = match c.data_type() {
+                DataType::Dictionary(_, _) => arrow::compute::cast(c, &DataType::Utf8).unwrap(),
+                _ => c.clone(),
+            };
+            for i in 0..c.len() {
+                if c.is_null(i) {
+                    eat(b"\0null");
+                    continue;
+                }
+                let any = c.as_any();
+                if let Some(a) = any.downcast_ref::<Float64Array>() {
+                    eat(&a.value(i).to_bits().to_le_bytes());
+                } else if let Some(a) = any.downcast_ref::<UInt64Array>() {
+                    eat(&a.value(i).to_le_bytes());
+                } else if let Some(a) = any.downcast_ref::<BooleanArray>() {
+                    eat(&[a.value(i) as u8]);
+                } else if let Some(a) = any.downcast_ref::<StringArray>() {
+                    eat(a.value(i).as_bytes());
+                } else {
+                    panic!(
+                        "column {} of type {} is not digested",
+                        f.name(),
+                        c.data_type()
+                    );
+                }
+            }
+        }
+    }
+    h
+}

@@ -1,0 +1,32 @@
+//! The rows of a 2000-landing default `configs/mars.toml` campaign, pinned
+//! by a digest of every value (see `common::rows_digest`): refactors of the
+//! config, model and case building must leave them bit-identical. A change
+//! of the physics changes the digest on purpose; update [`DIGEST`] in the
+//! same commit and say why.
+
+mod common;
+
+use envelope::campaign::{Campaign, Overrides};
+use envelope::config::Document;
+
+/// Digest of the rows at the commit that last changed the physics.
+const DIGEST: u64 = 0x55be_c585_3674_dacd;
+
+#[test]
+fn default_campaign_rows_are_pinned() {
+    let doc = Document::load(&common::config_path("mars")).unwrap();
+    let c = Campaign::new(
+        doc,
+        &Overrides {
+            samples: Some(2000),
+            seed: None,
+        },
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (_, batches) = common::run_campaign(&c, dir.path(), 2);
+    let rows: usize = batches.iter().map(|b| b.num_rows()).sum();
+    assert_eq!(rows, 2000);
+    let digest = common::rows_digest(&batches);
+    assert_eq!(digest, DIGEST, "rows digest {digest:#018x}");
+}
