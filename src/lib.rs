@@ -1,40 +1,32 @@
 //! `envelope`: landing dynamics of legged landers and their stability
 //! envelopes.
 //!
-//! Pipeline: config (TOML, [`config`]) ⇒ validated model ([`model`]) ⇒ one
-//! landing ([`landing`]) built from the laws in [`strut`], [`soil`],
-//! [`gear`], [`body`] and [`stability`] ⇒ results ([`outcome`]) and time
-//! histories ([`timeseries`]) ⇒ Parquet and plots. Campaigns ([`campaign`])
-//! and envelopes ([`envelope`]) build on single landings; the static
-//! Large-Displacement Gear Analysis ([`gear_analysis`]) sizes one gear.
+//! Pipeline: config (TOML, [`config`]) ⇒ validated model
+//! ([`config::model`]) ⇒ one landing ([`landing`]) built from the laws in
+//! [`physics`] ⇒ results ([`landing::outcome`]) and time histories ⇒
+//! Parquet and plots ([`io`]). Campaigns ([`campaign`]) and envelopes
+//! ([`envelope`]) build on single landings, and run past one machine with
+//! [`cluster`]; the static Large-Displacement Gear Analysis
+//! ([`gear_analysis`]) sizes one gear.
+//!
+//! Floors, each importing only from those below it: `physics` ⇒ `config` ⇒
+//! `landing` ⇒ `io` ⇒ `campaign`, `gear_analysis` ⇒ `envelope` ⇒ `cluster`
+//! ⇒ the binary's `cli`.
 #![warn(missing_docs)]
 
-pub mod body;
 pub mod campaign;
-pub mod check;
+pub mod cluster;
 pub mod config;
 pub mod envelope;
-pub mod error;
-pub mod filter;
-pub mod flexible;
-pub mod gear;
 pub mod gear_analysis;
+pub mod io;
 pub mod landing;
-pub mod model;
-pub mod outcome;
-pub mod parquet_io;
-pub mod plot;
-pub mod slurm;
-pub mod soil;
-pub mod stability;
-pub mod step_limit;
-pub mod strut;
-pub mod timeseries;
+pub mod physics;
 
 use std::path::Path;
 
-pub use error::ConfigError;
-pub use model::Model;
+pub use config::error::ConfigError;
+pub use config::model::{self, Model};
 
 /// Load a config file, apply `--set` overrides and build the model.
 pub fn load_model(path: &Path, sets: &[String]) -> anyhow::Result<(config::Document, Model)> {
@@ -46,14 +38,14 @@ pub fn load_model(path: &Path, sets: &[String]) -> anyhow::Result<(config::Docum
 
 /// Build the model from a parsed document.
 pub fn build_model(doc: &config::Document) -> Result<Model, ConfigError> {
-    build_model_with(doc, model::Checks::default())
+    build_model_with(doc, config::model::Checks::default())
 }
 
 /// Build the model with a chosen set of input checks (tests of the
 /// integrator switch some off; every command uses [`build_model`]).
 pub fn build_model_with(
     doc: &config::Document,
-    checks: model::Checks,
+    checks: config::model::Checks,
 ) -> Result<Model, ConfigError> {
     let raw = doc.raw()?;
     let mut model = Model::build(&raw, checks)?;

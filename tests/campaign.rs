@@ -279,7 +279,7 @@ fn envelope_bins_sum_to_the_total_and_aggregate_reproduces_them() {
         let n: u64 = rows.iter().map(|r| r.n).sum();
         assert_eq!(n, overall.n, "{name}");
         let k: u64 = rows.iter().map(|r| r.failures).sum();
-        let expect = match envelope::outcome::Outcome::from_name(rows[0].criterion) {
+        let expect = match envelope::landing::outcome::Outcome::from_name(rows[0].criterion) {
             _ if rows[0].criterion == "any_failure" => overall.failures,
             Some(mode) => overall.per_mode[mode],
             None => panic!("{}", rows[0].criterion),

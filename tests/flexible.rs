@@ -8,9 +8,9 @@ mod common;
 use common::model;
 use envelope::campaign::{Campaign, Overrides};
 use envelope::config::Document;
+use envelope::io::timeseries::Recorder;
+use envelope::landing::outcome::LandingResult;
 use envelope::landing::simulate;
-use envelope::outcome::LandingResult;
-use envelope::timeseries::Recorder;
 
 const CASES: [&[&str]; 2] = [
     &["touchdown.vertical_velocity_mps=3.0"],
@@ -160,7 +160,7 @@ fn output_point_at_the_cg_of_a_rigid_body_reads_the_cg_acceleration() {
             ),
             None,
         )
-        .flags[envelope::outcome::Outcome::OverG]
+        .flags[envelope::landing::outcome::Outcome::OverG]
     };
     assert!(with(true));
     assert!(!with(false));

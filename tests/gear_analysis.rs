@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, Vector3};
 use envelope::config::Document;
 use envelope::gear_analysis::solver::{Controls, Member, Node, Structure};
 use envelope::gear_analysis::{Analysis, Case};
-use envelope::strut::StrutLaw;
+use envelope::physics::strut::StrutLaw;
 
 fn lm(sets: &[&str]) -> Analysis {
     let mut doc = Document::load(&common::config_path("lm-cantilever-gear")).unwrap();

@@ -3,8 +3,8 @@
 mod common;
 
 use common::{model, model_unchecked};
+use envelope::landing::outcome::Outcome;
 use envelope::landing::{self, initial_state, simulate, Workspace};
-use envelope::outcome::Outcome;
 
 /// Free flight: with the pads free (3-DOF masses on their struts) the only
 /// forces are internal strut loads and a negligible gravity; linear momentum
@@ -90,7 +90,7 @@ fn attached_free_flight_keeps_angular_momentum_and_energy() {
 /// Energy balance on each soil model for landings that crush the struts:
 /// initial energy = kinetic + potential change + strut + soil + friction +
 /// damping work, within 0.5 % of the initial kinetic energy.
-fn assert_energy_closes(r: &envelope::outcome::LandingResult, sets: &[&str]) {
+fn assert_energy_closes(r: &envelope::landing::outcome::LandingResult, sets: &[&str]) {
     let residual = r.energy.residual(r.initial_kinetic_j);
     assert!(
         residual.abs() < 0.005 * r.initial_kinetic_j,
@@ -195,7 +195,7 @@ fn halving_the_step_changes_stroke_under_one_percent() {
 
 fn tip_case(config: &str, legs: &str, orientation: &str, offset_deg: f64) -> Outcome {
     let base = model(config, &[legs]);
-    let report = envelope::check::report(&base);
+    let report = envelope::config::check::report(&base);
     let tip = &report.static_tip_angle_deg[orientation];
     let slope = format!("terrain.slope_deg={}", tip.angle_deg + offset_deg);
     let az = format!("terrain.downhill_azimuth_deg={}", tip.downhill_azimuth_deg);
@@ -375,7 +375,7 @@ fn plastic_soil_work_never_goes_negative() {
             "limits.max_lateral_accel_g=1000",
         ],
     );
-    let mut rec = envelope::timeseries::Recorder::for_model(&m);
+    let mut rec = envelope::io::timeseries::Recorder::for_model(&m);
     let r = simulate(&m, Some(&mut rec));
     let least = |name: &str| {
         rec.column(name)
@@ -480,7 +480,7 @@ fn footpad_honeycomb_caps_the_soil_force_and_closes_the_energy_balance() {
         let mut sets = soil.to_vec();
         sets.extend_from_slice(&["touchdown.vertical_velocity_mps=3.0", &honeycomb]);
         let m = model("mars", &sets);
-        let mut rec = envelope::timeseries::Recorder::for_model(&m);
+        let mut rec = envelope::io::timeseries::Recorder::for_model(&m);
         let r = simulate(&m, Some(&mut rec));
         assert_energy_closes(&r, &sets);
         assert!(

@@ -7,8 +7,8 @@
 mod common;
 
 use common::{model, model_unchecked};
+use envelope::landing::outcome::Outcome;
 use envelope::landing::{self, initial_state, simulate, Workspace};
-use envelope::outcome::Outcome;
 
 /// A stiff, hard test surface with the given friction.
 fn rigid(mu: f64) -> Vec<String> {
@@ -110,7 +110,7 @@ fn tip_margin_matches_the_rigid_pivot_energy_on_both_sides() {
     let theta = f64::to_radians(theta_deg);
     let m0 = model("mars", &refs(&common::rigid_pivot_sets(theta_deg, 0.0)));
     let pads: Vec<nalgebra::Vector3<f64>> = m0.lander.legs.iter().map(|l| l.pad_m).collect();
-    let props = envelope::body::composite(&m0.lander, pads.iter());
+    let props = envelope::physics::body::composite(&m0.lander, pads.iter());
     let (mass, g) = (props.mass_kg, m0.gravity_mps2);
     let h = props.cg_m.z - pads[0].z;
     let d = pads[0].x - props.cg_m.x;
@@ -192,7 +192,7 @@ fn steps_above_the_stability_limit_are_refused_and_blow_up_honestly() {
         // contact issue lifts that); this case is about the integrator.
         "simulation.accel_filter_hz=0",
     ];
-    let limit = envelope::check::report(&model("mars", &soft)).step_limit_s;
+    let limit = envelope::config::check::report(&model("mars", &soft)).step_limit_s;
     let with = |factor: f64| {
         let mut sets: Vec<String> = soft.iter().map(|s| s.to_string()).collect();
         sets.push(format!("simulation.dt_s={}", factor * limit));

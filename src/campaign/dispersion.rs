@@ -8,7 +8,7 @@
 use rand::Rng;
 use rand_distr::{Distribution as _, LogNormal, Normal};
 
-use crate::error::{ConfigError, ConfigResult};
+use crate::config::error::{ConfigError, ConfigResult};
 
 /// A distribution of one dispersed value.
 #[derive(Debug, Clone, PartialEq)]

@@ -22,10 +22,10 @@ use arrow::record_batch::RecordBatch;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use rayon::prelude::*;
 
+use crate::config::error::{ConfigError, ConfigResult};
 use crate::config::{self, Document};
-use crate::error::{ConfigError, ConfigResult};
+use crate::landing::outcome::LandingResult;
 use crate::landing::{simulate_in, Workspace};
-use crate::outcome::LandingResult;
 use dispersion::Dispersion;
 use sampler::Sampler;
 
@@ -359,7 +359,7 @@ fn count_outcomes(
             .column_by_name("outcome")
             .ok_or_else(|| anyhow::anyhow!("a part has no outcome column"))?;
         let strings = arrow::compute::cast(col, &arrow::datatypes::DataType::Utf8)?;
-        let strings = crate::parquet_io::typed::<arrow::array::StringArray>(&strings, "outcome")?;
+        let strings = crate::io::parquet::typed::<arrow::array::StringArray>(&strings, "outcome")?;
         for v in strings.iter().flatten() {
             *counts.entry(v.to_string()).or_insert(0) += 1;
         }
@@ -499,7 +499,7 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
             .sum();
         bar.set_message(format!("{failures} failures"));
         let t_write = Instant::now();
-        let mut w = crate::parquet_io::Writer::create(
+        let mut w = crate::io::parquet::Writer::create(
             &part,
             schema.clone(),
             &meta,
@@ -531,7 +531,7 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
     // Join the parts, in sample order, into runs.parquet.
     let t_join = Instant::now();
     let runs = out.join("runs.parquet");
-    let mut w = crate::parquet_io::Writer::with_row_groups(
+    let mut w = crate::io::parquet::Writer::with_row_groups(
         &runs,
         schema,
         &meta,
@@ -660,7 +660,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Summary, MergeError> {
     let io = |e: anyhow::Error| MergeError::Io(e);
     std::fs::create_dir_all(out).map_err(|e| io(e.into()))?;
     let (_, m0) = &seen[&0];
-    let mut writer: Option<crate::parquet_io::Writer> = None;
+    let mut writer: Option<crate::io::parquet::Writer> = None;
     let mut counts = BTreeMap::new();
     let mut next_id = 0u64;
     for (k, (dir, m)) in &seen {
@@ -700,7 +700,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Summary, MergeError> {
                     ("envelope.samples".to_string(), m0["samples"].to_string()),
                 ];
                 writer = Some(
-                    crate::parquet_io::Writer::with_row_groups(
+                    crate::io::parquet::Writer::with_row_groups(
                         &out.join("runs.parquet"),
                         b.schema(),
                         &meta,

@@ -11,8 +11,8 @@ use arrow::record_batch::RecordBatch;
 
 use super::dispersion::Dispersion;
 use super::Row;
-use crate::outcome::{LandingResult, Outcome};
-use crate::parquet_io::with_unit;
+use crate::io::parquet::with_unit;
+use crate::landing::outcome::{LandingResult, Outcome};
 
 type Metric = (&'static str, fn(&LandingResult) -> f64);
 
@@ -72,7 +72,10 @@ impl Layout {
     }
 }
 
-type PointMetric = (&'static str, fn(&crate::outcome::PointPeaks) -> f64);
+type PointMetric = (
+    &'static str,
+    fn(&crate::landing::outcome::PointPeaks) -> f64,
+);
 
 /// Peak accelerations per output point: `<name>_peak_accel_g`, ...
 const POINT_METRICS: [PointMetric; 3] = [

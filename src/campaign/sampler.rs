@@ -18,7 +18,7 @@ use rand::rngs::ChaCha8Rng;
 use rand::{RngExt as _, SeedableRng};
 
 use super::dispersion::Dispersion;
-use crate::error::{ConfigError, ConfigResult};
+use crate::config::error::{ConfigError, ConfigResult};
 
 /// Most Sobol points `sobol_burley` provides.
 pub const SOBOL_MAX_POINTS: u64 = 1 << 16;

@@ -19,11 +19,11 @@ use arrow::record_batch::RecordBatch;
 use rayon::prelude::*;
 
 use super::Criterion;
+use crate::config::error::{ConfigError, ConfigResult};
 use crate::config::{self, Document};
-use crate::error::{ConfigError, ConfigResult};
+use crate::io::parquet::with_unit;
+use crate::landing::outcome::LandingResult;
 use crate::landing::simulate;
-use crate::outcome::LandingResult;
-use crate::parquet_io::with_unit;
 
 /// One `[[boundary]]` table.
 #[derive(Debug, Clone)]
@@ -391,7 +391,7 @@ pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> an
         b(&|p| p.safe_at_max),
     ];
     let batch = RecordBatch::try_new(schema.clone(), cols)?;
-    let mut w = crate::parquet_io::Writer::create(path, schema, metadata, &[])?;
+    let mut w = crate::io::parquet::Writer::create(path, schema, metadata, &[])?;
     w.write(&batch)?;
     w.finish()
 }
@@ -404,7 +404,7 @@ pub fn read(path: &Path) -> anyhow::Result<Vec<Point>> {
     let mut out = Vec::new();
     for b in reader {
         let b = b?;
-        use crate::parquet_io::column;
+        use crate::io::parquet::column;
         let st = |n: &str| column::<StringArray>(&b, n, "boundary.parquet");
         let fl = |n: &str| column::<Float64Array>(&b, n, "boundary.parquet");
         let bo = |n: &str| column::<BooleanArray>(&b, n, "boundary.parquet");

@@ -19,9 +19,9 @@ use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
-use crate::error::{ConfigError, ConfigResult};
-use crate::outcome::{LandingResult, Outcome, PerMode};
-use crate::parquet_io::{typed, with_unit};
+use crate::config::error::{ConfigError, ConfigResult};
+use crate::io::parquet::{typed, with_unit};
+use crate::landing::outcome::{LandingResult, Outcome, PerMode};
 
 /// Confidence level of every interval here.
 pub const ALPHA: f64 = 0.05;
@@ -762,7 +762,7 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> any
         cols.push(u(&|r| r.per_mode[m]));
     }
     let batch = RecordBatch::try_new(schema.clone(), cols)?;
-    let mut w = crate::parquet_io::Writer::create(path, schema, metadata, &[])?;
+    let mut w = crate::io::parquet::Writer::create(path, schema, metadata, &[])?;
     w.write(&batch)?;
     w.finish()
 }
@@ -942,7 +942,7 @@ pub fn plot(
             .map(|p| (p.x_value, p.y_critical))
             .collect();
         let title = format!("{name}: P({}) — {env}", rows[0].criterion);
-        files.extend(crate::plot::heat_map(
+        files.extend(crate::io::plot::heat_map(
             &dir.join(format!("envelope_{k}")),
             &title,
             (x, y),
@@ -962,7 +962,7 @@ pub fn plot(
             )
         })
         .collect();
-    files.extend(crate::plot::histograms(
+    files.extend(crate::io::plot::histograms(
         &dir.join("margins"),
         &format!("{name}: margins over {} landings", agg.landings),
         &panels,

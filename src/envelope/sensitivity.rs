@@ -19,7 +19,7 @@ use arrow::record_batch::RecordBatch;
 use nalgebra::{DMatrix, DVector};
 
 use super::{scan, Criterion};
-use crate::outcome::Outcome;
+use crate::landing::outcome::Outcome;
 
 /// Most landings a sensitivity analysis reads.
 pub const MAX_ROWS: u64 = 20_000;
@@ -260,7 +260,7 @@ pub fn write(path: &Path, rows: &[Row], metadata: &[(String, String)]) -> anyhow
         )),
     ];
     let batch = RecordBatch::try_new(schema.clone(), cols)?;
-    let mut w = crate::parquet_io::Writer::create(path, schema, metadata, &[])?;
+    let mut w = crate::io::parquet::Writer::create(path, schema, metadata, &[])?;
     w.write(&batch)?;
     w.finish()
 }

@@ -11,7 +11,7 @@ use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 
 use super::Runs;
-use crate::outcome::Outcome;
+use crate::landing::outcome::Outcome;
 
 /// How many worst landings are kept per mode.
 pub const WORST: usize = 5;
@@ -105,7 +105,7 @@ pub fn write(path: &Path, ranking: &Ranking, metadata: &[(String, String)]) -> a
         Field::new("mode", DataType::Utf8, false),
         Field::new("rank", DataType::UInt64, false),
         Field::new("sample_id", DataType::UInt64, false),
-        crate::parquet_io::with_unit(Field::new("margin", DataType::Float64, false), "_fraction"),
+        crate::io::parquet::with_unit(Field::new("margin", DataType::Float64, false), "_fraction"),
         Field::new("outcome", DataType::Utf8, false),
     ]));
     let cols: Vec<ArrayRef> = vec![
@@ -124,7 +124,7 @@ pub fn write(path: &Path, ranking: &Ranking, metadata: &[(String, String)]) -> a
         )),
     ];
     let batch = RecordBatch::try_new(schema.clone(), cols)?;
-    let mut w = crate::parquet_io::Writer::create(path, schema, metadata, &[])?;
+    let mut w = crate::io::parquet::Writer::create(path, schema, metadata, &[])?;
     w.write(&batch)?;
     w.finish()
 }

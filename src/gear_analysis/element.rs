@@ -3,7 +3,7 @@
 //!
 //! **Axial member** (every strut): nodes `i`, `j`, chord `d = xⱼ − xᵢ`,
 //! length `l`, unit chord `e`, stroke `s = L₀ − l` (compression positive,
-//! as in [`crate::strut`]). With the law's compressive load `F` the tension
+//! as in [`crate::physics::strut`]). With the law's compressive load `F` the tension
 //! is `T = −F`, and the force the nodes must receive to hold the member is
 //! `f_j = T e = −f_i`. Differentiating with `∂e/∂d = (I − e eᵀ)/l` and
 //! `∂T/∂l = dF/ds = k_t`:
@@ -40,7 +40,7 @@
 
 use nalgebra::{Matrix3, Matrix3x2, Vector2, Vector3};
 
-use crate::strut::{StrutLaw, StrutState};
+use crate::physics::strut::{StrutLaw, StrutState};
 
 /// An axial member at the current geometry.
 #[derive(Debug, Clone, Copy)]
@@ -194,7 +194,7 @@ mod tests {
         assert!((fd - p_over_l).abs() < 1e-4 * p_over_l, "{fd}");
         // On a crush plateau the elastic part vanishes, the geometric stays.
         let crushing = StrutLaw {
-            compression: vec![crate::strut::Stage {
+            compression: vec![crate::physics::strut::Stage {
                 crush_load_n: 500.0,
                 end_stroke_m: 0.5,
             }],

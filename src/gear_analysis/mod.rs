@@ -6,7 +6,7 @@
 //! * cantilever: the main strut as two elements carrying bending and axial
 //!   load, rigidly joined at the junction where the pin-ended drag struts
 //!   attach; the upper element is elastic, every other member crushes with
-//!   the dynamics' own load-stroke law ([`crate::strut`]).
+//!   the dynamics' own load-stroke law ([`crate::physics::strut`]).
 //!
 //! The stiffness is `[K] = [K_e] + [K_g]` at the current geometry
 //! ([`element`]); each step is solved by the modified incremental-stiffness
@@ -34,10 +34,10 @@ use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::config::error::{ConfigError, ConfigResult};
+use crate::config::model::{self, Junction, Leg};
 use crate::config::{self, RawLeg, RawStrut};
-use crate::error::{ConfigError, ConfigResult};
-use crate::model::{self, Junction, Leg};
-use crate::strut::StrutLaw;
+use crate::physics::strut::StrutLaw;
 use solver::{Contact, Controls, Director, Member, MemberBending, Node, State, Structure};
 
 /// `[gear_analysis]`.

@@ -10,8 +10,8 @@ use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 
 use super::{Analysis, CaseResult};
-use crate::parquet_io::{with_unit, Writer};
-use crate::plot::{self, Panel, Series};
+use crate::io::parquet::{with_unit, Writer};
+use crate::io::plot::{self, Panel, Series};
 
 fn f64_col(name: &str, values: impl Iterator<Item = f64>) -> (Field, ArrayRef) {
     (

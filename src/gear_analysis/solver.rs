@@ -32,7 +32,7 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x2, Vector2, Vector3};
 
 use super::element::{self, Axial};
-use crate::strut::{StrutLaw, StrutState};
+use crate::physics::strut::{StrutLaw, StrutState};
 
 /// A member of the gear.
 #[derive(Debug, Clone)]

@@ -20,6 +20,7 @@
 //! and reusable across landings ([`Workspace::reset`]).
 
 pub mod monitor;
+pub mod outcome;
 pub mod stages;
 pub mod state;
 
@@ -29,8 +30,8 @@ pub use state::{
     initial_attitude, initial_state, yaw_pitch_roll, LandingState, LegScratch, Pad, Workspace,
 };
 
-use crate::model::Model;
-use crate::outcome::{Energy, LandingResult};
+use crate::config::model::Model;
+use crate::landing::outcome::{Energy, LandingResult};
 use monitor::Monitor;
 
 /// Something that watches a landing step by step (the time-history

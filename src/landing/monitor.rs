@@ -10,7 +10,7 @@
 //! 2. **struts and pads** — strokes, loads, penetrations, slides;
 //!    `stroke_exceedance` beyond the available stroke;
 //! 3. **tip-over** — margins and energies about the support polygon's
-//!    edges ([`crate::stability::pivot`]). A tip-over is decided
+//!    edges ([`crate::physics::stability::pivot`]). A tip-over is decided
 //!    physically: once the c.g. has crossed an edge the run goes on until
 //!    it is back inside (no tip-over) or has rotated `tip_confirm_deg` past
 //!    the edge, where the rotational energy can no longer bring it back; a
@@ -36,20 +36,20 @@
 //!
 //! At the end ([`Monitor::finish`]) a lander that did not settle and did
 //! not end on a terminal failure is `unsettled`; the verdict follows the
-//! priority rule of [`crate::outcome`], and every margin is derived from the
+//! priority rule of [`crate::landing::outcome`], and every margin is derived from the
 //! physical extremes, independently of the flags (see
-//! [`crate::outcome::Margins`]).
+//! [`crate::landing::outcome::Margins`]).
 
 use nalgebra::{Vector2, Vector3};
 
 use super::state::{book_struts, mechanical_energy, omega_of, LandingState, Surface, Workspace};
-use crate::filter::LowPass;
-use crate::flexible::MAX_POINTS;
-use crate::model::Model;
-use crate::outcome::{
+use crate::config::model::Model;
+use crate::landing::outcome::{
     Energy, LandingResult, Margins, Outcome, PadStats, PerMode, PointPeaks, StrutStats,
 };
-use crate::stability::{self, Inertial};
+use crate::physics::filter::LowPass;
+use crate::physics::flexible::MAX_POINTS;
+use crate::physics::stability::{self, Inertial};
 
 /// Standard gravity used to express accelerations in g, m/s².
 pub const G0: f64 = 9.80665;

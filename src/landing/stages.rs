@@ -11,11 +11,11 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use super::state::{
     book_struts, mechanical_energy, omega_of, LandingState, Pad, Surface, Workspace,
 };
-use crate::body::{composite, MassProps};
-use crate::gear::{self, LegPoints};
-use crate::model::{Model, PadDynamics};
-use crate::outcome::{Energy, StrutStats};
-use crate::strut::StrutLoad;
+use crate::config::model::{Model, PadDynamics};
+use crate::landing::outcome::{Energy, StrutStats};
+use crate::physics::body::{composite, MassProps};
+use crate::physics::gear::{self, LegPoints};
+use crate::physics::strut::StrutLoad;
 
 /// Stage 1: pad penetration ⇒ attached set and composite mass properties.
 ///
@@ -279,7 +279,7 @@ fn soil_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: 
 /// both memories; returns the force and the base's depth.
 fn honeycomb_on_soil(
     model: &Model,
-    law: &crate::strut::StrutLaw,
+    law: &crate::physics::strut::StrutLaw,
     pad: &mut Pad,
     depth: f64,
     rate: f64,
@@ -368,7 +368,7 @@ pub(crate) fn integrate(
 /// The modal forces `Σ φ · F` of this step's strut loads on the body
 /// (body axes), held over the step: exact transition of each mode.
 fn integrate_modes(
-    f: &crate::flexible::Flexible,
+    f: &crate::physics::flexible::Flexible,
     dt: f64,
     s: &mut LandingState,
     ws: &mut Workspace,

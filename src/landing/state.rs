@@ -10,13 +10,13 @@
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector2, Vector3};
 
-use crate::body::{composite, MassProps};
-use crate::flexible::MAX_MODES;
-use crate::gear::{LegForces, LegKinematics, LegPoints};
-use crate::model::{AttitudeReference, Model, PadDynamics};
-use crate::outcome::{Energy, StrutStats};
-use crate::soil::ContactState;
-use crate::strut::{StrutLoad, StrutState};
+use crate::config::model::{AttitudeReference, Model, PadDynamics};
+use crate::landing::outcome::{Energy, StrutStats};
+use crate::physics::body::{composite, MassProps};
+use crate::physics::flexible::MAX_MODES;
+use crate::physics::gear::{LegForces, LegKinematics, LegPoints};
+use crate::physics::soil::ContactState;
+use crate::physics::strut::{StrutLoad, StrutState};
 
 /// One footpad and its leg's plastic memory.
 #[derive(Debug, Clone, Copy)]

@@ -27,7 +27,7 @@ pub fn model_unchecked(name: &str, sets: &[&str]) -> Model {
     let mut doc = Document::load(&config_path(name)).expect("config loads");
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     doc.apply_sets(&sets).expect("overrides apply");
-    envelope::build_model_with(&doc, envelope::model::Checks::none())
+    envelope::build_model_with(&doc, envelope::config::model::Checks::none())
         .unwrap_or_else(|e| panic!("model builds: {e}"))
 }
 
@@ -70,7 +70,7 @@ pub fn rigid_pivot_sets(theta_deg: f64, vv: f64) -> Vec<String> {
 /// the c.g. (pivot edge through the pads at ±45 deg).
 pub fn planar_critical_velocity(m: &Model, theta_deg: f64, vv: f64) -> f64 {
     let pads: Vec<nalgebra::Vector3<f64>> = m.lander.legs.iter().map(|l| l.pad_m).collect();
-    let props = envelope::body::composite(&m.lander, pads.iter());
+    let props = envelope::physics::body::composite(&m.lander, pads.iter());
     let h = props.cg_m.z - pads[0].z;
     let d = pads[0].x - props.cg_m.x;
     let r = (d * d + h * h).sqrt();

@@ -1,7 +1,7 @@
 //! The config file as typed (level one): serde mirrors of the TOML with
 //! `deny_unknown_fields`, `--set` overrides on the parsed document, and the
 //! per-leg override merge. Nothing here judges physical sense; `model`
-//! turns a [`RawConfig`] into a validated [`crate::model::Model`].
+//! turns a [`RawConfig`] into a validated [`crate::config::model::Model`].
 //!
 //! Units are in every key name; angles are degrees at this boundary.
 
@@ -9,7 +9,12 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{ConfigError, ConfigResult};
+pub mod check;
+pub mod error;
+pub mod flexible;
+pub mod model;
+
+use error::{ConfigError, ConfigResult};
 
 /// The whole file.
 #[derive(Debug, Clone, Deserialize, Serialize)]

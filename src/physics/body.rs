@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::model::Lander;
+use super::lander::Lander;
 
 /// Mass properties in body axes.
 #[derive(Debug, Clone, Copy)]

@@ -22,16 +22,16 @@
 //! pads allow. Strut friction below its regularisation speed is a damper
 //! whose force is capped at the friction load, so a step too coarse for it
 //! chatters at a bounded speed rather than diverging;
-//! [`crate::model::stabilise_friction`] keeps it from chattering. The strut
+//! [`crate::config::model::stabilise_friction`] keeps it from chattering. The strut
 //! stops beyond the available stroke are left out: a strut there has
 //! already failed, and if the stop blows the step up the energy check makes
 //! the landing a `numerical_failure`.
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::gear::{self, LegPoints};
-use crate::model::Lander;
-use crate::soil::{NormalLaw, Soil};
+use super::lander::Lander;
+use crate::physics::gear::{self, LegPoints};
+use crate::physics::soil::{NormalLaw, Soil};
 
 /// The largest stable step of a lander on a soil, and what sets it.
 #[derive(Debug, Clone, PartialEq)]

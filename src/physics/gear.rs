@@ -18,7 +18,7 @@
 
 use nalgebra::Vector3;
 
-use crate::model::{Junction, Leg};
+use super::lander::{Junction, Leg};
 
 /// World positions and velocities of one leg's end points.
 #[derive(Debug, Clone, Copy)]
@@ -121,7 +121,7 @@ pub fn forces(leg: &Leg, k: &LegKinematics, loads: &[f64; 3]) -> LegForces {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::strut::StrutLaw;
+    use crate::physics::strut::StrutLaw;
 
     fn leg(junction: Junction) -> Leg {
         let main = Vector3::new(0.5, 0.0, 0.3);

@@ -2,9 +2,9 @@
 
 use serde::Serialize;
 
-use crate::body::composite;
-use crate::model::Model;
-use crate::stability::static_tip_angle;
+use crate::config::model::Model;
+use crate::physics::body::composite;
+use crate::physics::stability::static_tip_angle;
 
 /// Static tip-over angle for one orientation.
 #[derive(Debug, Clone, Serialize)]
@@ -124,7 +124,7 @@ pub fn report(model: &Model) -> Report {
             });
         }
     }
-    let limit = crate::step_limit::explicit_limit(l, &model.soil);
+    let limit = crate::physics::step_limit::explicit_limit(l, &model.soil);
     let td = &model.touchdown;
     let v2 = td.vertical_velocity_mps.powi(2) + td.horizontal_velocity_mps.powi(2);
     Report {

@@ -7,7 +7,7 @@ use std::sync::Once;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::timeseries::Recorder;
+use crate::io::timeseries::Recorder;
 
 static FONT: Once = Once::new();
 
@@ -228,7 +228,7 @@ pub fn compare_rigid(
     name: &str,
     flexible: &Recorder,
     rigid: &Recorder,
-    points: &[crate::flexible::OutputPoint],
+    points: &[crate::physics::flexible::OutputPoint],
 ) -> anyhow::Result<Vec<PathBuf>> {
     let mut quantities: Vec<(String, String)> = vec![
         ("accel_normal_g".into(), "c.g. normal accel, g".into()),

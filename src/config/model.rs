@@ -3,11 +3,10 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::config::error::{ConfigError, ConfigResult};
 use crate::config::{self, RawConfig, RawStrut};
-use crate::error::{ConfigError, ConfigResult};
-use crate::flexible::{Flexible, OutputPoint};
-use crate::soil::{effective_friction_angle, BearingFactors, NormalLaw, Soil};
-use crate::strut::{Stage, StrutLaw};
+use crate::physics::soil::{effective_friction_angle, BearingFactors, NormalLaw, Soil};
+use crate::physics::strut::{Stage, StrutLaw};
 
 /// Most legs a lander may have (fixed-size per-leg scratch).
 pub const MAX_LEGS: usize = 8;
@@ -35,109 +34,8 @@ pub struct Model {
     pub gravity_mps2: f64,
 }
 
-/// Lander parameters.
-#[derive(Debug, Clone)]
-pub struct Lander {
-    /// Center-body mass (pads excluded), kg.
-    pub body_mass_kg: f64,
-    /// Center-body c.g. from the reference point, body axes, m.
-    pub body_cg_m: Vector3<f64>,
-    /// Center-body inertia about its c.g., body axes, kg·m².
-    pub body_inertia: Matrix3<f64>,
-    /// Clearance points, body axes, m.
-    pub clearance_points_m: Vec<Vector3<f64>>,
-    /// Footpad mass, kg.
-    pub pad_mass_kg: f64,
-    /// Footpad diameter, m.
-    pub pad_diameter_m: f64,
-    /// Off-surface footpad treatment.
-    pub pad_dynamics: PadDynamics,
-    /// Crushable honeycomb on each footpad's base, in series with the soil.
-    pub pad_crush: Option<StrutLaw>,
-    /// Named output points.
-    pub output_points: Vec<OutputPoint>,
-    /// Free-free modes of the center body, when enabled.
-    pub flexible: Option<Flexible>,
-    /// Legs in ascending azimuth.
-    pub legs: Vec<Leg>,
-    /// Energy to tip the lander over its nearest edge from rest on level
-    /// ground (gear unstroked), `m g Δh`, J: the scale of the tip-over
-    /// margin.
-    pub tip_reference_energy_j: f64,
-    /// Least body clearance at rest on level ground (gear unstroked), m;
-    /// `None` without clearance points: the scale of the body-contact
-    /// margin.
-    pub rest_clearance_m: Option<f64>,
-}
-
-/// Off-surface footpad treatment.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum PadDynamics {
-    /// Part of the center body while off the surface (paper's default).
-    Attached,
-    /// Always integrated under strut and gravity loads (paper's alternate).
-    Free,
-}
-
-/// Gear kind.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Junction {
-    /// Inverted tripod: the drag struts meet the main strut at the footpad.
-    Pad,
-    /// Cantilever: the drag struts meet the main strut this far (m) from its
-    /// upper attach point; the main strut is rigid in bending.
-    OnMainStrut(f64),
-}
-
-/// One leg in body axes.
-#[derive(Debug, Clone)]
-pub struct Leg {
-    /// Azimuth, rad.
-    pub azimuth_rad: f64,
-    /// Main strut upper attach point, m.
-    pub main_upper_m: Vector3<f64>,
-    /// Drag strut upper attach points, m.
-    pub drag_upper_m: [Vector3<f64>; 2],
-    /// Unstroked footpad position, m.
-    pub pad_m: Vector3<f64>,
-    /// Where the drag struts meet the main strut.
-    pub junction: Junction,
-    /// Main strut, drag strut (+y side), drag strut (−y side).
-    pub struts: [StrutLaw; 3],
-    /// Unstroked strut lengths (main, drag, drag), m.
-    pub lengths_m: [f64; 3],
-}
-
-/// Terrain plane through the world origin.
-#[derive(Debug, Clone, Copy)]
-pub struct Terrain {
-    /// Slope, rad.
-    pub slope_rad: f64,
-    /// Downhill azimuth in the reference frame, rad.
-    pub downhill_azimuth_rad: f64,
-}
-
-impl Terrain {
-    /// Unit surface normal (world): tilted towards downhill.
-    pub fn normal(&self) -> Vector3<f64> {
-        let (s, c) = self.slope_rad.sin_cos();
-        Vector3::new(
-            s * self.downhill_azimuth_rad.cos(),
-            s * self.downhill_azimuth_rad.sin(),
-            c,
-        )
-    }
-
-    /// Unit downhill direction in the surface plane (world).
-    pub fn downhill(&self) -> Vector3<f64> {
-        let (s, c) = self.slope_rad.sin_cos();
-        Vector3::new(
-            c * self.downhill_azimuth_rad.cos(),
-            c * self.downhill_azimuth_rad.sin(),
-            -s,
-        )
-    }
-}
+pub use crate::physics::lander::{Junction, Lander, Leg, PadDynamics};
+pub use crate::physics::terrain::Terrain;
 
 /// Attitude reference.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -365,7 +263,7 @@ impl Model {
         let soil = build_soil(raw, g, &lander)?;
         let dt = positive("simulation.dt_s", raw.simulation.dt_s)?;
         if checks.step_limit {
-            let limit = crate::step_limit::explicit_limit(&lander, &soil);
+            let limit = crate::physics::step_limit::explicit_limit(&lander, &soil);
             if dt > limit.dt_max_s {
                 return Err(ConfigError::new("simulation.dt_s", limit.refusal(dt)));
             }
@@ -534,7 +432,7 @@ fn build_lander(raw: &RawConfig, g: f64) -> ConfigResult<Lander> {
     };
     let legs = build_legs(raw)?;
     let (output_points, flexible) =
-        crate::flexible::build(b, legs.len(), raw.simulation.dt_s.max(1e-12))?;
+        crate::config::flexible::build(b, legs.len(), raw.simulation.dt_s.max(1e-12))?;
     let clearance_points_m: Vec<Vector3<f64>> =
         b.clearance_points_m.iter().map(|p| v3(*p)).collect();
     let mut lander = Lander {
@@ -578,14 +476,14 @@ fn build_lander(raw: &RawConfig, g: f64) -> ConfigResult<Lander> {
 /// over its nearest edge, J, and its least body clearance, m.
 fn rest_references(l: &Lander, g: f64) -> (f64, Option<f64>) {
     let pads: Vec<Vector3<f64>> = l.legs.iter().map(|leg| leg.pad_m).collect();
-    let props = crate::body::composite(l, pads.iter());
-    let still = crate::stability::Inertial {
+    let props = crate::physics::body::composite(l, pads.iter());
+    let still = crate::physics::stability::Inertial {
         mass_kg: props.mass_kg,
         inertia: props.inertia,
         omega: Vector3::zeros(),
         gravity_mps2: g,
     };
-    let pivot = crate::stability::pivot(&pads, &props.cg_m, &still);
+    let pivot = crate::physics::stability::pivot(&pads, &props.cg_m, &still);
     let ground = pads.iter().map(|p| p.z).sum::<f64>() / pads.len() as f64;
     let clearance = l
         .clearance_points_m

@@ -1,0 +1,33 @@
+//! `envelope aggregate DIR`: recompute the envelope tables of a finished run.
+
+use super::*;
+
+pub fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
+    let config = match &c.config {
+        Some(p) => {
+            let mut doc = envelope::config::Document::load(p)?;
+            doc.apply_sets(&c.sets)?;
+            Some(doc.table)
+        }
+        None => None,
+    };
+    let agg = envelope::envelope::aggregate(dir, config.as_ref())?;
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let plots = envelope::envelope::plot(dir, &name, &agg, &[])?;
+    outln!(
+        "{}: {} envelope rows from {} landings",
+        dir.display(),
+        agg.rows.len(),
+        agg.landings
+    );
+    outln!("  wrote {}", agg.path.display());
+    outln!("  wrote {}", agg.sensitivity_path.display());
+    outln!("  wrote {}", agg.worst_path.display());
+    for f in plots {
+        outln!("  wrote {}", f.display());
+    }
+    Ok(0)
+}

@@ -1,0 +1,201 @@
+//! The campaign (no subcommand): run, aggregate, sweep, plot, summarise.
+
+use super::boundary::run_boundaries;
+use super::*;
+
+pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
+    let mut doc = envelope::config::Document::load(config_path(c)?)?;
+    doc.apply_sets(&c.sets)?;
+    let overrides = envelope::campaign::Overrides {
+        samples: a.samples,
+        seed: a.seed,
+    };
+    let campaign_doc = doc.clone();
+    let campaign = envelope::campaign::Campaign::new(doc, &overrides)?;
+    // Sweeps are checked before any landing runs.
+    envelope::envelope::boundary::sweeps(&campaign_doc)?;
+    let out = c
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("envelopes").join(campaign.name()));
+    let from_env = |k: &str| std::env::var(k).ok();
+    let slurm = a.shard.as_deref() == Some("slurm");
+    let shard = match a.shard.as_deref() {
+        Some("slurm") => {
+            Some(envelope::cluster::slurm::shard_from_env(from_env).map_err(anyhow::Error::msg)?)
+        }
+        Some(s) => Some(parse_shard(s)?),
+        None => None,
+    };
+    let threads = match a.threads {
+        Some(t) => Some(t),
+        None if slurm => {
+            envelope::cluster::slurm::cpus_from_env(from_env).map_err(anyhow::Error::msg)?
+        }
+        None => None,
+    };
+    if let Some((k, n)) = shard {
+        if n > campaign.cases {
+            anyhow::bail!(
+                "--shard {}/{n}: more shards than the {} samples",
+                k + 1,
+                campaign.cases
+            );
+        }
+    }
+    // Ctrl-C / SIGTERM: finish the landings in flight, keep every finished
+    // chunk on disk, exit 130; `--resume` continues.
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&stop))?;
+    }
+    let opts = envelope::campaign::RunOptions {
+        out,
+        threads: threads.unwrap_or(0),
+        quiet: a.quiet,
+        shard,
+        resume: a.resume,
+        stop: Some(stop),
+    };
+    let s = envelope::campaign::run(&campaign, &opts)?;
+    if s.interrupted {
+        eprintln!(
+            "envelope: interrupted: {} landings are on disk in {}; rerun the same command with --resume to finish",
+            s.landings,
+            opts.out.display()
+        );
+        return Ok(130);
+    }
+    outln!(
+        "{}: {} landings in {:.1} s ({:.1} landings/s on {} threads, {:.1} per core-second)",
+        campaign.name(),
+        s.landings,
+        s.wall_time_s,
+        s.landings_per_s,
+        s.threads,
+        s.landings_per_s / s.threads as f64
+    );
+    for (outcome, n) in &s.counts {
+        outln!(
+            "  {outcome:<18} {n:>8}  ({:.2} %)",
+            100.0 * *n as f64 / s.landings as f64
+        );
+    }
+    let mut files = s.files.clone();
+    if shard.is_none() {
+        let agg = envelope::envelope::aggregate(&opts.out, None)?;
+        summarize(&agg, config_path(c)?, &c.sets)?;
+        files.push(agg.path.clone());
+        files.push(agg.sensitivity_path.clone());
+        files.push(agg.worst_path.clone());
+        let (points, boundary_files) = run_boundaries(&campaign_doc, &opts.out, opts.threads)?;
+        files.extend(boundary_files);
+        files.extend(envelope::envelope::plot(
+            &opts.out,
+            &campaign.name(),
+            &agg,
+            &points,
+        )?);
+    }
+    for f in &files {
+        outln!("  wrote {}", f.display());
+    }
+    Ok(0)
+}
+
+/// P(safe) with its bound and the worst landings, each with the command
+/// that replays it.
+fn summarize(
+    agg: &envelope::envelope::Aggregate,
+    config: &Path,
+    sets: &[String],
+) -> anyhow::Result<()> {
+    let overall = &agg.rows[0];
+    let p_safe = 1.0 - overall.p_failure();
+    let bound = 1.0
+        - envelope::envelope::interval::clopper_pearson_upper(overall.failures, overall.n, 0.05);
+    outln!(
+        "  P(safe) = {:.2} % ({} of {}), >= {:.2} % at 95 % confidence (one-sided Clopper-Pearson)",
+        100.0 * p_safe,
+        overall.n - overall.failures,
+        overall.n,
+        100.0 * bound
+    );
+    let criteria = std::iter::once("any_failure").chain(Outcome::FAILURES.iter().map(|m| m.name()));
+    for mode in criteria {
+        let mut drivers: Vec<_> = agg
+            .sensitivity
+            .iter()
+            .filter(|r| r.method == "logistic" && r.target == mode && r.value.is_finite())
+            .collect();
+        drivers.sort_by(|a, b| b.value.abs().total_cmp(&a.value.abs()));
+        if let Some(top) = drivers.first() {
+            let list: Vec<String> = drivers
+                .iter()
+                .take(3)
+                .map(|r| format!("{} ({:+.2})", r.input, r.value))
+                .collect();
+            outln!(
+                "  {mode} is driven by {} (log-odds per std, {} landings, {} events)",
+                list.join(", "),
+                top.n,
+                top.events
+            );
+        }
+    }
+    for h in &agg.histograms {
+        if h.n > 0 {
+            outln!(
+                "  {:<26} least {:+8.3}, {} failed ({:.2} %), {} within {} of the boundary",
+                h.column,
+                h.min,
+                h.below,
+                100.0 * h.below as f64 / h.n as f64,
+                h.near,
+                envelope::envelope::NEAR_BOUNDARY
+            );
+        }
+    }
+    let per_mode = &overall.per_mode;
+    let unsettled = per_mode[Outcome::Unsettled];
+    if unsettled > 0 {
+        outln!(
+            "  {unsettled} landings did not settle by simulation.max_time_s: they have no \
+             verdict of their own; raise max_time_s to decide them"
+        );
+    }
+    let numeric = per_mode[Outcome::NumericalFailure];
+    if numeric > 0 {
+        outln!(
+            "  {numeric} landings failed numerically (non-finite state or energy balance): they \
+             have no margins; lower simulation.dt_s"
+        );
+    }
+    outln!(
+        "  worst landings per mode, by its margin (all {} in worst.parquet; replay with the command shown):",
+        envelope::envelope::worst::WORST
+    );
+    for (mode, list) in &agg.worst.lists {
+        for w in list.iter().take(SUMMARY_WORST) {
+            let mut cmd = format!("envelope simulate --config {}", config.display());
+            for s in sets {
+                cmd.push_str(&format!(" --set '{s}'"));
+            }
+            for (k, v) in &w.inputs {
+                cmd.push_str(&format!(" --set {k}={v:?}"));
+            }
+            outln!(
+                "    {:<18} #{:<6} margin {:+8.3}  outcome {}",
+                mode.name(),
+                w.sample_id,
+                w.margin,
+                w.outcome
+            );
+            outln!("      {cmd}");
+        }
+    }
+    Ok(())
+}
+
+/// Worst landings per mode printed in the summary.
+const SUMMARY_WORST: usize = 3;

@@ -1,0 +1,195 @@
+//! Command-line interface: flags ⇒ commands, one file per command. Library
+//! code has typed errors; only here do they become `anyhow` messages and
+//! exit codes.
+
+use std::path::{Path, PathBuf};
+
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use clap::{Args, Parser, Subcommand};
+
+use envelope::config::check as check_report;
+use envelope::io::plot;
+use envelope::io::timeseries::Recorder;
+use envelope::landing::outcome::Outcome;
+use envelope::landing::simulate;
+
+/// `println!` that returns an error instead of panicking when stdout is
+/// closed; `main` treats a broken pipe as success (`envelope ... | head`).
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)?
+    }};
+}
+
+mod aggregate;
+mod boundary;
+mod campaign;
+mod check;
+mod gear;
+mod merge;
+mod simulate;
+mod slurm;
+
+use aggregate::cmd_aggregate;
+use boundary::cmd_boundary;
+use campaign::cmd_campaign;
+use check::cmd_check;
+use gear::cmd_gear;
+use merge::cmd_merge;
+use simulate::cmd_simulate;
+use slurm::cmd_slurm;
+
+/// Landing dynamics and stability envelopes for legged landers.
+#[derive(Debug, Parser)]
+#[command(name = "envelope", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    common: Common,
+    #[command(flatten)]
+    campaign: CampaignArgs,
+}
+
+/// The campaign (no subcommand).
+#[derive(Debug, Args, Clone)]
+struct CampaignArgs {
+    /// Number of landings (overrides campaign.samples).
+    #[arg(long)]
+    samples: Option<u64>,
+    /// Master seed (overrides campaign.seed).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// Run only shard K of N (1-based K, e.g. `--shard 2/4`), or `slurm`:
+    /// K and N from the job array (SLURM_ARRAY_TASK_ID, _COUNT), threads
+    /// from SLURM_CPUS_PER_TASK.
+    #[arg(long, value_name = "K/N|slurm")]
+    shard: Option<String>,
+    /// Continue an interrupted run in the output folder.
+    #[arg(long)]
+    resume: bool,
+}
+
+/// `--shard K/N` (1-based K) ⇒ 0-based (k, n).
+fn parse_shard(s: &str) -> anyhow::Result<(u64, u64)> {
+    let bad = || anyhow::anyhow!("--shard {s}: expected K/N with 1 <= K <= N, e.g. --shard 2/4");
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let (k, n): (u64, u64) = (
+        k.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if k == 0 || k > n {
+        return Err(bad());
+    }
+    Ok((k - 1, n))
+}
+
+#[derive(Debug, Args, Clone)]
+struct Common {
+    /// Lander config (TOML).
+    #[arg(long, global = true)]
+    config: Option<PathBuf>,
+    /// Override a config key: `--set touchdown.vertical_velocity_mps=3.0`.
+    #[arg(long = "set", value_name = "KEY=VALUE", global = true)]
+    sets: Vec<String>,
+    /// Output folder.
+    #[arg(long, global = true)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Validate a config and print derived quantities.
+    Check {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Simulate one landing: result.json, timeseries.parquet and plots.
+    Simulate {
+        /// Also run the same config with a rigid body
+        /// (body.flexible.enabled=false) and overlay both (paper's Fig. 9).
+        #[arg(long)]
+        compare_rigid: bool,
+    },
+    /// Run just the [[boundary]] sweeps: boundary.parquet.
+    Boundary {
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Recompute envelope.parquet from an existing runs.parquet.
+    Aggregate {
+        /// Campaign output folder.
+        dir: PathBuf,
+    },
+    /// Large-Displacement Gear Analysis of the [gear] leg under
+    /// [gear_analysis]: gear_history.parquet, gear_capability.parquet, plots.
+    Gear,
+    /// Write (and with --submit, submit) a Slurm job array of shards and a
+    /// merge job that depends on it.
+    Slurm(SlurmArgs),
+    /// Join finished shard folders into one runs.parquet.
+    Merge {
+        /// Shard output folders.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+    },
+}
+
+/// `envelope slurm`.
+#[derive(Debug, Args, Clone)]
+struct SlurmArgs {
+    /// Array tasks (shards); give each thousands of landings.
+    #[arg(long)]
+    tasks: u64,
+    /// Partition.
+    #[arg(long)]
+    partition: Option<String>,
+    /// Time limit per task, HH:MM:SS or D-HH:MM:SS.
+    #[arg(long)]
+    time: Option<String>,
+    /// CPUs per task (threads per shard).
+    #[arg(long, default_value_t = 2)]
+    cpus_per_task: u32,
+    /// Submit with sbatch (otherwise print the commands).
+    #[arg(long)]
+    submit: bool,
+}
+
+fn config_path(c: &Common) -> anyhow::Result<&Path> {
+    c.config.as_deref().ok_or_else(|| {
+        anyhow::anyhow!("--config FILE is required (for example --config configs/mars.toml)")
+    })
+}
+
+/// Run the command line; returns the exit code.
+pub fn run() -> anyhow::Result<i32> {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return Ok(code);
+        }
+    };
+    match cli.command {
+        Some(Command::Check { json }) => cmd_check(&cli.common, json),
+        Some(Command::Simulate { compare_rigid }) => cmd_simulate(&cli.common, compare_rigid),
+        Some(Command::Gear) => cmd_gear(&cli.common),
+        Some(Command::Slurm(s)) => cmd_slurm(&cli.common, &cli.campaign, s),
+        Some(Command::Merge { shards }) => cmd_merge(&cli.common, &shards),
+        Some(Command::Aggregate { dir }) => cmd_aggregate(&cli.common, &dir),
+        Some(Command::Boundary { threads }) => cmd_boundary(&cli.common, threads),
+        None => cmd_campaign(&cli.common, &cli.campaign),
+    }
+}

@@ -1,0 +1,122 @@
+//! `envelope simulate`: one landing with time histories and plots.
+
+use super::*;
+
+pub fn cmd_simulate(c: &Common, compare_rigid: bool) -> anyhow::Result<i32> {
+    let (doc, model) = envelope::load_model(config_path(c)?, &c.sets)?;
+    let dir = c.out.clone().unwrap_or_else(|| {
+        PathBuf::from("envelopes")
+            .join(&model.name)
+            .join("simulate")
+    });
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
+    let mut rec = Recorder::for_model(&model);
+    let start = std::time::Instant::now();
+    let result = simulate(&model, Some(&mut rec));
+    let wall = start.elapsed().as_secs_f64();
+    let mut json = result.to_json();
+    if let serde_json::Value::Object(map) = &mut json {
+        map.insert("config".into(), model.name.clone().into());
+        map.insert("wall_time_s".into(), wall.into());
+        map.insert("dt_s".into(), model.sim.dt_s.into());
+    }
+    let result_path = dir.join("result.json");
+    std::fs::write(&result_path, serde_json::to_string_pretty(&json)?)?;
+    let meta = vec![
+        (
+            "envelope.version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+        ("envelope.config".to_string(), doc.to_toml()),
+    ];
+    let ts_path = dir.join("timeseries.parquet");
+    rec.write_parquet(&ts_path, &meta)?;
+    let mut figures = plot::landing_figures(&dir, &model.name, &rec, model.lander.legs.len())?;
+    let mut rigid_summary = None;
+    if compare_rigid {
+        if model.lander.flexible.is_none() {
+            anyhow::bail!(
+                "--compare-rigid needs a flexible body: set body.flexible.enabled = true \
+                 (e.g. configs/mars-flexible.toml)"
+            );
+        }
+        let mut rigid_model = model.clone();
+        rigid_model.lander.flexible = None;
+        let mut rigid_rec = Recorder::for_model(&rigid_model);
+        let rigid = simulate(&rigid_model, Some(&mut rigid_rec));
+        figures.extend(plot::compare_rigid(
+            &dir,
+            &model.name,
+            &rec,
+            &rigid_rec,
+            &model.lander.output_points,
+        )?);
+        rigid_summary = Some(rigid);
+    }
+    outln!("{}: {}", model.name, result.outcome.name());
+    outln!(
+        "  margin   {:.3} m / {:.2} deg (least over the landing)",
+        result.min_stability_margin_m,
+        result.min_stability_margin_deg
+    );
+    outln!(
+        "  peak g   {:.2} g at the c.g. (normal {:.2}, lateral {:.2})",
+        result.peak_cg_accel_g,
+        result.peak_normal_accel_g,
+        result.peak_lateral_accel_g
+    );
+    for (p, k) in model.lander.output_points.iter().zip(&result.output_points) {
+        outln!(
+            "  {}  peak {:.2} g (normal {:.2}, lateral {:.2})",
+            p.name,
+            k.peak_accel_g,
+            k.peak_normal_accel_g,
+            k.peak_lateral_accel_g
+        );
+    }
+    outln!(
+        "  stroke   {:.1} % of available (max over struts)",
+        100.0 * result.max_stroke_fraction
+    );
+    let margins: Vec<String> = Outcome::with_margins()
+        .filter_map(|m| result.margins.0[m].map(|v| format!("{} {v:+.3}", m.name())))
+        .collect();
+    if !margins.is_empty() {
+        outln!("  margins  {} (negative: failed)", margins.join(", "));
+    }
+    if let Some(r) = &rigid_summary {
+        outln!(
+            "  rigid    {}: peak g {:.2} at the c.g., stroke {:.1} %{}",
+            r.outcome.name(),
+            r.peak_cg_accel_g,
+            100.0 * r.max_stroke_fraction,
+            r.output_points
+                .iter()
+                .zip(&model.lander.output_points)
+                .map(|(k, p)| format!(", {} {:.2} g", p.name, k.peak_accel_g))
+                .collect::<String>()
+        );
+    }
+    outln!(
+        "  time     {:.3} s simulated in {} steps ({:.3} s wall){}",
+        result.simulated_time_s,
+        result.steps,
+        wall,
+        if result.settled {
+            format!(", settled at {:.3} s", result.settle_time_s)
+        } else {
+            String::new()
+        }
+    );
+    outln!(
+        "  energy   balance error {:.3} %",
+        100.0 * result.energy_error_fraction
+    );
+    outln!("  wrote    {}", result_path.display());
+    outln!("           {}", ts_path.display());
+    for f in figures {
+        outln!("           {}", f.display());
+    }
+    Ok(0)
+}

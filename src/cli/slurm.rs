@@ -1,0 +1,116 @@
+//! `envelope slurm`: write (and submit) a Slurm job array and its merge job.
+
+use super::*;
+
+fn absolute(p: &Path) -> anyhow::Result<PathBuf> {
+    std::path::absolute(p).map_err(|e| anyhow::anyhow!("cannot resolve {}: {e}", p.display()))
+}
+
+pub fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i32> {
+    let mut doc = envelope::config::Document::load(config_path(c)?)?;
+    doc.apply_sets(&c.sets)?;
+    if let Some(n) = a.samples {
+        doc.apply_sets(&[format!("campaign.samples={n}")])?;
+    }
+    if let Some(seed) = a.seed {
+        doc.apply_sets(&[format!("campaign.seed={seed}")])?;
+    }
+    if !doc.table.contains_key("name") {
+        doc.table
+            .insert("name".into(), toml::Value::String(doc.stem.clone()));
+    }
+    // The whole campaign is validated before anything is written.
+    let campaign =
+        envelope::campaign::Campaign::new(doc.clone(), &envelope::campaign::Overrides::default())?;
+    envelope::envelope::boundary::sweeps(&doc)?;
+    if s.tasks == 0 || s.tasks > campaign.cases {
+        anyhow::bail!(
+            "--tasks {}: give 1 to {} tasks (the campaign's samples); each task should run \
+             thousands of landings",
+            s.tasks,
+            campaign.cases
+        );
+    }
+    if s.cpus_per_task == 0 {
+        anyhow::bail!("--cpus-per-task 0: give at least 1");
+    }
+    if let Some(t) = &s.time {
+        envelope::cluster::slurm::check_time(t).map_err(anyhow::Error::msg)?;
+    }
+    if let Some(p) = &s.partition {
+        if p.is_empty() || p.contains(char::is_whitespace) {
+            anyhow::bail!("--partition {p:?}: expected a partition name");
+        }
+    }
+    let out = c
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("envelopes").join(campaign.name()));
+    let plan = envelope::cluster::slurm::Plan {
+        name: campaign.name(),
+        binary: std::env::current_exe()?,
+        out: absolute(&out)?,
+        tasks: s.tasks,
+        partition: s.partition,
+        time: s.time,
+        cpus_per_task: s.cpus_per_task,
+    };
+    let dir = plan.dir();
+    std::fs::create_dir_all(dir.join("logs"))
+        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
+    std::fs::write(plan.config(), doc.to_toml())?;
+    let array = dir.join("array.sbatch");
+    let merge = dir.join("merge.sbatch");
+    std::fs::write(&array, plan.array_script())?;
+    std::fs::write(&merge, plan.merge_script())?;
+    let per_task = campaign.cases.div_ceil(plan.tasks);
+    outln!(
+        "{}: {} landings in {} tasks (about {} each, {} CPUs per task)",
+        plan.name,
+        campaign.cases,
+        plan.tasks,
+        per_task,
+        plan.cpus_per_task
+    );
+    outln!("  wrote {}", plan.config().display());
+    outln!("        {}", array.display());
+    outln!("        {}", merge.display());
+    if !s.submit {
+        outln!("submit with:");
+        outln!("  jid=$(sbatch --parsable {})", array.display());
+        outln!(
+            "  sbatch --dependency=afterok:${{jid%%;*}} {}",
+            merge.display()
+        );
+        return Ok(0);
+    }
+    let sbatch = |args: &[&str]| -> anyhow::Result<String> {
+        let o = std::process::Command::new("sbatch")
+            .args(args)
+            .output()
+            .map_err(|e| anyhow::anyhow!("cannot run sbatch ({e}): is Slurm installed here?"))?;
+        if !o.status.success() {
+            anyhow::bail!(
+                "sbatch {} failed: {}",
+                args.join(" "),
+                String::from_utf8_lossy(&o.stderr).trim()
+            );
+        }
+        let id = String::from_utf8_lossy(&o.stdout).trim().to_string();
+        Ok(id.split(';').next().unwrap_or("").to_string())
+    };
+    let array_str = array.to_string_lossy();
+    let merge_str = merge.to_string_lossy();
+    let array_id = sbatch(&["--parsable", &array_str])?;
+    let dep = format!("--dependency=afterok:{array_id}");
+    let merge_id = sbatch(&["--parsable", &dep, &merge_str])?;
+    outln!("array job: {array_id}");
+    outln!("merge job: {merge_id}");
+    outln!("watch with: squeue -j {array_id},{merge_id}");
+    outln!("logs in {}", dir.join("logs").display());
+    outln!(
+        "a failed task K reruns alone with: sbatch --array=K {}",
+        array.display()
+    );
+    Ok(0)
+}

@@ -1,0 +1,3 @@
+//! Past one machine: Slurm job arrays of campaign shards and their merge.
+
+pub mod slurm;

@@ -1,0 +1,6 @@
+//! Files out: Parquet tables (ZSTD, units, metadata, atomic rename), the
+//! time-history recorder of one landing, and the SVG/PNG figures.
+
+pub mod parquet;
+pub mod plot;
+pub mod timeseries;

@@ -1,0 +1,16 @@
+//! The laws (bottom floor): strut load-stroke, soil, gear kinematics, mass
+//! properties, the flexible body's modes, support-polygon stability, the
+//! acceleration filter, the explicit-stability limit of the step, and the
+//! lander parameters they act on. Plain functions of plain data; nothing
+//! here knows about configs, files or campaigns.
+
+pub mod body;
+pub mod filter;
+pub mod flexible;
+pub mod gear;
+pub mod lander;
+pub mod soil;
+pub mod stability;
+pub mod step_limit;
+pub mod strut;
+pub mod terrain;
