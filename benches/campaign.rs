@@ -1,5 +1,6 @@
 //! Campaign costs: a batch of dispersed `mars` landings across the pool,
-//! the per-case setup (sampling + building the model) and the per-chunk
+//! the per-case setup (sampling + setting the numbers on the typed config
+//! and validating the model) and the per-chunk
 //! write, so that the overhead per landing can be read off against the
 //! landing itself (`benches/landing.rs`).
 
@@ -48,8 +49,7 @@ fn benches(c: &mut Criterion) {
     g.bench_function("case_setup", |b| {
         b.iter(|| {
             i = (i + 1) % 4096;
-            let (doc, _) = big.case_document(i);
-            envelope::build_model(&doc).expect("model")
+            big.case_model(i).0.expect("model")
         })
     });
     g.finish();

@@ -61,8 +61,8 @@ fn rows_are_identical_for_one_and_two_threads() {
 fn a_case_depends_only_on_seed_and_index() {
     let a = small_campaign(&[]);
     let b = small_campaign(&[]);
-    assert_eq!(a.case_document(13).1, b.case_document(13).1);
-    assert_ne!(a.case_document(13).1, a.case_document(14).1);
+    assert_eq!(a.case_inputs(13), b.case_inputs(13));
+    assert_ne!(a.case_inputs(13), a.case_inputs(14));
 }
 
 fn bad(sets: &[&str], needle: &str) {

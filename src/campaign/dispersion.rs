@@ -9,6 +9,7 @@ use rand::Rng;
 use rand_distr::{Distribution as _, LogNormal, Normal};
 
 use crate::config::error::{ConfigError, ConfigResult};
+use crate::config::{DistributionKind, RawDispersion};
 
 /// A distribution of one dispersed value.
 #[derive(Debug, Clone, PartialEq)]
@@ -140,88 +141,48 @@ pub fn normal_quantile(p: f64) -> f64 {
     x - u / (1.0 + 0.5 * x * u)
 }
 
-fn num(table: &toml::Table, key: &str, name: &str) -> ConfigResult<Option<f64>> {
-    match table.get(name) {
-        None => Ok(None),
-        Some(v) => v
-            .as_float()
-            .or_else(|| v.as_integer().map(|i| i as f64))
-            .filter(|x| x.is_finite())
-            .map(Some)
-            .ok_or_else(|| {
-                ConfigError::new(format!("dispersions.\"{key}\".{name}"), "expected a number")
-            }),
-    }
-}
-
-fn need(table: &toml::Table, key: &str, name: &str, dist: &str) -> ConfigResult<f64> {
-    num(table, key, name)?.ok_or_else(|| {
-        ConfigError::new(
-            format!("dispersions.\"{key}\".{name}"),
-            format!("required by distribution = \"{dist}\""),
-        )
-    })
-}
-
-fn numbers(table: &toml::Table, key: &str, name: &str) -> ConfigResult<Option<Vec<f64>>> {
-    let Some(v) = table.get(name) else {
-        return Ok(None);
-    };
-    let path = format!("dispersions.\"{key}\".{name}");
-    let arr = v
-        .as_array()
-        .ok_or_else(|| ConfigError::new(&path, "expected a list of numbers"))?;
-    let out: Option<Vec<f64>> = arr
-        .iter()
-        .map(|x| x.as_float().or_else(|| x.as_integer().map(|i| i as f64)))
-        .collect();
-    match out {
-        Some(o) if !o.is_empty() => Ok(Some(o)),
-        _ => Err(ConfigError::new(
-            &path,
-            "expected a non-empty list of numbers",
-        )),
-    }
-}
-
 impl Dispersion {
-    /// Parse `[dispersions."key"]`.
+    /// Type and validate one `[dispersions."key"]` table.
     pub fn parse(key: &str, value: &toml::Value) -> ConfigResult<Dispersion> {
+        let raw: RawDispersion =
+            crate::config::from_value(value.clone(), &format!("dispersions.\"{key}\""))?;
+        Dispersion::from_raw(key, &raw)
+    }
+
+    /// Validate `[dispersions."key"]`.
+    pub fn from_raw(key: &str, raw: &RawDispersion) -> ConfigResult<Dispersion> {
         let path = format!("dispersions.\"{key}\"");
-        let t = value.as_table().ok_or_else(|| {
-            ConfigError::new(
-                &path,
-                "expected a table, e.g. { distribution = \"uniform\", min = 0.0, max = 1.0 }",
-            )
-        })?;
-        const KNOWN: [&str; 13] = [
-            "distribution",
-            "value",
-            "min",
-            "max",
-            "mean",
-            "std",
-            "mu",
-            "sigma",
-            "values",
-            "weights",
-            "relative",
-            "levels",
-            "unit",
-        ];
-        crate::config::check_keys(t, &path, &KNOWN)?;
-        let dist = t.get("distribution").and_then(|v| v.as_str()).ok_or_else(|| {
-            ConfigError::new(
-                format!("{path}.distribution"),
-                "required: \"fixed\", \"uniform\", \"normal\", \"truncated_normal\", \"lognormal\" or \"choice\"",
-            )
-        })?;
-        let positive = |name: &str, v: f64| {
+        let dist = raw.distribution;
+        let name = match dist {
+            DistributionKind::Fixed => "fixed",
+            DistributionKind::Uniform => "uniform",
+            DistributionKind::Normal => "normal",
+            DistributionKind::TruncatedNormal => "truncated_normal",
+            DistributionKind::Lognormal => "lognormal",
+            DistributionKind::Choice => "choice",
+        };
+        let need = |field: &str, v: Option<f64>| -> ConfigResult<f64> {
+            let v = v.ok_or_else(|| {
+                ConfigError::new(
+                    format!("{path}.{field}"),
+                    format!("required by distribution = \"{name}\""),
+                )
+            })?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(ConfigError::new(
+                    format!("{path}.{field}"),
+                    format!("must be a finite number, got {v}"),
+                ))
+            }
+        };
+        let positive = |field: &str, v: f64| {
             if v > 0.0 {
                 Ok(v)
             } else {
                 Err(ConfigError::new(
-                    format!("{path}.{name}"),
+                    format!("{path}.{field}"),
                     format!("must be positive, got {v}"),
                 ))
             }
@@ -236,65 +197,79 @@ impl Dispersion {
                 ))
             }
         };
+        let finite_list = |field: &str, v: &Option<Vec<f64>>| -> ConfigResult<Option<Vec<f64>>> {
+            match v {
+                None => Ok(None),
+                Some(l) if !l.is_empty() && l.iter().all(|x| x.is_finite()) => Ok(Some(l.clone())),
+                Some(_) => Err(ConfigError::new(
+                    format!("{path}.{field}"),
+                    "expected a non-empty list of finite numbers",
+                )),
+            }
+        };
         let distribution = match dist {
-            "fixed" => Distribution::Fixed(need(t, key, "value", dist)?),
-            "uniform" => {
-                let (min, max) = (need(t, key, "min", dist)?, need(t, key, "max", dist)?);
+            DistributionKind::Fixed => Distribution::Fixed(need("value", raw.value)?),
+            DistributionKind::Uniform => {
+                let (min, max) = (need("min", raw.min)?, need("max", raw.max)?);
                 ordered(min, max)?;
                 Distribution::Uniform { min, max }
             }
-            "normal" => Distribution::Normal {
-                mean: need(t, key, "mean", dist)?,
-                std: positive("std", need(t, key, "std", dist)?)?,
+            DistributionKind::Normal => Distribution::Normal {
+                mean: need("mean", raw.mean)?,
+                std: positive("std", need("std", raw.std)?)?,
             },
-            "truncated_normal" => {
-                let (min, max) = (need(t, key, "min", dist)?, need(t, key, "max", dist)?);
+            DistributionKind::TruncatedNormal => {
+                let (min, max) = (need("min", raw.min)?, need("max", raw.max)?);
                 ordered(min, max)?;
                 Distribution::TruncatedNormal {
-                    mean: need(t, key, "mean", dist)?,
-                    std: positive("std", need(t, key, "std", dist)?)?,
+                    mean: need("mean", raw.mean)?,
+                    std: positive("std", need("std", raw.std)?)?,
                     min,
                     max,
                 }
             }
-            "lognormal" => Distribution::LogNormal {
-                mu: need(t, key, "mu", dist)?,
-                sigma: positive("sigma", need(t, key, "sigma", dist)?)?,
+            DistributionKind::Lognormal => Distribution::LogNormal {
+                mu: need("mu", raw.mu)?,
+                sigma: positive("sigma", need("sigma", raw.sigma)?)?,
             },
-            "choice" => {
-                let values = numbers(t, key, "values")?
-                    .ok_or_else(|| ConfigError::new(format!("{path}.values"), "required by distribution = \"choice\""))?;
-                let weights = numbers(t, key, "weights")?.unwrap_or_else(|| vec![1.0; values.len()]);
-                if weights.len() != values.len() || weights.iter().any(|w| w.is_nan() || *w < 0.0) || weights.iter().sum::<f64>() <= 0.0 {
-                    return Err(ConfigError::new(format!("{path}.weights"), "one non-negative weight per value, not all zero"));
+            DistributionKind::Choice => {
+                let values = finite_list("values", &raw.values)?.ok_or_else(|| {
+                    ConfigError::new(
+                        format!("{path}.values"),
+                        "required by distribution = \"choice\"",
+                    )
+                })?;
+                let weights = finite_list("weights", &raw.weights)?
+                    .unwrap_or_else(|| vec![1.0; values.len()]);
+                if weights.len() != values.len()
+                    || weights.iter().any(|w| *w < 0.0)
+                    || weights.iter().sum::<f64>() <= 0.0
+                {
+                    return Err(ConfigError::new(
+                        format!("{path}.weights"),
+                        "one non-negative weight per value, not all zero",
+                    ));
                 }
                 let total: f64 = weights.iter().sum();
                 let mut acc = 0.0;
-                let mut cumulative: Vec<f64> = weights.iter().map(|w| {
-                    acc += w / total;
-                    acc
-                }).collect();
-                *cumulative.last_mut().unwrap_or(&mut 0.0) = 1.0;
+                let mut cumulative: Vec<f64> = weights
+                    .iter()
+                    .map(|w| {
+                        acc += w / total;
+                        acc
+                    })
+                    .collect();
+                if let Some(last) = cumulative.last_mut() {
+                    *last = 1.0;
+                }
                 Distribution::Choice { values, cumulative }
             }
-            other => {
-                return Err(ConfigError::new(
-                    format!("{path}.distribution"),
-                    format!("unknown distribution \"{other}\"; expected fixed, uniform, normal, truncated_normal, lognormal or choice"),
-                ))
-            }
-        };
-        let relative = match t.get("relative") {
-            None => false,
-            Some(v) => v.as_bool().ok_or_else(|| {
-                ConfigError::new(format!("{path}.relative"), "expected true or false")
-            })?,
         };
         Ok(Dispersion {
             key: key.to_owned(),
             distribution,
-            relative,
-            levels: numbers(t, key, "levels")?,
+            relative: raw.relative,
+            levels: finite_list("levels", &raw.levels)?,
         })
     }
 

@@ -22,8 +22,9 @@ use arrow::record_batch::RecordBatch;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use rayon::prelude::*;
 
+use crate::config::case::CaseBuilder;
 use crate::config::error::{ConfigError, ConfigResult};
-use crate::config::{self, Document};
+use crate::config::Document;
 use crate::landing::outcome::LandingResult;
 use crate::landing::{simulate_in, Workspace};
 use dispersion::Dispersion;
@@ -55,22 +56,10 @@ pub struct Overrides {
     pub seed: Option<u64>,
 }
 
-fn int(t: &toml::Table, key: &str, default: u64) -> ConfigResult<u64> {
-    match t.get(key) {
-        None => Ok(default),
-        Some(v) => v
-            .as_integer()
-            .filter(|i| *i >= 0)
-            .map(|i| i as u64)
-            .ok_or_else(|| {
-                ConfigError::new(format!("campaign.{key}"), "expected a non-negative integer")
-            }),
-    }
-}
-
 /// A validated campaign ready to run.
 pub struct Campaign {
     doc: Document,
+    builder: CaseBuilder,
     /// Settings.
     pub spec: Spec,
     sampler: Sampler,
@@ -112,48 +101,35 @@ impl CaseError {
 }
 
 impl Campaign {
-    /// Validate `[campaign]` and `[dispersions]`, and try every dispersion
-    /// at the ends and middle of its range against the model, before any
+    /// Validate `[campaign]` and `[dispersions]`, resolve every dispersed
+    /// key to its number in the typed config, and try every dispersion at
+    /// the ends and middle of its range against the model, before any
     /// landing runs.
     pub fn new(doc: Document, ov: &Overrides) -> ConfigResult<Campaign> {
+        let raw = doc.raw()?;
         crate::build_model(&doc)?;
-        let empty = toml::Table::new();
-        let c = match doc.table.get("campaign") {
-            Some(toml::Value::Table(t)) => t,
-            Some(_) => return Err(ConfigError::new("campaign", "expected a table")),
-            None => &empty,
-        };
-        const KNOWN: [&str; 4] = ["samples", "seed", "sampler", "chunk_size"];
-        crate::config::check_keys(c, "campaign", &KNOWN)?;
-        let samples = ov.samples.map_or_else(|| int(c, "samples", 1000), Ok)?;
-        let seed = ov.seed.map_or_else(|| int(c, "seed", 0), Ok)?;
-        let chunk = int(c, "chunk_size", 1024)?.max(1);
-        let sampler_name = match c.get("sampler") {
-            None => "random".to_owned(),
-            Some(v) => v
-                .as_str()
-                .map(str::to_owned)
-                .ok_or_else(|| ConfigError::new("campaign.sampler", "expected a string"))?,
-        };
-        let mut dims = Vec::new();
-        if let Some(d) = doc.table.get("dispersions") {
-            let t = d.as_table().ok_or_else(|| {
-                ConfigError::new(
-                    "dispersions",
-                    "expected a table of key = { distribution = ... }",
-                )
-            })?;
-            for (k, v) in t {
-                dims.push(Dispersion::parse(k, v)?);
-            }
+        let c = &raw.campaign;
+        let samples = ov.samples.unwrap_or(c.samples);
+        let seed = ov.seed.unwrap_or(c.seed);
+        if c.chunk_size == 0 {
+            return Err(ConfigError::new(
+                "campaign.chunk_size",
+                "must be at least 1 landing per part (default 1024)",
+            ));
         }
-        let base: Vec<Option<f64>> = dims
+        let dims = raw
+            .dispersions
             .iter()
-            .map(|d| {
-                config::get_path(&doc.table, &d.key)
-                    .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
-            })
-            .collect();
+            .map(|(k, d)| Dispersion::from_raw(k, d))
+            .collect::<ConfigResult<Vec<_>>>()?;
+        let keys: Vec<String> = dims.iter().map(|d| d.key.clone()).collect();
+        let builder = CaseBuilder::new(&doc, &keys).map_err(|e| {
+            ConfigError::new(
+                format!("dispersions.\"{}\"", e.key),
+                format!("{}: only numeric model keys can be dispersed", e.message),
+            )
+        })?;
+        let base: Vec<Option<f64>> = keys.iter().map(|k| builder.base(k)).collect();
         for (d, b) in dims.iter().zip(&base) {
             if d.relative && b.is_none() {
                 return Err(ConfigError::new(
@@ -165,6 +141,7 @@ impl Campaign {
                 ));
             }
         }
+        let sampler_name = c.sampler.name().to_owned();
         let (sampler, cases) = Sampler::new(&sampler_name, samples, seed, &dims)?;
         if cases == 0 {
             return Err(ConfigError::new(
@@ -178,10 +155,11 @@ impl Campaign {
             sampler_name,
             dims,
             base,
-            chunk,
+            chunk: c.chunk_size,
         };
         let campaign = Campaign {
             doc,
+            builder,
             spec,
             sampler,
             cases,
@@ -190,16 +168,13 @@ impl Campaign {
         Ok(campaign)
     }
 
-    /// Each dispersion alone at its probe values must give a valid model.
+    /// Each dispersion alone at its probe values (every other key at its
+    /// configured value) must give a valid model.
     fn probe(&self) -> ConfigResult<()> {
         for (j, d) in self.spec.dims.iter().enumerate() {
             for v in d.probe_values() {
                 let value = self.scaled(j, v);
-                let mut doc = self.doc.clone();
-                config::set_path(&mut doc.table, &d.key, toml::Value::Float(value)).map_err(
-                    |e| ConfigError::new(format!("dispersions.\"{}\"", d.key), e.message),
-                )?;
-                crate::build_model(&doc).map_err(|e| {
+                self.builder.model_with(&[(j, value)]).map_err(|e| {
                     ConfigError::new(
                         format!("dispersions.\"{}\"", d.key),
                         format!(
@@ -220,30 +195,28 @@ impl Campaign {
         }
     }
 
-    /// The document with the dispersed values of case `i` applied.
-    pub fn case_document(&self, i: u64) -> (Document, Vec<f64>) {
+    /// The dispersed values of case `i` (after `relative` scaling).
+    pub fn case_inputs(&self, i: u64) -> Vec<f64> {
         let mut raw = vec![0.0; self.spec.dims.len()];
         self.sampler
             .case(i, self.cases, self.spec.seed, &self.spec.dims, &mut raw);
-        let inputs: Vec<f64> = raw
-            .iter()
+        raw.iter()
             .enumerate()
             .map(|(j, v)| self.scaled(j, *v))
-            .collect();
-        let mut doc = self.doc.clone();
-        for (d, v) in self.spec.dims.iter().zip(&inputs) {
-            // The key path was checked by the probe; a failure here only
-            // makes the case a failed row.
-            let _ = config::set_path(&mut doc.table, &d.key, toml::Value::Float(*v));
-        }
-        (doc, inputs)
+            .collect()
+    }
+
+    /// The model of case `i` and its dispersed values.
+    pub fn case_model(&self, i: u64) -> (ConfigResult<crate::Model>, Vec<f64>) {
+        let inputs = self.case_inputs(i);
+        (self.builder.model(&inputs), inputs)
     }
 
     /// Run case `i`. A model the case cannot build, or a landing that
     /// panics, becomes a `numerical_failure` row; the campaign goes on.
     pub fn run_case(&self, i: u64, ws: &mut Workspace) -> Row {
-        let (doc, inputs) = self.case_document(i);
-        let result = match crate::build_model(&doc) {
+        let (model, inputs) = self.case_model(i);
+        let result = match model {
             Err(e) => Err(CaseError::Model(e)),
             Ok(model) => {
                 catch_unwind(AssertUnwindSafe(|| simulate_in(&model, ws))).map_err(|p| {
@@ -274,7 +247,8 @@ impl Campaign {
     /// Legs and output points of the base model (per-leg and per-point
     /// columns).
     pub fn layout(&self) -> rows::Layout {
-        crate::build_model(&self.doc)
+        self.builder
+            .model_with(&[])
             .map(|m| rows::Layout::of(&m))
             .unwrap_or_default()
     }

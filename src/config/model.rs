@@ -287,15 +287,9 @@ impl Model {
                 .to_radians(),
         };
         let td = &raw.touchdown;
-        let reference = match td.attitude_relative_to.as_str() {
-            "vertical" => AttitudeReference::Vertical,
-            "surface" => AttitudeReference::Surface,
-            other => {
-                return Err(ConfigError::new(
-                    "touchdown.attitude_relative_to",
-                    format!("expected \"vertical\" or \"surface\", got \"{other}\""),
-                ))
-            }
+        let reference = match td.attitude_relative_to {
+            config::AttitudeFrame::Vertical => AttitudeReference::Vertical,
+            config::AttitudeFrame::Surface => AttitudeReference::Surface,
         };
         let vv = finite("touchdown.vertical_velocity_mps", td.vertical_velocity_mps)?;
         if checks.touchdown_direction && vv < 0.0 {
@@ -416,15 +410,9 @@ fn build_lander(raw: &RawConfig, g: f64) -> ConfigResult<Lander> {
     let cg = v3(b.cg_m);
     let pad_mass = positive("footpad.mass_kg", raw.footpad.mass_kg)?;
     let pad_diameter = positive("footpad.diameter_m", raw.footpad.diameter_m)?;
-    let pad_dynamics = match raw.footpad.dynamics.as_str() {
-        "attached" => PadDynamics::Attached,
-        "free" => PadDynamics::Free,
-        other => {
-            return Err(ConfigError::new(
-                "footpad.dynamics",
-                format!("expected \"attached\" or \"free\", got \"{other}\""),
-            ))
-        }
+    let pad_dynamics = match raw.footpad.dynamics {
+        config::FootpadDynamics::Attached => PadDynamics::Attached,
+        config::FootpadDynamics::Free => PadDynamics::Free,
     };
     let pad_crush = match &raw.footpad.crush {
         Some(c) => Some(pad_crush_law("footpad.crush", c)?),
@@ -533,20 +521,13 @@ pub fn stabilise_friction(law: &mut StrutLaw, pad_mass_kg: f64, dt_s: f64) {
 }
 
 /// `gear.kind` ⇒ whether the gear is a cantilever.
-pub fn is_cantilever(kind: &str) -> ConfigResult<bool> {
-    match kind {
-        "inverted_tripod" => Ok(false),
-        "cantilever" => Ok(true),
-        other => Err(ConfigError::new(
-            "gear.kind",
-            format!("expected \"inverted_tripod\" or \"cantilever\", got \"{other}\""),
-        )),
-    }
+pub fn is_cantilever(kind: config::GearKind) -> bool {
+    kind == config::GearKind::Cantilever
 }
 
 fn build_legs(raw: &RawConfig) -> ConfigResult<Vec<Leg>> {
     let g = &raw.gear;
-    let cantilever = is_cantilever(&g.kind)?;
+    let cantilever = is_cantilever(g.kind);
     let n = g.azimuths_deg.len();
     if !(3..=MAX_LEGS).contains(&n) {
         return Err(ConfigError::new(
@@ -562,42 +543,32 @@ fn build_legs(raw: &RawConfig) -> ConfigResult<Vec<Leg>> {
             ));
         }
     }
-    // Per-leg tables: the template, merged with every override naming the leg.
-    let template =
-        toml::Value::try_from(&g.leg).map_err(|e| ConfigError::new("gear.leg", e.to_string()))?;
-    let mut per_leg: Vec<(toml::Value, String)> = (0..n)
-        .map(|_| (template.clone(), "gear.leg".to_owned()))
+    // Per-leg tables: the template, merged with every override naming the
+    // leg, in order.
+    let mut per_leg: Vec<(config::RawLeg, String)> = (0..n)
+        .map(|_| (g.leg.clone(), "gear.leg".to_owned()))
         .collect();
     for (k, o) in g.overrides.iter().enumerate() {
         let key = format!("gear.overrides.{k}");
-        let legs = o.get("legs").and_then(|v| v.as_array()).ok_or_else(|| {
-            ConfigError::new(
+        if o.legs.is_empty() {
+            return Err(ConfigError::new(
                 format!("{key}.legs"),
                 "expected a list of leg indices, e.g. legs = [0]",
-            )
-        })?;
-        let mut body = o.clone();
-        body.remove("legs");
-        for l in legs {
-            let idx = l
-                .as_integer()
-                .filter(|i| (0..n as i64).contains(i))
-                .ok_or_else(|| {
-                    ConfigError::new(
-                        format!("{key}.legs"),
-                        format!("leg indices must be 0 to {}", n - 1),
-                    )
-                })? as usize;
-            if let toml::Value::Table(t) = &mut per_leg[idx].0 {
-                config::merge(t, &body);
-            }
-            per_leg[idx].1 = key.clone();
+            ));
+        }
+        for &idx in &o.legs {
+            let slot = per_leg.get_mut(idx as usize).ok_or_else(|| {
+                ConfigError::new(
+                    format!("{key}.legs"),
+                    format!("leg indices must be 0 to {}", n - 1),
+                )
+            })?;
+            *slot = (o.apply(&slot.0), key.clone());
         }
     }
     let mut legs = Vec::with_capacity(n);
-    for (i, (value, key)) in per_leg.into_iter().enumerate() {
-        let rl: config::RawLeg = config::from_value(value, &key)?;
-        legs.push(leg(&rl, &key, cantilever, g.azimuths_deg[i].to_radians())?);
+    for (i, (rl, key)) in per_leg.iter().enumerate() {
+        legs.push(leg(rl, key, cantilever, g.azimuths_deg[i].to_radians())?);
     }
     Ok(legs)
 }
@@ -677,15 +648,16 @@ fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
     let diameter = lander.pad_diameter_m;
     let area = 0.25 * std::f64::consts::PI * diameter * diameter;
     let m = lander.pad_mass_kg;
-    let (normal, loading_slope) = match s.model.as_str() {
-        "pressure_cutoff" => {
+    let model = s.model.name();
+    let (normal, loading_slope) = match s.model {
+        config::SoilModel::PressureCutoff => {
             let p = positive(
                 "soil.cutoff_pressure_pa",
-                require("soil.cutoff_pressure_pa", s.cutoff_pressure_pa, &s.model)?,
+                require("soil.cutoff_pressure_pa", s.cutoff_pressure_pa, model)?,
             )?;
             let d = positive(
                 "soil.cutoff_depth_m",
-                require("soil.cutoff_depth_m", s.cutoff_depth_m, &s.model)?,
+                require("soil.cutoff_depth_m", s.cutoff_depth_m, model)?,
             )?;
             (
                 NormalLaw::PressureCutoff {
@@ -695,15 +667,15 @@ fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
                 p * area / d,
             )
         }
-        "bearing_capacity" => {
-            let phi = require("soil.friction_angle_deg", s.friction_angle_deg, &s.model)?;
+        config::SoilModel::BearingCapacity => {
+            let phi = require("soil.friction_angle_deg", s.friction_angle_deg, model)?;
             if !(phi > 0.0 && phi < 60.0) {
                 return Err(ConfigError::new(
                     "soil.friction_angle_deg",
                     format!("must be in (0, 60) deg, got {phi}"),
                 ));
             }
-            let dr = require("soil.relative_density", s.relative_density, &s.model)?;
+            let dr = require("soil.relative_density", s.relative_density, model)?;
             if !(0.0..=1.0).contains(&dr) {
                 return Err(ConfigError::new(
                     "soil.relative_density",
@@ -712,7 +684,7 @@ fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
             }
             let rho = positive(
                 "soil.density_kg_m3",
-                require("soil.density_kg_m3", s.density_kg_m3, &s.model)?,
+                require("soil.density_kg_m3", s.density_kg_m3, model)?,
             )?;
             if rho < 100.0 {
                 return Err(ConfigError::new(
@@ -747,10 +719,10 @@ fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
             };
             (law, probe.loading_force(seating) / seating)
         }
-        "rigid" => {
+        config::SoilModel::Rigid => {
             let k = positive(
                 "soil.stiffness_n_per_m",
-                require("soil.stiffness_n_per_m", s.stiffness_n_per_m, &s.model)?,
+                require("soil.stiffness_n_per_m", s.stiffness_n_per_m, model)?,
             )?;
             let c = match s.damping_n_s_per_m {
                 Some(c) => non_negative("soil.damping_n_s_per_m", c)?,
@@ -764,14 +736,6 @@ fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
                 k,
             )
         }
-        other => {
-            return Err(ConfigError::new(
-                "soil.model",
-                format!(
-                "expected \"pressure_cutoff\", \"bearing_capacity\" or \"rigid\", got \"{other}\""
-            ),
-            ))
-        }
     };
     let unloading = match s.unloading_stiffness_n_per_m {
         Some(u) => positive("soil.unloading_stiffness_n_per_m", u)?,
@@ -780,7 +744,7 @@ fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
     // An unloading line softer than the loading curve would put the
     // unloaded crater floor above the surface and give back more energy
     // than the soil took: a non-passive soil.
-    if s.model != "rigid" && unloading < loading_slope {
+    if s.model != config::SoilModel::Rigid && unloading < loading_slope {
         return Err(ConfigError::new(
             "soil.unloading_stiffness_n_per_m",
             format!(

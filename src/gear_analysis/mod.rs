@@ -97,7 +97,7 @@ fn default_iterations() -> usize {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawGearOnly {
-    kind: String,
+    kind: config::GearKind,
     leg: RawLeg,
     /// A lander's leg azimuths (not used here).
     #[serde(default)]
@@ -147,6 +147,8 @@ struct RawGearFile {
     envelope: Option<toml::Value>,
     #[serde(default)]
     boundary: Option<toml::Value>,
+    #[serde(default)]
+    requirements: Option<toml::Value>,
 }
 
 /// One surface orientation and friction.
@@ -199,7 +201,7 @@ impl Analysis {
             ));
         }
         let raw: RawGearFile = config::from_value(toml::Value::Table(doc.table.clone()), "")?;
-        let cantilever = model::is_cantilever(&raw.gear.kind)?;
+        let cantilever = model::is_cantilever(raw.gear.kind);
         let leg = model::leg(&raw.gear.leg, "gear.leg", cantilever, 0.0)?;
         let a = &raw.gear_analysis;
         let key = |k: &str| format!("gear_analysis.{k}");

@@ -1,0 +1,906 @@
+//! The config file as typed (level one): serde mirrors of every TOML
+//! section with `deny_unknown_fields`, choice keys as enums, defaults next
+//! to their fields with their units. Nothing here judges physical sense;
+//! [`super::model`] turns a [`RawConfig`] into a validated model.
+//!
+//! Units are in every key name; angles are degrees at this boundary.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+/// The whole file.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawConfig {
+    /// Config name (default: the file stem); names the output folder.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Free text.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Gravity and the like.
+    pub environment: RawEnvironment,
+    /// Center body.
+    pub body: RawBody,
+    /// Footpads (same for every leg).
+    pub footpad: RawFootpad,
+    /// Landing gear.
+    pub gear: RawGear,
+    /// Soil under the footpads.
+    pub soil: RawSoil,
+    /// Terrain plane.
+    #[serde(default)]
+    pub terrain: RawTerrain,
+    /// Touchdown state.
+    #[serde(default)]
+    pub touchdown: RawTouchdown,
+    /// Residual engine thrust.
+    #[serde(default)]
+    pub thrust: RawThrust,
+    /// Failure limits.
+    #[serde(default)]
+    pub limits: RawLimits,
+    /// Integrator and stopping rules.
+    #[serde(default)]
+    pub simulation: RawSimulation,
+    /// Campaign settings.
+    #[serde(default)]
+    pub campaign: RawCampaign,
+    /// Dispersions: config key path ⇒ distribution.
+    #[serde(default)]
+    pub dispersions: BTreeMap<String, RawDispersion>,
+    /// Envelope table definitions.
+    #[serde(default)]
+    pub envelope: Option<Vec<RawEnvelope>>,
+    /// Boundary sweep definitions.
+    #[serde(default)]
+    pub boundary: Vec<RawBoundary>,
+    /// Static gear analysis settings (read by `envelope gear`; kept as
+    /// TOML here, typed by [`crate::gear_analysis`]).
+    #[serde(default)]
+    pub gear_analysis: Option<toml::Table>,
+    /// What the campaign must show, checked at its end (exit 1 if not).
+    #[serde(default)]
+    pub requirements: RawRequirements,
+}
+
+/// `[campaign]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawCampaign {
+    /// Number of landings (default 1000).
+    #[serde(default = "d_samples")]
+    pub samples: u64,
+    /// Master seed (default 0).
+    #[serde(default)]
+    pub seed: u64,
+    /// How the cases are drawn (default `random`).
+    #[serde(default)]
+    pub sampler: SamplerKind,
+    /// Landings per Parquet row group and per part file (default 1024).
+    #[serde(default = "d_chunk")]
+    pub chunk_size: u64,
+}
+
+fn d_samples() -> u64 {
+    1000
+}
+fn d_chunk() -> u64 {
+    1024
+}
+
+impl Default for RawCampaign {
+    fn default() -> Self {
+        RawCampaign {
+            samples: d_samples(),
+            seed: 0,
+            sampler: SamplerKind::default(),
+            chunk_size: d_chunk(),
+        }
+    }
+}
+
+/// `campaign.sampler`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SamplerKind {
+    /// Independent pseudo-random draws.
+    #[default]
+    Random,
+    /// Latin hypercube.
+    Lhs,
+    /// Owen-scrambled Sobol points (at most 65536).
+    Sobol,
+    /// Full-factorial grid of each dispersion's `levels`.
+    Grid,
+}
+
+impl SamplerKind {
+    /// The config value.
+    pub fn name(self) -> &'static str {
+        match self {
+            SamplerKind::Random => "random",
+            SamplerKind::Lhs => "lhs",
+            SamplerKind::Sobol => "sobol",
+            SamplerKind::Grid => "grid",
+        }
+    }
+}
+
+/// `[dispersions."key"]`: one table for every distribution; each reads its
+/// own keys.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawDispersion {
+    /// The distribution.
+    pub distribution: DistributionKind,
+    /// fixed: the value.
+    #[serde(default)]
+    pub value: Option<f64>,
+    /// uniform, truncated_normal: lower bound.
+    #[serde(default)]
+    pub min: Option<f64>,
+    /// uniform, truncated_normal: upper bound.
+    #[serde(default)]
+    pub max: Option<f64>,
+    /// normal, truncated_normal: mean (of the parent normal).
+    #[serde(default)]
+    pub mean: Option<f64>,
+    /// normal, truncated_normal: standard deviation.
+    #[serde(default)]
+    pub std: Option<f64>,
+    /// lognormal: mean of ln x.
+    #[serde(default)]
+    pub mu: Option<f64>,
+    /// lognormal: standard deviation of ln x.
+    #[serde(default)]
+    pub sigma: Option<f64>,
+    /// choice: the values.
+    #[serde(default)]
+    pub values: Option<Vec<f64>>,
+    /// choice: their weights (default equal).
+    #[serde(default)]
+    pub weights: Option<Vec<f64>>,
+    /// The sample multiplies the key's configured value (tolerances).
+    #[serde(default)]
+    pub relative: bool,
+    /// Grid levels (grid sampler).
+    #[serde(default)]
+    pub levels: Option<Vec<f64>>,
+    /// Free-text unit (documentation only).
+    #[serde(default)]
+    pub unit: Option<String>,
+}
+
+/// `dispersions.*.distribution`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DistributionKind {
+    /// Always `value`.
+    Fixed,
+    /// Uniform on `[min, max]`.
+    Uniform,
+    /// Normal (`mean`, `std`).
+    Normal,
+    /// Normal truncated to `[min, max]`.
+    TruncatedNormal,
+    /// `ln x ~ N(mu, sigma)`.
+    Lognormal,
+    /// Discrete `values` with `weights`.
+    Choice,
+}
+
+/// `[[envelope]]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawEnvelope {
+    /// Name (default `x` or `x x y`).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// The column to bin.
+    pub x: String,
+    /// Optional second column.
+    #[serde(default)]
+    pub y: Option<String>,
+    /// Bins of `x` (default 10 equal bins over the observed range).
+    #[serde(default)]
+    pub x_bins: Option<RawBins>,
+    /// Bins of `y`.
+    #[serde(default)]
+    pub y_bins: Option<RawBins>,
+    /// `any_failure` (default) or a failure mode.
+    #[serde(default)]
+    pub criterion: Option<String>,
+    /// Failure-probability levels of the Monte Carlo boundary (default
+    /// `[0.5]`).
+    #[serde(default)]
+    pub levels: Option<Vec<f64>>,
+}
+
+/// A bin count or a list of edges.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum RawBins {
+    /// Equal bins over the observed range.
+    Count(u64),
+    /// Ascending edges.
+    Edges(Vec<f64>),
+}
+
+/// `[[boundary]]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBoundary {
+    /// Name (default `critical y vs x`).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// The swept key.
+    pub x: String,
+    /// Its values.
+    pub x_values: Vec<f64>,
+    /// The key whose critical value is sought.
+    pub y: String,
+    /// Lower end of its range.
+    pub y_min: f64,
+    /// Upper end of its range.
+    pub y_max: f64,
+    /// Bisection tolerance, fraction of the y range (default 0.01).
+    #[serde(default)]
+    pub tolerance: Option<f64>,
+    /// Points of the coarse scan from below (default 4).
+    #[serde(default)]
+    pub scan_points: Option<u64>,
+    /// `any_failure` (default) or a failure mode.
+    #[serde(default)]
+    pub criterion: Option<String>,
+    /// One curve per value of this key.
+    #[serde(default)]
+    pub series: Option<String>,
+    /// The series' values.
+    #[serde(default)]
+    pub series_values: Option<Vec<f64>>,
+    /// Fixed values of other keys, `"key.path" = value`.
+    #[serde(default)]
+    pub set: BTreeMap<String, toml::Value>,
+}
+
+/// `[requirements]`: what a campaign must show, checked at its end; a
+/// requirement not met makes the run exit 1 (2 is for usage and input).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRequirements {
+    /// Least one-sided 95 % lower bound on P(safe) over the campaign.
+    #[serde(default)]
+    pub p_safe_lower_95_min: Option<f64>,
+    /// Largest failure probability per mode (`tip_over = 0.01`, ...),
+    /// judged on the mode's flag.
+    #[serde(default)]
+    pub max_failure_probability: BTreeMap<String, f64>,
+}
+
+/// `[environment]`.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawEnvironment {
+    /// Local gravity, m/s².
+    pub gravity_mps2: f64,
+}
+
+/// `[body]`: the center body alone (footpads excluded, struts massless).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawBody {
+    /// Mass of the center body including everything but the footpads, kg.
+    pub mass_kg: f64,
+    /// C.g. in body axes from the body reference point, m.
+    #[serde(default)]
+    pub cg_m: [f64; 3],
+    /// Inertia tensor about the c.g. in body axes, kg·m².
+    pub inertia_kgm2: RawInertia,
+    /// Lowest structure points in body axes, m (body contact).
+    #[serde(default)]
+    pub clearance_points_m: Vec<[f64; 3]>,
+    /// Named output points (accelerometers, instrument mounts).
+    #[serde(default)]
+    pub output_points: Vec<RawOutputPoint>,
+    /// Free-free normal modes of the center body.
+    #[serde(default)]
+    pub flexible: Option<RawFlexible>,
+}
+
+/// One output point.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOutputPoint {
+    /// Column-name stem, e.g. `payload`.
+    pub name: String,
+    /// Position in body axes from the reference point, m.
+    pub position_m: [f64; 3],
+    /// Judge `over_g` here too (with the `[limits]` accelerations).
+    #[serde(default)]
+    pub over_g: bool,
+}
+
+/// `[body.flexible]`.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFlexible {
+    /// Superpose the modes (false: the same config, rigid).
+    pub enabled: bool,
+    /// The modes.
+    #[serde(default)]
+    pub modes: Vec<RawMode>,
+}
+
+/// One free-free mode, mass-normalised (`φᵀ M φ = 1`, shapes in 1/√kg).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMode {
+    /// Natural frequency, Hz.
+    pub frequency_hz: f64,
+    /// Damping ratio (fraction of critical).
+    #[serde(default)]
+    pub damping_ratio: f64,
+    /// Translation of each leg's main-strut attach point per unit modal
+    /// coordinate, body axes, 1/√kg (one entry per leg).
+    pub main_attach_shape: Vec<[f64; 3]>,
+    /// Translations of each leg's two drag-strut attach points (+y side,
+    /// −y side), body axes, 1/√kg.
+    pub drag_attach_shape: Vec<[[f64; 3]; 2]>,
+    /// Translation of each output point, in `body.output_points` order
+    /// (missing entries are zero), 1/√kg.
+    #[serde(default)]
+    pub output_shape: Vec<[f64; 3]>,
+}
+
+/// Inertia tensor components (the off-diagonal keys are tensor entries,
+/// i.e. minus the products of inertia).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawInertia {
+    /// I_xx, kg·m².
+    pub xx: f64,
+    /// I_yy, kg·m².
+    pub yy: f64,
+    /// I_zz, kg·m².
+    pub zz: f64,
+    /// Tensor entry I_xy, kg·m².
+    #[serde(default)]
+    pub xy: f64,
+    /// Tensor entry I_xz, kg·m².
+    #[serde(default)]
+    pub xz: f64,
+    /// Tensor entry I_yz, kg·m².
+    #[serde(default)]
+    pub yz: f64,
+}
+
+/// `[footpad]`.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFootpad {
+    /// Mass of one footpad, kg.
+    pub mass_kg: f64,
+    /// Pad diameter, m.
+    pub diameter_m: f64,
+    /// Off the surface: `attached` (part of the body; the paper's
+    /// default) or `free` (always integrated).
+    #[serde(default)]
+    pub dynamics: FootpadDynamics,
+    /// Optional crushable honeycomb on the pad's base.
+    #[serde(default)]
+    pub crush: Option<RawStrut>,
+}
+
+/// `footpad.dynamics`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FootpadDynamics {
+    /// Off the surface a footpad is part of the center body.
+    #[default]
+    Attached,
+    /// Always integrated under strut and gravity loads.
+    Free,
+}
+
+/// `[gear]`.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGear {
+    /// The gear's kind.
+    pub kind: GearKind,
+    /// Leg azimuths in body axes from +x towards +y, deg, ascending.
+    pub azimuths_deg: Vec<f64>,
+    /// The leg template in leg axes (x radial out, y tangential, z body z).
+    pub leg: RawLeg,
+    /// Per-leg overrides: `legs = [i, ...]` plus any template keys.
+    #[serde(default)]
+    pub overrides: Vec<RawLegOverride>,
+}
+
+/// `gear.kind`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GearKind {
+    /// Main strut and two drag struts meeting at the footpad.
+    #[default]
+    InvertedTripod,
+    /// Drag struts meeting the main strut at a junction above the pad.
+    Cantilever,
+}
+
+/// `[[gear.overrides]]`: the legs it applies to and any template keys,
+/// merged over the template field by field (strut tables key by key).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLegOverride {
+    /// Leg indices (0-based, ascending azimuth).
+    pub legs: Vec<u64>,
+    /// See [`RawLeg::main_upper_attach_m`].
+    #[serde(default)]
+    pub main_upper_attach_m: Option<[f64; 3]>,
+    /// See [`RawLeg::drag_upper_attach_m`].
+    #[serde(default)]
+    pub drag_upper_attach_m: Option<[f64; 3]>,
+    /// See [`RawLeg::footpad_m`].
+    #[serde(default)]
+    pub footpad_m: Option<[f64; 3]>,
+    /// See [`RawLeg::junction_from_upper_m`].
+    #[serde(default)]
+    pub junction_from_upper_m: Option<f64>,
+    /// Keys of the main strut.
+    #[serde(default)]
+    pub main_strut: Option<RawStrutPatch>,
+    /// Keys of both drag struts.
+    #[serde(default)]
+    pub drag_strut: Option<RawStrutPatch>,
+}
+
+/// Some keys of a strut table (an override).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStrutPatch {
+    /// See [`RawStrut::stiffness_n_per_m`].
+    #[serde(default)]
+    pub stiffness_n_per_m: Option<f64>,
+    /// See [`RawStrut::compression_stages`].
+    #[serde(default)]
+    pub compression_stages: Option<Vec<RawStage>>,
+    /// See [`RawStrut::tension_stages`].
+    #[serde(default)]
+    pub tension_stages: Option<Vec<RawStage>>,
+    /// See [`RawStrut::stroke_compression_m`].
+    #[serde(default)]
+    pub stroke_compression_m: Option<f64>,
+    /// See [`RawStrut::stroke_extension_m`].
+    #[serde(default)]
+    pub stroke_extension_m: Option<f64>,
+    /// See [`RawStrut::bottoming_stiffness_n_per_m`].
+    #[serde(default)]
+    pub bottoming_stiffness_n_per_m: Option<f64>,
+    /// See [`RawStrut::damping_n_s_per_m`].
+    #[serde(default)]
+    pub damping_n_s_per_m: Option<f64>,
+    /// See [`RawStrut::cubic_damping_n_s3_per_m3`].
+    #[serde(default)]
+    pub cubic_damping_n_s3_per_m3: Option<f64>,
+    /// See [`RawStrut::friction_n`].
+    #[serde(default)]
+    pub friction_n: Option<f64>,
+    /// See [`RawStrut::friction_velocity_mps`].
+    #[serde(default)]
+    pub friction_velocity_mps: Option<f64>,
+}
+
+impl RawStrutPatch {
+    /// `base` with the keys this patch sets.
+    pub fn apply(&self, base: &RawStrut) -> RawStrut {
+        let mut s = base.clone();
+        macro_rules! take {
+            ($($f:ident),*) => {$(if let Some(v) = &self.$f { s.$f = v.clone(); })*};
+        }
+        take!(
+            stiffness_n_per_m,
+            compression_stages,
+            tension_stages,
+            stroke_compression_m,
+            stroke_extension_m,
+            damping_n_s_per_m,
+            cubic_damping_n_s3_per_m3,
+            friction_n,
+            friction_velocity_mps
+        );
+        if self.bottoming_stiffness_n_per_m.is_some() {
+            s.bottoming_stiffness_n_per_m = self.bottoming_stiffness_n_per_m;
+        }
+        s
+    }
+}
+
+impl RawLegOverride {
+    /// `base` with the keys this override sets.
+    pub fn apply(&self, base: &RawLeg) -> RawLeg {
+        let mut l = base.clone();
+        if let Some(v) = self.main_upper_attach_m {
+            l.main_upper_attach_m = v;
+        }
+        if let Some(v) = self.drag_upper_attach_m {
+            l.drag_upper_attach_m = v;
+        }
+        if let Some(v) = self.footpad_m {
+            l.footpad_m = v;
+        }
+        if self.junction_from_upper_m.is_some() {
+            l.junction_from_upper_m = self.junction_from_upper_m;
+        }
+        if let Some(p) = &self.main_strut {
+            l.main_strut = p.apply(&l.main_strut);
+        }
+        if let Some(p) = &self.drag_strut {
+            l.drag_strut = p.apply(&l.drag_strut);
+        }
+        l
+    }
+}
+
+/// One leg in leg axes.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLeg {
+    /// Main strut upper attach point, m.
+    pub main_upper_attach_m: [f64; 3],
+    /// Drag strut upper attach point on the +y side (mirrored for the
+    /// other), m.
+    pub drag_upper_attach_m: [f64; 3],
+    /// Footpad (bottom center) with the gear unstroked, m.
+    pub footpad_m: [f64; 3],
+    /// Cantilever only: distance from the main strut's upper attach point
+    /// to the drag strut junction, m.
+    #[serde(default)]
+    pub junction_from_upper_m: Option<f64>,
+    /// Main strut.
+    pub main_strut: RawStrut,
+    /// Both drag struts.
+    pub drag_strut: RawStrut,
+}
+
+/// One strut (also the footpad honeycomb).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStrut {
+    /// Elastic slope, N/m.
+    pub stiffness_n_per_m: f64,
+    /// Compression honeycomb stages.
+    #[serde(default)]
+    pub compression_stages: Vec<RawStage>,
+    /// Tension honeycomb stages.
+    #[serde(default)]
+    pub tension_stages: Vec<RawStage>,
+    /// Available compression stroke, m.
+    pub stroke_compression_m: f64,
+    /// Available extension travel beyond the unstroked length (elastic
+    /// stretch included) before the stop, m.
+    pub stroke_extension_m: f64,
+    /// Stop stiffness beyond the available stroke, N/m (default 10 × the
+    /// elastic slope).
+    #[serde(default)]
+    pub bottoming_stiffness_n_per_m: Option<f64>,
+    /// Load ∝ stroke velocity, N·s/m.
+    #[serde(default)]
+    pub damping_n_s_per_m: f64,
+    /// Load ∝ stroke velocity³, N·s³/m³.
+    #[serde(default)]
+    pub cubic_damping_n_s3_per_m3: f64,
+    /// Constant friction load, N.
+    #[serde(default)]
+    pub friction_n: f64,
+    /// Regularisation speed of the friction load, m/s (raised to at least
+    /// `friction_n · dt_s / footpad.mass_kg`, which keeps it stable at the
+    /// step).
+    #[serde(default = "default_friction_velocity")]
+    pub friction_velocity_mps: f64,
+}
+
+fn default_friction_velocity() -> f64 {
+    1e-3
+}
+
+/// One honeycomb stage.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawStage {
+    /// Crush load, N.
+    pub crush_load_n: f64,
+    /// Cumulative crushed stroke at the end of the stage, m.
+    pub end_stroke_m: f64,
+}
+
+/// `[soil]`: one table for every model; each model reads its own keys.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSoil {
+    /// The soil model.
+    pub model: SoilModel,
+    /// Coulomb friction coefficient between pad and surface.
+    pub friction_coefficient: f64,
+    /// pressure_cutoff: cutoff pressure, Pa.
+    #[serde(default)]
+    pub cutoff_pressure_pa: Option<f64>,
+    /// pressure_cutoff: depth of the cutoff, m.
+    #[serde(default)]
+    pub cutoff_depth_m: Option<f64>,
+    /// Plastic soils: unloading slope, N/m (default 5 × the loading
+    /// slope: the cutoff secant, or the secant at the seating depth).
+    #[serde(default)]
+    pub unloading_stiffness_n_per_m: Option<f64>,
+    /// bearing_capacity: internal friction angle, deg.
+    #[serde(default)]
+    pub friction_angle_deg: Option<f64>,
+    /// bearing_capacity: relative density, 0..1.
+    #[serde(default)]
+    pub relative_density: Option<f64>,
+    /// bearing_capacity: bulk density, kg/m³.
+    #[serde(default)]
+    pub density_kg_m3: Option<f64>,
+    /// bearing_capacity: cohesion, Pa (default 0).
+    #[serde(default)]
+    pub cohesion_pa: Option<f64>,
+    /// bearing_capacity: dynamic coefficient C_d (default 2).
+    #[serde(default)]
+    pub drag_coefficient: Option<f64>,
+    /// bearing_capacity: seating depth for the surface term, m (default 0.005).
+    #[serde(default)]
+    pub seating_depth_m: Option<f64>,
+    /// rigid: normal stiffness, N/m.
+    #[serde(default)]
+    pub stiffness_n_per_m: Option<f64>,
+    /// rigid: normal damping, N·s/m (default: damping ratio 0.5 on the pad).
+    #[serde(default)]
+    pub damping_n_s_per_m: Option<f64>,
+    /// Stick spring stiffness, N/m (default 1e6).
+    #[serde(default)]
+    pub tangential_stiffness_n_per_m: Option<f64>,
+    /// Stick spring damping, N·s/m (default: damping ratio 0.7 on each pad's
+    /// share of the lander mass).
+    #[serde(default)]
+    pub tangential_damping_n_s_per_m: Option<f64>,
+}
+
+/// `soil.model`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SoilModel {
+    /// Pressure rising linearly to a cutoff, plastic.
+    #[default]
+    PressureCutoff,
+    /// Static bearing capacity plus a dynamic term, plastic.
+    BearingCapacity,
+    /// Penalty spring and damper (a hard test surface).
+    Rigid,
+}
+
+impl SoilModel {
+    /// The config value.
+    pub fn name(self) -> &'static str {
+        match self {
+            SoilModel::PressureCutoff => "pressure_cutoff",
+            SoilModel::BearingCapacity => "bearing_capacity",
+            SoilModel::Rigid => "rigid",
+        }
+    }
+}
+
+/// `[terrain]`.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTerrain {
+    /// Slope angle, deg.
+    #[serde(default)]
+    pub slope_deg: f64,
+    /// Downhill direction in the reference frame, deg from +x towards +y.
+    #[serde(default)]
+    pub downhill_azimuth_deg: f64,
+}
+
+/// `[touchdown]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTouchdown {
+    /// Vertical velocity, m/s, downward positive.
+    #[serde(default)]
+    pub vertical_velocity_mps: f64,
+    /// Horizontal velocity magnitude, m/s.
+    #[serde(default)]
+    pub horizontal_velocity_mps: f64,
+    /// Direction of the horizontal velocity in the reference frame, deg.
+    #[serde(default)]
+    pub velocity_azimuth_deg: f64,
+    /// Pitch (rotation about body y), deg.
+    #[serde(default)]
+    pub pitch_deg: f64,
+    /// Roll (rotation about body x), deg.
+    #[serde(default)]
+    pub roll_deg: f64,
+    /// Yaw (rotation about z), deg.
+    #[serde(default)]
+    pub yaw_deg: f64,
+    /// Body-axis rate about y, deg/s.
+    #[serde(default)]
+    pub pitch_rate_dps: f64,
+    /// Body-axis rate about x, deg/s.
+    #[serde(default)]
+    pub roll_rate_dps: f64,
+    /// Body-axis rate about z, deg/s.
+    #[serde(default)]
+    pub yaw_rate_dps: f64,
+    /// The frame the attitude angles and azimuths are measured in.
+    #[serde(default)]
+    pub attitude_relative_to: AttitudeFrame,
+}
+
+impl Default for RawTouchdown {
+    fn default() -> Self {
+        RawTouchdown {
+            vertical_velocity_mps: 0.0,
+            horizontal_velocity_mps: 0.0,
+            velocity_azimuth_deg: 0.0,
+            pitch_deg: 0.0,
+            roll_deg: 0.0,
+            yaw_deg: 0.0,
+            pitch_rate_dps: 0.0,
+            roll_rate_dps: 0.0,
+            yaw_rate_dps: 0.0,
+            attitude_relative_to: AttitudeFrame::default(),
+        }
+    }
+}
+
+/// `touchdown.attitude_relative_to`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AttitudeFrame {
+    /// The vertical (gravity) frame.
+    #[default]
+    Vertical,
+    /// The surface frame (z along the slope normal).
+    Surface,
+}
+
+/// `[thrust]`: residual engine thrust along body +z through the c.g.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawThrust {
+    /// Thrust at touchdown, N.
+    #[serde(default)]
+    pub force_n: f64,
+    /// Time after touchdown at which shutdown starts, s.
+    #[serde(default)]
+    pub shutdown_delay_s: f64,
+    /// Exponential decay time after shutdown, s (0: instant).
+    #[serde(default)]
+    pub decay_time_s: f64,
+}
+
+/// `[limits]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawLimits {
+    /// Over-g limit on the normal (body z) c.g. acceleration, g.
+    #[serde(default)]
+    pub max_normal_accel_g: Option<f64>,
+    /// Over-g limit on the lateral (body x-y) c.g. acceleration, g.
+    #[serde(default)]
+    pub max_lateral_accel_g: Option<f64>,
+    /// Largest net slide of the lander along the surface after first
+    /// contact (the least over its footpads that touched), m (default
+    /// [`DEFAULT_MAX_SLIDE_M`]); beyond it the landing is `sliding`.
+    #[serde(default = "d_max_slide")]
+    pub max_slide_m: f64,
+}
+
+/// Default `limits.max_slide_m`, m: about one footpad-circle radius of a
+/// Viking- or LM-class lander. A lander that has moved that far after
+/// touchdown no longer stands on the site (slope, rocks) its landing was
+/// judged on. An assumption of this tool; set the key to the mission's own
+/// requirement.
+pub const DEFAULT_MAX_SLIDE_M: f64 = 1.0;
+
+fn d_max_slide() -> f64 {
+    DEFAULT_MAX_SLIDE_M
+}
+
+impl Default for RawLimits {
+    fn default() -> Self {
+        RawLimits {
+            max_normal_accel_g: None,
+            max_lateral_accel_g: None,
+            max_slide_m: DEFAULT_MAX_SLIDE_M,
+        }
+    }
+}
+
+/// `[simulation]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSimulation {
+    /// Time step, s.
+    #[serde(default = "d_dt")]
+    pub dt_s: f64,
+    /// Longest simulated time, s.
+    #[serde(default = "d_max_time")]
+    pub max_time_s: f64,
+    /// Low-pass filter of the reported accelerations, Hz (0: off).
+    #[serde(default)]
+    pub accel_filter_hz: f64,
+    /// Time the lander must stay quiet to count as settled, s.
+    #[serde(default = "d_hold")]
+    pub settle_hold_s: f64,
+    /// Speed below which a point counts as at rest, m/s.
+    #[serde(default = "d_speed")]
+    pub settle_speed_mps: f64,
+    /// Rate below which the body counts as not rotating, deg/s.
+    #[serde(default = "d_rate")]
+    pub settle_rate_dps: f64,
+    /// Rotation past a pivot edge (the c.g. beyond the vertical over it)
+    /// that decides a tip-over, deg: by then the rotational energy can no
+    /// longer bring the c.g. back over the edge.
+    #[serde(default = "d_tip")]
+    pub tip_confirm_deg: f64,
+    /// Largest energy-balance residual, as a fraction of the energy scale
+    /// (touchdown energy plus potential released, at least the tip
+    /// reference energy), before the landing is a `numerical_failure`
+    /// (`failure_stage = "energy_balance"`).
+    #[serde(default = "d_energy")]
+    pub max_energy_error_fraction: f64,
+    /// Time-history sample interval of `simulate`, s.
+    #[serde(default = "d_record")]
+    pub record_interval_s: f64,
+}
+
+fn d_dt() -> f64 {
+    1e-4
+}
+fn d_max_time() -> f64 {
+    10.0
+}
+fn d_hold() -> f64 {
+    0.5
+}
+fn d_speed() -> f64 {
+    0.005
+}
+fn d_rate() -> f64 {
+    0.5
+}
+fn d_tip() -> f64 {
+    10.0
+}
+fn d_record() -> f64 {
+    1e-3
+}
+/// Default `simulation.max_energy_error_fraction`: 3 %, an order of
+/// magnitude above the residual of a converged landing (at most 0.6 % over
+/// the 8000 landings of `configs/mars.toml`), well below the residual of a
+/// landing whose step has gone unstable (tens to thousands of times the
+/// touchdown energy).
+pub const DEFAULT_MAX_ENERGY_ERROR_FRACTION: f64 = 0.03;
+fn d_energy() -> f64 {
+    DEFAULT_MAX_ENERGY_ERROR_FRACTION
+}
+
+impl Default for RawSimulation {
+    fn default() -> Self {
+        RawSimulation {
+            dt_s: d_dt(),
+            max_time_s: d_max_time(),
+            accel_filter_hz: 0.0,
+            settle_hold_s: d_hold(),
+            settle_speed_mps: d_speed(),
+            settle_rate_dps: d_rate(),
+            tip_confirm_deg: d_tip(),
+            max_energy_error_fraction: d_energy(),
+            record_interval_s: d_record(),
+        }
+    }
+}
