@@ -322,7 +322,7 @@ fn boundary_sweep_matches_the_rigid_pivot_criterion() {
     doc.table
         .insert("boundary".into(), sweep["boundary"].clone());
     let sweeps = envelope::envelope::boundary::sweeps(&doc).unwrap();
-    let points = sweeps[0].run(&doc).unwrap();
+    let points = sweeps[0].run().unwrap();
     let p = &points[0];
     assert!(
         !p.non_monotonic && !p.fails_at_min && !p.safe_at_max,
@@ -418,7 +418,7 @@ criterion = "stroke_exceedance"
     .unwrap();
     let agg = envelope::envelope::aggregate(dir.path(), None).unwrap();
     let sweep = envelope::envelope::boundary::sweeps(&doc).unwrap()[0]
-        .run(&doc)
+        .run()
         .unwrap();
     assert_eq!(agg.monte_carlo.len(), 2);
     for (mc, sw) in agg.monte_carlo.iter().zip(&sweep) {

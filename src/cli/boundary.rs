@@ -18,7 +18,7 @@ pub fn run_boundaries(
     let start = std::time::Instant::now();
     let mut points = Vec::new();
     for s in &sweeps {
-        points.extend(pool.install(|| s.run(doc))?);
+        points.extend(pool.install(|| s.run())?);
     }
     let landings: u64 = points.iter().map(|p| p.landings).sum();
     outln!(

@@ -163,20 +163,6 @@ fn set_in_value(
     }
 }
 
-/// Read the value at a dotted key path, if present.
-pub fn get_path<'a>(table: &'a toml::Table, key: &str) -> Option<&'a toml::Value> {
-    let mut parts = key.split('.');
-    let mut cur = table.get(parts.next()?)?;
-    for part in parts {
-        cur = match cur {
-            toml::Value::Table(t) => t.get(part)?,
-            toml::Value::Array(a) => a.get(part.parse::<usize>().ok()?)?,
-            _ => return None,
-        };
-    }
-    Some(cur)
-}
-
 /// Deserialize with the failing key path in the error.
 pub fn from_value<T: serde::de::DeserializeOwned>(
     value: toml::Value,
@@ -198,55 +184,6 @@ pub fn from_value<T: serde::de::DeserializeOwned>(
     })
 }
 
-/// The `[[key]]` tables of `table` with their key paths (`key.0`, ...);
-/// `None` when there are none.
-pub fn table_array<'a>(
-    table: &'a toml::Table,
-    key: &str,
-) -> ConfigResult<Option<Vec<(String, &'a toml::Table)>>> {
-    let Some(list) = table.get(key) else {
-        return Ok(None);
-    };
-    let list = list
-        .as_array()
-        .ok_or_else(|| ConfigError::new(key, format!("expected [[{key}]] tables")))?;
-    list.iter()
-        .enumerate()
-        .map(|(i, v)| {
-            let path = format!("{key}.{i}");
-            match v.as_table() {
-                Some(t) => Ok((path, t)),
-                None => Err(ConfigError::new(path, "expected a table")),
-            }
-        })
-        .collect::<ConfigResult<Vec<_>>>()
-        .map(Some)
-}
-
-/// Refuse a key of the hand-read table `t` (at `path`) that is not in
-/// `known`, naming it and listing the expected ones.
-pub fn check_keys(t: &toml::Table, path: &str, known: &[&str]) -> ConfigResult<()> {
-    match t.keys().find(|k| !known.contains(&k.as_str())) {
-        Some(k) => Err(ConfigError::new(
-            format!("{path}.{k}"),
-            format!("unknown field; expected one of {}", known.join(", ")),
-        )),
-        None => Ok(()),
-    }
-}
-
-/// Deep-merge `over` into `base` (tables merge, everything else replaces).
-pub fn merge(base: &mut toml::Table, over: &toml::Table) {
-    for (k, v) in over {
-        match (base.get_mut(k), v) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
-            _ => {
-                base.insert(k.clone(), v.clone());
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -265,9 +202,12 @@ mod tests {
         set_path(&mut t, "c.d", toml::Value::Integer(5)).unwrap();
         set_path(&mut t, "a.0.b", toml::Value::Integer(7)).unwrap();
         set_path(&mut t, "e.f", toml::Value::Integer(1)).unwrap();
-        assert_eq!(get_path(&t, "c.d").unwrap().as_integer(), Some(5));
-        assert_eq!(get_path(&t, "a.0.b").unwrap().as_integer(), Some(7));
-        assert_eq!(get_path(&t, "e.f").unwrap().as_integer(), Some(1));
+        assert_eq!(t["c"]["d"].as_integer(), Some(5));
+        assert_eq!(t["a"][0]["b"].as_integer(), Some(7));
+        assert_eq!(t["e"]["f"].as_integer(), Some(1));
+        let mut n: toml::Table = "p = [[1.0, 2.0], [3.0, 4.0]]".parse().unwrap();
+        set_path(&mut n, "p.1.0", toml::Value::Float(9.0)).unwrap();
+        assert_eq!(n["p"][1][0].as_float(), Some(9.0));
         assert!(set_path(&mut t, "a.3.b", toml::Value::Integer(1)).is_err());
     }
 }

@@ -19,8 +19,9 @@ use arrow::record_batch::RecordBatch;
 use rayon::prelude::*;
 
 use super::Criterion;
+use crate::config::case::CaseBuilder;
 use crate::config::error::{ConfigError, ConfigResult};
-use crate::config::{self, Document};
+use crate::config::{self, Document, RawBoundary};
 use crate::io::parquet::with_unit;
 use crate::landing::outcome::LandingResult;
 use crate::landing::simulate;
@@ -36,14 +37,15 @@ pub struct Sweep {
     pub y: (String, f64, f64),
     /// Optional series: one curve per value of this key.
     pub series: Option<(String, Vec<f64>)>,
-    /// Fixed values of other keys.
-    pub set: Vec<(String, toml::Value)>,
     /// Bisection tolerance as a fraction of the y range.
     pub tolerance: f64,
     /// Points of the coarse scan from below.
     pub scan_points: usize,
     /// Failure criterion.
     pub criterion: Criterion,
+    /// The config with `set` applied, and the x, y (and series) keys
+    /// resolved to their numbers.
+    builder: CaseBuilder,
 }
 
 /// One point of a boundary curve.
@@ -83,171 +85,132 @@ pub struct Point {
     pub criterion: &'static str,
 }
 
-fn number(v: &toml::Value) -> Option<f64> {
-    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
-}
-
-fn numbers(t: &toml::Table, key: &str, path: &str) -> ConfigResult<Vec<f64>> {
-    let a = t
-        .get(key)
-        .and_then(|v| v.as_array())
-        .ok_or_else(|| ConfigError::new(format!("{path}.{key}"), "required: a list of numbers"))?;
-    let v: Option<Vec<f64>> = a.iter().map(number).collect();
-    v.filter(|v| !v.is_empty()).ok_or_else(|| {
-        ConfigError::new(
+fn non_empty(v: &[f64], path: &str, key: &str) -> ConfigResult<Vec<f64>> {
+    if v.is_empty() || v.iter().any(|x| !x.is_finite()) {
+        return Err(ConfigError::new(
             format!("{path}.{key}"),
-            "expected a non-empty list of numbers",
-        )
-    })
+            "expected a non-empty list of finite numbers",
+        ));
+    }
+    Ok(v.to_vec())
 }
 
-/// Parse and check the `[[boundary]]` tables of `doc` (each named key must
-/// build a valid model at its ends).
+/// Check and resolve the `[[boundary]]` tables of `doc` (each named key
+/// must be a number of the model, and the sweep's corners valid models).
 pub fn sweeps(doc: &Document) -> ConfigResult<Vec<Sweep>> {
-    let Some(list) = crate::config::table_array(&doc.table, "boundary")? else {
-        return Ok(Vec::new());
-    };
+    let raw = doc.raw()?;
     let mut out = Vec::new();
-    for (path, t) in list {
-        const KNOWN: [&str; 12] = [
-            "name",
-            "x",
-            "x_values",
-            "y",
-            "y_min",
-            "y_max",
-            "tolerance",
-            "scan_points",
-            "criterion",
-            "series",
-            "series_values",
-            "set",
-        ];
-        crate::config::check_keys(t, &path, &KNOWN)?;
-        let key = |k: &str| -> ConfigResult<String> {
-            t.get(k)
-                .and_then(|v| v.as_str())
-                .map(str::to_owned)
-                .ok_or_else(|| {
-                    ConfigError::new(format!("{path}.{k}"), "required: a config key path")
-                })
-        };
-        let num = |k: &str| -> ConfigResult<f64> {
-            t.get(k)
-                .and_then(number)
-                .ok_or_else(|| ConfigError::new(format!("{path}.{k}"), "required: a number"))
-        };
-        let x = (key("x")?, numbers(t, "x_values", &path)?);
-        let y = (key("y")?, num("y_min")?, num("y_max")?);
-        if y.2.is_nan() || y.2 <= y.1 {
-            return Err(ConfigError::new(
-                format!("{path}.y_max"),
-                format!("y_max {} must exceed y_min {}", y.2, y.1),
-            ));
-        }
-        let tolerance = match t.get("tolerance") {
-            None => 0.01,
-            Some(v) => number(v).filter(|x| *x > 0.0 && *x < 1.0).ok_or_else(|| {
-                ConfigError::new(
-                    format!("{path}.tolerance"),
-                    "expected a fraction of the y range in (0, 1), e.g. 0.01",
-                )
-            })?,
-        };
-        let scan_points = match t.get("scan_points") {
-            None => 4,
-            Some(v) => v
-                .as_integer()
-                .filter(|n| (2..=100).contains(n))
-                .map(|n| n as usize)
-                .ok_or_else(|| {
-                    ConfigError::new(
-                        format!("{path}.scan_points"),
-                        "expected an integer from 2 to 100",
-                    )
-                })?,
-        };
-        let series = match t.get("series") {
-            None => None,
-            Some(_) => Some((key("series")?, numbers(t, "series_values", &path)?)),
-        };
-        let set = match t.get("set") {
-            None => Vec::new(),
-            Some(v) => v
-                .as_table()
-                .ok_or_else(|| {
-                    ConfigError::new(
-                        format!("{path}.set"),
-                        "expected a table of key path = value",
-                    )
-                })?
-                .iter()
-                .map(|(k, v)| (k.clone(), v.clone()))
-                .collect(),
-        };
-        let criterion = Criterion::parse(t, &path)?;
-        let name = t
-            .get("name")
-            .and_then(|v| v.as_str())
-            .map(str::to_owned)
-            .unwrap_or_else(|| format!("critical {} vs {}", y.0, x.0));
-        let sweep = Sweep {
-            name,
-            x,
-            y,
-            series,
-            set,
-            tolerance,
-            scan_points,
-            criterion,
-        };
-        // Every corner of the sweep must give a valid model.
-        let xs = [sweep.x.1[0], sweep.x.1[sweep.x.1.len() - 1]];
-        let ss: Vec<Option<f64>> = match &sweep.series {
-            Some((_, v)) => v.iter().map(|s| Some(*s)).collect(),
-            None => vec![None],
-        };
-        for xv in xs {
-            for yv in [sweep.y.1, sweep.y.2] {
-                for sv in &ss {
-                    sweep
-                        .document(doc, xv, yv, *sv)
-                        .and_then(|d| crate::build_model(&d).map(|_| ()))
-                        .map_err(|e| {
-                            ConfigError::new(
-                                &path,
-                                format!(
-                                    "at {} = {xv}, {} = {yv}: `{}`: {}",
-                                    sweep.x.0, sweep.y.0, e.key, e.message
-                                ),
-                            )
-                        })?;
-                }
-            }
-        }
-        out.push(sweep);
+    for (k, b) in raw.boundary.iter().enumerate() {
+        out.push(sweep(doc, &format!("boundary.{k}"), b)?);
     }
     Ok(out)
 }
 
+fn sweep(doc: &Document, path: &str, b: &RawBoundary) -> ConfigResult<Sweep> {
+    let x = (b.x.clone(), non_empty(&b.x_values, path, "x_values")?);
+    let y = (b.y.clone(), b.y_min, b.y_max);
+    if !(y.1.is_finite() && y.2.is_finite()) || y.2 <= y.1 {
+        return Err(ConfigError::new(
+            format!("{path}.y_max"),
+            format!("y_max {} must exceed y_min {}", y.2, y.1),
+        ));
+    }
+    let tolerance = match b.tolerance {
+        None => 0.01,
+        Some(t) if t > 0.0 && t < 1.0 => t,
+        Some(_) => {
+            return Err(ConfigError::new(
+                format!("{path}.tolerance"),
+                "expected a fraction of the y range in (0, 1), e.g. 0.01",
+            ))
+        }
+    };
+    let scan_points = match b.scan_points {
+        None => 4,
+        Some(n) if (2..=100).contains(&n) => n as usize,
+        Some(_) => {
+            return Err(ConfigError::new(
+                format!("{path}.scan_points"),
+                "expected an integer from 2 to 100",
+            ))
+        }
+    };
+    let series = match (&b.series, &b.series_values) {
+        (None, None) => None,
+        (Some(k), Some(v)) => Some((k.clone(), non_empty(v, path, "series_values")?)),
+        (Some(_), None) => {
+            return Err(ConfigError::new(
+                format!("{path}.series_values"),
+                "required with series: the values of one curve each",
+            ))
+        }
+        (None, Some(_)) => {
+            return Err(ConfigError::new(
+                format!("{path}.series"),
+                "required with series_values: the key they are values of",
+            ))
+        }
+    };
+    let criterion = Criterion::parse(b.criterion.as_deref(), path)?;
+    let name = b
+        .name
+        .clone()
+        .unwrap_or_else(|| format!("critical {} vs {}", y.0, x.0));
+    // `set` may hold any config value (a soil model, a list): applied once
+    // to the document; the swept keys are numbers set per point.
+    let mut fixed = doc.clone();
+    for (k, v) in &b.set {
+        config::set_path(&mut fixed.table, k, v.clone())
+            .map_err(|e| ConfigError::new(format!("{path}.set.{k}"), e.message))?;
+    }
+    let mut keys = vec![x.0.clone(), y.0.clone()];
+    if let Some((k, _)) = &series {
+        keys.push(k.clone());
+    }
+    let builder = CaseBuilder::new(&fixed, &keys)
+        .map_err(|e| ConfigError::new(path, format!("`{}`: {}", e.key, e.message)))?;
+    let sweep = Sweep {
+        name,
+        x,
+        y,
+        series,
+        tolerance,
+        scan_points,
+        criterion,
+        builder,
+    };
+    // Every corner of the sweep must give a valid model.
+    let xs = [sweep.x.1[0], sweep.x.1[sweep.x.1.len() - 1]];
+    let ss: Vec<Option<f64>> = match &sweep.series {
+        Some((_, v)) => v.iter().map(|s| Some(*s)).collect(),
+        None => vec![None],
+    };
+    for xv in xs {
+        for yv in [sweep.y.1, sweep.y.2] {
+            for sv in &ss {
+                sweep.model(xv, yv, *sv).map_err(|e| {
+                    ConfigError::new(
+                        path,
+                        format!(
+                            "at {} = {xv}, {} = {yv}: `{}`: {}",
+                            sweep.x.0, sweep.y.0, e.key, e.message
+                        ),
+                    )
+                })?;
+            }
+        }
+    }
+    Ok(sweep)
+}
+
 impl Sweep {
-    fn document(
-        &self,
-        base: &Document,
-        x: f64,
-        y: f64,
-        series: Option<f64>,
-    ) -> ConfigResult<Document> {
-        let mut doc = base.clone();
-        for (k, v) in &self.set {
-            config::set_path(&mut doc.table, k, v.clone())?;
+    /// The model of one sweep point.
+    pub fn model(&self, x: f64, y: f64, series: Option<f64>) -> ConfigResult<crate::Model> {
+        let mut set = vec![(0, x), (1, y)];
+        if let Some(s) = series {
+            set.push((2, s));
         }
-        if let (Some((k, _)), Some(s)) = (&self.series, series) {
-            config::set_path(&mut doc.table, k, toml::Value::Float(s))?;
-        }
-        config::set_path(&mut doc.table, &self.x.0, toml::Value::Float(x))?;
-        config::set_path(&mut doc.table, &self.y.0, toml::Value::Float(y))?;
-        Ok(doc)
+        self.builder.model_with(&set)
     }
 
     fn fails(&self, r: &LandingResult) -> bool {
@@ -255,11 +218,11 @@ impl Sweep {
     }
 
     /// One curve point: coarse scan from below, then bisection.
-    pub fn point(&self, base: &Document, x: f64, series: Option<f64>) -> anyhow::Result<Point> {
+    pub fn point(&self, x: f64, series: Option<f64>) -> anyhow::Result<Point> {
         let mut landings = 0u64;
         let mut fails_at = |y: f64| -> anyhow::Result<bool> {
             landings += 1;
-            let model = crate::build_model(&self.document(base, x, y, series)?)?;
+            let model = self.model(x, y, series)?;
             Ok(self.fails(&simulate(&model, None)))
         };
         let (lo, hi) = (self.y.1, self.y.2);
@@ -321,7 +284,7 @@ impl Sweep {
     }
 
     /// Every point of the sweep, in parallel.
-    pub fn run(&self, base: &Document) -> anyhow::Result<Vec<Point>> {
+    pub fn run(&self) -> anyhow::Result<Vec<Point>> {
         let series: Vec<Option<f64>> = match &self.series {
             Some((_, v)) => v.iter().map(|s| Some(*s)).collect(),
             None => vec![None],
@@ -330,9 +293,7 @@ impl Sweep {
             .iter()
             .flat_map(|s| self.x.1.iter().map(move |x| (*s, *x)))
             .collect();
-        jobs.par_iter()
-            .map(|(s, x)| self.point(base, *x, *s))
-            .collect()
+        jobs.par_iter().map(|(s, x)| self.point(*x, *s)).collect()
     }
 }
 

@@ -20,6 +20,7 @@ use arrow::record_batch::RecordBatch;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 use crate::config::error::{ConfigError, ConfigResult};
+use crate::config::{RawBins, RawConfig, RawEnvelope};
 use crate::io::parquet::{typed, with_unit};
 use crate::landing::outcome::{LandingResult, Outcome, PerMode};
 
@@ -45,13 +46,10 @@ pub enum Criterion {
 }
 
 impl Criterion {
-    /// Read `criterion` of the table at `path` (default `any_failure`).
-    pub fn parse(t: &toml::Table, path: &str) -> ConfigResult<Criterion> {
-        match t
-            .get("criterion")
-            .and_then(|v| v.as_str())
-            .unwrap_or("any_failure")
-        {
+    /// Read the `criterion` of the table at `path` (default
+    /// `any_failure`).
+    pub fn parse(value: Option<&str>, path: &str) -> ConfigResult<Criterion> {
+        match value.unwrap_or("any_failure") {
             "any_failure" => Ok(Criterion::AnyFailure),
             m => Criterion::from_name(m).ok_or_else(|| {
                 let names: Vec<&str> = Outcome::FAILURES.iter().map(|m| m.name()).collect();
@@ -106,39 +104,42 @@ pub struct Definition {
     pub levels: Vec<f64>,
 }
 
-fn bins(t: &toml::Table, key: &str, path: &str) -> ConfigResult<Bins> {
-    match t.get(key) {
+fn bins(b: &Option<RawBins>, key: &str, path: &str) -> ConfigResult<Bins> {
+    match b {
         None => Ok(Bins::Count(10)),
-        Some(toml::Value::Integer(n)) if *n >= 1 => Ok(Bins::Count(*n as usize)),
-        Some(toml::Value::Array(a)) => {
-            let edges: Option<Vec<f64>> = a
-                .iter()
-                .map(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
-                .collect();
-            match edges {
-                Some(e) if e.len() >= 2 && e.windows(2).all(|w| w[1] > w[0]) => Ok(Bins::Edges(e)),
-                _ => Err(ConfigError::new(
-                    format!("{path}.{key}"),
-                    "expected at least two ascending bin edges",
-                )),
-            }
-        }
-        Some(_) => Err(ConfigError::new(
+        Some(RawBins::Count(n)) if (1..=MAX_BINS).contains(n) => Ok(Bins::Count(*n as usize)),
+        Some(RawBins::Count(n)) => Err(ConfigError::new(
             format!("{path}.{key}"),
-            "expected a bin count (integer >= 1) or a list of edges",
+            format!("{n} bins: give 1 to {MAX_BINS}"),
+        )),
+        Some(RawBins::Edges(e))
+            if e.len() >= 2
+                && e.len() as u64 <= MAX_BINS + 1
+                && e.iter().all(|x| x.is_finite())
+                && e.windows(2).all(|w| w[1] > w[0]) =>
+        {
+            Ok(Bins::Edges(e.clone()))
+        }
+        Some(RawBins::Edges(_)) => Err(ConfigError::new(
+            format!("{path}.{key}"),
+            format!("expected 2 to {} finite ascending bin edges", MAX_BINS + 1),
         )),
     }
 }
+
+/// Most bins of one envelope axis: a 2-D table of 1000 × 1000 cells is
+/// about 100 MB of rows, the most an envelope table should hold.
+pub const MAX_BINS: u64 = 1000;
 
 /// Envelope definitions of a config: its `[[envelope]]` tables, or, with
 /// none, one 10-bin table per dispersed key. `columns` are the numeric
 /// columns of the runs, to check names against.
 pub fn definitions(
-    table: &toml::Table,
+    tables: Option<&[RawEnvelope]>,
     dispersed: &[String],
     columns: &[String],
 ) -> ConfigResult<Vec<Definition>> {
-    let Some(list) = crate::config::table_array(table, "envelope")? else {
+    let Some(list) = tables else {
         return Ok(dispersed
             .iter()
             .map(|k| Definition {
@@ -151,62 +152,45 @@ pub fn definitions(
             .collect());
     };
     let mut out = Vec::new();
-    for (path, t) in list {
-        const KNOWN: [&str; 7] = ["name", "x", "y", "x_bins", "y_bins", "criterion", "levels"];
-        crate::config::check_keys(t, &path, &KNOWN)?;
-        let column = |key: &str| -> ConfigResult<Option<String>> {
-            match t.get(key) {
-                None => Ok(None),
-                Some(v) => {
-                    let c = v.as_str().ok_or_else(|| {
-                        ConfigError::new(format!("{path}.{key}"), "expected a column name")
-                    })?;
-                    if !columns.iter().any(|x| x == c) {
-                        return Err(ConfigError::new(
-                            format!("{path}.{key}"),
-                            format!("no numeric column `{c}` in runs.parquet (dispersed keys and metrics are)"),
-                        ));
-                    }
-                    Ok(Some(c.to_owned()))
-                }
+    for (k, t) in list.iter().enumerate() {
+        let path = format!("envelope.{k}");
+        let column = |key: &str, c: &str| -> ConfigResult<String> {
+            if !columns.iter().any(|x| x == c) {
+                return Err(ConfigError::new(
+                    format!("{path}.{key}"),
+                    format!(
+                        "no numeric column `{c}` in runs.parquet (dispersed keys and metrics are)"
+                    ),
+                ));
+            }
+            Ok(c.to_owned())
+        };
+        let x = column("x", &t.x)?;
+        let y = t.y.as_deref().map(|y| column("y", y)).transpose()?;
+        let criterion = Criterion::parse(t.criterion.as_deref(), &path)?;
+        let name = t.name.clone().unwrap_or_else(|| match &y {
+            Some(y) => format!("{x} x {y}"),
+            None => x.clone(),
+        });
+        let levels = match &t.levels {
+            None => vec![0.5],
+            Some(l) if l.iter().all(|x| *x > 0.0 && *x < 1.0) => l.clone(),
+            Some(_) => {
+                return Err(ConfigError::new(
+                    format!("{path}.levels"),
+                    "expected a list of probabilities in (0, 1), e.g. [0.5, 0.01]",
+                ))
             }
         };
-        let x = column("x")?
-            .ok_or_else(|| ConfigError::new(format!("{path}.x"), "required: the column to bin"))?;
-        let y = column("y")?;
-        let criterion = Criterion::parse(t, &path)?;
-        let name = t
-            .get("name")
-            .and_then(|v| v.as_str())
-            .map(str::to_owned)
-            .unwrap_or_else(|| match &y {
-                Some(y) => format!("{x} x {y}"),
-                None => x.clone(),
-            });
         out.push(Definition {
             name,
-            x: (x, bins(t, "x_bins", &path)?),
+            x: (x, bins(&t.x_bins, "x_bins", &path)?),
             y: match y {
-                Some(y) => Some((y, bins(t, "y_bins", &path)?)),
+                Some(y) => Some((y, bins(&t.y_bins, "y_bins", &path)?)),
                 None => None,
             },
             criterion,
-            levels: match t.get("levels") {
-                None => vec![0.5],
-                Some(v) => {
-                    let l: Option<Vec<f64>> = v
-                        .as_array()
-                        .map(|a| a.iter().map(|x| x.as_float()).collect::<Option<Vec<f64>>>())
-                        .unwrap_or(None);
-                    l.filter(|l| l.iter().all(|x| *x > 0.0 && *x < 1.0))
-                        .ok_or_else(|| {
-                            ConfigError::new(
-                                format!("{path}.levels"),
-                                "expected a list of probabilities in (0, 1), e.g. [0.5, 0.01]",
-                            )
-                        })?
-                }
-            },
+            levels,
         });
     }
     Ok(out)
@@ -771,23 +755,26 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> any
 /// envelope definitions of `config` (a TOML table) or, without one, of the
 /// config stored in the runs; rank the worst landings per mode on the way
 /// (`worst.parquet`).
-pub fn aggregate(dir: &Path, config: Option<&toml::Table>) -> anyhow::Result<Aggregate> {
+pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> anyhow::Result<Aggregate> {
     let runs_path = dir.join("runs.parquet");
     let info = inspect(&runs_path)?;
-    let stored: toml::Table = info
-        .metadata
-        .get("envelope.config")
-        .map(|t| t.parse())
-        .transpose()
-        .map_err(|e| anyhow::anyhow!("runs.parquet holds an unreadable config: {e}"))?
-        .unwrap_or_default();
-    let table = config.unwrap_or(&stored);
-    let dispersed: Vec<String> = stored
-        .get("dispersions")
-        .and_then(|d| d.as_table())
-        .map(|t| t.keys().cloned().collect())
-        .unwrap_or_default();
-    let defs = definitions(table, &dispersed, &info.numeric_names)?;
+    let text = info.metadata.get("envelope.config").ok_or_else(|| {
+        anyhow::anyhow!(
+            "{} holds no envelope config: not a runs.parquet of this tool",
+            runs_path.display()
+        )
+    })?;
+    let stored = crate::config::Document::parse(text, "runs")
+        .and_then(|d| Ok(d.raw()?))
+        .map_err(|e| {
+            anyhow::anyhow!(
+                "{} holds a config this version cannot read: {e}",
+                runs_path.display()
+            )
+        })?;
+    let chosen = config.unwrap_or(&stored);
+    let dispersed: Vec<String> = stored.dispersions.keys().cloned().collect();
+    let defs = definitions(chosen.envelope.as_deref(), &dispersed, &info.numeric_names)?;
     let mut extra = dispersed.clone();
     extra.extend(worst::columns());
     let mut ranking = worst::Ranking::new();
