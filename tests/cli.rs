@@ -166,3 +166,66 @@ fn bad_configs_exit_2_naming_the_key() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// A small campaign whose `[requirements]` are not met exits 1 and names
+/// the requirement; `simulate --from DIR --sample ID` replays a row of it
+/// from the embedded config, reproducing the row exactly.
+#[test]
+fn requirements_exit_1_and_rows_replay_by_id() {
+    use arrow::array::{Array, Float64Array, UInt64Array};
+    let dir = tempfile::tempdir().unwrap();
+    let out = envelope()
+        .arg("--config")
+        .arg(common::config_path("mars"))
+        .args([
+            "--samples",
+            "12",
+            "--quiet",
+            "--set",
+            "simulation.max_time_s=3",
+            "--set",
+            "requirements.p_safe_lower_95_min=0.999",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    assert!(
+        stdout.contains("requirements.p_safe_lower_95_min") && stdout.contains("NOT MET"),
+        "{stdout}"
+    );
+    let replay = dir.path().join("one");
+    succeed(
+        envelope()
+            .args(["simulate", "--from"])
+            .arg(dir.path())
+            .args(["--sample", "7", "--out"])
+            .arg(&replay),
+    );
+    let result: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(replay.join("result.json")).unwrap())
+            .unwrap();
+    let (_, batches) = common::read_parquet(&dir.path().join("runs.parquet"));
+    let b = &batches[0];
+    let ids = b.column_by_name("sample_id").unwrap();
+    let ids = ids.as_any().downcast_ref::<UInt64Array>().unwrap();
+    let row = (0..ids.len()).find(|&i| ids.value(i) == 7).unwrap();
+    for column in [
+        "max_stroke_fraction",
+        "peak_cg_accel_g",
+        "margin_tip_over",
+        "margin_any",
+        "net_slide_m",
+        "min_body_clearance_m",
+    ] {
+        let c = b.column_by_name(column).unwrap();
+        let c = c.as_any().downcast_ref::<Float64Array>().unwrap();
+        assert_eq!(
+            result[column].as_f64(),
+            Some(c.value(row)),
+            "{column} of row 7"
+        );
+    }
+}

@@ -8,6 +8,7 @@
 //! count.
 
 pub mod dispersion;
+pub mod replay;
 pub mod rows;
 pub mod sampler;
 

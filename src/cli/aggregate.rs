@@ -29,5 +29,6 @@ pub fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
     for f in plots {
         outln!("  wrote {}", f.display());
     }
-    Ok(0)
+    let requirements = envelope::envelope::requirements::parse(&agg.requirements)?;
+    super::campaign::report_requirements(&requirements, &agg)
 }

@@ -12,8 +12,9 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
     };
     let campaign_doc = doc.clone();
     let campaign = envelope::campaign::Campaign::new(doc, &overrides)?;
-    // Sweeps are checked before any landing runs.
+    // Sweeps and requirements are checked before any landing runs.
     envelope::envelope::boundary::sweeps(&campaign_doc)?;
+    let requirements = envelope::envelope::requirements::parse(&campaign_doc.raw()?.requirements)?;
     let out = c
         .out
         .clone()
@@ -82,9 +83,10 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
         );
     }
     let mut files = s.files.clone();
+    let mut code = 0;
     if shard.is_none() {
         let agg = envelope::envelope::aggregate(&opts.out, None)?;
-        summarize(&agg, config_path(c)?, &c.sets)?;
+        summarize(&agg, &opts.out)?;
         files.push(agg.path.clone());
         files.push(agg.sensitivity_path.clone());
         files.push(agg.worst_path.clone());
@@ -96,20 +98,35 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
             &agg,
             &points,
         )?);
+        code = report_requirements(&requirements, &agg)?;
     }
     for f in &files {
         outln!("  wrote {}", f.display());
     }
-    Ok(0)
+    Ok(code)
+}
+
+/// Print each `[requirements]` verdict; exit code 1 if one is not met.
+pub fn report_requirements(
+    requirements: &[envelope::envelope::requirements::Requirement],
+    agg: &envelope::envelope::Aggregate,
+) -> anyhow::Result<i32> {
+    let verdicts = envelope::envelope::requirements::judge(requirements, &agg.rows[0]);
+    for v in &verdicts {
+        outln!(
+            "  requirement {}: required {:.6}, achieved {:.6}: {}",
+            v.key,
+            v.required,
+            v.achieved,
+            if v.met { "met" } else { "NOT MET" }
+        );
+    }
+    Ok(if verdicts.iter().all(|v| v.met) { 0 } else { 1 })
 }
 
 /// P(safe) with its bound and the worst landings, each with the command
 /// that replays it.
-fn summarize(
-    agg: &envelope::envelope::Aggregate,
-    config: &Path,
-    sets: &[String],
-) -> anyhow::Result<()> {
+fn summarize(agg: &envelope::envelope::Aggregate, dir: &Path) -> anyhow::Result<()> {
     let overall = &agg.rows[0];
     let p_safe = 1.0 - overall.p_failure();
     let bound = 1.0
@@ -177,21 +194,15 @@ fn summarize(
     );
     for (mode, list) in &agg.worst.lists {
         for w in list.iter().take(SUMMARY_WORST) {
-            let mut cmd = format!("envelope simulate --config {}", config.display());
-            for s in sets {
-                cmd.push_str(&format!(" --set '{s}'"));
-            }
-            for (k, v) in &w.inputs {
-                cmd.push_str(&format!(" --set {k}={v:?}"));
-            }
             outln!(
-                "    {:<18} #{:<6} margin {:+8.3}  outcome {}",
+                "    {:<18} #{:<6} margin {:+8.3}  outcome {:<18} envelope simulate --from {} --sample {}",
                 mode.name(),
                 w.sample_id,
                 w.margin,
-                w.outcome
+                w.outcome,
+                dir.display(),
+                w.sample_id
             );
-            outln!("      {cmd}");
         }
     }
     Ok(())

@@ -120,6 +120,13 @@ enum Command {
         /// (body.flexible.enabled=false) and overlay both (paper's Fig. 9).
         #[arg(long)]
         compare_rigid: bool,
+        /// Replay a row of the campaign in DIR (with --sample) from its
+        /// embedded config; output in DIR/replay/ID unless --out.
+        #[arg(long, value_name = "DIR", requires = "sample")]
+        from: Option<PathBuf>,
+        /// The sample_id to replay (with --from).
+        #[arg(long, value_name = "ID", requires = "from")]
+        sample: Option<u64>,
     },
     /// Run just the [[boundary]] sweeps: boundary.parquet.
     Boundary {
@@ -184,7 +191,11 @@ pub fn run() -> anyhow::Result<i32> {
     };
     match cli.command {
         Some(Command::Check { json }) => cmd_check(&cli.common, json),
-        Some(Command::Simulate { compare_rigid }) => cmd_simulate(&cli.common, compare_rigid),
+        Some(Command::Simulate {
+            compare_rigid,
+            from,
+            sample,
+        }) => cmd_simulate(&cli.common, compare_rigid, from.zip(sample)),
         Some(Command::Gear) => cmd_gear(&cli.common),
         Some(Command::Slurm(s)) => cmd_slurm(&cli.common, &cli.campaign, s),
         Some(Command::Merge { shards }) => cmd_merge(&cli.common, &shards),

@@ -2,13 +2,35 @@
 
 use super::*;
 
-pub fn cmd_simulate(c: &Common, compare_rigid: bool) -> anyhow::Result<i32> {
-    let (doc, model) = envelope::load_model(config_path(c)?, &c.sets)?;
-    let dir = c.out.clone().unwrap_or_else(|| {
-        PathBuf::from("envelopes")
-            .join(&model.name)
-            .join("simulate")
-    });
+pub fn cmd_simulate(
+    c: &Common,
+    compare_rigid: bool,
+    replay: Option<(PathBuf, u64)>,
+) -> anyhow::Result<i32> {
+    let (doc, model, dir) = match &replay {
+        Some((from, id)) => {
+            if c.config.is_some() || !c.sets.is_empty() {
+                anyhow::bail!(
+                    "--from replays the row from the config in its runs.parquet: drop --config and --set"
+                );
+            }
+            let (model, doc, _) = envelope::campaign::replay::replay(from, *id)?;
+            let dir = c
+                .out
+                .clone()
+                .unwrap_or_else(|| from.join("replay").join(id.to_string()));
+            (doc, model, dir)
+        }
+        None => {
+            let (doc, model) = envelope::load_model(config_path(c)?, &c.sets)?;
+            let dir = c.out.clone().unwrap_or_else(|| {
+                PathBuf::from("envelopes")
+                    .join(&model.name)
+                    .join("simulate")
+            });
+            (doc, model, dir)
+        }
+    };
     std::fs::create_dir_all(&dir)
         .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
     let mut rec = Recorder::for_model(&model);

@@ -6,6 +6,7 @@
 
 pub mod boundary;
 pub mod interval;
+pub mod requirements;
 pub mod sensitivity;
 pub mod worst;
 
@@ -810,6 +811,7 @@ pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> anyhow::Result<Aggre
     let worst_path = dir.join("worst.parquet");
     worst::write(&worst_path, &ranking, &meta)?;
     Ok(Aggregate {
+        requirements: chosen.requirements.clone(),
         landings: info.rows,
         rows,
         worst: ranking,
@@ -960,6 +962,8 @@ pub fn plot(
 /// What `aggregate` computed.
 #[derive(Debug, Clone)]
 pub struct Aggregate {
+    /// The `[requirements]` of the config the tables were made with.
+    pub requirements: crate::config::RawRequirements,
     /// Rows of runs.parquet.
     pub landings: u64,
     /// The table rows written (overall first).

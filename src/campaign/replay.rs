@@ -1,0 +1,46 @@
+//! Replay by id: the model of one row of a finished campaign, rebuilt from
+//! the config embedded in its `runs.parquet` and the row's dispersed
+//! values (exactly the case the campaign ran).
+
+use std::path::Path;
+
+use arrow::array::{Float64Array, UInt64Array};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+use crate::config::case::CaseBuilder;
+use crate::config::Document;
+use crate::Model;
+
+/// The model of row `sample_id` of `dir/runs.parquet`, and the document it
+/// was built from.
+pub fn replay(dir: &Path, sample_id: u64) -> anyhow::Result<(Model, Document, Vec<(String, f64)>)> {
+    let path = dir.join("runs.parquet");
+    let file = std::fs::File::open(&path)
+        .map_err(|e| anyhow::anyhow!("cannot open {}: {e}", path.display()))?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let text = builder
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .and_then(|kv| kv.iter().find(|e| e.key == "envelope.config"))
+        .and_then(|e| e.value.clone())
+        .ok_or_else(|| anyhow::anyhow!("{}: no embedded config", path.display()))?;
+    let doc = Document::parse(&text, "replay")?;
+    let keys: Vec<String> = doc.raw()?.dispersions.keys().cloned().collect();
+    for batch in builder.build()? {
+        let batch = batch?;
+        let ids = crate::io::parquet::column::<UInt64Array>(&batch, "sample_id", "runs.parquet")?;
+        let Some(row) = (0..ids.len()).find(|&i| ids.value(i) == sample_id) else {
+            continue;
+        };
+        let mut values = Vec::with_capacity(keys.len());
+        for k in &keys {
+            let c = crate::io::parquet::column::<Float64Array>(&batch, k, "runs.parquet")?;
+            values.push(c.value(row));
+        }
+        let model = CaseBuilder::new(&doc, &keys)?.model(&values)?;
+        return Ok((model, doc, keys.into_iter().zip(values).collect()));
+    }
+    anyhow::bail!("{}: no row with sample_id {sample_id}", path.display())
+}
