@@ -11,9 +11,20 @@ use crate::config::case::CaseBuilder;
 use crate::config::Document;
 use crate::Model;
 
+/// One row to replay.
+#[derive(Debug, Clone)]
+pub struct Replay {
+    /// The case's model.
+    pub model: Model,
+    /// The campaign's document (as embedded).
+    pub doc: Document,
+    /// The row's dispersed values, by key.
+    pub inputs: Vec<(String, f64)>,
+}
+
 /// The model of row `sample_id` of `dir/runs.parquet`, and the document it
 /// was built from.
-pub fn replay(dir: &Path, sample_id: u64) -> anyhow::Result<(Model, Document, Vec<(String, f64)>)> {
+pub fn replay(dir: &Path, sample_id: u64) -> anyhow::Result<Replay> {
     let path = dir.join("runs.parquet");
     let file = std::fs::File::open(&path)
         .map_err(|e| anyhow::anyhow!("cannot open {}: {e}", path.display()))?;
@@ -40,7 +51,11 @@ pub fn replay(dir: &Path, sample_id: u64) -> anyhow::Result<(Model, Document, Ve
             values.push(c.value(row));
         }
         let model = CaseBuilder::new(&doc, &keys)?.model(&values)?;
-        return Ok((model, doc, keys.into_iter().zip(values).collect()));
+        return Ok(Replay {
+            model,
+            doc,
+            inputs: keys.into_iter().zip(values).collect(),
+        });
     }
     anyhow::bail!("{}: no row with sample_id {sample_id}", path.display())
 }

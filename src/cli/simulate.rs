@@ -14,7 +14,8 @@ pub fn cmd_simulate(
                     "--from replays the row from the config in its runs.parquet: drop --config and --set"
                 );
             }
-            let (model, doc, _) = envelope::campaign::replay::replay(from, *id)?;
+            let r = envelope::campaign::replay::replay(from, *id)?;
+            let (model, doc) = (r.model, r.doc);
             let dir = c
                 .out
                 .clone()
