@@ -263,7 +263,7 @@ fn envelope_bins_sum_to_the_total_and_aggregate_reproduces_them() {
     );
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(
-        stdout.contains("P(safe)") && stdout.contains("envelope simulate --config"),
+        stdout.contains("P(safe)") && stdout.contains("envelope simulate --from"),
         "{stdout}"
     );
     let written = std::fs::read(out.join("envelope.parquet")).unwrap();

@@ -694,19 +694,16 @@ fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
                     ),
                 ));
             }
-            let seating = positive("soil.seating_depth_m", s.seating_depth_m.unwrap_or(0.005))?;
+            let seating = positive("soil.seating_depth_m", s.seating_depth_m)?;
             let phi_eff = effective_friction_angle(phi.to_radians(), dr);
-            let cohesion = non_negative("soil.cohesion_pa", s.cohesion_pa.unwrap_or(0.0))?;
+            let cohesion = non_negative("soil.cohesion_pa", s.cohesion_pa)?;
             let law = NormalLaw::BearingCapacity {
                 friction_angle_rad: phi_eff,
                 factors: BearingFactors::new(phi_eff),
                 cohesion_pa: cohesion * phi_eff.tan() / phi.to_radians().tan(),
                 density_kg_m3: rho,
                 unit_weight_n_m3: rho * g,
-                drag_coefficient: non_negative(
-                    "soil.drag_coefficient",
-                    s.drag_coefficient.unwrap_or(2.0),
-                )?,
+                drag_coefficient: non_negative("soil.drag_coefficient", s.drag_coefficient)?,
                 seating_depth_m: seating,
             };
             let probe = Soil {
@@ -754,7 +751,7 @@ fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
     }
     let kt = positive(
         "soil.tangential_stiffness_n_per_m",
-        s.tangential_stiffness_n_per_m.unwrap_or(1e6),
+        s.tangential_stiffness_n_per_m,
     )?;
     // The stick spring carries the lander, not just the pad: damp it at a
     // ratio of 0.7 for each pad's share of the total mass, so that the

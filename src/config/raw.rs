@@ -643,28 +643,56 @@ pub struct RawSoil {
     /// bearing_capacity: bulk density, kg/m³.
     #[serde(default)]
     pub density_kg_m3: Option<f64>,
-    /// bearing_capacity: cohesion, Pa (default 0).
+    /// bearing_capacity: cohesion, Pa (default 0: cohesionless).
     #[serde(default)]
-    pub cohesion_pa: Option<f64>,
-    /// bearing_capacity: dynamic coefficient C_d (default 2).
-    #[serde(default)]
-    pub drag_coefficient: Option<f64>,
-    /// bearing_capacity: seating depth for the surface term, m (default 0.005).
-    #[serde(default)]
-    pub seating_depth_m: Option<f64>,
+    pub cohesion_pa: f64,
+    /// bearing_capacity: dynamic coefficient C_d of `½ C_d ρ v²` (default
+    /// [`DEFAULT_DRAG_COEFFICIENT`]).
+    #[serde(default = "d_drag")]
+    pub drag_coefficient: f64,
+    /// bearing_capacity: depth over which the surface term is ramped in, m
+    /// (default [`DEFAULT_SEATING_DEPTH_M`]).
+    #[serde(default = "d_seating")]
+    pub seating_depth_m: f64,
     /// rigid: normal stiffness, N/m.
     #[serde(default)]
     pub stiffness_n_per_m: Option<f64>,
     /// rigid: normal damping, N·s/m (default: damping ratio 0.5 on the pad).
     #[serde(default)]
     pub damping_n_s_per_m: Option<f64>,
-    /// Stick spring stiffness, N/m (default 1e6).
-    #[serde(default)]
-    pub tangential_stiffness_n_per_m: Option<f64>,
+    /// Stick spring stiffness, N/m (default
+    /// [`DEFAULT_TANGENTIAL_STIFFNESS_N_PER_M`]).
+    #[serde(default = "d_tangential")]
+    pub tangential_stiffness_n_per_m: f64,
     /// Stick spring damping, N·s/m (default: damping ratio 0.7 on each pad's
     /// share of the lander mass).
     #[serde(default)]
     pub tangential_damping_n_s_per_m: Option<f64>,
+}
+
+/// Default `soil.drag_coefficient`: 2, the drag coefficient of a flat
+/// plate moving normal to itself (an assumption of this tool for the
+/// dynamic bearing term).
+pub const DEFAULT_DRAG_COEFFICIENT: f64 = 2.0;
+fn d_drag() -> f64 {
+    DEFAULT_DRAG_COEFFICIENT
+}
+
+/// Default `soil.seating_depth_m`, m: 5 mm, about the roughness of a
+/// regolith surface under a footpad (an assumption of this tool: the
+/// surface term of the bearing capacity would otherwise jump at first
+/// contact).
+pub const DEFAULT_SEATING_DEPTH_M: f64 = 0.005;
+fn d_seating() -> f64 {
+    DEFAULT_SEATING_DEPTH_M
+}
+
+/// Default `soil.tangential_stiffness_n_per_m`, N/m: the stick spring that
+/// holds a pad at its friction anchor (a regularisation of this tool, not a
+/// soil property).
+pub const DEFAULT_TANGENTIAL_STIFFNESS_N_PER_M: f64 = 1e6;
+fn d_tangential() -> f64 {
+    DEFAULT_TANGENTIAL_STIFFNESS_N_PER_M
 }
 
 /// `soil.model`.
