@@ -395,19 +395,14 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
         std::fs::write(&progress, serde_json::to_string_pretty(&id)?)?;
     }
     std::fs::create_dir_all(&parts)?;
-    let meta = vec![
-        (
-            "envelope.version".to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        ),
-        ("envelope.config".to_string(), campaign.doc.to_toml()),
-        ("envelope.seed".to_string(), campaign.spec.seed.to_string()),
-        (
-            "envelope.sampler".to_string(),
-            campaign.spec.sampler_name.clone(),
-        ),
-        ("envelope.samples".to_string(), campaign.cases.to_string()),
-    ];
+    let meta = crate::io::parquet::metadata(
+        &campaign.doc.to_toml(),
+        &[
+            ("seed", campaign.spec.seed.to_string()),
+            ("sampler", campaign.spec.sampler_name.clone()),
+            ("samples", campaign.cases.to_string()),
+        ],
+    );
     let range = shard_range(campaign.cases, opts.shard);
     let bar = if opts.quiet {
         indicatif::ProgressBar::hidden()
@@ -658,22 +653,14 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Summary, MergeError> {
         }
         for b in batches {
             if writer.is_none() {
-                let meta = vec![
-                    (
-                        "envelope.version".to_string(),
-                        env!("CARGO_PKG_VERSION").to_string(),
-                    ),
-                    (
-                        "envelope.config".to_string(),
-                        m0["config"].as_str().unwrap_or("").to_string(),
-                    ),
-                    ("envelope.seed".to_string(), m0["seed"].to_string()),
-                    (
-                        "envelope.sampler".to_string(),
-                        m0["sampler"].as_str().unwrap_or("").to_string(),
-                    ),
-                    ("envelope.samples".to_string(), m0["samples"].to_string()),
-                ];
+                let meta = crate::io::parquet::metadata(
+                    m0["config"].as_str().unwrap_or(""),
+                    &[
+                        ("seed", m0["seed"].to_string()),
+                        ("sampler", m0["sampler"].as_str().unwrap_or("").to_string()),
+                        ("samples", m0["samples"].to_string()),
+                    ],
+                );
                 writer = Some(
                     crate::io::parquet::Writer::with_row_groups(
                         &out.join("runs.parquet"),

@@ -52,13 +52,7 @@ pub fn run_boundaries(
     }
     std::fs::create_dir_all(dir)?;
     let path = dir.join("boundary.parquet");
-    let meta = vec![
-        (
-            "envelope.version".to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        ),
-        ("envelope.config".to_string(), doc.to_toml()),
-    ];
+    let meta = envelope::io::parquet::metadata(&doc.to_toml(), &[]);
     envelope::envelope::boundary::write_replacing(&path, "sweep", &points, &meta)?;
     let mut files = vec![path];
     files.extend(plot_boundaries(doc, dir, &points)?);

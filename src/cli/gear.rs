@@ -16,13 +16,7 @@ pub fn cmd_gear(c: &Common) -> anyhow::Result<i32> {
     let start = std::time::Instant::now();
     let results = analysis.run();
     let wall = start.elapsed().as_secs_f64();
-    let meta = vec![
-        (
-            "envelope.version".to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        ),
-        ("envelope.config".to_string(), doc.to_toml()),
-    ];
+    let meta = envelope::io::parquet::metadata(&doc.to_toml(), &[]);
     let mut paths = output::write_tables(&dir, &analysis, &results, &meta)?;
     paths.extend(output::plots(&dir, &analysis, &results)?);
     outln!(

@@ -46,13 +46,7 @@ pub fn cmd_simulate(
     }
     let result_path = dir.join("result.json");
     std::fs::write(&result_path, serde_json::to_string_pretty(&json)?)?;
-    let meta = vec![
-        (
-            "envelope.version".to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        ),
-        ("envelope.config".to_string(), doc.to_toml()),
-    ];
+    let meta = envelope::io::parquet::metadata(&doc.to_toml(), &[]);
     let ts_path = dir.join("timeseries.parquet");
     rec.write_parquet(&ts_path, &meta)?;
     let mut figures = plot::landing_figures(&dir, &model.name, &rec, model.lander.legs.len())?;

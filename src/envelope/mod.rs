@@ -790,10 +790,7 @@ pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> anyhow::Result<Aggre
             h.add(runs);
         }
     })?;
-    let meta = vec![(
-        "envelope.version".to_string(),
-        env!("CARGO_PKG_VERSION").to_string(),
-    )];
+    let meta = crate::io::parquet::metadata(text, &[]);
     let path = dir.join("envelope.parquet");
     write(&path, &rows, &meta)?;
     let monte_carlo = monte_carlo_boundaries(&rows, &defs);

@@ -15,6 +15,25 @@ use parquet::file::metadata::KeyValue;
 use parquet::file::properties::{EnabledStatistics, WriterProperties};
 use parquet::schema::types::ColumnPath;
 
+/// The key-value metadata every table carries: the tool's version
+/// (`envelope.version`), the resolved config it was made with
+/// (`envelope.config`) and any further `envelope.<key>` entries.
+pub fn metadata(config_toml: &str, extra: &[(&str, String)]) -> Vec<(String, String)> {
+    let mut out = vec![
+        (
+            "envelope.version".to_string(),
+            env!("CARGO_PKG_VERSION").to_string(),
+        ),
+        ("envelope.config".to_string(), config_toml.to_string()),
+    ];
+    out.extend(
+        extra
+            .iter()
+            .map(|(k, v)| (format!("envelope.{k}"), v.clone())),
+    );
+    out
+}
+
 /// The unit of a column, read off its name's suffix.
 pub fn unit_of(name: &str) -> Option<&'static str> {
     const UNITS: [(&str, &str); 16] = [
