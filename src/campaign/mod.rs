@@ -8,9 +8,12 @@
 //! count.
 
 pub mod dispersion;
+pub mod merge;
 pub mod replay;
 pub mod rows;
 pub mod sampler;
+
+pub use merge::{merge, MergeError};
 
 use std::collections::BTreeMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -556,162 +559,4 @@ fn write_json(path: &Path, value: &serde_json::Value) -> anyhow::Result<()> {
     std::fs::write(&tmp, serde_json::to_string_pretty(value)?)?;
     std::fs::rename(&tmp, path)?;
     Ok(())
-}
-
-/// `envelope merge`: join shard folders into one `runs.parquet`, refusing
-/// shards of different campaigns, missing shards and duplicates. Returns the
-/// merged counts.
-pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Summary, MergeError> {
-    let mut seen: BTreeMap<u64, (PathBuf, serde_json::Value)> = BTreeMap::new();
-    let mut reference: Option<(PathBuf, serde_json::Value)> = None;
-    let mut total_n = None;
-    for dir in shards {
-        let path = dir.join("manifest.json");
-        let text = std::fs::read_to_string(&path).map_err(|_| {
-            MergeError::Input(format!(
-                "{}: no manifest.json: not a finished shard (rerun it with --resume)",
-                dir.display()
-            ))
-        })?;
-        let m: serde_json::Value = serde_json::from_str(&text)
-            .map_err(|e| MergeError::Input(format!("{}: {e}", path.display())))?;
-        let shard = m["shard"]
-            .as_array()
-            .and_then(|a| Some((a.first()?.as_u64()?, a.get(1)?.as_u64()?)));
-        let Some((k, n)) = shard else {
-            return Err(MergeError::Input(format!(
-                "{}: not a shard (run with --shard K/N)",
-                dir.display()
-            )));
-        };
-        for key in ["config", "seed", "samples", "sampler"] {
-            if let Some((rdir, r)) = &reference {
-                if r[key] != m[key] {
-                    return Err(MergeError::Input(format!(
-                        "{}: {key} differs from {}; shards of different campaigns cannot be merged",
-                        dir.display(),
-                        rdir.display()
-                    )));
-                }
-            }
-        }
-        if *total_n.get_or_insert(n) != n {
-            return Err(MergeError::Input(format!(
-                "{}: shard of {n}, the others are of {}",
-                dir.display(),
-                total_n.unwrap_or(0)
-            )));
-        }
-        if let Some((other, _)) = seen.get(&k) {
-            return Err(MergeError::Input(format!(
-                "{}: shard {}/{n} again (also in {})",
-                dir.display(),
-                k + 1,
-                other.display()
-            )));
-        }
-        if reference.is_none() {
-            reference = Some((dir.clone(), m.clone()));
-        }
-        seen.insert(k, (dir.clone(), m));
-    }
-    let n = total_n.ok_or_else(|| MergeError::Input("no shard folders given".into()))?;
-    let missing: Vec<String> = (0..n)
-        .filter(|k| !seen.contains_key(k))
-        .map(|k| format!("{}/{n}", k + 1))
-        .collect();
-    if !missing.is_empty() {
-        return Err(MergeError::Input(format!(
-            "missing shard(s) {}",
-            missing.join(", ")
-        )));
-    }
-    let start = Instant::now();
-    let io = |e: anyhow::Error| MergeError::Io(e);
-    std::fs::create_dir_all(out).map_err(|e| io(e.into()))?;
-    let (_, m0) = &seen[&0];
-    let mut writer: Option<crate::io::parquet::Writer> = None;
-    let mut counts = BTreeMap::new();
-    let mut next_id = 0u64;
-    for (k, (dir, m)) in &seen {
-        let first = m["first_sample_id"].as_u64().unwrap_or(u64::MAX);
-        if first != next_id {
-            return Err(MergeError::Input(format!(
-                "{}: shard {} starts at sample {first}, expected {next_id}",
-                dir.display(),
-                k + 1
-            )));
-        }
-        next_id = m["end_sample_id"].as_u64().unwrap_or(first);
-        let batches = read_parquet(&dir.join("runs.parquet")).map_err(io)?;
-        let rows = count_outcomes(&batches, &mut counts).map_err(io)?;
-        if rows != next_id - first {
-            return Err(MergeError::Input(format!(
-                "{}: {rows} rows for samples {first}..{next_id}",
-                dir.display()
-            )));
-        }
-        for b in batches {
-            if writer.is_none() {
-                let meta = crate::io::parquet::metadata(
-                    m0["config"].as_str().unwrap_or(""),
-                    &[
-                        ("seed", m0["seed"].to_string()),
-                        ("sampler", m0["sampler"].as_str().unwrap_or("").to_string()),
-                        ("samples", m0["samples"].to_string()),
-                    ],
-                );
-                writer = Some(
-                    crate::io::parquet::Writer::with_row_groups(
-                        &out.join("runs.parquet"),
-                        b.schema(),
-                        &meta,
-                        &["outcome", "failure_stage"],
-                        Some(RUNS_ROW_GROUP_ROWS),
-                    )
-                    .map_err(io)?,
-                );
-            }
-            if let Some(w) = writer.as_mut() {
-                w.write(&b).map_err(io)?;
-            }
-        }
-    }
-    if let Some(w) = writer {
-        w.finish().map_err(io)?;
-    }
-    let mut manifest = m0.clone();
-    let landings: u64 = counts.values().sum();
-    manifest["shard"] = serde_json::Value::Null;
-    manifest["first_sample_id"] = 0.into();
-    manifest["end_sample_id"] = next_id.into();
-    manifest["counts"] = serde_json::to_value(&counts).unwrap_or_default();
-    manifest["landings"] = landings.into();
-    manifest["merged_from"] = shards
-        .iter()
-        .map(|d| d.display().to_string())
-        .collect::<Vec<_>>()
-        .into();
-    write_json(&out.join("manifest.json"), &manifest).map_err(io)?;
-    Ok(Summary {
-        landings,
-        counts,
-        wall_time_s: start.elapsed().as_secs_f64(),
-        landings_per_s: 0.0,
-        threads: 1,
-        interrupted: false,
-        write_time_s: 0.0,
-        files: vec![out.join("runs.parquet"), out.join("manifest.json")],
-    })
-}
-
-/// Why a merge failed.
-#[derive(Debug, thiserror::Error)]
-pub enum MergeError {
-    /// The shard folders do not form one campaign (exit 2).
-    #[error("{0}")]
-    Input(String),
-    /// Reading or writing failed.
-    #[error("{0:#}")]
-    Io(anyhow::Error),
 }

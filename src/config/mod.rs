@@ -11,9 +11,13 @@ pub mod case;
 pub mod check;
 pub mod error;
 pub mod flexible;
+pub mod gear;
 pub mod model;
 pub mod raw;
 pub mod slots;
+pub mod soil;
+pub mod study;
+pub mod validate;
 
 pub use raw::*;
 
