@@ -66,7 +66,7 @@ fn a_case_depends_only_on_seed_and_index() {
 }
 
 fn bad(sets: &[&str], needle: &str) {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_envelope"));
+    let mut cmd = common::envelope_bin();
     cmd.arg("--config").arg(common::config_path("mars")).args([
         "--quiet",
         "--set",
@@ -139,7 +139,7 @@ fn columns(batches: &[RecordBatch]) -> Vec<(String, arrow::array::ArrayRef)> {
 }
 
 fn envelope_cmd(out: &std::path::Path, extra: &[&str]) -> Command {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_envelope"));
+    let mut cmd = common::envelope_bin();
     cmd.arg("--config").arg(common::config_path("mars"));
     for s in [
         "campaign.samples=40",
@@ -165,7 +165,7 @@ fn shards_merged_equal_a_single_run() {
             .success());
     }
     let merge = |out: &str, shards: &[&str]| {
-        let mut cmd = Command::new(env!("CARGO_BIN_EXE_envelope"));
+        let mut cmd = common::envelope_bin();
         cmd.arg("merge").arg("--out").arg(p(out));
         for s in shards {
             cmd.arg(p(s));
@@ -287,7 +287,7 @@ fn envelope_bins_sum_to_the_total_and_aggregate_reproduces_them() {
         assert_eq!(k, expect, "{name}");
     }
     // `envelope aggregate` on the finished run writes the same file.
-    let again = Command::new(env!("CARGO_BIN_EXE_envelope"))
+    let again = common::envelope_bin()
         .arg("aggregate")
         .arg(&out)
         .output()
@@ -341,7 +341,7 @@ fn boundary_sweep_matches_the_rigid_pivot_criterion() {
 fn bad_boundaries_exit_2_naming_the_key() {
     let dir = tempfile::tempdir().unwrap();
     let run = |sets: &[&str]| {
-        let mut cmd = Command::new(env!("CARGO_BIN_EXE_envelope"));
+        let mut cmd = common::envelope_bin();
         cmd.arg("boundary")
             .arg("--config")
             .arg(common::config_path("mars"))

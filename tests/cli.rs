@@ -6,7 +6,7 @@ mod common;
 use std::process::Command;
 
 fn envelope() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_envelope"))
+    common::envelope_bin()
 }
 
 /// Run `cmd`, asserting success; returns stdout.

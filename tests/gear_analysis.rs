@@ -4,8 +4,6 @@
 
 mod common;
 
-use std::process::Command;
-
 use nalgebra::{Matrix3, Vector3};
 
 use envelope::config::Document;
@@ -262,7 +260,7 @@ fn lm_gear_capability_is_least_between_20_and_30_deg_and_high_friction_holds() {
 #[test]
 fn gear_command_writes_tables_and_plots() {
     let dir = tempfile::tempdir().unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_envelope"))
+    let out = common::envelope_bin()
         .args(["gear", "--config"])
         .arg(common::config_path("lm-cantilever-gear"))
         .args([
@@ -328,7 +326,7 @@ fn gear_command_writes_tables_and_plots() {
 #[test]
 fn gear_config_errors_name_the_key() {
     let run = |sets: &[&str]| {
-        let out = Command::new(env!("CARGO_BIN_EXE_envelope"))
+        let out = common::envelope_bin()
             .args(["gear", "--config"])
             .arg(common::config_path("lm-cantilever-gear"))
             .args(sets.iter().flat_map(|s| ["--set", s]))
@@ -346,7 +344,7 @@ fn gear_config_errors_name_the_key() {
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("friction_coeficients"), "{err}");
     // A lander config without the block says what to add.
-    let out = Command::new(env!("CARGO_BIN_EXE_envelope"))
+    let out = common::envelope_bin()
         .args(["gear", "--config"])
         .arg(common::config_path("mars"))
         .output()

@@ -6,7 +6,7 @@ mod common;
 use std::process::Command;
 
 fn envelope() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_envelope"));
+    let mut c = common::envelope_bin();
     for k in [
         "SLURM_ARRAY_TASK_ID",
         "SLURM_ARRAY_TASK_COUNT",

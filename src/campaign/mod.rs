@@ -365,38 +365,7 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
     let schema = rows::schema(&campaign.spec.dims, &layout);
     let parts = out.join("parts");
     let progress = out.join("progress.json");
-    let id = identity(campaign, opts.shard);
-    if opts.resume {
-        let text = std::fs::read_to_string(&progress).map_err(|_| {
-            anyhow::anyhow!(
-                "nothing to resume in {}: no interrupted run there (run without --resume)",
-                out.display()
-            )
-        })?;
-        let saved: serde_json::Value = serde_json::from_str(&text)?;
-        if saved != id {
-            anyhow::bail!(
-                "cannot resume {}: it was started with a different config, seed, sample count, sampler, chunk size or shard",
-                out.display()
-            );
-        }
-    } else {
-        if parts.exists() {
-            std::fs::remove_dir_all(&parts)?;
-        }
-        // Tables of an earlier run in this folder would be stale.
-        for old in [
-            "boundary.parquet",
-            "envelope.parquet",
-            "sensitivity.parquet",
-        ] {
-            let p = out.join(old);
-            if p.exists() {
-                std::fs::remove_file(p)?;
-            }
-        }
-        std::fs::write(&progress, serde_json::to_string_pretty(&id)?)?;
-    }
+    prepare_folder(campaign, opts, &parts, &progress)?;
     std::fs::create_dir_all(&parts)?;
     let meta = crate::io::parquet::metadata(
         &campaign.doc.to_toml(),
@@ -407,18 +376,7 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
         ],
     );
     let range = shard_range(campaign.cases, opts.shard);
-    let bar = if opts.quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        let b = indicatif::ProgressBar::new(range.end - range.start);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} landings  {per_sec}  ETA {eta}  {msg}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        b
-    };
+    let bar = progress_bar(opts.quiet, range.end - range.start);
     let stopped = || {
         opts.stop
             .as_ref()
@@ -504,25 +462,97 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
     // Join the parts, in sample order, into runs.parquet.
     let t_join = Instant::now();
     let runs = out.join("runs.parquet");
-    let mut w = crate::io::parquet::Writer::with_row_groups(
-        &runs,
-        schema,
-        &meta,
-        &["outcome", "failure_stage"],
-        Some(RUNS_ROW_GROUP_ROWS),
-    )?;
-    for p in &part_files {
-        for b in read_parquet(p)? {
-            w.write(&b)?;
-        }
-    }
-    w.finish()?;
+    join_parts(&runs, schema, &meta, &part_files)?;
     summary.write_time_s += t_join.elapsed().as_secs_f64();
     write_manifest(campaign, &summary, opts.shard, range, out)?;
     std::fs::remove_dir_all(&parts)?;
     std::fs::remove_file(&progress)?;
     summary.files = vec![runs, out.join("manifest.json")];
     Ok(summary)
+}
+
+/// Make `opts.out` ready: on `--resume`, check that the interrupted run
+/// there is this one; otherwise clear the parts and tables of an earlier run
+/// and record this run's identity.
+fn prepare_folder(
+    campaign: &Campaign,
+    opts: &RunOptions,
+    parts: &Path,
+    progress: &Path,
+) -> anyhow::Result<()> {
+    let out = &opts.out;
+    let id = identity(campaign, opts.shard);
+    if opts.resume {
+        let text = std::fs::read_to_string(progress).map_err(|_| {
+            anyhow::anyhow!(
+                "nothing to resume in {}: no interrupted run there (run without --resume)",
+                out.display()
+            )
+        })?;
+        let saved: serde_json::Value = serde_json::from_str(&text)?;
+        if saved != id {
+            anyhow::bail!(
+                "cannot resume {}: it was started with a different config, seed, sample count, sampler, chunk size or shard",
+                out.display()
+            );
+        }
+        return Ok(());
+    }
+    if parts.exists() {
+        std::fs::remove_dir_all(parts)?;
+    }
+    // Tables of an earlier run in this folder would be stale.
+    for old in [
+        "boundary.parquet",
+        "envelope.parquet",
+        "sensitivity.parquet",
+        "worst.parquet",
+    ] {
+        let p = out.join(old);
+        if p.exists() {
+            std::fs::remove_file(p)?;
+        }
+    }
+    std::fs::write(progress, serde_json::to_string_pretty(&id)?)?;
+    Ok(())
+}
+
+/// The landings progress bar (hidden when `quiet`).
+fn progress_bar(quiet: bool, landings: u64) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::new(landings);
+    b.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} landings  {per_sec}  ETA {eta}  {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    b
+}
+
+/// Join the part files, in sample order, into `runs` (row groups of
+/// [`RUNS_ROW_GROUP_ROWS`], one part in memory at a time).
+fn join_parts(
+    runs: &Path,
+    schema: arrow::datatypes::SchemaRef,
+    meta: &[(String, String)],
+    parts: &[PathBuf],
+) -> anyhow::Result<()> {
+    let mut w = crate::io::parquet::Writer::with_row_groups(
+        runs,
+        schema,
+        meta,
+        &["outcome", "failure_stage"],
+        Some(RUNS_ROW_GROUP_ROWS),
+    )?;
+    for p in parts {
+        for b in read_parquet(p)? {
+            w.write(&b)?;
+        }
+    }
+    w.finish()
 }
 
 fn write_manifest(

@@ -6,6 +6,11 @@ use std::path::PathBuf;
 use envelope::config::Document;
 use envelope::Model;
 
+/// The built `envelope` binary as a command.
+pub fn envelope_bin() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_envelope"))
+}
+
 /// Path of a shipped config.
 pub fn config_path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
