@@ -18,6 +18,7 @@ pub mod campaign;
 pub mod cluster;
 pub mod config;
 pub mod envelope;
+pub mod error;
 pub mod gear_analysis;
 pub mod io;
 pub mod landing;
@@ -27,9 +28,10 @@ use std::path::Path;
 
 pub use config::error::ConfigError;
 pub use config::model::{self, Model};
+pub use error::{Error, Result};
 
 /// Load a config file, apply `--set` overrides and build the model.
-pub fn load_model(path: &Path, sets: &[String]) -> anyhow::Result<(config::Document, Model)> {
+pub fn load_model(path: &Path, sets: &[String]) -> crate::Result<(config::Document, Model)> {
     let mut doc = config::Document::load(path)?;
     doc.apply_sets(sets)?;
     let model = build_model(&doc)?;
@@ -37,7 +39,7 @@ pub fn load_model(path: &Path, sets: &[String]) -> anyhow::Result<(config::Docum
 }
 
 /// Build the model from a parsed document.
-pub fn build_model(doc: &config::Document) -> Result<Model, ConfigError> {
+pub fn build_model(doc: &config::Document) -> std::result::Result<Model, ConfigError> {
     build_model_with(doc, config::model::Checks::default())
 }
 
@@ -46,7 +48,7 @@ pub fn build_model(doc: &config::Document) -> Result<Model, ConfigError> {
 pub fn build_model_with(
     doc: &config::Document,
     checks: config::model::Checks,
-) -> Result<Model, ConfigError> {
+) -> std::result::Result<Model, ConfigError> {
     let raw = doc.raw()?;
     let mut model = Model::build(&raw, checks)?;
     model.name = doc.name();

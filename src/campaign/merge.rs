@@ -76,7 +76,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Summary, MergeError> {
         )));
     }
     let start = Instant::now();
-    let io = |e: anyhow::Error| MergeError::Io(e);
+    let io = |e: crate::Error| MergeError::Io(e);
     std::fs::create_dir_all(out).map_err(|e| io(e.into()))?;
     let (_, m0) = &seen[&0];
     let mut writer: Option<crate::io::parquet::Writer> = None;
@@ -162,5 +162,5 @@ pub enum MergeError {
     Input(String),
     /// Reading or writing failed.
     #[error("{0:#}")]
-    Io(anyhow::Error),
+    Io(crate::Error),
 }

@@ -320,9 +320,9 @@ fn identity(c: &Campaign, shard: Option<(u64, u64)>) -> serde_json::Value {
     })
 }
 
-fn read_parquet(path: &Path) -> anyhow::Result<Vec<RecordBatch>> {
+fn read_parquet(path: &Path) -> crate::Result<Vec<RecordBatch>> {
     let file = std::fs::File::open(path)
-        .map_err(|e| anyhow::anyhow!("cannot open {}: {e}", path.display()))?;
+        .map_err(|e| crate::err!("cannot open {}: {e}", path.display()))?;
     let reader = ParquetRecordBatchReaderBuilder::try_new(file)?.build()?;
     Ok(reader.collect::<Result<Vec<_>, _>>()?)
 }
@@ -330,12 +330,12 @@ fn read_parquet(path: &Path) -> anyhow::Result<Vec<RecordBatch>> {
 fn count_outcomes(
     batches: &[RecordBatch],
     counts: &mut BTreeMap<String, u64>,
-) -> anyhow::Result<u64> {
+) -> crate::Result<u64> {
     let mut n = 0;
     for b in batches {
         let col = b
             .column_by_name("outcome")
-            .ok_or_else(|| anyhow::anyhow!("a part has no outcome column"))?;
+            .ok_or_else(|| crate::err!("a part has no outcome column"))?;
         let strings = arrow::compute::cast(col, &arrow::datatypes::DataType::Utf8)?;
         let strings = crate::io::parquet::typed::<arrow::array::StringArray>(&strings, "outcome")?;
         for v in strings.iter().flatten() {
@@ -353,10 +353,10 @@ fn count_outcomes(
 /// so an interrupted or killed run loses at most the chunk in flight, and
 /// `resume` skips the parts on disk. At the end the parts are joined into
 /// `runs.parquet` (again written aside and renamed) and removed.
-pub fn run(campaign: &Campaign, opts: &RunOptions) -> anyhow::Result<Summary> {
+pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
     let out = &opts.out;
     std::fs::create_dir_all(out)
-        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
+        .map_err(|e| crate::err!("cannot create {}: {e}", out.display()))?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()?;
@@ -479,19 +479,19 @@ fn prepare_folder(
     opts: &RunOptions,
     parts: &Path,
     progress: &Path,
-) -> anyhow::Result<()> {
+) -> crate::Result<()> {
     let out = &opts.out;
     let id = identity(campaign, opts.shard);
     if opts.resume {
         let text = std::fs::read_to_string(progress).map_err(|_| {
-            anyhow::anyhow!(
+            crate::err!(
                 "nothing to resume in {}: no interrupted run there (run without --resume)",
                 out.display()
             )
         })?;
         let saved: serde_json::Value = serde_json::from_str(&text)?;
         if saved != id {
-            anyhow::bail!(
+            crate::bail!(
                 "cannot resume {}: it was started with a different config, seed, sample count, sampler, chunk size or shard",
                 out.display()
             );
@@ -539,7 +539,7 @@ fn join_parts(
     schema: arrow::datatypes::SchemaRef,
     meta: &[(String, String)],
     parts: &[PathBuf],
-) -> anyhow::Result<()> {
+) -> crate::Result<()> {
     let mut w = crate::io::parquet::Writer::with_row_groups(
         runs,
         schema,
@@ -561,7 +561,7 @@ fn write_manifest(
     shard: Option<(u64, u64)>,
     range: std::ops::Range<u64>,
     out: &Path,
-) -> anyhow::Result<()> {
+) -> crate::Result<()> {
     let manifest = serde_json::json!({
         "name": c.name(),
         "version": env!("CARGO_PKG_VERSION"),
@@ -584,7 +584,7 @@ fn write_manifest(
     write_json(&out.join("manifest.json"), &manifest)
 }
 
-fn write_json(path: &Path, value: &serde_json::Value) -> anyhow::Result<()> {
+fn write_json(path: &Path, value: &serde_json::Value) -> crate::Result<()> {
     let tmp = path.with_extension("json.tmp");
     std::fs::write(&tmp, serde_json::to_string_pretty(value)?)?;
     std::fs::rename(&tmp, path)?;

@@ -24,19 +24,19 @@ pub struct Replay {
 
 /// The model of row `sample_id` of `dir/runs.parquet`, and the document it
 /// was built from.
-pub fn replay(dir: &Path, sample_id: u64) -> anyhow::Result<Replay> {
+pub fn replay(dir: &Path, sample_id: u64) -> crate::Result<Replay> {
     let path = dir.join("runs.parquet");
     let file = std::fs::File::open(&path)
-        .map_err(|e| anyhow::anyhow!("cannot open {}: {e}", path.display()))?;
+        .map_err(|e| crate::err!("cannot open {}: {e}", path.display()))?;
     let builder = ParquetRecordBatchReaderBuilder::try_new(file)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        .map_err(|e| crate::err!("{}: {e}", path.display()))?;
     let text = builder
         .metadata()
         .file_metadata()
         .key_value_metadata()
         .and_then(|kv| kv.iter().find(|e| e.key == "envelope.config"))
         .and_then(|e| e.value.clone())
-        .ok_or_else(|| anyhow::anyhow!("{}: no embedded config", path.display()))?;
+        .ok_or_else(|| crate::err!("{}: no embedded config", path.display()))?;
     let doc = Document::parse(&text, "replay")?;
     let keys: Vec<String> = doc.raw()?.dispersions.keys().cloned().collect();
     for batch in builder.build()? {
@@ -57,5 +57,5 @@ pub fn replay(dir: &Path, sample_id: u64) -> anyhow::Result<Replay> {
             inputs: keys.into_iter().zip(values).collect(),
         });
     }
-    anyhow::bail!("{}: no row with sample_id {sample_id}", path.display())
+    crate::bail!("{}: no row with sample_id {sample_id}", path.display())
 }

@@ -189,7 +189,7 @@ fn dictionary(values: Vec<Option<&str>>) -> ArrayRef {
 }
 
 /// One record batch of rows.
-pub fn batch(schema: &SchemaRef, rows: &[Row], layout: &Layout) -> anyhow::Result<RecordBatch> {
+pub fn batch(schema: &SchemaRef, rows: &[Row], layout: &Layout) -> crate::Result<RecordBatch> {
     let legs = layout.legs;
     let mut cols: Vec<ArrayRef> = Vec::with_capacity(schema.fields().len());
     cols.push(Arc::new(UInt64Array::from_iter_values(

@@ -34,12 +34,12 @@ pub struct Document {
 
 impl Document {
     /// Read and parse a TOML file.
-    pub fn load(path: &Path) -> anyhow::Result<Document> {
+    pub fn load(path: &Path) -> crate::Result<Document> {
         let text = std::fs::read_to_string(path)
-            .map_err(|e| anyhow::anyhow!("cannot read config {}: {e}", path.display()))?;
+            .map_err(|e| crate::err!("cannot read config {}: {e}", path.display()))?;
         let table: toml::Table = text
             .parse()
-            .map_err(|e| anyhow::anyhow!("{} is not valid TOML: {e}", path.display()))?;
+            .map_err(|e| crate::err!("{} is not valid TOML: {e}", path.display()))?;
         let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -48,7 +48,7 @@ impl Document {
     }
 
     /// Parse from a string (tests).
-    pub fn parse(text: &str, stem: &str) -> anyhow::Result<Document> {
+    pub fn parse(text: &str, stem: &str) -> crate::Result<Document> {
         let table: toml::Table = text.parse()?;
         Ok(Document {
             table,

@@ -218,9 +218,9 @@ impl Sweep {
     }
 
     /// One curve point: coarse scan from below, then bisection.
-    pub fn point(&self, x: f64, series: Option<f64>) -> anyhow::Result<Point> {
+    pub fn point(&self, x: f64, series: Option<f64>) -> crate::Result<Point> {
         let mut landings = 0u64;
-        let mut fails_at = |y: f64| -> anyhow::Result<bool> {
+        let mut fails_at = |y: f64| -> crate::Result<bool> {
             landings += 1;
             let model = self.model(x, y, series)?;
             Ok(self.fails(&simulate(&model, None)))
@@ -284,7 +284,7 @@ impl Sweep {
     }
 
     /// Every point of the sweep, in parallel.
-    pub fn run(&self) -> anyhow::Result<Vec<Point>> {
+    pub fn run(&self) -> crate::Result<Vec<Point>> {
         let series: Vec<Option<f64>> = match &self.series {
             Some((_, v)) => v.iter().map(|s| Some(*s)).collect(),
             None => vec![None],
@@ -298,7 +298,7 @@ impl Sweep {
 }
 
 /// Write `boundary.parquet`.
-pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> anyhow::Result<()> {
+pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> crate::Result<()> {
     let fields = vec![
         Field::new("method", DataType::Utf8, false),
         Field::new("level", DataType::Float64, false),
@@ -358,7 +358,7 @@ pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> an
 }
 
 /// Read `boundary.parquet` back (for replacing one method's rows).
-pub fn read(path: &Path) -> anyhow::Result<Vec<Point>> {
+pub fn read(path: &Path) -> crate::Result<Vec<Point>> {
     let file = std::fs::File::open(path)?;
     let reader =
         parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)?.build()?;
@@ -398,7 +398,7 @@ pub fn read(path: &Path) -> anyhow::Result<Vec<Point>> {
             };
             let criterion = Criterion::from_name(criterion.value(i))
                 .ok_or_else(|| {
-                    anyhow::anyhow!("boundary.parquet: unknown criterion {}", criterion.value(i))
+                    crate::err!("boundary.parquet: unknown criterion {}", criterion.value(i))
                 })?
                 .name();
             out.push(Point {
@@ -431,7 +431,7 @@ pub fn write_replacing(
     method: &str,
     points: &[Point],
     metadata: &[(String, String)],
-) -> anyhow::Result<()> {
+) -> crate::Result<()> {
     let mut all: Vec<Point> = if path.exists() {
         read(path)?
             .into_iter()

@@ -144,16 +144,16 @@ impl Table {
         }
     }
 
-    fn add(&mut self, runs: &Runs) -> anyhow::Result<()> {
+    fn add(&mut self, runs: &Runs) -> crate::Result<()> {
         let xv = runs
             .numeric
             .get(&self.def.x.0)
-            .ok_or_else(|| anyhow::anyhow!("no column {}", self.def.x.0))?;
+            .ok_or_else(|| crate::err!("no column {}", self.def.x.0))?;
         let yv = match &self.def.y {
             Some((y, _)) => Some(
                 runs.numeric
                     .get(y)
-                    .ok_or_else(|| anyhow::anyhow!("no column {y}"))?,
+                    .ok_or_else(|| crate::err!("no column {y}"))?,
             ),
             None => None,
         };
@@ -208,7 +208,7 @@ pub fn tables(
     defs: &[Definition],
     extra: &[String],
     mut visit: impl FnMut(&Runs),
-) -> anyhow::Result<Vec<BinRow>> {
+) -> crate::Result<Vec<BinRow>> {
     let ranged = ranged_columns(defs);
     let mut ranges: HashMap<String, (f64, f64)> = HashMap::new();
     if !ranged.is_empty() {
@@ -271,7 +271,7 @@ pub fn tables(
 }
 
 /// Write `envelope.parquet`.
-pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> anyhow::Result<()> {
+pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> crate::Result<()> {
     let mut fields = vec![
         Field::new("envelope", DataType::Utf8, false),
         Field::new("criterion", DataType::Utf8, false),
@@ -345,11 +345,11 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> any
 /// envelope definitions of `config` (a TOML table) or, without one, of the
 /// config stored in the runs; rank the worst landings per mode on the way
 /// (`worst.parquet`).
-pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> anyhow::Result<Aggregate> {
+pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> crate::Result<Aggregate> {
     let runs_path = dir.join("runs.parquet");
     let info = inspect(&runs_path)?;
     let text = info.metadata.get("envelope.config").ok_or_else(|| {
-        anyhow::anyhow!(
+        crate::err!(
             "{} holds no envelope config: not a runs.parquet of this tool",
             runs_path.display()
         )
@@ -357,7 +357,7 @@ pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> anyhow::Result<Aggre
     let stored = crate::config::Document::parse(text, "runs")
         .and_then(|d| Ok(d.raw()?))
         .map_err(|e| {
-            anyhow::anyhow!(
+            crate::err!(
                 "{} holds a config this version cannot read: {e}",
                 runs_path.display()
             )
@@ -489,7 +489,7 @@ pub fn plot(
     name: &str,
     agg: &Aggregate,
     boundary: &[boundary::Point],
-) -> anyhow::Result<Vec<std::path::PathBuf>> {
+) -> crate::Result<Vec<std::path::PathBuf>> {
     let mut files = Vec::new();
     let mut names: Vec<&str> = agg.rows[1..]
         .iter()

@@ -57,14 +57,13 @@ pub struct Inspect {
     pub rows: u64,
 }
 
-fn open(path: &Path) -> anyhow::Result<ParquetRecordBatchReaderBuilder<File>> {
-    let file =
-        File::open(path).map_err(|e| anyhow::anyhow!("cannot open {}: {e}", path.display()))?;
+fn open(path: &Path) -> crate::Result<ParquetRecordBatchReaderBuilder<File>> {
+    let file = File::open(path).map_err(|e| crate::err!("cannot open {}: {e}", path.display()))?;
     Ok(ParquetRecordBatchReaderBuilder::try_new(file)?)
 }
 
 /// The footer of `runs.parquet`: columns, metadata, row count.
-pub fn inspect(path: &Path) -> anyhow::Result<Inspect> {
+pub fn inspect(path: &Path) -> crate::Result<Inspect> {
     let builder = open(path)?;
     let mut out = Inspect {
         rows: builder.metadata().file_metadata().num_rows() as u64,
@@ -90,8 +89,8 @@ pub fn inspect(path: &Path) -> anyhow::Result<Inspect> {
 pub fn scan(
     path: &Path,
     columns: &[String],
-    mut f: impl FnMut(&Runs) -> anyhow::Result<()>,
-) -> anyhow::Result<()> {
+    mut f: impl FnMut(&Runs) -> crate::Result<()>,
+) -> crate::Result<()> {
     let builder = open(path)?;
     let schema = builder.schema().clone();
     let wanted: Vec<usize> = schema

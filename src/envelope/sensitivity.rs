@@ -145,11 +145,7 @@ pub fn logistic(x: &[Vec<f64>], y: &[bool]) -> (Vec<f64>, bool) {
 }
 
 /// Compute every sensitivity from `runs.parquet`.
-pub fn analyse(
-    runs_path: &Path,
-    dispersed: &[String],
-    rows_total: u64,
-) -> anyhow::Result<Vec<Row>> {
+pub fn analyse(runs_path: &Path, dispersed: &[String], rows_total: u64) -> crate::Result<Vec<Row>> {
     let stride = rows_total.div_ceil(MAX_ROWS).max(1);
     let mut columns: Vec<String> = dispersed.to_vec();
     columns.extend(TARGETS.iter().map(|s| s.to_string()));
@@ -234,7 +230,7 @@ pub fn analyse(
 }
 
 /// Write `sensitivity.parquet`.
-pub fn write(path: &Path, rows: &[Row], metadata: &[(String, String)]) -> anyhow::Result<()> {
+pub fn write(path: &Path, rows: &[Row], metadata: &[(String, String)]) -> crate::Result<()> {
     let schema = Arc::new(Schema::new(vec![
         Field::new("input", DataType::Utf8, false),
         Field::new("target", DataType::Utf8, false),

@@ -99,7 +99,7 @@ impl Ranking {
 }
 
 /// Write `worst.parquet`.
-pub fn write(path: &Path, ranking: &Ranking, metadata: &[(String, String)]) -> anyhow::Result<()> {
+pub fn write(path: &Path, ranking: &Ranking, metadata: &[(String, String)]) -> crate::Result<()> {
     let rows: Vec<&Worst> = ranking.all().collect();
     let schema = Arc::new(Schema::new(vec![
         Field::new("mode", DataType::Utf8, false),

@@ -20,7 +20,7 @@ fn f64_col(name: &str, values: impl Iterator<Item = f64>) -> (Field, ArrayRef) {
     )
 }
 
-fn batch(cols: Vec<(Field, ArrayRef)>) -> anyhow::Result<RecordBatch> {
+fn batch(cols: Vec<(Field, ArrayRef)>) -> crate::Result<RecordBatch> {
     let (fields, arrays): (Vec<Field>, Vec<ArrayRef>) = cols.into_iter().unzip();
     Ok(RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)?)
 }
@@ -30,7 +30,7 @@ fn write(
     b: &RecordBatch,
     meta: &[(String, String)],
     dict: &[&str],
-) -> anyhow::Result<()> {
+) -> crate::Result<()> {
     let mut w = Writer::create(path, b.schema(), meta, dict)?;
     w.write(b)?;
     w.finish()
@@ -42,7 +42,7 @@ pub fn write_tables(
     a: &Analysis,
     results: &[CaseResult],
     meta: &[(String, String)],
-) -> anyhow::Result<Vec<PathBuf>> {
+) -> crate::Result<Vec<PathBuf>> {
     // History: a row per step of every case.
     let rows: Vec<(&CaseResult, &super::HistoryRow)> = results
         .iter()
@@ -161,7 +161,7 @@ fn mu_label(az: f64, mu: f64, azimuths: usize) -> String {
 
 /// The capability figure (Fig. 6) and, per friction, the load-stroke curves
 /// of every member with a curve per surface angle; returns the paths.
-pub fn plots(dir: &Path, a: &Analysis, results: &[CaseResult]) -> anyhow::Result<Vec<PathBuf>> {
+pub fn plots(dir: &Path, a: &Analysis, results: &[CaseResult]) -> crate::Result<Vec<PathBuf>> {
     let mut groups: Vec<(f64, f64)> = Vec::new();
     for r in results {
         let c = &r.capability.case;

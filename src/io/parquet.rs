@@ -66,9 +66,9 @@ pub fn unit_of(name: &str) -> Option<&'static str> {
 pub fn typed<'a, T: arrow::array::Array + 'static>(
     array: &'a dyn arrow::array::Array,
     name: &str,
-) -> anyhow::Result<&'a T> {
+) -> crate::Result<&'a T> {
     array.as_any().downcast_ref::<T>().ok_or_else(|| {
-        anyhow::anyhow!(
+        crate::err!(
             "column {name} is {}, expected {}",
             array.data_type(),
             std::any::type_name::<T>().rsplit("::").next().unwrap_or("")
@@ -82,10 +82,10 @@ pub fn column<'a, T: arrow::array::Array + 'static>(
     batch: &'a RecordBatch,
     name: &str,
     file: &str,
-) -> anyhow::Result<&'a T> {
+) -> crate::Result<&'a T> {
     let c = batch
         .column_by_name(name)
-        .ok_or_else(|| anyhow::anyhow!("{file} has no column {name}"))?;
+        .ok_or_else(|| crate::err!("{file} has no column {name}"))?;
     typed(c.as_ref(), name)
 }
 
@@ -111,7 +111,7 @@ impl Writer {
         schema: SchemaRef,
         metadata: &[(String, String)],
         dictionary_columns: &[&str],
-    ) -> anyhow::Result<Writer> {
+    ) -> crate::Result<Writer> {
         Self::with_row_groups(path, schema, metadata, dictionary_columns, None)
     }
 
@@ -123,10 +123,10 @@ impl Writer {
         metadata: &[(String, String)],
         dictionary_columns: &[&str],
         rows: Option<usize>,
-    ) -> anyhow::Result<Writer> {
+    ) -> crate::Result<Writer> {
         let tmp = path.with_extension("parquet.tmp");
-        let file = File::create(&tmp)
-            .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", tmp.display()))?;
+        let file =
+            File::create(&tmp).map_err(|e| crate::err!("cannot create {}: {e}", tmp.display()))?;
         let mut props = WriterProperties::builder()
             .set_compression(Compression::ZSTD(ZstdLevel::try_new(3)?))
             .set_dictionary_enabled(false)
@@ -152,22 +152,22 @@ impl Writer {
     }
 
     /// Append a batch.
-    pub fn write(&mut self, batch: &RecordBatch) -> anyhow::Result<()> {
+    pub fn write(&mut self, batch: &RecordBatch) -> crate::Result<()> {
         self.inner.write(batch)?;
         Ok(())
     }
 
     /// Close the row group in flight (bounds memory).
-    pub fn flush(&mut self) -> anyhow::Result<()> {
+    pub fn flush(&mut self) -> crate::Result<()> {
         self.inner.flush()?;
         Ok(())
     }
 
     /// Close the file and move it into place.
-    pub fn finish(self) -> anyhow::Result<()> {
+    pub fn finish(self) -> crate::Result<()> {
         self.inner.close()?;
         std::fs::rename(&self.tmp, &self.path)
-            .map_err(|e| anyhow::anyhow!("cannot move {} into place: {e}", self.path.display()))?;
+            .map_err(|e| crate::err!("cannot move {} into place: {e}", self.path.display()))?;
         Ok(())
     }
 }

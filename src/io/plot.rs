@@ -42,7 +42,7 @@ fn legend<'a, DB: DrawingBackend + 'a>(
         DB,
         Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
     >,
-) -> anyhow::Result<()>
+) -> crate::Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -52,7 +52,7 @@ where
         .border_style(BLACK)
         .label_font(("sans-serif", 14))
         .draw()
-        .map_err(|e| anyhow::anyhow!("{e:?}"))
+        .map_err(|e| crate::err!("{e:?}"))
 }
 
 /// One line of a panel.
@@ -105,14 +105,14 @@ fn draw<DB: DrawingBackend>(
     title: &str,
     x_label: &str,
     panels: &[Panel],
-) -> anyhow::Result<()>
+) -> crate::Result<()>
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    root.fill(&WHITE).map_err(|e| crate::err!("{e:?}"))?;
     let root = root
         .titled(title, ("sans-serif", 22))
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        .map_err(|e| crate::err!("{e:?}"))?;
     let areas = root.split_evenly((panels.len(), 1));
     for (area, panel) in areas.into_iter().zip(panels) {
         let (x0, x1) = bounds(panel.series.iter().flat_map(|s| s.x.iter()));
@@ -122,14 +122,14 @@ where
             .x_label_area_size(40)
             .y_label_area_size(70)
             .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+            .map_err(|e| crate::err!("{e:?}"))?;
         chart
             .configure_mesh()
             .x_desc(x_label)
             .y_desc(panel.y_label.as_str())
             .label_style(("sans-serif", 14))
             .draw()
-            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+            .map_err(|e| crate::err!("{e:?}"))?;
         for (k, s) in panel.series.iter().enumerate() {
             let color = COLORS[k % COLORS.len()];
             let points =
@@ -139,7 +139,7 @@ where
                     .map(|(x, y)| (*x, *y));
             chart
                 .draw_series(LineSeries::new(points, color.stroke_width(2)))
-                .map_err(|e| anyhow::anyhow!("{e:?}"))?
+                .map_err(|e| crate::err!("{e:?}"))?
                 .label(s.label.clone())
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
@@ -147,7 +147,7 @@ where
         }
         legend(&mut chart)?;
     }
-    root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    root.present().map_err(|e| crate::err!("{e:?}"))?;
     Ok(())
 }
 
@@ -158,7 +158,7 @@ pub fn line_figure(
     title: &str,
     x_label: &str,
     panels: &[Panel],
-) -> anyhow::Result<Vec<PathBuf>> {
+) -> crate::Result<Vec<PathBuf>> {
     let height = 300 * panels.len() as u32 + 40;
     svg_and_png!(stem, (900, height), draw(title, x_label, panels))
 }
@@ -170,7 +170,7 @@ pub fn landing_figures(
     name: &str,
     rec: &Recorder,
     legs: usize,
-) -> anyhow::Result<Vec<PathBuf>> {
+) -> crate::Result<Vec<PathBuf>> {
     let t = rec.column("time_s").unwrap_or(&[]);
     let col = |n: &str| rec.column(n).unwrap_or(&[]);
     let accel = [
@@ -229,7 +229,7 @@ pub fn compare_rigid(
     flexible: &Recorder,
     rigid: &Recorder,
     points: &[crate::physics::flexible::OutputPoint],
-) -> anyhow::Result<Vec<PathBuf>> {
+) -> crate::Result<Vec<PathBuf>> {
     let mut quantities: Vec<(String, String)> = vec![
         ("accel_normal_g".into(), "c.g. normal accel, g".into()),
         (
@@ -306,18 +306,18 @@ pub fn heat_map(
     labels: (&str, &str),
     cells: &[(f64, f64, f64, f64, f64, u64)],
     curve: &[(f64, f64)],
-) -> anyhow::Result<Vec<PathBuf>> {
+) -> crate::Result<Vec<PathBuf>> {
     fn draw_map<DB: DrawingBackend>(
         root: DrawingArea<DB, Shift>,
         title: &str,
         labels: (&str, &str),
         cells: &[(f64, f64, f64, f64, f64, u64)],
         curve: &[(f64, f64)],
-    ) -> anyhow::Result<()>
+    ) -> crate::Result<()>
     where
         DB::ErrorType: 'static,
     {
-        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("{e:?}");
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| crate::err!("{e:?}");
         root.fill(&WHITE).map_err(e)?;
         let (x0, x1) = bounds(cells.iter().flat_map(|c| [&c.0, &c.1]));
         let (y0, y1) = bounds(cells.iter().flat_map(|c| [&c.2, &c.3]));
@@ -378,16 +378,16 @@ pub fn histograms(
     stem: &Path,
     title: &str,
     panels: &[(String, Vec<f64>, Vec<u64>, f64)],
-) -> anyhow::Result<Vec<PathBuf>> {
+) -> crate::Result<Vec<PathBuf>> {
     fn draw_h<DB: DrawingBackend>(
         root: DrawingArea<DB, Shift>,
         title: &str,
         panels: &[(String, Vec<f64>, Vec<u64>, f64)],
-    ) -> anyhow::Result<()>
+    ) -> crate::Result<()>
     where
         DB::ErrorType: 'static,
     {
-        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("{e:?}");
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| crate::err!("{e:?}");
         root.fill(&WHITE).map_err(e)?;
         let root = root.titled(title, ("sans-serif", 22)).map_err(e)?;
         for (area, (label, edges, counts, limit)) in

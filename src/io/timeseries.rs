@@ -219,7 +219,7 @@ impl Recorder {
     }
 
     /// Write `timeseries.parquet`.
-    pub fn write_parquet(&self, path: &Path, metadata: &[(String, String)]) -> anyhow::Result<()> {
+    pub fn write_parquet(&self, path: &Path, metadata: &[(String, String)]) -> crate::Result<()> {
         let fields: Vec<Field> = self
             .names
             .iter()
