@@ -173,7 +173,8 @@ pub fn from_value<T: serde::de::DeserializeOwned>(
     prefix: &str,
 ) -> ConfigResult<T> {
     serde_path_to_error::deserialize(value).map_err(|e| {
-        let path = e.path().to_string();
+        // `a[0].b` as the `--set` path `a.0.b`.
+        let path = e.path().to_string().replace('[', ".").replace(']', "");
         let key = match (prefix.is_empty(), path == ".") {
             (true, _) => path,
             (false, true) => prefix.to_owned(),
