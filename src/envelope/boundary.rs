@@ -443,3 +443,84 @@ pub fn write_replacing(
     all.extend(points.iter().cloned());
     write(path, &all, metadata)
 }
+
+/// Run every `[[boundary]]` sweep of `doc` on `threads` workers (0: all
+/// cores) and write their rows to `dir/boundary.parquet` (keeping its Monte
+/// Carlo rows) with a plot per sweep; returns the points and the files.
+pub fn run_all(
+    doc: &Document,
+    dir: &Path,
+    threads: usize,
+) -> crate::Result<(Vec<Point>, Vec<std::path::PathBuf>)> {
+    let sweeps = sweeps(doc)?;
+    if sweeps.is_empty() {
+        return Ok((Vec::new(), Vec::new()));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let mut points = Vec::new();
+    for s in &sweeps {
+        points.extend(pool.install(|| s.run())?);
+    }
+    std::fs::create_dir_all(dir)?;
+    let path = dir.join("boundary.parquet");
+    let meta = crate::io::parquet::metadata(&doc.to_toml(), &[]);
+    write_replacing(&path, "sweep", &points, &meta)?;
+    let mut files = vec![path];
+    files.extend(plot_boundaries(doc, dir, &points)?);
+    Ok((points, files))
+}
+
+/// Critical y against x, one line per series value, per sweep.
+fn plot_boundaries(
+    doc: &Document,
+    dir: &Path,
+    points: &[Point],
+) -> crate::Result<Vec<std::path::PathBuf>> {
+    let mut names: Vec<&str> = points.iter().map(|p| p.boundary.as_str()).collect();
+    names.dedup();
+    let mut files = Vec::new();
+    for (k, name) in names.iter().enumerate() {
+        let pts: Vec<_> = points.iter().filter(|p| p.boundary == *name).collect();
+        let mut series: Vec<f64> = pts.iter().map(|p| p.series_value).collect();
+        series.dedup_by(|a, b| a == b || (a.is_nan() && b.is_nan()));
+        let data: Vec<(String, Vec<f64>, Vec<f64>)> = series
+            .iter()
+            .map(|s| {
+                let of: Vec<_> = pts
+                    .iter()
+                    .filter(|p| p.series_value == *s || (s.is_nan() && p.series_value.is_nan()))
+                    .collect();
+                let label = if s.is_nan() {
+                    pts[0].y.clone()
+                } else {
+                    format!("{} = {s}", pts[0].series)
+                };
+                (
+                    label,
+                    of.iter().map(|p| p.x_value).collect(),
+                    of.iter().map(|p| p.y_critical).collect(),
+                )
+            })
+            .collect();
+        let panel = crate::io::plot::Panel {
+            y_label: format!("critical {}", pts[0].y),
+            series: data
+                .iter()
+                .map(|(l, x, y)| crate::io::plot::Series {
+                    label: l.clone(),
+                    x,
+                    y,
+                })
+                .collect(),
+        };
+        files.extend(crate::io::plot::line_figure(
+            &dir.join(format!("boundary_{k}")),
+            &format!("{}: {name} ({})", doc.name(), pts[0].criterion),
+            &pts[0].x,
+            &[panel],
+        )?);
+    }
+    Ok(files)
+}
