@@ -14,6 +14,7 @@ pub mod flexible;
 pub mod gear;
 pub mod model;
 pub mod raw;
+pub mod raw_gear;
 pub mod slots;
 pub mod soil;
 pub mod study;
