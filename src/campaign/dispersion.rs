@@ -141,6 +141,44 @@ pub fn normal_quantile(p: f64) -> f64 {
     x - u / (1.0 + 0.5 * x * u)
 }
 
+/// A `choice` distribution of `values` with `weights` (default equal):
+/// cumulative normalised weights, the last exactly 1.
+fn choice(
+    path: &str,
+    values: Option<Vec<f64>>,
+    weights: Option<Vec<f64>>,
+) -> ConfigResult<Distribution> {
+    let values = values.ok_or_else(|| {
+        ConfigError::new(
+            format!("{path}.values"),
+            "required by distribution = \"choice\"",
+        )
+    })?;
+    let weights = weights.unwrap_or_else(|| vec![1.0; values.len()]);
+    if weights.len() != values.len()
+        || weights.iter().any(|w| *w < 0.0)
+        || weights.iter().sum::<f64>() <= 0.0
+    {
+        return Err(ConfigError::new(
+            format!("{path}.weights"),
+            "one non-negative weight per value, not all zero",
+        ));
+    }
+    let total: f64 = weights.iter().sum();
+    let mut acc = 0.0;
+    let mut cumulative: Vec<f64> = weights
+        .iter()
+        .map(|w| {
+            acc += w / total;
+            acc
+        })
+        .collect();
+    if let Some(last) = cumulative.last_mut() {
+        *last = 1.0;
+    }
+    Ok(Distribution::Choice { values, cumulative })
+}
+
 impl Dispersion {
     /// Type and validate one `[dispersions."key"]` table.
     pub fn parse(key: &str, value: &toml::Value) -> ConfigResult<Dispersion> {
@@ -232,38 +270,11 @@ impl Dispersion {
                 mu: need("mu", raw.mu)?,
                 sigma: positive("sigma", need("sigma", raw.sigma)?)?,
             },
-            DistributionKind::Choice => {
-                let values = finite_list("values", &raw.values)?.ok_or_else(|| {
-                    ConfigError::new(
-                        format!("{path}.values"),
-                        "required by distribution = \"choice\"",
-                    )
-                })?;
-                let weights = finite_list("weights", &raw.weights)?
-                    .unwrap_or_else(|| vec![1.0; values.len()]);
-                if weights.len() != values.len()
-                    || weights.iter().any(|w| *w < 0.0)
-                    || weights.iter().sum::<f64>() <= 0.0
-                {
-                    return Err(ConfigError::new(
-                        format!("{path}.weights"),
-                        "one non-negative weight per value, not all zero",
-                    ));
-                }
-                let total: f64 = weights.iter().sum();
-                let mut acc = 0.0;
-                let mut cumulative: Vec<f64> = weights
-                    .iter()
-                    .map(|w| {
-                        acc += w / total;
-                        acc
-                    })
-                    .collect();
-                if let Some(last) = cumulative.last_mut() {
-                    *last = 1.0;
-                }
-                Distribution::Choice { values, cumulative }
-            }
+            DistributionKind::Choice => choice(
+                &path,
+                finite_list("values", &raw.values)?,
+                finite_list("weights", &raw.weights)?,
+            )?,
         };
         Ok(Dispersion {
             key: key.to_owned(),

@@ -11,7 +11,19 @@ use super::{count_outcomes, read_parquet, write_json, Summary, RUNS_ROW_GROUP_RO
 /// shards of different campaigns, missing shards and duplicates. Returns the
 /// merged counts.
 pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Summary, MergeError> {
-    let mut seen: BTreeMap<u64, (PathBuf, serde_json::Value)> = BTreeMap::new();
+    let seen = shard_manifests(shards)?;
+    join_shards(out, shards, &seen)
+}
+
+/// Shard index ⇒ (folder, manifest), once every shard of one campaign is
+/// there exactly once.
+type Shards = BTreeMap<u64, (PathBuf, serde_json::Value)>;
+
+/// Read every shard's manifest and check that they form one campaign:
+/// same config, seed, samples, sampler and shard count, no shard twice,
+/// none missing.
+fn shard_manifests(shards: &[PathBuf]) -> Result<Shards, MergeError> {
+    let mut seen: Shards = BTreeMap::new();
     let mut reference: Option<(PathBuf, serde_json::Value)> = None;
     let mut total_n = None;
     for dir in shards {
@@ -75,6 +87,12 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Summary, MergeError> {
             missing.join(", ")
         )));
     }
+    Ok(seen)
+}
+
+/// Join the checked shards' rows, in sample order, into `out/runs.parquet`
+/// and write the merged manifest.
+fn join_shards(out: &Path, shards: &[PathBuf], seen: &Shards) -> Result<Summary, MergeError> {
     let start = Instant::now();
     let io = |e: crate::Error| MergeError::Io(e);
     std::fs::create_dir_all(out).map_err(|e| io(e.into()))?;
@@ -82,7 +100,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Summary, MergeError> {
     let mut writer: Option<crate::io::parquet::Writer> = None;
     let mut counts = BTreeMap::new();
     let mut next_id = 0u64;
-    for (k, (dir, m)) in &seen {
+    for (k, (dir, m)) in seen {
         let first = m["first_sample_id"].as_u64().unwrap_or(u64::MAX);
         if first != next_id {
             return Err(MergeError::Input(format!(

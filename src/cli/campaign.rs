@@ -19,31 +19,7 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("envelopes").join(campaign.name()));
-    let from_env = |k: &str| std::env::var(k).ok();
-    let slurm = a.shard.as_deref() == Some("slurm");
-    let shard = match a.shard.as_deref() {
-        Some("slurm") => {
-            Some(envelope::cluster::slurm::shard_from_env(from_env).map_err(anyhow::Error::msg)?)
-        }
-        Some(s) => Some(parse_shard(s)?),
-        None => None,
-    };
-    let threads = match a.threads {
-        Some(t) => Some(t),
-        None if slurm => {
-            envelope::cluster::slurm::cpus_from_env(from_env).map_err(anyhow::Error::msg)?
-        }
-        None => None,
-    };
-    if let Some((k, n)) = shard {
-        if n > campaign.cases {
-            anyhow::bail!(
-                "--shard {}/{n}: more shards than the {} samples",
-                k + 1,
-                campaign.cases
-            );
-        }
-    }
+    let (shard, threads) = shard_and_threads(a, campaign.cases)?;
     // Ctrl-C / SIGTERM: finish the landings in flight, keep every finished
     // chunk on disk, exit 130; `--resume` continues.
     let stop = Arc::new(AtomicBool::new(false));
@@ -104,6 +80,40 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
         outln!("  wrote {}", f.display());
     }
     Ok(code)
+}
+
+/// `--shard` (K/N or from the Slurm array) and `--threads` (or the Slurm
+/// task's CPUs) for a campaign of `cases` landings.
+fn shard_and_threads(
+    a: &CampaignArgs,
+    cases: u64,
+) -> anyhow::Result<(Option<(u64, u64)>, Option<usize>)> {
+    let from_env = |k: &str| std::env::var(k).ok();
+    let slurm = a.shard.as_deref() == Some("slurm");
+    let shard = match a.shard.as_deref() {
+        Some("slurm") => {
+            Some(envelope::cluster::slurm::shard_from_env(from_env).map_err(anyhow::Error::msg)?)
+        }
+        Some(s) => Some(parse_shard(s)?),
+        None => None,
+    };
+    let threads = match a.threads {
+        Some(t) => Some(t),
+        None if slurm => {
+            envelope::cluster::slurm::cpus_from_env(from_env).map_err(anyhow::Error::msg)?
+        }
+        None => None,
+    };
+    if let Some((k, n)) = shard {
+        if n > cases {
+            anyhow::bail!(
+                "--shard {}/{n}: more shards than the {} samples",
+                k + 1,
+                cases
+            );
+        }
+    }
+    Ok((shard, threads))
 }
 
 /// Print each `[requirements]` verdict; exit code 1 if one is not met.

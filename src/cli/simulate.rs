@@ -71,6 +71,23 @@ pub fn cmd_simulate(
         )?);
         rigid_summary = Some(rigid);
     }
+    print_result(&model, &result, rigid_summary.as_ref(), wall)?;
+    outln!("  wrote    {}", result_path.display());
+    outln!("           {}", ts_path.display());
+    for f in figures {
+        outln!("           {}", f.display());
+    }
+    Ok(0)
+}
+
+/// The landing's summary lines (and the rigid run's, with
+/// `--compare-rigid`).
+fn print_result(
+    model: &envelope::Model,
+    result: &envelope::landing::outcome::LandingResult,
+    rigid: Option<&envelope::landing::outcome::LandingResult>,
+    wall: f64,
+) -> anyhow::Result<()> {
     outln!("{}: {}", model.name, result.outcome.name());
     outln!(
         "  margin   {:.3} m / {:.2} deg (least over the landing)",
@@ -102,7 +119,7 @@ pub fn cmd_simulate(
     if !margins.is_empty() {
         outln!("  margins  {} (negative: failed)", margins.join(", "));
     }
-    if let Some(r) = &rigid_summary {
+    if let Some(r) = rigid {
         outln!(
             "  rigid    {}: peak g {:.2} at the c.g., stroke {:.1} %{}",
             r.outcome.name(),
@@ -130,10 +147,5 @@ pub fn cmd_simulate(
         "  energy   balance error {:.3} %",
         100.0 * result.energy_error_fraction
     );
-    outln!("  wrote    {}", result_path.display());
-    outln!("           {}", ts_path.display());
-    for f in figures {
-        outln!("           {}", f.display());
-    }
-    Ok(0)
+    Ok(())
 }

@@ -31,55 +31,7 @@ pub(super) fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResu
                 p * area / d,
             )
         }
-        config::SoilModel::BearingCapacity => {
-            let phi = require("soil.friction_angle_deg", s.friction_angle_deg, model)?;
-            if !(phi > 0.0 && phi < 60.0) {
-                return Err(ConfigError::new(
-                    "soil.friction_angle_deg",
-                    format!("must be in (0, 60) deg, got {phi}"),
-                ));
-            }
-            let dr = require("soil.relative_density", s.relative_density, model)?;
-            if !(0.0..=1.0).contains(&dr) {
-                return Err(ConfigError::new(
-                    "soil.relative_density",
-                    format!("must be in [0, 1], got {dr}"),
-                ));
-            }
-            let rho = positive(
-                "soil.density_kg_m3",
-                require("soil.density_kg_m3", s.density_kg_m3, model)?,
-            )?;
-            if rho < 100.0 {
-                return Err(ConfigError::new(
-                    "soil.density_kg_m3",
-                    format!(
-                        "{rho} kg/m³ is not a soil; regolith is 1000 to 2500 kg/m³ (g/cm³ × 1000)"
-                    ),
-                ));
-            }
-            let seating = positive("soil.seating_depth_m", s.seating_depth_m)?;
-            let phi_eff = effective_friction_angle(phi.to_radians(), dr);
-            let cohesion = non_negative("soil.cohesion_pa", s.cohesion_pa)?;
-            let law = NormalLaw::BearingCapacity {
-                friction_angle_rad: phi_eff,
-                factors: BearingFactors::new(phi_eff),
-                cohesion_pa: cohesion * phi_eff.tan() / phi.to_radians().tan(),
-                density_kg_m3: rho,
-                unit_weight_n_m3: rho * g,
-                drag_coefficient: non_negative("soil.drag_coefficient", s.drag_coefficient)?,
-                seating_depth_m: seating,
-            };
-            let probe = Soil {
-                normal: law,
-                pad_diameter_m: diameter,
-                unloading_stiffness_n_per_m: 1.0,
-                friction_coefficient: mu,
-                tangential_stiffness_n_per_m: 1.0,
-                tangential_damping_n_s_per_m: 0.0,
-            };
-            (law, probe.loading_force(seating) / seating)
-        }
+        config::SoilModel::BearingCapacity => bearing_capacity(s, g, diameter, mu)?,
         config::SoilModel::Rigid => {
             let k = positive(
                 "soil.stiffness_n_per_m",
@@ -135,4 +87,61 @@ pub(super) fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResu
         tangential_stiffness_n_per_m: kt,
         tangential_damping_n_s_per_m: ct,
     })
+}
+
+/// `soil.model = "bearing_capacity"` ⇒ its normal law (the local-shear
+/// reduction and the factors precomputed) and its loading slope (the
+/// secant at the seating depth), N/m.
+fn bearing_capacity(
+    s: &config::RawSoil,
+    g: f64,
+    diameter: f64,
+    mu: f64,
+) -> ConfigResult<(NormalLaw, f64)> {
+    let model = s.model.name();
+    let phi = require("soil.friction_angle_deg", s.friction_angle_deg, model)?;
+    if !(phi > 0.0 && phi < 60.0) {
+        return Err(ConfigError::new(
+            "soil.friction_angle_deg",
+            format!("must be in (0, 60) deg, got {phi}"),
+        ));
+    }
+    let dr = require("soil.relative_density", s.relative_density, model)?;
+    if !(0.0..=1.0).contains(&dr) {
+        return Err(ConfigError::new(
+            "soil.relative_density",
+            format!("must be in [0, 1], got {dr}"),
+        ));
+    }
+    let rho = positive(
+        "soil.density_kg_m3",
+        require("soil.density_kg_m3", s.density_kg_m3, model)?,
+    )?;
+    if rho < 100.0 {
+        return Err(ConfigError::new(
+            "soil.density_kg_m3",
+            format!("{rho} kg/m³ is not a soil; regolith is 1000 to 2500 kg/m³ (g/cm³ × 1000)"),
+        ));
+    }
+    let seating = positive("soil.seating_depth_m", s.seating_depth_m)?;
+    let phi_eff = effective_friction_angle(phi.to_radians(), dr);
+    let cohesion = non_negative("soil.cohesion_pa", s.cohesion_pa)?;
+    let law = NormalLaw::BearingCapacity {
+        friction_angle_rad: phi_eff,
+        factors: BearingFactors::new(phi_eff),
+        cohesion_pa: cohesion * phi_eff.tan() / phi.to_radians().tan(),
+        density_kg_m3: rho,
+        unit_weight_n_m3: rho * g,
+        drag_coefficient: non_negative("soil.drag_coefficient", s.drag_coefficient)?,
+        seating_depth_m: seating,
+    };
+    let probe = Soil {
+        normal: law,
+        pad_diameter_m: diameter,
+        unloading_stiffness_n_per_m: 1.0,
+        friction_coefficient: mu,
+        tangential_stiffness_n_per_m: 1.0,
+        tangential_damping_n_s_per_m: 0.0,
+    };
+    Ok((law, probe.loading_force(seating) / seating))
 }
