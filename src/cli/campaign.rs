@@ -82,12 +82,15 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
     Ok(code)
 }
 
+/// A 0-based shard `(k, n)`.
+type Shard = (u64, u64);
+
 /// `--shard` (K/N or from the Slurm array) and `--threads` (or the Slurm
 /// task's CPUs) for a campaign of `cases` landings.
 fn shard_and_threads(
     a: &CampaignArgs,
     cases: u64,
-) -> anyhow::Result<(Option<(u64, u64)>, Option<usize>)> {
+) -> anyhow::Result<(Option<Shard>, Option<usize>)> {
     let from_env = |k: &str| std::env::var(k).ok();
     let slurm = a.shard.as_deref() == Some("slurm");
     let shard = match a.shard.as_deref() {
