@@ -6,6 +6,30 @@ fn absolute(p: &Path) -> anyhow::Result<PathBuf> {
     std::path::absolute(p).map_err(|e| anyhow::anyhow!("cannot resolve {}: {e}", p.display()))
 }
 
+/// The job-array flags against a campaign of `cases` landings.
+fn check_slurm_args(s: &SlurmArgs, cases: u64) -> anyhow::Result<()> {
+    if s.tasks == 0 || s.tasks > cases {
+        anyhow::bail!(
+            "--tasks {}: give 1 to {} tasks (the campaign's samples); each task should run \
+             thousands of landings",
+            s.tasks,
+            cases
+        );
+    }
+    if s.cpus_per_task == 0 {
+        anyhow::bail!("--cpus-per-task 0: give at least 1");
+    }
+    if let Some(t) = &s.time {
+        envelope::cluster::slurm::check_time(t).map_err(anyhow::Error::msg)?;
+    }
+    if let Some(p) = &s.partition {
+        if p.is_empty() || p.contains(char::is_whitespace) {
+            anyhow::bail!("--partition {p:?}: expected a partition name");
+        }
+    }
+    Ok(())
+}
+
 pub fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i32> {
     let mut doc = envelope::config::Document::load(config_path(c)?)?;
     doc.apply_sets(&c.sets)?;
@@ -23,25 +47,7 @@ pub fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i
     let campaign =
         envelope::campaign::Campaign::new(doc.clone(), &envelope::campaign::Overrides::default())?;
     envelope::envelope::boundary::sweeps(&doc)?;
-    if s.tasks == 0 || s.tasks > campaign.cases {
-        anyhow::bail!(
-            "--tasks {}: give 1 to {} tasks (the campaign's samples); each task should run \
-             thousands of landings",
-            s.tasks,
-            campaign.cases
-        );
-    }
-    if s.cpus_per_task == 0 {
-        anyhow::bail!("--cpus-per-task 0: give at least 1");
-    }
-    if let Some(t) = &s.time {
-        envelope::cluster::slurm::check_time(t).map_err(anyhow::Error::msg)?;
-    }
-    if let Some(p) = &s.partition {
-        if p.is_empty() || p.contains(char::is_whitespace) {
-            anyhow::bail!("--partition {p:?}: expected a partition name");
-        }
-    }
+    check_slurm_args(&s, campaign.cases)?;
     let out = c
         .out
         .clone()

@@ -90,7 +90,8 @@ impl Analysis {
         Matrix3::from_columns(&[t1, t2, n])
     }
 
-    /// The structure for one case.
+    /// The structure for one case. (Long: the node and member list of the
+    /// tripod or cantilever, one member after another.)
     pub fn structure(&self, case: &Case) -> Structure {
         let leg = &self.leg;
         let fixed = |x0: Vector3<f64>| Node {
@@ -272,6 +273,8 @@ struct Tally {
 
 impl Analysis {
     /// Push the surface into the gear until a member runs out of stroke.
+    /// (Long: the paper's Fig. 5 loop in one piece: step, halve on no
+    /// convergence, book energies, interpolate the stroke limit.)
     pub fn run_case(&self, case: &Case) -> CaseResult {
         let st = self.structure(case);
         let mut state = st.initial_state();

@@ -36,7 +36,8 @@ fn write(
     w.finish()
 }
 
-/// Write both tables into `dir`; returns their paths.
+/// Write both tables into `dir`; returns their paths. (Long: it is the
+/// two tables' column lists, one entry per column in file order.)
 pub fn write_tables(
     dir: &Path,
     a: &Analysis,
@@ -161,6 +162,7 @@ fn mu_label(az: f64, mu: f64, azimuths: usize) -> String {
 
 /// The capability figure (Fig. 6) and, per friction, the load-stroke curves
 /// of every member with a curve per surface angle; returns the paths.
+/// (Long: one figure after the other, each a short list of series.)
 pub fn plots(dir: &Path, a: &Analysis, results: &[CaseResult]) -> crate::Result<Vec<PathBuf>> {
     let mut groups: Vec<(f64, f64)> = Vec::new();
     for r in results {

@@ -232,6 +232,8 @@ impl Structure {
         self.nodes[self.pad].frame.column(2).into_owned()
     }
 
+    /// Internal forces, tangent stiffness and member responses at state
+    /// `s`. (Long: one assembly pass over the members, axial then bending.)
     fn evaluate(&self, s: &State) -> Eval {
         let nn = self.nodes.len();
         let n = self.dofs();

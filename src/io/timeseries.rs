@@ -31,7 +31,8 @@ impl Observer for Recorder {
 }
 
 impl Recorder {
-    /// Columns for `model`, with room for the whole run.
+    /// Columns for `model`, with room for the whole run. (Long: it is the
+    /// column list, in the order [`Recorder::record`] pushes the values.)
     pub fn for_model(model: &Model) -> Recorder {
         let mut names: Vec<String> = [
             "time_s",
@@ -125,7 +126,9 @@ impl Recorder {
         self.cursor += 1;
     }
 
-    /// Append one row.
+    /// Append one row. (Long: one value per column, in the order of
+    /// [`Recorder::for_model`]; kept whole so that the two orders can be
+    /// read side by side.)
     pub fn record(&mut self, model: &Model, s: &LandingState, ws: &Workspace, m: &MonitorView) {
         self.cursor = 0;
         self.push(s.t);
