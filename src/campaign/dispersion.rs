@@ -141,6 +141,101 @@ pub fn normal_quantile(p: f64) -> f64 {
     x - u / (1.0 + 0.5 * x * u)
 }
 
+/// The distribution of `[dispersions."key"]` (at `path`), each kind
+/// reading and checking its own keys.
+fn distribution(path: &str, raw: &RawDispersion) -> ConfigResult<Distribution> {
+    let path = path.to_owned();
+    let dist = raw.distribution;
+    let name = match dist {
+        DistributionKind::Fixed => "fixed",
+        DistributionKind::Uniform => "uniform",
+        DistributionKind::Normal => "normal",
+        DistributionKind::TruncatedNormal => "truncated_normal",
+        DistributionKind::Lognormal => "lognormal",
+        DistributionKind::Choice => "choice",
+    };
+    let need = |field: &str, v: Option<f64>| -> ConfigResult<f64> {
+        let v = v.ok_or_else(|| {
+            ConfigError::new(
+                format!("{path}.{field}"),
+                format!("required by distribution = \"{name}\""),
+            )
+        })?;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(ConfigError::new(
+                format!("{path}.{field}"),
+                format!("must be a finite number, got {v}"),
+            ))
+        }
+    };
+    let positive = |field: &str, v: f64| {
+        if v > 0.0 {
+            Ok(v)
+        } else {
+            Err(ConfigError::new(
+                format!("{path}.{field}"),
+                format!("must be positive, got {v}"),
+            ))
+        }
+    };
+    let ordered = |min: f64, max: f64| {
+        if min <= max {
+            Ok(())
+        } else {
+            Err(ConfigError::new(
+                format!("{path}.min"),
+                format!("min {min} is greater than max {max}"),
+            ))
+        }
+    };
+    let d = match dist {
+        DistributionKind::Fixed => Distribution::Fixed(need("value", raw.value)?),
+        DistributionKind::Uniform => {
+            let (min, max) = (need("min", raw.min)?, need("max", raw.max)?);
+            ordered(min, max)?;
+            Distribution::Uniform { min, max }
+        }
+        DistributionKind::Normal => Distribution::Normal {
+            mean: need("mean", raw.mean)?,
+            std: positive("std", need("std", raw.std)?)?,
+        },
+        DistributionKind::TruncatedNormal => {
+            let (min, max) = (need("min", raw.min)?, need("max", raw.max)?);
+            ordered(min, max)?;
+            Distribution::TruncatedNormal {
+                mean: need("mean", raw.mean)?,
+                std: positive("std", need("std", raw.std)?)?,
+                min,
+                max,
+            }
+        }
+        DistributionKind::Lognormal => Distribution::LogNormal {
+            mu: need("mu", raw.mu)?,
+            sigma: positive("sigma", need("sigma", raw.sigma)?)?,
+        },
+        DistributionKind::Choice => choice(
+            &path,
+            finite_list(&path, "values", &raw.values)?,
+            finite_list(&path, "weights", &raw.weights)?,
+        )?,
+    };
+    Ok(d)
+}
+
+/// A non-empty list of finite numbers at `path.field`, if given.
+fn finite_list(path: &str, field: &str, v: &Option<Vec<f64>>) -> ConfigResult<Option<Vec<f64>>> {
+    match v {
+        None => Ok(None),
+        Some(l) if !l.is_empty() && l.iter().all(|x| x.is_finite()) => Ok(Some(l.clone())),
+        Some(_) => Err(ConfigError::new(
+            format!("{path}.{field}"),
+            "expected a non-empty list of finite numbers",
+        )),
+    }
+}
+
 /// A `choice` distribution of `values` with `weights` (default equal):
 /// cumulative normalised weights, the last exactly 1.
 fn choice(
@@ -190,97 +285,11 @@ impl Dispersion {
     /// Validate `[dispersions."key"]`.
     pub fn from_raw(key: &str, raw: &RawDispersion) -> ConfigResult<Dispersion> {
         let path = format!("dispersions.\"{key}\"");
-        let dist = raw.distribution;
-        let name = match dist {
-            DistributionKind::Fixed => "fixed",
-            DistributionKind::Uniform => "uniform",
-            DistributionKind::Normal => "normal",
-            DistributionKind::TruncatedNormal => "truncated_normal",
-            DistributionKind::Lognormal => "lognormal",
-            DistributionKind::Choice => "choice",
-        };
-        let need = |field: &str, v: Option<f64>| -> ConfigResult<f64> {
-            let v = v.ok_or_else(|| {
-                ConfigError::new(
-                    format!("{path}.{field}"),
-                    format!("required by distribution = \"{name}\""),
-                )
-            })?;
-            if v.is_finite() {
-                Ok(v)
-            } else {
-                Err(ConfigError::new(
-                    format!("{path}.{field}"),
-                    format!("must be a finite number, got {v}"),
-                ))
-            }
-        };
-        let positive = |field: &str, v: f64| {
-            if v > 0.0 {
-                Ok(v)
-            } else {
-                Err(ConfigError::new(
-                    format!("{path}.{field}"),
-                    format!("must be positive, got {v}"),
-                ))
-            }
-        };
-        let ordered = |min: f64, max: f64| {
-            if min <= max {
-                Ok(())
-            } else {
-                Err(ConfigError::new(
-                    format!("{path}.min"),
-                    format!("min {min} is greater than max {max}"),
-                ))
-            }
-        };
-        let finite_list = |field: &str, v: &Option<Vec<f64>>| -> ConfigResult<Option<Vec<f64>>> {
-            match v {
-                None => Ok(None),
-                Some(l) if !l.is_empty() && l.iter().all(|x| x.is_finite()) => Ok(Some(l.clone())),
-                Some(_) => Err(ConfigError::new(
-                    format!("{path}.{field}"),
-                    "expected a non-empty list of finite numbers",
-                )),
-            }
-        };
-        let distribution = match dist {
-            DistributionKind::Fixed => Distribution::Fixed(need("value", raw.value)?),
-            DistributionKind::Uniform => {
-                let (min, max) = (need("min", raw.min)?, need("max", raw.max)?);
-                ordered(min, max)?;
-                Distribution::Uniform { min, max }
-            }
-            DistributionKind::Normal => Distribution::Normal {
-                mean: need("mean", raw.mean)?,
-                std: positive("std", need("std", raw.std)?)?,
-            },
-            DistributionKind::TruncatedNormal => {
-                let (min, max) = (need("min", raw.min)?, need("max", raw.max)?);
-                ordered(min, max)?;
-                Distribution::TruncatedNormal {
-                    mean: need("mean", raw.mean)?,
-                    std: positive("std", need("std", raw.std)?)?,
-                    min,
-                    max,
-                }
-            }
-            DistributionKind::Lognormal => Distribution::LogNormal {
-                mu: need("mu", raw.mu)?,
-                sigma: positive("sigma", need("sigma", raw.sigma)?)?,
-            },
-            DistributionKind::Choice => choice(
-                &path,
-                finite_list("values", &raw.values)?,
-                finite_list("weights", &raw.weights)?,
-            )?,
-        };
         Ok(Dispersion {
             key: key.to_owned(),
-            distribution,
+            distribution: distribution(&path, raw)?,
             relative: raw.relative,
-            levels: finite_list("levels", &raw.levels)?,
+            levels: finite_list(&path, "levels", &raw.levels)?,
         })
     }
 

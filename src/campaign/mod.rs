@@ -423,21 +423,9 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
         for r in &chunk {
             *counts.entry(rows::outcome_name(r).to_string()).or_insert(0) += 1;
         }
-        let failures: u64 = counts
-            .iter()
-            .filter(|(k, _)| k.as_str() != "stable")
-            .map(|(_, v)| v)
-            .sum();
-        bar.set_message(format!("{failures} failures"));
+        bar.set_message(format!("{} failures", failures(&counts)));
         let t_write = Instant::now();
-        let mut w = crate::io::parquet::Writer::create(
-            &part,
-            schema.clone(),
-            &meta,
-            &["outcome", "failure_stage"],
-        )?;
-        w.write(&rows::batch(&schema, &chunk, &layout)?)?;
-        w.finish()?;
+        write_part(&part, &schema, &meta, &chunk, &layout)?;
         write_time += t_write.elapsed().as_secs_f64();
         ran += chunk.len() as u64;
         first = last;
@@ -530,6 +518,33 @@ fn progress_bar(quiet: bool, landings: u64) -> indicatif::ProgressBar {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     b
+}
+
+/// Landings that did not end `stable`.
+fn failures(counts: &BTreeMap<String, u64>) -> u64 {
+    counts
+        .iter()
+        .filter(|(k, _)| k.as_str() != "stable")
+        .map(|(_, v)| v)
+        .sum()
+}
+
+/// One chunk's rows as a part file (written aside and renamed).
+fn write_part(
+    part: &Path,
+    schema: &arrow::datatypes::SchemaRef,
+    meta: &[(String, String)],
+    chunk: &[Row],
+    layout: &rows::Layout,
+) -> crate::Result<()> {
+    let mut w = crate::io::parquet::Writer::create(
+        part,
+        schema.clone(),
+        meta,
+        &["outcome", "failure_stage"],
+    )?;
+    w.write(&rows::batch(schema, chunk, layout)?)?;
+    w.finish()
 }
 
 /// Join the part files, in sample order, into `runs` (row groups of

@@ -179,31 +179,37 @@ fn sweep(doc: &Document, path: &str, b: &RawBoundary) -> ConfigResult<Sweep> {
         criterion,
         builder,
     };
-    // Every corner of the sweep must give a valid model.
-    let xs = [sweep.x.1[0], sweep.x.1[sweep.x.1.len() - 1]];
-    let ss: Vec<Option<f64>> = match &sweep.series {
-        Some((_, v)) => v.iter().map(|s| Some(*s)).collect(),
-        None => vec![None],
-    };
-    for xv in xs {
-        for yv in [sweep.y.1, sweep.y.2] {
-            for sv in &ss {
-                sweep.model(xv, yv, *sv).map_err(|e| {
-                    ConfigError::new(
-                        path,
-                        format!(
-                            "at {} = {xv}, {} = {yv}: `{}`: {}",
-                            sweep.x.0, sweep.y.0, e.key, e.message
-                        ),
-                    )
-                })?;
-            }
-        }
-    }
+    sweep.check_corners(path)?;
     Ok(sweep)
 }
 
 impl Sweep {
+    /// Every corner of the sweep (ends of x and y, every series value) must
+    /// give a valid model.
+    fn check_corners(&self, path: &str) -> ConfigResult<()> {
+        let xs = [self.x.1[0], self.x.1[self.x.1.len() - 1]];
+        let ss: Vec<Option<f64>> = match &self.series {
+            Some((_, v)) => v.iter().map(|s| Some(*s)).collect(),
+            None => vec![None],
+        };
+        for xv in xs {
+            for yv in [self.y.1, self.y.2] {
+                for sv in &ss {
+                    self.model(xv, yv, *sv).map_err(|e| {
+                        ConfigError::new(
+                            path,
+                            format!(
+                                "at {} = {xv}, {} = {yv}: `{}`: {}",
+                                self.x.0, self.y.0, e.key, e.message
+                            ),
+                        )
+                    })?;
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The model of one sweep point.
     pub fn model(&self, x: f64, y: f64, series: Option<f64>) -> ConfigResult<crate::Model> {
         let mut set = vec![(0, x), (1, y)];
