@@ -136,28 +136,7 @@ impl Analysis {
         let leg = model::leg(&raw.gear.leg, "gear.leg", cantilever, 0.0)?;
         let a = &raw.gear_analysis;
         let key = |k: &str| format!("gear_analysis.{k}");
-        let finite_list = |k: &str, v: &[f64], lo: f64, hi: f64| -> ConfigResult<()> {
-            if v.is_empty() {
-                return Err(ConfigError::new(key(k), "needs at least one value"));
-            }
-            for (i, x) in v.iter().enumerate() {
-                if !(x.is_finite() && *x >= lo && *x <= hi) {
-                    return Err(ConfigError::new(
-                        format!("{}.{i}", key(k)),
-                        format!("{x} is outside {lo} to {hi}"),
-                    ));
-                }
-            }
-            Ok(())
-        };
-        finite_list("surface_angles_deg", &a.surface_angles_deg, 0.0, 80.0)?;
-        finite_list(
-            "surface_azimuths_deg",
-            &a.surface_azimuths_deg,
-            -360.0,
-            360.0,
-        )?;
-        finite_list("friction_coefficients", &a.friction_coefficients, 0.0, 10.0)?;
+        check_lists(a)?;
         let positive = |k: &str, v: f64| -> ConfigResult<f64> {
             if v.is_finite() && v > 0.0 {
                 Ok(v)
@@ -222,18 +201,7 @@ impl Analysis {
             Some(r) => Some(model::pad_crush_law(&key("footpad_crush"), r)?),
             None => None,
         };
-        let mut cases = Vec::new();
-        for &az in &a.surface_azimuths_deg {
-            for &angle in &a.surface_angles_deg {
-                for &mu in &a.friction_coefficients {
-                    cases.push(Case {
-                        surface_azimuth_deg: az,
-                        surface_angle_deg: angle,
-                        friction_coefficient: mu,
-                    });
-                }
-            }
-        }
+        let cases = cases(a);
         let members = if cantilever {
             vec!["main_upper", "main_lower", "drag_a", "drag_b"]
         } else {
@@ -255,4 +223,48 @@ impl Analysis {
             pad_crush,
         })
     }
+}
+
+/// Every case, azimuth-major, then angle, then friction.
+fn cases(a: &RawGearAnalysis) -> Vec<Case> {
+    let mut cases = Vec::new();
+    for &az in &a.surface_azimuths_deg {
+        for &angle in &a.surface_angles_deg {
+            for &mu in &a.friction_coefficients {
+                cases.push(Case {
+                    surface_azimuth_deg: az,
+                    surface_angle_deg: angle,
+                    friction_coefficient: mu,
+                });
+            }
+        }
+    }
+    cases
+}
+
+/// The case lists: non-empty, every value finite and in its range.
+fn check_lists(a: &RawGearAnalysis) -> ConfigResult<()> {
+    let list = |k: &str, v: &[f64], lo: f64, hi: f64| -> ConfigResult<()> {
+        let key = format!("gear_analysis.{k}");
+        if v.is_empty() {
+            return Err(ConfigError::new(key, "needs at least one value"));
+        }
+        for (i, x) in v.iter().enumerate() {
+            if !(x.is_finite() && *x >= lo && *x <= hi) {
+                return Err(ConfigError::new(
+                    format!("{key}.{i}"),
+                    format!("{x} is outside {lo} to {hi}"),
+                ));
+            }
+        }
+        Ok(())
+    };
+    list("surface_angles_deg", &a.surface_angles_deg, 0.0, 80.0)?;
+    list(
+        "surface_azimuths_deg",
+        &a.surface_azimuths_deg,
+        -360.0,
+        360.0,
+    )?;
+    list("friction_coefficients", &a.friction_coefficients, 0.0, 10.0)
 }
