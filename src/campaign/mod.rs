@@ -353,6 +353,9 @@ fn count_outcomes(
 /// so an interrupted or killed run loses at most the chunk in flight, and
 /// `resume` skips the parts on disk. At the end the parts are joined into
 /// `runs.parquet` (again written aside and renamed) and removed.
+///
+/// (Long: the chunk loop with its resume and interruption paths; the
+/// folder, the bar, each part and the join are their own functions.)
 pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
     let out = &opts.out;
     std::fs::create_dir_all(out)

@@ -123,6 +123,7 @@ pub(super) struct RawGearFile {
 
 impl Analysis {
     /// Validate a parsed document.
+    /// (Long: one validation per key of `[gear_analysis]`, in file order.)
     pub fn from_document(doc: &config::Document) -> ConfigResult<Analysis> {
         if !doc.table.contains_key("gear_analysis") {
             return Err(ConfigError::new(

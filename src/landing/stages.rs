@@ -26,6 +26,9 @@ use crate::physics::strut::StrutLoad;
 /// pad that has lifted does not vibrate on in flight. Kinetic energy lost in the merge is booked as damping, and the
 /// last half step of the leg's strut work (the trapezoid's open end) as
 /// strut work.
+///
+/// (Long: the detach and the attach branch of one stage, each keeping
+/// momentum and booking its energy.)
 fn contact_transitions(
     model: &Model,
     s: &mut LandingState,
