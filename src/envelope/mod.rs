@@ -60,6 +60,23 @@ pub struct BinRow {
 }
 
 impl BinRow {
+    /// The empty `overall` row (the whole campaign, any failure).
+    pub fn overall() -> BinRow {
+        BinRow {
+            envelope: "overall".into(),
+            criterion: "any_failure",
+            x: String::new(),
+            x_lo: f64::NAN,
+            x_hi: f64::NAN,
+            y: String::new(),
+            y_lo: f64::NAN,
+            y_hi: f64::NAN,
+            n: 0,
+            failures: 0,
+            per_mode: PerMode::default(),
+        }
+    }
+
     /// Failure probability estimate.
     pub fn p_failure(&self) -> f64 {
         if self.n == 0 {
@@ -227,19 +244,7 @@ pub fn tables(
         })?;
     }
     let mut tables: Vec<Table> = defs.iter().map(|d| Table::new(d, &ranges)).collect();
-    let mut overall = BinRow {
-        envelope: "overall".into(),
-        criterion: "any_failure",
-        x: String::new(),
-        x_lo: f64::NAN,
-        x_hi: f64::NAN,
-        y: String::new(),
-        y_lo: f64::NAN,
-        y_hi: f64::NAN,
-        n: 0,
-        failures: 0,
-        per_mode: PerMode::default(),
-    };
+    let mut overall = BinRow::overall();
     let mut columns: Vec<String> = defs
         .iter()
         .flat_map(|d| std::iter::once(d.x.0.clone()).chain(d.y.iter().map(|y| y.0.clone())))

@@ -111,17 +111,10 @@ mod tests {
         let mut per_mode = PerMode::default();
         per_mode[Outcome::TipOver] = tips;
         BinRow {
-            envelope: "overall".into(),
-            criterion: "any_failure",
-            x: String::new(),
-            x_lo: f64::NAN,
-            x_hi: f64::NAN,
-            y: String::new(),
-            y_lo: f64::NAN,
-            y_hi: f64::NAN,
             n,
             failures,
             per_mode,
+            ..BinRow::overall()
         }
     }
 
