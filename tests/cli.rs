@@ -229,3 +229,49 @@ fn requirements_exit_1_and_rows_replay_by_id() {
         );
     }
 }
+
+/// `check` refuses what the campaign would refuse before its first landing
+/// (a non-finite number anywhere, naming key and index; a study section),
+/// and `--threads` out of range exits 2 at once.
+#[test]
+fn check_validates_every_section_and_threads_are_bounded() {
+    let check = |sets: &[&str]| {
+        let mut cmd = envelope();
+        cmd.args(["check", "--config"])
+            .arg(common::config_path("mars"));
+        for s in sets {
+            cmd.args(["--set", s]);
+        }
+        cmd.output().unwrap()
+    };
+    for (set, key) in [
+        ("body.cg_m=[0.0, nan, 0.4]", "`body.cg_m.1`"),
+        (
+            "body.clearance_points_m=[[nan, 0.0, 0.0]]",
+            "`body.clearance_points_m.0.0`",
+        ),
+        (
+            "dispersions.\"terrain.slope_deg\".max=inf",
+            "terrain.slope_deg",
+        ),
+        ("envelope.3.x_bins=1000000000", "`envelope.3.x_bins`"),
+        ("boundary.0.sett=1", "`boundary.0.sett`"),
+        ("requirements.max_failure_probability.wobble=0.1", "wobble"),
+        ("campaign.chunk_size=0", "`campaign.chunk_size`"),
+    ] {
+        let out = check(&[set]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{set}: {stderr}");
+        assert!(stderr.contains(key), "{set}: {stderr}");
+    }
+    assert!(check(&[]).status.success());
+    for t in ["0", "100000"] {
+        let out = envelope()
+            .arg("--config")
+            .arg(common::config_path("mars"))
+            .args(["--threads", t, "--samples", "4"])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "--threads {t}");
+    }
+}

@@ -114,6 +114,12 @@ impl Campaign {
         crate::build_model(&doc)?;
         let c = &raw.campaign;
         let samples = ov.samples.unwrap_or(c.samples);
+        if samples > MAX_SAMPLES {
+            return Err(ConfigError::new(
+                "campaign.samples",
+                format!("{samples} landings: at most {MAX_SAMPLES} in one campaign (split a bigger study into campaigns of other seeds)"),
+            ));
+        }
         let seed = ov.seed.unwrap_or(c.seed);
         if c.chunk_size == 0 {
             return Err(ConfigError::new(
@@ -257,6 +263,10 @@ impl Campaign {
             .unwrap_or_default()
     }
 }
+
+/// Most landings of one campaign: a billion rows of `runs.parquet` is
+/// about a terabyte, and weeks of a cluster.
+pub const MAX_SAMPLES: u64 = 1_000_000_000;
 
 /// Rows per row group of the final `runs.parquet` (parts hold one chunk
 /// each): bounded memory while joining, and a small footer.

@@ -54,7 +54,7 @@ pub fn cmd_boundary(c: &Common, threads: Option<usize>) -> anyhow::Result<i32> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("envelopes").join(doc.name()));
-    let (_, files) = run_boundaries(&doc, &dir, threads.unwrap_or(0))?;
+    let (_, files) = run_boundaries(&doc, &dir, check_threads(threads)?.unwrap_or(0))?;
     if files.is_empty() {
         anyhow::bail!(
             "{} has no [[boundary]] tables to sweep",

@@ -100,7 +100,7 @@ fn shard_and_threads(
         Some(s) => Some(parse_shard(s)?),
         None => None,
     };
-    let threads = match a.threads {
+    let threads = match check_threads(a.threads)? {
         Some(t) => Some(t),
         None if slurm => {
             envelope::cluster::slurm::cpus_from_env(from_env).map_err(anyhow::Error::msg)?

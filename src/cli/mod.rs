@@ -173,6 +173,25 @@ struct SlurmArgs {
     submit: bool,
 }
 
+/// Most worker threads a run takes, as a multiple of the machine's cores:
+/// more only adds scheduling and memory, and thousands of threads make a
+/// run slow to stop.
+const MAX_THREADS_PER_CORE: usize = 4;
+
+/// `--threads`: 1 to [`MAX_THREADS_PER_CORE`] × the cores (absent: all
+/// cores).
+fn check_threads(threads: Option<usize>) -> anyhow::Result<Option<usize>> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let max = MAX_THREADS_PER_CORE * cores;
+    match threads {
+        Some(0) => anyhow::bail!("--threads 0: give 1 to {max} (leave it out for all {cores} cores)"),
+        Some(t) if t > max => anyhow::bail!(
+            "--threads {t}: at most {max} ({MAX_THREADS_PER_CORE} per core on this {cores}-core machine)"
+        ),
+        t => Ok(t),
+    }
+}
+
 fn config_path(c: &Common) -> anyhow::Result<&Path> {
     c.config.as_deref().ok_or_else(|| {
         anyhow::anyhow!("--config FILE is required (for example --config configs/mars.toml)")

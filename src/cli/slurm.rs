@@ -48,8 +48,8 @@ pub fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i
     }
     // The whole campaign is validated before anything is written.
     let campaign =
-        envelope::campaign::Campaign::new(doc.clone(), &envelope::campaign::Overrides::default())?;
-    envelope::envelope::boundary::sweeps(&doc)?;
+        envelope::envelope::validate::study(&doc, &envelope::campaign::Overrides::default())?
+            .campaign;
     check_slurm_args(&s, campaign.cases)?;
     let out = c
         .out

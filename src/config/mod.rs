@@ -70,6 +70,7 @@ impl Document {
 
     /// The typed view of the document.
     pub fn raw(&self) -> ConfigResult<RawConfig> {
+        refuse_non_finite(&toml::Value::Table(self.table.clone()), "")?;
         from_value(toml::Value::Table(self.table.clone()), "")
     }
 
@@ -85,6 +86,32 @@ impl Document {
     /// The resolved document as TOML text.
     pub fn to_toml(&self) -> String {
         toml::to_string(&self.table).unwrap_or_default()
+    }
+}
+
+/// Refuse a `nan` or `inf` anywhere in the config, naming its key path
+/// (array elements by index): no key of a lander, a study or a gear
+/// analysis takes a non-finite number, and one inside a vector would
+/// otherwise surface as a misleading error far from its cause, or none.
+fn refuse_non_finite(v: &toml::Value, path: &str) -> ConfigResult<()> {
+    let at = |k: &str| {
+        if path.is_empty() {
+            k.to_owned()
+        } else {
+            format!("{path}.{k}")
+        }
+    };
+    match v {
+        toml::Value::Float(x) if !x.is_finite() => Err(ConfigError::new(
+            path,
+            format!("{x} is not a finite number"),
+        )),
+        toml::Value::Table(t) => t.iter().try_for_each(|(k, v)| refuse_non_finite(v, &at(k))),
+        toml::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .try_for_each(|(i, v)| refuse_non_finite(v, &at(&i.to_string()))),
+        _ => Ok(()),
     }
 }
 
@@ -104,15 +131,30 @@ pub fn parse_value(text: &str) -> toml::Value {
 pub fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> ConfigResult<()> {
     // `dispersions.<key path>` names one dispersion whose own name is a
     // dotted key path: keep it whole.
+    // (`dispersions."key.path".field` sets one field of it.)
     if let Some(rest) = key.strip_prefix("dispersions.") {
-        let rest = rest.trim_matches('"');
+        let (name, field) = match rest.strip_prefix('"').and_then(|r| r.split_once('"')) {
+            Some((name, tail)) => (name, tail.strip_prefix('.').filter(|f| !f.is_empty())),
+            None => (rest, None),
+        };
         let d = table
             .entry("dispersions")
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
         let t = d
             .as_table_mut()
             .ok_or_else(|| ConfigError::new("dispersions", "is not a table"))?;
-        t.insert(rest.to_owned(), value);
+        match field {
+            None => {
+                t.insert(name.to_owned(), value);
+            }
+            Some(f) => {
+                let entry = t
+                    .get_mut(name)
+                    .and_then(|v| v.as_table_mut())
+                    .ok_or_else(|| ConfigError::new(key, format!("no dispersion \"{name}\"")))?;
+                entry.insert(f.to_owned(), value);
+            }
+        }
         return Ok(());
     }
     let parts: Vec<&str> = key.split('.').collect();

@@ -11,6 +11,7 @@ pub mod monte_carlo;
 pub mod requirements;
 pub mod runs;
 pub mod sensitivity;
+pub mod validate;
 pub mod worst;
 
 pub use definition::{definitions, Bins, Criterion, Definition, MAX_BINS};
