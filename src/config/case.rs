@@ -33,16 +33,6 @@ impl CaseBuilder {
         })
     }
 
-    /// The typed config.
-    pub fn raw(&self) -> &RawConfig {
-        &self.raw
-    }
-
-    /// The keys each case sets, in order.
-    pub fn keys(&self) -> &[String] {
-        &self.keys
-    }
-
     /// The value the config gives key `k` (for relative dispersions).
     pub fn base(&self, k: &str) -> Option<f64> {
         self.raw.number(k)

@@ -10,8 +10,7 @@ use super::{self as config, RawConfig, RawStrut};
 use crate::physics::lander::{Junction, Leg};
 use crate::physics::strut::{Stage, StrutLaw};
 
-/// Most legs a lander may have (fixed-size per-leg scratch).
-pub use super::model::MAX_LEGS;
+use super::model::MAX_LEGS;
 
 /// Build a strut law, checking every value; `key` is the table's path.
 pub fn strut_law(key: &str, raw: &RawStrut) -> ConfigResult<StrutLaw> {

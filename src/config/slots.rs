@@ -180,30 +180,17 @@ struct_slots!(RawLegOverride {
     main_upper_attach_m, drag_upper_attach_m, footpad_m, junction_from_upper_m, main_strut,
     drag_strut
 } skip { legs });
-struct_slots!(RawStrut {
-    stiffness_n_per_m,
-    compression_stages,
-    tension_stages,
-    stroke_compression_m,
-    stroke_extension_m,
-    bottoming_stiffness_n_per_m,
-    damping_n_s_per_m,
-    cubic_damping_n_s3_per_m3,
-    friction_n,
-    friction_velocity_mps
-});
-struct_slots!(RawStrutPatch {
-    stiffness_n_per_m,
-    compression_stages,
-    tension_stages,
-    stroke_compression_m,
-    stroke_extension_m,
-    bottoming_stiffness_n_per_m,
-    damping_n_s_per_m,
-    cubic_damping_n_s3_per_m3,
-    friction_n,
-    friction_velocity_mps
-});
+/// The keys of a strut table, for the strut and for its override patch.
+macro_rules! strut_slots {
+    ($($t:ty),*) => {$(
+        struct_slots!($t {
+            stiffness_n_per_m, compression_stages, tension_stages, stroke_compression_m,
+            stroke_extension_m, bottoming_stiffness_n_per_m, damping_n_s_per_m,
+            cubic_damping_n_s3_per_m3, friction_n, friction_velocity_mps
+        });
+    )*};
+}
+strut_slots!(RawStrut, RawStrutPatch);
 struct_slots!(RawStage {
     crush_load_n,
     end_stroke_m
@@ -251,13 +238,17 @@ impl RawConfig {
         self.slot(&path, "")
     }
 
-    /// The number at dotted `key`, if the config sets it.
+    /// The number at dotted `key`, if the config sets it (an absent
+    /// optional is unset, where [`RawConfig::slot_mut`] would create it).
     pub fn number(&self, key: &str) -> Option<f64> {
-        let mut probe = self.clone();
-        let path: Vec<&str> = key.split('.').collect();
-        // An absent optional is created by the probe: read it as unset.
-        let before = format!("{:?}", probe);
-        let v = *probe.slot(&path, "").ok()?;
-        (format!("{:?}", probe) == before).then_some(v)
+        let mut v = &toml::Value::try_from(self).ok()?;
+        for part in key.split('.') {
+            v = match v {
+                toml::Value::Table(t) => t.get(part)?,
+                toml::Value::Array(a) => a.get(part.parse::<usize>().ok()?)?,
+                _ => return None,
+            };
+        }
+        v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
     }
 }

@@ -567,11 +567,7 @@ impl Monitor {
             "margins {margins:?} against flags {flags:?}"
         );
         let body_z = s.q * Vector3::z();
-        let max_fraction = self
-            .struts
-            .iter()
-            .flat_map(|l| l.iter().map(|st| st.max_stroke_fraction))
-            .fold(0.0, f64::max);
+        let max_fraction = self.max_stroke_fraction();
         let first_t = self.first.0.iter().copied().fold(f64::NAN, f64::min);
         let e_ref = model.lander.tip_reference_energy_j;
         LandingResult {
@@ -607,6 +603,14 @@ impl Monitor {
         }
     }
 
+    /// The largest stroke fraction over all struts.
+    fn max_stroke_fraction(&self) -> f64 {
+        self.struts
+            .iter()
+            .flat_map(|l| l.iter().map(|st| st.max_stroke_fraction))
+            .fold(0.0, f64::max)
+    }
+
     /// The margins of a landing that did not fail numerically, from the
     /// physical extremes (the tip-over margin's sign from the decision the
     /// watch took).
@@ -620,11 +624,7 @@ impl Monitor {
         } else {
             self.tip.min_potential_j / e_ref
         });
-        let max_fraction = self
-            .struts
-            .iter()
-            .flat_map(|l| l.iter().map(|st| st.max_stroke_fraction))
-            .fold(0.0, f64::max);
+        let max_fraction = self.max_stroke_fraction();
         m.0[Outcome::StrokeExceedance] = Some(1.0 - max_fraction);
         m.0[Outcome::BodyContact] = l.rest_clearance_m.map(|c| self.min_clearance_m / c);
         let lim = &model.limits;
