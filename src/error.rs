@@ -11,7 +11,10 @@ pub enum Error {
     /// A config, flag or value problem (exit 2), naming the key.
     #[error(transparent)]
     Config(#[from] ConfigError),
-    /// A file operation.
+    /// A file operation, naming it and its path.
+    #[error(transparent)]
+    File(#[from] crate::io::fs::FileError),
+    /// Another I/O error (a pipe, a thread).
     #[error(transparent)]
     Io(#[from] std::io::Error),
     /// Reading or writing Parquet.

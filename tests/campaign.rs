@@ -22,6 +22,7 @@ fn small_campaign(extra: &[&str]) -> Campaign {
         &Overrides {
             samples: Some(20),
             seed: Some(5),
+            ..Default::default()
         },
     )
     .unwrap()

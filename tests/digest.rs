@@ -20,6 +20,7 @@ fn default_campaign_rows_are_pinned() {
         &Overrides {
             samples: Some(2000),
             seed: None,
+            ..Default::default()
         },
     )
     .unwrap();

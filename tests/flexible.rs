@@ -179,6 +179,7 @@ fn campaign_rows_are_deterministic_with_modes_on() {
         &Overrides {
             samples: Some(12),
             seed: Some(3),
+            ..Default::default()
         },
     )
     .unwrap();

@@ -232,6 +232,7 @@ fn campaign_margins_agree_with_flags_at_the_boundary() {
         &envelope::campaign::Overrides {
             samples: Some(2000),
             seed: Some(11),
+            ..Default::default()
         },
     )
     .unwrap();

@@ -57,6 +57,27 @@ pub enum Distribution {
     },
 }
 
+impl std::fmt::Display for Distribution {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Distribution::Fixed(v) => write!(f, "fixed {v}"),
+            Distribution::Uniform { min, max } => write!(f, "uniform [{min}, {max}]"),
+            Distribution::Normal { mean, std } => write!(f, "normal mean {mean}, std {std}"),
+            Distribution::TruncatedNormal {
+                mean,
+                std,
+                min,
+                max,
+            } => write!(
+                f,
+                "normal mean {mean}, std {std}, truncated to [{min}, {max}]"
+            ),
+            Distribution::LogNormal { mu, sigma } => write!(f, "log-normal mu {mu}, sigma {sigma}"),
+            Distribution::Choice { values, .. } => write!(f, "choice of {values:?}"),
+        }
+    }
+}
+
 /// One dispersed key.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dispersion {

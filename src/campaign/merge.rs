@@ -5,14 +5,41 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use super::folder::{self, FolderLock};
 use super::{count_outcomes, read_parquet, write_json, Summary, RUNS_ROW_GROUP_ROWS};
+
+/// A JSON pointer of a dotted key.
+fn pointer(key: &str) -> String {
+    format!("/{}", key.replace('.', "/"))
+}
 
 /// `envelope merge`: join shard folders into one `runs.parquet`, refusing
 /// shards of different campaigns, missing shards and duplicates. Returns the
 /// merged counts.
 pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Summary, MergeError> {
+    let _lock = FolderLock::acquire(out).map_err(MergeError::Io)?;
     let seen = shard_manifests(shards)?;
     join_shards(out, shards, &seen)
+}
+
+/// The verified manifest of one finished shard folder: not in progress
+/// (no live lock, no progress file), its `runs.parquet` the one its run
+/// wrote.
+fn finished_shard(dir: &Path) -> Result<serde_json::Value, MergeError> {
+    if let Some(pid) = FolderLock::holder(dir) {
+        return Err(MergeError::Input(format!(
+            "{}: a run is writing it (pid {pid}); merge when it has finished",
+            dir.display()
+        )));
+    }
+    if dir.join(folder::PROGRESS).exists() {
+        return Err(MergeError::Input(format!(
+            "{}: its run is unfinished ({} is there): finish it with --resume",
+            dir.display(),
+            folder::PROGRESS
+        )));
+    }
+    folder::verified_manifest(dir).map_err(|e| MergeError::Input(e.to_string()))
 }
 
 /// Shard index ⇒ (folder, manifest), once every shard of one campaign is
@@ -27,15 +54,7 @@ fn shard_manifests(shards: &[PathBuf]) -> Result<Shards, MergeError> {
     let mut reference: Option<(PathBuf, serde_json::Value)> = None;
     let mut total_n = None;
     for dir in shards {
-        let path = dir.join("manifest.json");
-        let text = std::fs::read_to_string(&path).map_err(|_| {
-            MergeError::Input(format!(
-                "{}: no manifest.json: not a finished shard (rerun it with --resume)",
-                dir.display()
-            ))
-        })?;
-        let m: serde_json::Value = serde_json::from_str(&text)
-            .map_err(|e| MergeError::Input(format!("{}: {e}", path.display())))?;
+        let m = finished_shard(dir)?;
         let shard = m["shard"]
             .as_array()
             .and_then(|a| Some((a.first()?.as_u64()?, a.get(1)?.as_u64()?)));
@@ -45,9 +64,9 @@ fn shard_manifests(shards: &[PathBuf]) -> Result<Shards, MergeError> {
                 dir.display()
             )));
         };
-        for key in ["config", "seed", "samples", "sampler"] {
+        for key in ["config", "seed", "samples", "sampler", "runs_digest.run"] {
             if let Some((rdir, r)) = &reference {
-                if r[key] != m[key] {
+                if r.pointer(&pointer(key)) != m.pointer(&pointer(key)) {
                     return Err(MergeError::Input(format!(
                         "{}: {key} differs from {}; shards of different campaigns cannot be merged",
                         dir.display(),
@@ -95,7 +114,7 @@ fn shard_manifests(shards: &[PathBuf]) -> Result<Shards, MergeError> {
 fn join_shards(out: &Path, shards: &[PathBuf], seen: &Shards) -> Result<Summary, MergeError> {
     let start = Instant::now();
     let io = |e: crate::Error| MergeError::Io(e);
-    std::fs::create_dir_all(out).map_err(|e| io(e.into()))?;
+    crate::io::fs::create_dir_all(out).map_err(io)?;
     let (_, m0) = &seen[&0];
     let mut writer: Option<crate::io::parquet::Writer> = None;
     let mut counts = BTreeMap::new();
@@ -149,6 +168,19 @@ fn join_shards(out: &Path, shards: &[PathBuf], seen: &Shards) -> Result<Summary,
     }
     let mut manifest = m0.clone();
     let landings: u64 = counts.values().sum();
+    // The merged table is the unsharded run's: its identity has no shard.
+    let mut identity = m0["identity"].clone();
+    identity["shard"] = serde_json::Value::Null;
+    let runs = out.join("runs.parquet");
+    let expected = folder::Expected {
+        range: 0..next_id,
+        run: folder::run_digest(&identity),
+        seed: identity["seed"].as_u64().unwrap_or(u64::MAX),
+    };
+    let digest = folder::Digest::of(&runs, &expected).map_err(io)?;
+    manifest["identity"] = identity;
+    manifest["runs_digest"] = serde_json::to_value(&digest).map_err(|e| io(e.into()))?;
+    manifest["files"] = vec!["runs.parquet", folder::MANIFEST].into();
     manifest["shard"] = serde_json::Value::Null;
     manifest["first_sample_id"] = 0.into();
     manifest["end_sample_id"] = next_id.into();

@@ -8,6 +8,7 @@
 //! count.
 
 pub mod dispersion;
+pub mod folder;
 pub mod merge;
 pub mod replay;
 pub mod rows;
@@ -23,15 +24,16 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use arrow::record_batch::RecordBatch;
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use rayon::prelude::*;
 
 use crate::config::case::CaseBuilder;
 use crate::config::error::{ConfigError, ConfigResult};
 use crate::config::Document;
+use crate::io::fs;
 use crate::landing::outcome::LandingResult;
 use crate::landing::{simulate_in, Workspace};
 use dispersion::Dispersion;
+use folder::{Digest, Expected, FolderLock, Phase, Progress};
 use sampler::Sampler;
 
 /// Campaign settings after validation.
@@ -58,6 +60,9 @@ pub struct Overrides {
     pub samples: Option<u64>,
     /// `--seed`.
     pub seed: Option<u64>,
+    /// The command fixes keys on purpose (boundary sweeps): a `--set` on a
+    /// dispersed key is allowed, since nothing is sampled.
+    pub fixed_sets: bool,
 }
 
 /// A validated campaign ready to run.
@@ -133,6 +138,9 @@ impl Campaign {
             .map(|(k, d)| Dispersion::from_raw(k, d))
             .collect::<ConfigResult<Vec<_>>>()?;
         let keys: Vec<String> = dims.iter().map(|d| d.key.clone()).collect();
+        if !ov.fixed_sets {
+            refuse_dispersed_sets(&doc, &dims)?;
+        }
         let builder = CaseBuilder::new(&doc, &keys).map_err(|e| {
             ConfigError::new(
                 format!("dispersions.\"{}\"", e.key),
@@ -264,6 +272,34 @@ impl Campaign {
     }
 }
 
+/// A `--set` on a dispersed key (or on a table holding one) would be
+/// overridden by the sampled value in every landing: refuse it, naming the
+/// dispersion. (Replays and sweeps fix dispersed keys on purpose, through
+/// the case builder, and never come here.)
+fn refuse_dispersed_sets(doc: &Document, dims: &[Dispersion]) -> ConfigResult<()> {
+    for set in &doc.overridden {
+        let hit = dims.iter().find(|d| {
+            d.key == *set
+                || d.key
+                    .strip_prefix(set.as_str())
+                    .is_some_and(|rest| rest.starts_with('.'))
+        });
+        if let Some(d) = hit {
+            return Err(ConfigError::new(
+                set.clone(),
+                format!(
+                    "dispersed by [dispersions.\"{}\"]: every landing of a campaign takes \
+                     its sampled value, so this --set would be lost. Change the dispersion \
+                     (e.g. --set 'dispersions.\"{}\".max=...'), or use `envelope simulate` \
+                     for one landing at this value",
+                    d.key, d.key
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Most landings of one campaign: a billion rows of `runs.parquet` is
 /// about a terabyte, and weeks of a cluster.
 pub const MAX_SAMPLES: u64 = 1_000_000_000;
@@ -285,6 +321,8 @@ pub struct RunOptions {
     pub shard: Option<(u64, u64)>,
     /// Continue an interrupted run in `out`.
     pub resume: bool,
+    /// Replace the outputs of another run in `out`.
+    pub force: bool,
     /// Set by a signal handler: stop after the landings in flight.
     pub stop: Option<Arc<AtomicBool>>,
 }
@@ -331,10 +369,7 @@ fn identity(c: &Campaign, shard: Option<(u64, u64)>) -> serde_json::Value {
 }
 
 fn read_parquet(path: &Path) -> crate::Result<Vec<RecordBatch>> {
-    let file = std::fs::File::open(path)
-        .map_err(|e| crate::err!("cannot open {}: {e}", path.display()))?;
-    let reader = ParquetRecordBatchReaderBuilder::try_new(file)?.build()?;
-    Ok(reader.collect::<Result<Vec<_>, _>>()?)
+    crate::io::parquet::read_all(path)
 }
 
 fn count_outcomes(
@@ -356,20 +391,24 @@ fn count_outcomes(
     Ok(n)
 }
 
-/// Run the campaign (or one shard of it) into `opts.out`.
+/// Run the campaign (or one shard of it) into `opts.out`, holding the
+/// folder's lock.
 ///
 /// Every chunk of landings is written as its own part file
-/// (`parts/<first sample id>.parquet`, under a temporary name and renamed),
-/// so an interrupted or killed run loses at most the chunk in flight, and
-/// `resume` skips the parts on disk. At the end the parts are joined into
-/// `runs.parquet` (again written aside and renamed) and removed.
+/// (`parts/<first sample id>.parquet`, under a temporary name and renamed)
+/// and committed by its digest (`parts/<id>.json`), so an interrupted or
+/// killed run loses at most the chunk in flight, and `resume` reuses every
+/// part whose digest verifies (a bad one is moved to `rejected/` and
+/// redone). At the end the parts are joined into `runs.parquet` (again
+/// written aside and renamed), its digest goes into `manifest.json`, and
+/// the parts are removed. A run whose landings are already joined returns
+/// their counts at once (post-processing resumes above this layer).
 ///
 /// (Long: the chunk loop with its resume and interruption paths; the
 /// folder, the bar, each part and the join are their own functions.)
 pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
     let out = &opts.out;
-    std::fs::create_dir_all(out)
-        .map_err(|e| crate::err!("cannot create {}: {e}", out.display()))?;
+    let _lock = FolderLock::acquire(out)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()?;
@@ -377,9 +416,14 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
     let layout = campaign.layout();
     let schema = rows::schema(&campaign.spec.dims, &layout);
     let parts = out.join("parts");
-    let progress = out.join("progress.json");
-    prepare_folder(campaign, opts, &parts, &progress)?;
-    std::fs::create_dir_all(&parts)?;
+    let id = identity(campaign, opts.shard);
+    let mut progress = prepare_folder(opts, &id)?;
+    let range = shard_range(campaign.cases, opts.shard);
+    if progress.is_done(Phase::Join) {
+        fs::remove_dir_all(&parts)?;
+        return joined_summary(out, threads);
+    }
+    fs::create_dir_all(&parts)?;
     let meta = crate::io::parquet::metadata(
         &campaign.doc.to_toml(),
         &[
@@ -388,7 +432,12 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
             ("samples", campaign.cases.to_string()),
         ],
     );
-    let range = shard_range(campaign.cases, opts.shard);
+    let run_id = folder::run_digest(&id);
+    let expect = |r: std::ops::Range<u64>| Expected {
+        range: r,
+        run: run_id.clone(),
+        seed: campaign.spec.seed,
+    };
     let bar = progress_bar(opts.quiet, range.end - range.start);
     let stopped = || {
         opts.stop
@@ -406,11 +455,18 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
         let last = (first + campaign.spec.chunk).min(range.end);
         let part = parts.join(format!("{first:012}.parquet"));
         part_files.push(part.clone());
-        if part.exists() {
-            count_outcomes(&read_parquet(&part)?, &mut counts)?;
-            bar.inc(last - first);
-            first = last;
-            continue;
+        if part.exists() || folder::digest_path(&part).exists() {
+            match verified_part(&part, &expect(first..last)) {
+                Ok(batches) => {
+                    count_outcomes(&batches, &mut counts)?;
+                    bar.inc(last - first);
+                    first = last;
+                    continue;
+                }
+                Err(why) => {
+                    folder::reject(out, &part, &why)?;
+                }
+            }
         }
         if stopped() {
             interrupted = true;
@@ -439,6 +495,11 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
         bar.set_message(format!("{} failures", failures(&counts)));
         let t_write = Instant::now();
         write_part(&part, &schema, &meta, &chunk, &layout)?;
+        let digest = Digest::of(&part, &expect(first..last))?;
+        fs::write_atomic(
+            &folder::digest_path(&part),
+            serde_json::to_string_pretty(&digest)?,
+        )?;
         write_time += t_write.elapsed().as_secs_f64();
         ran += chunk.len() as u64;
         first = last;
@@ -460,62 +521,131 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
         summary.files.push(parts);
         return Ok(summary);
     }
+    progress.mark(out, Phase::Landings, &[])?;
     // Join the parts, in sample order, into runs.parquet.
     let t_join = Instant::now();
     let runs = out.join("runs.parquet");
     join_parts(&runs, schema, &meta, &part_files)?;
+    crate::io::fault::point("join");
     summary.write_time_s += t_join.elapsed().as_secs_f64();
-    write_manifest(campaign, &summary, opts.shard, range, out)?;
-    std::fs::remove_dir_all(&parts)?;
-    std::fs::remove_file(&progress)?;
-    summary.files = vec![runs, out.join("manifest.json")];
+    let digest = Digest::of(&runs, &expect(range.clone()))?;
+    write_manifest(campaign, &summary, (&id, &digest), opts.shard, range, out)?;
+    summary.files = vec![runs, out.join(folder::MANIFEST)];
+    progress.mark(out, Phase::Join, &summary.files)?;
+    fs::remove_dir_all(&parts)?;
+    if opts.shard.is_some() {
+        // A shard's run ends with its table: merge takes it from here.
+        fs::remove_file(&out.join(folder::PROGRESS))?;
+    }
     Ok(summary)
 }
 
-/// Make `opts.out` ready: on `--resume`, check that the interrupted run
-/// there is this one; otherwise clear the parts and tables of an earlier run
-/// and record this run's identity.
-fn prepare_folder(
-    campaign: &Campaign,
-    opts: &RunOptions,
-    parts: &Path,
-    progress: &Path,
-) -> crate::Result<()> {
+/// The rows of a part on disk, if its digest verifies and it reads back
+/// with the rows it should hold; else the reason.
+fn verified_part(part: &Path, expected: &Expected) -> Result<Vec<RecordBatch>, String> {
+    let digest = folder::read_digest(part)?;
+    digest.verify(part, expected)?;
+    let batches = read_parquet(part).map_err(|e| e.to_string())?;
+    let rows: usize = batches.iter().map(|b| b.num_rows()).sum();
+    if rows as u64 != digest.rows {
+        return Err(format!("it holds {rows} rows, its digest {}", digest.rows));
+    }
+    Ok(batches)
+}
+
+/// The summary of a run whose landings are already joined (a resume that
+/// only has post-processing left).
+fn joined_summary(out: &Path, threads: usize) -> crate::Result<Summary> {
+    let m = folder::verified_manifest(out)?;
+    let counts: BTreeMap<String, u64> =
+        serde_json::from_value(m["counts"].clone()).unwrap_or_default();
+    Ok(Summary {
+        landings: counts.values().sum(),
+        counts,
+        wall_time_s: 0.0,
+        landings_per_s: 0.0,
+        threads,
+        interrupted: false,
+        write_time_s: 0.0,
+        files: vec![out.join("runs.parquet"), out.join(folder::MANIFEST)],
+    })
+}
+
+/// Make `opts.out` ready and return its progress: on `--resume`, check
+/// that the unfinished run there is this one; otherwise refuse a folder
+/// holding another run's outputs (unless `--force`), clear the files an
+/// earlier run of the tool left, and record this run's identity.
+fn prepare_folder(opts: &RunOptions, id: &serde_json::Value) -> crate::Result<Progress> {
     let out = &opts.out;
-    let id = identity(campaign, opts.shard);
     if opts.resume {
-        let text = std::fs::read_to_string(progress).map_err(|_| {
+        let progress = Progress::read(out)?.ok_or_else(|| {
             crate::err!(
-                "nothing to resume in {}: no interrupted run there (run without --resume)",
+                "nothing to resume in {}: no unfinished run there (run without --resume)",
                 out.display()
             )
         })?;
-        let saved: serde_json::Value = serde_json::from_str(&text)?;
-        if saved != id {
+        if progress.identity != *id {
             crate::bail!(
-                "cannot resume {}: it was started with a different config, seed, sample count, sampler, chunk size or shard",
-                out.display()
+                "cannot resume {}: it was started with another run (it differs in {})",
+                out.display(),
+                differences(&progress.identity, id)
             );
         }
-        return Ok(());
+        return Ok(progress);
     }
-    if parts.exists() {
-        std::fs::remove_dir_all(parts)?;
+    match folder::prior_identity(out) {
+        Ok(None) => {}
+        Ok(Some(prior)) if prior == *id => {}
+        _ if opts.force => {}
+        Ok(Some(prior)) => crate::bail!(
+            "{} holds the outputs of another run (it differs in {}): use another --out, or --force \
+             to replace them (only envelope's own files are removed)",
+            out.display(),
+            differences(&prior, id)
+        ),
+        Err(what) => crate::bail!(
+            "{} holds {what}: use another --out, or --force to replace them (only envelope's own \
+             files are removed)",
+            out.display()
+        ),
     }
-    // Tables of an earlier run in this folder would be stale.
-    for old in [
-        "boundary.parquet",
-        "envelope.parquet",
-        "sensitivity.parquet",
-        "worst.parquet",
-    ] {
-        let p = out.join(old);
-        if p.exists() {
-            std::fs::remove_file(p)?;
-        }
+    folder::clear_owned(out)?;
+    let progress = Progress {
+        identity: id.clone(),
+        done: Vec::new(),
+        files: Vec::new(),
+    };
+    progress.write(out)?;
+    Ok(progress)
+}
+
+/// The identity fields in which two runs differ, in words.
+fn differences(a: &serde_json::Value, b: &serde_json::Value) -> String {
+    let keys = [
+        "config",
+        "seed",
+        "samples",
+        "sampler",
+        "chunk_size",
+        "shard",
+    ];
+    let differ: Vec<String> = keys
+        .iter()
+        .filter(|k| a.get(**k) != b.get(**k))
+        .map(|k| match *k {
+            "config" => "config".to_string(),
+            k => format!(
+                "{k}: {} there, {} here",
+                a.get(k).unwrap_or(&serde_json::Value::Null),
+                b.get(k).unwrap_or(&serde_json::Value::Null)
+            ),
+        })
+        .collect();
+    if differ.is_empty() {
+        "version".into()
+    } else {
+        differ.join(", ")
     }
-    std::fs::write(progress, serde_json::to_string_pretty(&id)?)?;
-    Ok(())
 }
 
 /// The landings progress bar (hidden when `quiet`).
@@ -586,6 +716,7 @@ fn join_parts(
 fn write_manifest(
     c: &Campaign,
     s: &Summary,
+    (id, digest): (&serde_json::Value, &Digest),
     shard: Option<(u64, u64)>,
     range: std::ops::Range<u64>,
     out: &Path,
@@ -608,13 +739,12 @@ fn write_manifest(
         "write_time_s": s.write_time_s,
         "runs": "runs.parquet",
         "config": c.doc.to_toml(),
+        "identity": id,
+        "runs_digest": digest,
     });
-    write_json(&out.join("manifest.json"), &manifest)
+    write_json(&out.join(folder::MANIFEST), &manifest)
 }
 
 fn write_json(path: &Path, value: &serde_json::Value) -> crate::Result<()> {
-    let tmp = path.with_extension("json.tmp");
-    std::fs::write(&tmp, serde_json::to_string_pretty(value)?)?;
-    std::fs::rename(&tmp, path)?;
-    Ok(())
+    fs::write_atomic(path, serde_json::to_string_pretty(value)?)
 }

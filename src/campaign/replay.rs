@@ -5,7 +5,6 @@
 use std::path::Path;
 
 use arrow::array::{Float64Array, UInt64Array};
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 use crate::config::case::CaseBuilder;
 use crate::config::Document;
@@ -26,10 +25,7 @@ pub struct Replay {
 /// was built from.
 pub fn replay(dir: &Path, sample_id: u64) -> crate::Result<Replay> {
     let path = dir.join("runs.parquet");
-    let file = std::fs::File::open(&path)
-        .map_err(|e| crate::err!("cannot open {}: {e}", path.display()))?;
-    let builder = ParquetRecordBatchReaderBuilder::try_new(file)
-        .map_err(|e| crate::err!("{}: {e}", path.display()))?;
+    let builder = crate::io::parquet::reader(&path)?;
     let text = builder
         .metadata()
         .file_metadata()

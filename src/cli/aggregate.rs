@@ -7,6 +7,7 @@ pub fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
         Some(p) => {
             let mut doc = envelope::config::Document::load(p)?;
             doc.apply_sets(&c.sets)?;
+            envelope::envelope::validate::document(&doc, &Default::default())?;
             Some(doc.raw()?)
         }
         None => None,

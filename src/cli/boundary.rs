@@ -2,24 +2,14 @@
 
 use super::*;
 
-/// Run the sweeps of `doc` into `dir/boundary.parquet`; prints each curve.
-pub fn run_boundaries(
-    doc: &envelope::config::Document,
-    dir: &Path,
-    threads: usize,
-) -> anyhow::Result<(Vec<envelope::envelope::boundary::Point>, Vec<PathBuf>)> {
-    let start = std::time::Instant::now();
-    let (points, files) = envelope::envelope::boundary::run_all(doc, dir, threads)?;
+/// Print each curve point of the sweeps.
+pub fn print_boundaries(points: &[envelope::envelope::boundary::Point]) -> anyhow::Result<()> {
     if points.is_empty() {
-        return Ok((points, files));
+        return Ok(());
     }
     let landings: u64 = points.iter().map(|p| p.landings).sum();
-    outln!(
-        "  boundaries: {} points, {landings} landings in {:.1} s",
-        points.len(),
-        start.elapsed().as_secs_f64()
-    );
-    for p in &points {
+    outln!("  boundaries: {} points, {landings} landings", points.len());
+    for p in points {
         let series = if p.series.is_empty() {
             String::new()
         } else {
@@ -43,18 +33,38 @@ pub fn run_boundaries(
             p.y_critical
         );
     }
-    Ok((points, files))
+    Ok(())
 }
 
 pub fn cmd_boundary(c: &Common, threads: Option<usize>) -> anyhow::Result<i32> {
     let mut doc = envelope::config::Document::load(config_path(c)?)?;
     doc.apply_sets(&c.sets)?;
-    envelope::build_model(&doc)?;
+    let overrides = envelope::campaign::Overrides {
+        fixed_sets: true,
+        ..Default::default()
+    };
+    let study = envelope::envelope::validate::study(&doc, &overrides)?;
     let dir = c
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("envelopes").join(doc.name()));
-    let (_, files) = run_boundaries(&doc, &dir, check_threads(threads)?.unwrap_or(0))?;
+    if c.dry_run {
+        let landings: u64 = study.sweeps.iter().map(|s| s.landings()).sum();
+        outln!(
+            "{}: {} boundary sweeps, at most {landings} landings, into {} (dry run: nothing runs)",
+            doc.name(),
+            study.sweeps.len(),
+            dir.display()
+        );
+        return Ok(if study.sweeps.is_empty() { 2 } else { 0 });
+    }
+    let start = std::time::Instant::now();
+    let (points, files) =
+        envelope::envelope::boundary::run_all(&doc, &dir, check_threads(threads)?.unwrap_or(0))?;
+    print_boundaries(&points)?;
+    if !points.is_empty() {
+        outln!("  in {:.1} s", start.elapsed().as_secs_f64());
+    }
     if files.is_empty() {
         anyhow::bail!(
             "{} has no [[boundary]] tables to sweep",

@@ -1,6 +1,6 @@
 //! The campaign (no subcommand): run, aggregate, sweep, plot, summarise.
 
-use super::boundary::run_boundaries;
+use super::boundary::print_boundaries;
 use super::*;
 
 pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
@@ -9,17 +9,20 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
     let overrides = envelope::campaign::Overrides {
         samples: a.samples,
         seed: a.seed,
+        fixed_sets: false,
     };
     let campaign_doc = doc.clone();
-    let campaign = envelope::campaign::Campaign::new(doc, &overrides)?;
-    // Sweeps and requirements are checked before any landing runs.
-    envelope::envelope::boundary::sweeps(&campaign_doc)?;
-    let requirements = envelope::envelope::requirements::parse(&campaign_doc.raw()?.requirements)?;
+    // Every section is checked before any landing runs.
+    let study = envelope::envelope::validate::study(&doc, &overrides)?;
+    let (campaign, requirements) = (study.campaign, study.requirements);
     let out = c
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("envelopes").join(campaign.name()));
     let (shard, threads) = shard_and_threads(a, campaign.cases)?;
+    if c.dry_run {
+        return dry_run(&campaign, &study.sweeps, threads, shard);
+    }
     // Ctrl-C / SIGTERM: finish the landings in flight, keep every finished
     // chunk on disk, exit 130; `--resume` continues.
     let stop = Arc::new(AtomicBool::new(false));
@@ -32,7 +35,8 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
         quiet: a.quiet,
         shard,
         resume: a.resume,
-        stop: Some(stop),
+        force: a.force,
+        stop: Some(Arc::clone(&stop)),
     };
     let s = envelope::campaign::run(&campaign, &opts)?;
     if s.interrupted {
@@ -61,26 +65,85 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
     let mut files = s.files.clone();
     let mut code = 0;
     if shard.is_none() {
-        let agg = envelope::envelope::aggregate(&opts.out, None)?;
-        summarize(&agg, &opts.out)?;
-        files.push(agg.path.clone());
-        files.push(agg.sensitivity_path.clone());
-        files.push(agg.worst_path.clone());
-        let (points, boundary_files) = run_boundaries(&campaign_doc, &opts.out, opts.threads)?;
-        files.extend(boundary_files);
-        files.extend(envelope::envelope::plot(
-            &opts.out,
-            &campaign.name(),
-            &agg,
-            &points,
-        )?);
-        code = report_requirements(&requirements, &agg)?;
+        let Some(done) =
+            envelope::envelope::post::finish(&campaign_doc, &opts.out, opts.threads, Some(&stop))?
+        else {
+            eprintln!(
+                "envelope: interrupted after the landings: runs.parquet is complete in {}; rerun \
+                 the same command with --resume to finish the tables and plots",
+                opts.out.display()
+            );
+            return Ok(130);
+        };
+        summarize(&done.agg, &opts.out)?;
+        print_boundaries(&done.points)?;
+        files.extend(done.files);
+        code = report_requirements(&requirements, &done.agg)?;
     }
     for f in &files {
         outln!("  wrote {}", f.display());
     }
     Ok(code)
 }
+
+/// `--dry-run`: the dispersion table, the landings and an estimate of the
+/// time, from a few of the campaign's own landings timed on one thread
+/// (nothing is written).
+fn dry_run(
+    campaign: &envelope::campaign::Campaign,
+    sweeps: &[envelope::envelope::boundary::Sweep],
+    threads: Option<usize>,
+    shard: Option<Shard>,
+) -> anyhow::Result<i32> {
+    let spec = &campaign.spec;
+    outln!(
+        "{}: {} landings, sampler {}, seed {} (dry run: nothing runs or is written)",
+        campaign.name(),
+        campaign.cases,
+        spec.sampler_name,
+        spec.seed
+    );
+    outln!("  dispersed keys:");
+    for d in &spec.dims {
+        outln!(
+            "    {:<52} {}{}",
+            d.key,
+            d.distribution,
+            if d.relative {
+                " x configured value"
+            } else {
+                ""
+            }
+        );
+    }
+    let range = envelope::campaign::shard_range(campaign.cases, shard);
+    let sweep_landings: u64 = sweeps.iter().map(|s| s.landings()).sum();
+    let probe = (range.end - range.start).min(DRY_RUN_PROBE);
+    let start = std::time::Instant::now();
+    let mut ws = envelope::landing::Workspace::default();
+    for i in range.start..range.start + probe {
+        campaign.run_case(i, &mut ws);
+    }
+    let per_landing = start.elapsed().as_secs_f64() / probe.max(1) as f64;
+    let threads =
+        threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let landings = range.end - range.start + if shard.is_none() { sweep_landings } else { 0 };
+    outln!(
+        "  {} landings here{}: about {:.0} s on {threads} threads ({:.2} ms per landing, timed on {probe})",
+        landings,
+        if sweep_landings > 0 && shard.is_none() {
+            format!(" ({sweep_landings} of them in {} boundary sweeps)", sweeps.len())
+        } else {
+            String::new()
+        },
+        per_landing * landings as f64 / threads as f64,
+        1e3 * per_landing
+    );
+    Ok(0)
+}
+
+/// Landings `--dry-run` times for its estimate.
+const DRY_RUN_PROBE: u64 = 8;
 
 /// A 0-based shard `(k, n)`.
 type Shard = (u64, u64);

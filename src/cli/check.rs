@@ -2,19 +2,35 @@
 
 use super::*;
 
+/// Validate every section present, as every command would before it runs
+/// (a `--set` on a dispersed key included: the campaign refuses it), and
+/// print the lander's derived quantities, or the gear analysis's cases.
 pub fn cmd_check(c: &Common, json: bool) -> anyhow::Result<i32> {
-    let (doc, model) = envelope::load_model(config_path(c)?, &c.sets)?;
-    // What every command checks before it runs: the study sections and,
-    // when present, the gear analysis.
-    envelope::envelope::validate::study(&doc, &envelope::campaign::Overrides::default())?;
-    if doc.table.contains_key("gear_analysis") {
-        envelope::gear_analysis::Analysis::from_document(&doc)?;
+    let mut doc = envelope::config::Document::load(config_path(c)?)?;
+    doc.apply_sets(&c.sets)?;
+    let valid = envelope::envelope::validate::document(&doc, &Default::default())?;
+    if valid.study.is_some() {
+        let report = check_report::report(&envelope::build_model(&doc)?);
+        if json {
+            outln!("{}", serde_json::to_string_pretty(&report)?);
+        } else {
+            outln!("{}", report.to_string().trim_end());
+        }
     }
-    let report = check_report::report(&model);
-    if json {
-        outln!("{}", serde_json::to_string_pretty(&report)?);
-    } else {
-        outln!("{}", report.to_string().trim_end());
+    if let Some(g) = valid.gear {
+        if json && valid.study.is_none() {
+            outln!(
+                "{}",
+                serde_json::json!({"name": g.name, "gear_analysis_cases": g.cases.len()})
+            );
+        } else if !json {
+            outln!(
+                "gear analysis {}: {} cases, members {}",
+                g.name,
+                g.cases.len(),
+                g.members.join(", ")
+            );
+        }
     }
     Ok(0)
 }

@@ -6,13 +6,25 @@ pub fn cmd_gear(c: &Common) -> anyhow::Result<i32> {
     use envelope::gear_analysis::{output, Analysis};
     let mut doc = envelope::config::Document::load(config_path(c)?)?;
     doc.apply_sets(&c.sets)?;
-    let analysis = Analysis::from_document(&doc)?;
+    let valid = envelope::envelope::validate::document(&doc, &Default::default())?;
+    let analysis = match valid.gear {
+        Some(a) => a,
+        None => Analysis::from_document(&doc)?,
+    };
     let dir = c
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("envelopes").join(&analysis.name).join("gear"));
-    std::fs::create_dir_all(&dir)
-        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
+    if c.dry_run {
+        outln!(
+            "{}: {} gear-analysis cases into {} (dry run: nothing runs)",
+            analysis.name,
+            analysis.cases.len(),
+            dir.display()
+        );
+        return Ok(0);
+    }
+    envelope::io::fs::create_dir_all(&dir)?;
     let start = std::time::Instant::now();
     let results = analysis.run();
     let wall = start.elapsed().as_secs_f64();

@@ -75,8 +75,12 @@ struct CampaignArgs {
     #[arg(long, value_name = "K/N|slurm")]
     shard: Option<String>,
     /// Continue an interrupted run in the output folder.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "force")]
     resume: bool,
+    /// Replace the outputs of another run (another config, seed or sample
+    /// count) in the output folder; only envelope's own files are removed.
+    #[arg(long)]
+    force: bool,
 }
 
 /// `--shard K/N` (1-based K) ⇒ 0-based (k, n).
@@ -104,6 +108,10 @@ struct Common {
     /// Output folder.
     #[arg(long, global = true)]
     out: Option<PathBuf>,
+    /// Validate everything the command would, print what it would run, and
+    /// run nothing.
+    #[arg(long, global = true)]
+    dry_run: bool,
 }
 
 #[derive(Debug, Subcommand)]

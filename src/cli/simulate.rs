@@ -32,8 +32,15 @@ pub fn cmd_simulate(
             (doc, model, dir)
         }
     };
-    std::fs::create_dir_all(&dir)
-        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
+    if c.dry_run {
+        outln!(
+            "{}: one landing into {} (dry run: nothing runs)",
+            model.name,
+            dir.display()
+        );
+        return Ok(0);
+    }
+    envelope::io::fs::create_dir_all(&dir)?;
     let mut rec = Recorder::for_model(&model);
     let start = std::time::Instant::now();
     let result = simulate(&model, Some(&mut rec));
@@ -45,7 +52,7 @@ pub fn cmd_simulate(
         map.insert("dt_s".into(), model.sim.dt_s.into());
     }
     let result_path = dir.join("result.json");
-    std::fs::write(&result_path, serde_json::to_string_pretty(&json)?)?;
+    envelope::io::fs::write(&result_path, serde_json::to_string_pretty(&json)?)?;
     let meta = envelope::io::parquet::metadata(&doc.to_toml(), &[]);
     let ts_path = dir.join("timeseries.parquet");
     rec.write_parquet(&ts_path, &meta)?;

@@ -65,13 +65,22 @@ pub fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i
         cpus_per_task: s.cpus_per_task,
     };
     let dir = plan.dir();
-    std::fs::create_dir_all(dir.join("logs"))
-        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
-    std::fs::write(plan.config(), doc.to_toml())?;
+    if c.dry_run {
+        outln!(
+            "{}: {} landings in {} tasks; scripts would go to {} (dry run: nothing is written)",
+            plan.name,
+            campaign.cases,
+            plan.tasks,
+            dir.display()
+        );
+        return Ok(0);
+    }
+    envelope::io::fs::create_dir_all(&dir.join("logs"))?;
+    envelope::io::fs::write(&plan.config(), doc.to_toml())?;
     let array = dir.join("array.sbatch");
     let merge = dir.join("merge.sbatch");
-    std::fs::write(&array, plan.array_script())?;
-    std::fs::write(&merge, plan.merge_script())?;
+    envelope::io::fs::write(&array, plan.array_script())?;
+    envelope::io::fs::write(&merge, plan.merge_script())?;
     let per_task = campaign.cases.div_ceil(plan.tasks);
     outln!(
         "{}: {} landings in {} tasks (about {} each, {} CPUs per task)",

@@ -31,6 +31,8 @@ pub struct Document {
     pub table: toml::Table,
     /// Config name: `name` key, else the file stem.
     pub stem: String,
+    /// Key paths set from the command line (`--set`), in order.
+    pub overridden: Vec<String>,
 }
 
 impl Document {
@@ -45,7 +47,11 @@ impl Document {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "config".into());
-        Ok(Document { table, stem })
+        Ok(Document {
+            table,
+            stem,
+            overridden: Vec::new(),
+        })
     }
 
     /// Parse from a string (tests).
@@ -54,6 +60,7 @@ impl Document {
         Ok(Document {
             table,
             stem: stem.into(),
+            overridden: Vec::new(),
         })
     }
 
@@ -64,6 +71,7 @@ impl Document {
                 .split_once('=')
                 .ok_or_else(|| ConfigError::new(s.clone(), "expected --set key.path=value"))?;
             set_path(&mut self.table, key.trim(), parse_value(value.trim()))?;
+            self.overridden.push(key.trim().to_owned());
         }
         Ok(())
     }

@@ -223,6 +223,16 @@ impl Sweep {
         self.criterion.fails(r)
     }
 
+    /// Landings of the whole sweep at most: per point the scan plus the
+    /// bisection of one scan interval, `(n − 1)` intervals down to the
+    /// tolerance, i.e. `⌈log2(1 / ((n − 1) tol))⌉` halvings.
+    pub fn landings(&self) -> u64 {
+        let points = self.x.1.len() * self.series.as_ref().map_or(1, |s| s.1.len());
+        let interval = 1.0 / (self.scan_points.max(2) - 1) as f64;
+        let halvings = (interval / self.tolerance).log2().ceil().max(0.0) as u64;
+        points as u64 * (self.scan_points as u64 + halvings)
+    }
+
     /// One curve point: coarse scan from below, then bisection.
     pub fn point(&self, x: f64, series: Option<f64>) -> crate::Result<Point> {
         let mut landings = 0u64;
@@ -365,9 +375,7 @@ pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> cr
 
 /// Read `boundary.parquet` back (for replacing one method's rows).
 pub fn read(path: &Path) -> crate::Result<Vec<Point>> {
-    let file = std::fs::File::open(path)?;
-    let reader =
-        parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)?.build()?;
+    let reader = crate::io::parquet::reader(path)?.build()?;
     let mut out = Vec::new();
     for b in reader {
         let b = b?;
@@ -447,6 +455,9 @@ pub fn write_replacing(
         Vec::new()
     };
     all.extend(points.iter().cloned());
+    // One row order whichever method wrote last (a resumed run's table is
+    // the uninterrupted run's): by method, stable within it.
+    all.sort_by(|a, b| a.method.cmp(b.method));
     write(path, &all, metadata)
 }
 
@@ -462,6 +473,7 @@ pub fn run_all(
     if sweeps.is_empty() {
         return Ok((Vec::new(), Vec::new()));
     }
+    let _lock = crate::campaign::folder::FolderLock::acquire(dir)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()?;
@@ -469,10 +481,11 @@ pub fn run_all(
     for s in &sweeps {
         points.extend(pool.install(|| s.run())?);
     }
-    std::fs::create_dir_all(dir)?;
+    crate::io::fs::create_dir_all(dir)?;
     let path = dir.join("boundary.parquet");
     let meta = crate::io::parquet::metadata(&doc.to_toml(), &[]);
     write_replacing(&path, "sweep", &points, &meta)?;
+    crate::io::fault::point("sweeps");
     let mut files = vec![path];
     files.extend(plot_boundaries(doc, dir, &points)?);
     Ok((points, files))

@@ -8,6 +8,7 @@ pub mod boundary;
 pub mod definition;
 pub mod interval;
 pub mod monte_carlo;
+pub mod post;
 pub mod requirements;
 pub mod runs;
 pub mod sensitivity;
@@ -352,6 +353,8 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> cra
 /// config stored in the runs; rank the worst landings per mode on the way
 /// (`worst.parquet`).
 pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> crate::Result<Aggregate> {
+    let _lock = crate::campaign::folder::FolderLock::acquire(dir)?;
+    crate::campaign::folder::verified_manifest(dir)?;
     let runs_path = dir.join("runs.parquet");
     let info = inspect(&runs_path)?;
     let text = info.metadata.get("envelope.config").ok_or_else(|| {
@@ -388,6 +391,7 @@ pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> crate::Result<Aggreg
     let meta = crate::io::parquet::metadata(text, &[]);
     let path = dir.join("envelope.parquet");
     write(&path, &rows, &meta)?;
+    crate::io::fault::point("envelopes");
     let monte_carlo = monte_carlo_boundaries(&rows, &defs);
     if !monte_carlo.is_empty() {
         boundary::write_replacing(
@@ -531,6 +535,7 @@ pub fn plot(
             &curve,
         )?);
     }
+    crate::io::fault::point("plots");
     let panels: Vec<_> = agg
         .histograms
         .iter()

@@ -58,8 +58,7 @@ pub struct Inspect {
 }
 
 fn open(path: &Path) -> crate::Result<ParquetRecordBatchReaderBuilder<File>> {
-    let file = File::open(path).map_err(|e| crate::err!("cannot open {}: {e}", path.display()))?;
-    Ok(ParquetRecordBatchReaderBuilder::try_new(file)?)
+    crate::io::parquet::reader(path)
 }
 
 /// The footer of `runs.parquet`: columns, metadata, row count.

@@ -1,8 +1,8 @@
 //! The one validator of a whole config: the lander, `[campaign]`,
 //! `[dispersions]`, `[[envelope]]` (against the columns the campaign will
-//! write), `[[boundary]]` and `[requirements]`, all before the first
-//! landing. `check`, the campaign and `slurm` call it, so `check` refuses
-//! exactly what they would.
+//! write), `[[boundary]]`, `[requirements]` and `[gear_analysis]`, all
+//! before the first landing. Every command that reads a config calls
+//! [`document`], so `check` refuses exactly what they would.
 
 use arrow::datatypes::DataType;
 
@@ -12,6 +12,7 @@ use super::requirements::{self, Requirement};
 use crate::campaign::{rows, Campaign, Overrides};
 use crate::config::error::ConfigResult;
 use crate::config::Document;
+use crate::gear_analysis::Analysis;
 
 /// Everything a campaign of `doc` will run and judge, validated.
 pub struct Study {
@@ -25,7 +26,39 @@ pub struct Study {
     pub requirements: Vec<Requirement>,
 }
 
-/// Validate every section of `doc` (with the command line's overrides).
+/// A validated document: a lander study, a gear analysis, or both.
+pub struct Validated {
+    /// The lander and its study (a document with a `[body]`, or without a
+    /// `[gear_analysis]`).
+    pub study: Option<Study>,
+    /// The gear analysis, when `[gear_analysis]` is present.
+    pub gear: Option<Analysis>,
+}
+
+/// Whether `doc` describes a whole lander (a gear-analysis file holds only
+/// `[gear]` and `[gear_analysis]`).
+pub fn is_lander(doc: &Document) -> bool {
+    doc.table.contains_key("body") || !doc.table.contains_key("gear_analysis")
+}
+
+/// Validate every section of `doc` that is present (with the command
+/// line's overrides).
+pub fn document(doc: &Document, overrides: &Overrides) -> ConfigResult<Validated> {
+    let study = if is_lander(doc) {
+        Some(study(doc, overrides)?)
+    } else {
+        None
+    };
+    let gear = if doc.table.contains_key("gear_analysis") {
+        Some(Analysis::from_document(doc)?)
+    } else {
+        None
+    };
+    Ok(Validated { study, gear })
+}
+
+/// Validate the lander's sections of `doc` (with the command line's
+/// overrides).
 pub fn study(doc: &Document, overrides: &Overrides) -> ConfigResult<Study> {
     let raw = doc.raw()?;
     let campaign = Campaign::new(doc.clone(), overrides)?;

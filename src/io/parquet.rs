@@ -4,6 +4,8 @@
 
 use std::collections::HashMap;
 use std::fs::File;
+
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -97,6 +99,22 @@ pub fn with_unit(field: Field, name: &str) -> Field {
     }
 }
 
+/// Open a Parquet file for reading (errors name the file).
+pub fn reader(path: &Path) -> crate::Result<ParquetRecordBatchReaderBuilder<File>> {
+    let file = crate::io::fs::open(path)?;
+    ParquetRecordBatchReaderBuilder::try_new(file)
+        .map_err(|e| crate::err!("cannot read {} as Parquet: {e}", path.display()))
+}
+
+/// Every batch of a Parquet file (errors name the file).
+pub fn read_all(path: &Path) -> crate::Result<Vec<RecordBatch>> {
+    let named = |e: &dyn std::fmt::Display| crate::err!("cannot read {}: {e}", path.display());
+    let batches = reader(path)?.build().map_err(|e| named(&e))?;
+    batches
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| named(&e))
+}
+
 /// A Parquet file being written under a temporary name.
 pub struct Writer {
     inner: ArrowWriter<File>,
@@ -125,8 +143,7 @@ impl Writer {
         rows: Option<usize>,
     ) -> crate::Result<Writer> {
         let tmp = path.with_extension("parquet.tmp");
-        let file =
-            File::create(&tmp).map_err(|e| crate::err!("cannot create {}: {e}", tmp.display()))?;
+        let file = crate::io::fs::at("create", &tmp, File::create(&tmp))?;
         let mut props = WriterProperties::builder()
             .set_compression(Compression::ZSTD(ZstdLevel::try_new(3)?))
             .set_dictionary_enabled(false)
@@ -143,7 +160,8 @@ impl Writer {
         for c in dictionary_columns {
             props = props.set_column_dictionary_enabled(ColumnPath::from(*c), true);
         }
-        let inner = ArrowWriter::try_new(file, Arc::clone(&schema), Some(props.build()))?;
+        let inner = ArrowWriter::try_new(file, Arc::clone(&schema), Some(props.build()))
+            .map_err(|e| crate::err!("cannot write {}: {e}", tmp.display()))?;
         Ok(Writer {
             inner,
             tmp,
@@ -153,21 +171,28 @@ impl Writer {
 
     /// Append a batch.
     pub fn write(&mut self, batch: &RecordBatch) -> crate::Result<()> {
-        self.inner.write(batch)?;
-        Ok(())
+        let r = self.inner.write(batch);
+        r.map_err(|e| self.failed(e))
     }
 
     /// Close the row group in flight (bounds memory).
     pub fn flush(&mut self) -> crate::Result<()> {
-        self.inner.flush()?;
-        Ok(())
+        let r = self.inner.flush();
+        r.map_err(|e| self.failed(e))
     }
 
-    /// Close the file and move it into place.
+    /// Close the file, flush it to the disk and move it into place.
     pub fn finish(self) -> crate::Result<()> {
-        self.inner.close()?;
-        std::fs::rename(&self.tmp, &self.path)
-            .map_err(|e| crate::err!("cannot move {} into place: {e}", self.path.display()))?;
-        Ok(())
+        let file = self
+            .inner
+            .into_inner()
+            .map_err(|e| crate::err!("cannot write {}: {e}", self.tmp.display()))?;
+        crate::io::fs::at("write", &self.tmp, file.sync_all())?;
+        crate::io::fs::rename(&self.tmp, &self.path)
+    }
+
+    /// A write error, naming the file.
+    fn failed(&self, e: parquet::errors::ParquetError) -> crate::Error {
+        crate::err!("cannot write {}: {e}", self.tmp.display())
     }
 }

@@ -29,8 +29,11 @@ macro_rules! svg_and_png {
         register_font();
         let svg = $stem.with_extension("svg");
         let png = $stem.with_extension("png");
-        $draw(SVGBackend::new(&svg, $size).into_drawing_area(), $($arg),*)?;
-        $draw(BitMapBackend::new(&png, $size).into_drawing_area(), $($arg),*)?;
+        let named = |p: &Path, e: crate::Error| crate::err!("cannot draw {}: {e}", p.display());
+        $draw(SVGBackend::new(&svg, $size).into_drawing_area(), $($arg),*)
+            .map_err(|e| named(&svg, e))?;
+        $draw(BitMapBackend::new(&png, $size).into_drawing_area(), $($arg),*)
+            .map_err(|e| named(&png, e))?;
         Ok(vec![svg, png])
     }};
 }

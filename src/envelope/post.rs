@@ -1,0 +1,101 @@
+//! The phases after the landings of a whole (unsharded) run, each recorded
+//! in `progress.json` when done so that `--resume` completes only what is
+//! missing: envelopes (`envelope.parquet`, `sensitivity.parquet`,
+//! `worst.parquet`), sweeps (`boundary.parquet` and its plots), plots.
+//! When all are done the manifest lists every file and `progress.json`
+//! goes.
+//!
+//! The envelopes are recomputed on a resume even when recorded (seconds:
+//! one pass over `runs.parquet`), because the summary and the plots read
+//! them; they come out identical. The sweeps, which run landings, are
+//! read back from `boundary.parquet` when done.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use super::boundary::{self, Point};
+use super::{aggregate, plot, Aggregate};
+use crate::campaign::folder::{self, FolderLock, Phase, Progress};
+use crate::config::Document;
+
+/// What the post-processing made.
+pub struct Finished {
+    /// The envelope tables.
+    pub agg: Aggregate,
+    /// The sweep points.
+    pub points: Vec<Point>,
+    /// Every file written by the post-processing (this invocation or an
+    /// earlier one of the same run).
+    pub files: Vec<PathBuf>,
+}
+
+/// Run the phases of `dir` not yet done, on `threads` workers; `None` when
+/// `stop` was raised (between phases; `--resume` goes on from there).
+pub fn finish(
+    doc: &Document,
+    dir: &Path,
+    threads: usize,
+    stop: Option<&AtomicBool>,
+) -> crate::Result<Option<Finished>> {
+    let _lock = FolderLock::acquire(dir)?;
+    let mut progress = Progress::read(dir)?.ok_or_else(|| {
+        crate::err!(
+            "{}: no unfinished run to post-process (its {} is gone)",
+            dir.display(),
+            folder::PROGRESS
+        )
+    })?;
+    if !progress.is_done(Phase::Join) {
+        crate::bail!("{}: the landings are not joined yet", dir.display());
+    }
+    let stopped = || stop.is_some_and(|s| s.load(Ordering::Relaxed));
+    if stopped() {
+        return Ok(None);
+    }
+    let agg = aggregate(dir, None)?;
+    let tables = [
+        agg.path.clone(),
+        agg.sensitivity_path.clone(),
+        agg.worst_path.clone(),
+    ];
+    progress.mark(dir, Phase::Envelopes, &tables)?;
+    if stopped() {
+        return Ok(None);
+    }
+    let points = if progress.is_done(Phase::Sweeps) {
+        let path = dir.join("boundary.parquet");
+        if path.exists() {
+            boundary::read(&path)?
+                .into_iter()
+                .filter(|p| p.method == "sweep")
+                .collect()
+        } else {
+            Vec::new()
+        }
+    } else {
+        let (points, files) = boundary::run_all(doc, dir, threads)?;
+        progress.mark(dir, Phase::Sweeps, &files)?;
+        points
+    };
+    if stopped() {
+        return Ok(None);
+    }
+    if !progress.is_done(Phase::Plots) {
+        let files = plot(dir, &doc.name(), &agg, &points)?;
+        progress.mark(dir, Phase::Plots, &files)?;
+    }
+    let files: Vec<PathBuf> = progress.files.iter().map(|f| dir.join(f)).collect();
+    complete(dir, &progress)?;
+    Ok(Some(Finished { agg, points, files }))
+}
+
+/// Every phase done: the manifest lists the run's files, and the progress
+/// file goes (the folder now holds a finished run).
+fn complete(dir: &Path, progress: &Progress) -> crate::Result<()> {
+    let path = dir.join(folder::MANIFEST);
+    let mut m: serde_json::Value = serde_json::from_str(&crate::io::fs::read_to_string(&path)?)?;
+    m["files"] = progress.files.clone().into();
+    m["phases"] = serde_json::to_value(&progress.done)?;
+    crate::io::fs::write_atomic(&path, serde_json::to_string_pretty(&m)?)?;
+    crate::io::fs::remove_file(&dir.join(folder::PROGRESS))
+}
