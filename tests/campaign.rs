@@ -219,7 +219,16 @@ fn interrupt_then_resume_equals_an_uninterrupted_run() {
     // Wait until some chunks are on disk, then send SIGINT.
     let parts = p("cut").join("parts");
     let t0 = std::time::Instant::now();
-    while std::fs::read_dir(&parts).map_or(0, |d| d.count()) < 3 {
+    let committed = || {
+        std::fs::read_dir(&parts).map_or(0, |d| {
+            d.filter(|e| {
+                e.as_ref()
+                    .is_ok_and(|e| e.path().extension().is_some_and(|x| x == "json"))
+            })
+            .count()
+        })
+    };
+    while committed() < 3 {
         assert!(t0.elapsed().as_secs() < 60, "no parts appeared");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
@@ -232,7 +241,7 @@ fn interrupt_then_resume_equals_an_uninterrupted_run() {
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(130), "interrupted runs exit 130");
     assert!(!p("cut").join("runs.parquet").exists());
-    let done = std::fs::read_dir(&parts).unwrap().count();
+    let done = committed();
     assert!((3..40).contains(&done), "{done} parts");
     let resumed = envelope_cmd(&p("cut"), &big)
         .arg("--resume")

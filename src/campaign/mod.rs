@@ -501,6 +501,7 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
             serde_json::to_string_pretty(&digest)?,
         )?;
         write_time += t_write.elapsed().as_secs_f64();
+        crate::io::fault::point(&format!("part:{first}"));
         ran += chunk.len() as u64;
         first = last;
     }

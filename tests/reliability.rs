@@ -1,0 +1,257 @@
+//! Nothing lost and nothing silently wrong: runs killed inside every phase
+//! resume to byte-identical tables; truncated, garbled, swapped and foreign
+//! parts are named, moved aside and redone; a held folder refuses a second
+//! run; merge and aggregate refuse tables that do not match their
+//! manifests; a folder of another run needs `--force`.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The small campaign of these tests (40 landings in parts of 6, with the
+/// config's boundary sweep), into `out`.
+fn run(out: &Path, extra: &[&str]) -> Command {
+    let mut cmd = common::envelope_bin();
+    cmd.arg("--config").arg(common::config_path("mars"));
+    for s in [
+        "campaign.samples=40",
+        "campaign.chunk_size=6",
+        "simulation.max_time_s=2.5",
+    ] {
+        cmd.args(["--set", s]);
+    }
+    cmd.arg("--quiet").arg("--out").arg(out).args(extra);
+    cmd
+}
+
+/// The same, told to stop at the fault point `at`.
+fn run_until(out: &Path, at: &str, extra: &[&str]) -> Output {
+    run(out, extra)
+        .env(envelope::io::fault::KILL_AT, at)
+        .output()
+        .unwrap()
+}
+
+fn ok(o: Output) -> Output {
+    assert!(
+        o.status.success(),
+        "exit {:?}: {}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+const TABLES: [&str; 5] = [
+    "runs.parquet",
+    "envelope.parquet",
+    "sensitivity.parquet",
+    "worst.parquet",
+    "boundary.parquet",
+];
+
+/// Every table of `a` equals `b`'s byte for byte.
+fn same_tables(a: &Path, b: &Path, what: &str) {
+    for t in TABLES {
+        let (x, y) = (std::fs::read(a.join(t)), std::fs::read(b.join(t)));
+        assert!(x.is_ok() && y.is_ok(), "{what}: {t} missing");
+        assert!(x.unwrap() == y.unwrap(), "{what}: {t} differs");
+    }
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn killed_in_every_phase_then_resumed_gives_the_uninterrupted_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = dir.path().join("base");
+    ok(run(&base, &[]).output().unwrap());
+    for at in ["part:12", "join", "envelopes", "sweeps", "plots"] {
+        let out = dir.path().join(at.replace(':', "_"));
+        let killed = run_until(&out, at, &[]);
+        assert_eq!(killed.status.code(), None, "{at}: killed by SIGKILL");
+        assert!(out.join("progress.json").exists(), "{at}: progress kept");
+        ok(run(&out, &["--resume"]).output().unwrap());
+        same_tables(&base, &out, at);
+        assert!(!out.join("progress.json").exists(), "{at}: finished");
+        let again = run(&out, &["--resume"]).output().unwrap();
+        assert_eq!(again.status.code(), Some(2), "{at}: nothing left to resume");
+    }
+    // Ctrl-C in post-processing stops cleanly, exit 130, and resumes.
+    let out = dir.path().join("int");
+    let stopped = run_until(&out, "envelopes:int", &[]);
+    assert_eq!(stopped.status.code(), Some(130), "{}", stderr(&stopped));
+    assert!(stderr(&stopped).contains("--resume"));
+    ok(run(&out, &["--resume"]).output().unwrap());
+    same_tables(&base, &out, "SIGINT in envelopes");
+}
+
+/// The committed part starting at sample `first` (and its digest).
+fn part(dir: &Path, first: u64) -> PathBuf {
+    dir.join("parts").join(format!("{first:012}.parquet"))
+}
+
+#[test]
+fn bad_parts_are_named_moved_aside_and_redone() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = dir.path().join("base");
+    ok(run(&base, &[]).output().unwrap());
+    let cut = dir.path().join("cut");
+    run_until(&cut, "part:24", &[]);
+    let other = dir.path().join("other");
+    run_until(&other, "part:0", &["--seed", "9"]);
+    // Truncated, one byte flipped, copied over another, from another seed.
+    let p6 = part(&cut, 6);
+    let len = std::fs::metadata(&p6).unwrap().len();
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(&p6)
+        .unwrap()
+        .set_len(len / 2)
+        .unwrap();
+    let mut bytes = std::fs::read(part(&cut, 12)).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 1;
+    std::fs::write(part(&cut, 12), bytes).unwrap();
+    std::fs::copy(part(&cut, 18), part(&cut, 24)).unwrap();
+    std::fs::copy(part(&other, 0), part(&cut, 0)).unwrap();
+    std::fs::copy(
+        part(&other, 0).with_extension("json"),
+        part(&cut, 0).with_extension("json"),
+    )
+    .unwrap();
+    let resumed = ok(run(&cut, &["--resume"]).output().unwrap());
+    let err = stderr(&resumed);
+    for (first, why) in [
+        (0, "another run"),
+        (6, "changed"),
+        (12, "changed"),
+        (24, "changed"),
+    ] {
+        let name = format!("{first:012}.parquet");
+        assert!(
+            err.lines().any(|l| l.contains(&name) && l.contains(why)),
+            "part {first} named ({why}): {err}"
+        );
+        assert!(cut.join("rejected").join(&name).exists(), "{name} moved aside");
+    }
+    assert!(!err.contains("000000000018.parquet"), "a good part is reused");
+    same_tables(&base, &cut, "resumed over bad parts");
+}
+
+#[test]
+fn a_second_run_into_a_held_folder_exits_2_and_the_first_is_exact() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = dir.path().join("base");
+    ok(run(&base, &[]).output().unwrap());
+    let out = dir.path().join("shared");
+    // The first run stops itself (SIGSTOP) after its first part, holding
+    // the folder; the second is refused; then the first goes on.
+    let mut first = run(&out, &[])
+        .env(envelope::io::fault::KILL_AT, "part:0:stop")
+        .spawn()
+        .unwrap();
+    let lock = out.join(".envelope.lock");
+    let t0 = std::time::Instant::now();
+    while !part(&out, 0).with_extension("json").exists() {
+        assert!(t0.elapsed().as_secs() < 60, "the first run never committed a part");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let second = run(&out, &["--seed", "8"]).output().unwrap();
+    let pid = first.id().to_string();
+    // Continue it only once it has stopped (state T), or it would stop for good.
+    let stat = format!("/proc/{pid}/stat");
+    while !std::fs::read_to_string(&stat)
+        .unwrap_or_default()
+        .rsplit(')')
+        .next()
+        .is_some_and(|rest| rest.trim_start().starts_with('T'))
+    {
+        assert!(t0.elapsed().as_secs() < 60, "the first run never stopped");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert!(Command::new("kill")
+        .args(["-CONT", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let first_status = first.wait().unwrap();
+    assert!(first_status.success());
+    assert_eq!(second.status.code(), Some(2), "{}", stderr(&second));
+    assert!(stderr(&second).contains(&format!("pid {pid}")), "{}", stderr(&second));
+    assert!(lock.exists());
+    same_tables(&base, &out, "the first run");
+}
+
+#[test]
+fn merge_and_aggregate_refuse_tables_that_do_not_match_their_manifests() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n);
+    for k in 1..=2 {
+        ok(run(&p(&format!("s{k}")), &["--shard", &format!("{k}/2")])
+            .output()
+            .unwrap());
+    }
+    let merge = |out: &str, shards: &[&str]| {
+        let mut cmd = common::envelope_bin();
+        cmd.arg("merge").arg("--out").arg(p(out));
+        for s in shards {
+            cmd.arg(p(s));
+        }
+        cmd.output().unwrap()
+    };
+    ok(merge("merged", &["s1", "s2"]));
+    ok(common::envelope_bin()
+        .arg("aggregate")
+        .arg(p("merged"))
+        .output()
+        .unwrap());
+    // A shard whose table was copied in from another shard.
+    std::fs::copy(p("s1").join("runs.parquet"), p("s3.parquet")).unwrap();
+    let s2 = std::fs::read(p("s2").join("runs.parquet")).unwrap();
+    std::fs::copy(p("s1").join("runs.parquet"), p("s2").join("runs.parquet")).unwrap();
+    let swapped = merge("m1", &["s1", "s2"]);
+    assert_eq!(swapped.status.code(), Some(2));
+    assert!(stderr(&swapped).contains("s2/runs.parquet"), "{}", stderr(&swapped));
+    std::fs::write(p("s2").join("runs.parquet"), s2).unwrap();
+    // A shard still in progress.
+    std::fs::write(p("s2").join("progress.json"), "{}").unwrap();
+    let busy = merge("m2", &["s1", "s2"]);
+    assert_eq!(busy.status.code(), Some(2));
+    assert!(stderr(&busy).contains("unfinished"), "{}", stderr(&busy));
+    // Aggregate of a folder whose runs.parquet is any other Parquet file.
+    std::fs::copy(p("s3.parquet"), p("merged").join("runs.parquet")).unwrap();
+    let foreign = common::envelope_bin()
+        .arg("aggregate")
+        .arg(p("merged"))
+        .output()
+        .unwrap();
+    assert_eq!(foreign.status.code(), Some(2));
+    assert!(stderr(&foreign).contains("does not match"), "{}", stderr(&foreign));
+}
+
+#[test]
+fn a_folder_of_another_run_needs_force_and_the_same_run_replaces_itself() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    ok(run(&out, &[]).output().unwrap());
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let digest = |o: &Path| common::rows_digest(&common::read_parquet(&o.join("runs.parquet")).1);
+    let first = digest(&out);
+    let other = run(&out, &["--seed", "8"]).output().unwrap();
+    assert_eq!(other.status.code(), Some(2));
+    assert!(
+        stderr(&other).contains("--force") && stderr(&other).contains("seed"),
+        "{}",
+        stderr(&other)
+    );
+    assert_eq!(digest(&out), first, "the refused run touched nothing");
+    ok(run(&out, &[]).output().unwrap());
+    assert_eq!(digest(&out), first, "the same run again");
+    ok(run(&out, &["--seed", "8", "--force"]).output().unwrap());
+    assert_ne!(digest(&out), first, "--force replaced the run");
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+}
