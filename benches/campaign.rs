@@ -18,6 +18,7 @@ fn campaign(samples: u64) -> Campaign {
         &Overrides {
             samples: Some(samples),
             seed: Some(1),
+            ..Default::default()
         },
     )
     .expect("campaign")

@@ -136,9 +136,15 @@ fn bad_parts_are_named_moved_aside_and_redone() {
             err.lines().any(|l| l.contains(&name) && l.contains(why)),
             "part {first} named ({why}): {err}"
         );
-        assert!(cut.join("rejected").join(&name).exists(), "{name} moved aside");
+        assert!(
+            cut.join("rejected").join(&name).exists(),
+            "{name} moved aside"
+        );
     }
-    assert!(!err.contains("000000000018.parquet"), "a good part is reused");
+    assert!(
+        !err.contains("000000000018.parquet"),
+        "a good part is reused"
+    );
     same_tables(&base, &cut, "resumed over bad parts");
 }
 
@@ -157,7 +163,10 @@ fn a_second_run_into_a_held_folder_exits_2_and_the_first_is_exact() {
     let lock = out.join(".envelope.lock");
     let t0 = std::time::Instant::now();
     while !part(&out, 0).with_extension("json").exists() {
-        assert!(t0.elapsed().as_secs() < 60, "the first run never committed a part");
+        assert!(
+            t0.elapsed().as_secs() < 60,
+            "the first run never committed a part"
+        );
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
     let second = run(&out, &["--seed", "8"]).output().unwrap();
@@ -181,7 +190,11 @@ fn a_second_run_into_a_held_folder_exits_2_and_the_first_is_exact() {
     let first_status = first.wait().unwrap();
     assert!(first_status.success());
     assert_eq!(second.status.code(), Some(2), "{}", stderr(&second));
-    assert!(stderr(&second).contains(&format!("pid {pid}")), "{}", stderr(&second));
+    assert!(
+        stderr(&second).contains(&format!("pid {pid}")),
+        "{}",
+        stderr(&second)
+    );
     assert!(lock.exists());
     same_tables(&base, &out, "the first run");
 }
@@ -215,7 +228,11 @@ fn merge_and_aggregate_refuse_tables_that_do_not_match_their_manifests() {
     std::fs::copy(p("s1").join("runs.parquet"), p("s2").join("runs.parquet")).unwrap();
     let swapped = merge("m1", &["s1", "s2"]);
     assert_eq!(swapped.status.code(), Some(2));
-    assert!(stderr(&swapped).contains("s2/runs.parquet"), "{}", stderr(&swapped));
+    assert!(
+        stderr(&swapped).contains("s2/runs.parquet"),
+        "{}",
+        stderr(&swapped)
+    );
     std::fs::write(p("s2").join("runs.parquet"), s2).unwrap();
     // A shard still in progress.
     std::fs::write(p("s2").join("progress.json"), "{}").unwrap();
@@ -230,7 +247,11 @@ fn merge_and_aggregate_refuse_tables_that_do_not_match_their_manifests() {
         .output()
         .unwrap();
     assert_eq!(foreign.status.code(), Some(2));
-    assert!(stderr(&foreign).contains("does not match"), "{}", stderr(&foreign));
+    assert!(
+        stderr(&foreign).contains("does not match"),
+        "{}",
+        stderr(&foreign)
+    );
 }
 
 #[test]
@@ -253,5 +274,36 @@ fn a_folder_of_another_run_needs_force_and_the_same_run_replaces_itself() {
     assert_eq!(digest(&out), first, "the same run again");
     ok(run(&out, &["--seed", "8", "--force"]).output().unwrap());
     assert_ne!(digest(&out), first, "--force replaced the run");
-    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
+}
+
+#[test]
+fn io_errors_name_the_operation_and_the_path_once() {
+    let out = run(Path::new("/proc/envelope-test/run"), &[])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = stderr(&out);
+    assert_eq!(
+        err.matches("/proc/envelope-test").count(),
+        1,
+        "named once: {err}"
+    );
+    assert!(
+        err.contains("cannot create folder /proc/envelope-test"),
+        "{err}"
+    );
+    let out = common::envelope_bin()
+        .args(["aggregate", "/proc/envelope-test"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("/proc/envelope-test"),
+        "{}",
+        stderr(&out)
+    );
 }

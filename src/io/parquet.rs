@@ -115,11 +115,21 @@ pub fn read_all(path: &Path) -> crate::Result<Vec<RecordBatch>> {
         .map_err(|e| named(&e))
 }
 
-/// A Parquet file being written under a temporary name.
+/// A Parquet file being written under a temporary name (removed if the
+/// writer is dropped unfinished, e.g. on a full disk).
 pub struct Writer {
-    inner: ArrowWriter<File>,
+    inner: Option<ArrowWriter<File>>,
     tmp: PathBuf,
     path: PathBuf,
+    done: bool,
+}
+
+impl Drop for Writer {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
 }
 
 impl Writer {
@@ -163,32 +173,45 @@ impl Writer {
         let inner = ArrowWriter::try_new(file, Arc::clone(&schema), Some(props.build()))
             .map_err(|e| crate::err!("cannot write {}: {e}", tmp.display()))?;
         Ok(Writer {
-            inner,
+            inner: Some(inner),
             tmp,
             path: path.to_path_buf(),
+            done: false,
         })
     }
 
     /// Append a batch.
     pub fn write(&mut self, batch: &RecordBatch) -> crate::Result<()> {
-        let r = self.inner.write(batch);
+        let r = self.writer()?.write(batch);
         r.map_err(|e| self.failed(e))
     }
 
     /// Close the row group in flight (bounds memory).
     pub fn flush(&mut self) -> crate::Result<()> {
-        let r = self.inner.flush();
+        let r = self.writer()?.flush();
         r.map_err(|e| self.failed(e))
     }
 
     /// Close the file, flush it to the disk and move it into place.
-    pub fn finish(self) -> crate::Result<()> {
-        let file = self
-            .inner
-            .into_inner()
-            .map_err(|e| crate::err!("cannot write {}: {e}", self.tmp.display()))?;
+    pub fn finish(mut self) -> crate::Result<()> {
+        let inner = self.inner.take();
+        let inner = inner.ok_or_else(|| self.closed())?;
+        let file = inner.into_inner().map_err(|e| self.failed(e))?;
         crate::io::fs::at("write", &self.tmp, file.sync_all())?;
-        crate::io::fs::rename(&self.tmp, &self.path)
+        crate::io::fs::rename(&self.tmp, &self.path)?;
+        self.done = true;
+        Ok(())
+    }
+
+    fn writer(&mut self) -> crate::Result<&mut ArrowWriter<File>> {
+        match self.inner.as_mut() {
+            Some(w) => Ok(w),
+            None => Err(crate::err!("{} is already closed", self.tmp.display())),
+        }
+    }
+
+    fn closed(&self) -> crate::Error {
+        crate::err!("{} is already closed", self.tmp.display())
     }
 
     /// A write error, naming the file.
