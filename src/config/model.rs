@@ -304,15 +304,6 @@ fn build_sim(raw: &RawConfig, dt: f64) -> ConfigResult<SimOptions> {
         )?,
         record_interval_s: positive("simulation.record_interval_s", s.record_interval_s)?,
     };
-    if sim.accel_filter_hz > 0.0 && sim.accel_filter_hz * dt > 0.25 {
-        return Err(ConfigError::new(
-            "simulation.accel_filter_hz",
-            format!(
-                "{} Hz is above a quarter of the step rate; lower it or lower dt_s",
-                sim.accel_filter_hz
-            ),
-        ));
-    }
     Ok(sim)
 }
 

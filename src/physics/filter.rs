@@ -1,14 +1,24 @@
-//! Second-order Butterworth low-pass filter (bilinear transform with
-//! frequency pre-warping), run sample by sample on the acceleration
-//! channels, as the paper's test data were filtered at 300 Hz.
+//! Second-order Butterworth low-pass filter on the acceleration channels,
+//! as the paper's test data were filtered at 300 Hz.
+//!
+//! The landing's accelerations are held over each step (the forces are), so
+//! the filter is the continuous Butterworth `ẍ + 2ζω ẋ + ω² x = ω² u`
+//! (`ζ = 1/√2`, `ω = 2π f_c`) driven by that piecewise-constant input and
+//! solved exactly over the step (zero-order-hold discretisation): with
+//! `z = (x − u, ẋ)`, `z⁺ = Φ z`, `Φ = e^{−σh} [[c + σ/ω_d s, s/ω_d],
+//! [−ω²/ω_d s, c − σ/ω_d s]]`, `σ = ζω`, `ω_d = ω√(1 − ζ²)`, `c, s =
+//! cos, sin(ω_d h)`. The output at every step is the continuous filter's,
+//! whatever the step: the cutoff stays 300 Hz even with fewer than 600
+//! samples a second, and the filter never limits `dt_s`.
 
-/// One biquad section with its two-sample memory.
+/// The filter with its state.
 #[derive(Debug, Clone, Copy)]
 pub struct LowPass {
-    b: [f64; 3],
-    a: [f64; 2],
-    x: [f64; 2],
-    y: [f64; 2],
+    /// Transition matrix over one step, row-major.
+    phi: [[f64; 2]; 2],
+    /// Output and its rate.
+    x: f64,
+    v: f64,
     primed: bool,
     pass_through: bool,
 }
@@ -17,47 +27,46 @@ impl LowPass {
     /// A filter with cutoff `hz` at sample step `dt`; `hz = 0` passes the
     /// signal through unchanged.
     pub fn new(hz: f64, dt: f64) -> Self {
-        if hz <= 0.0 {
-            return LowPass {
-                b: [1.0, 0.0, 0.0],
-                a: [0.0, 0.0],
-                x: [0.0; 2],
-                y: [0.0; 2],
-                primed: true,
-                pass_through: true,
-            };
-        }
-        let k = (std::f64::consts::PI * hz * dt).tan();
-        let q = std::f64::consts::FRAC_1_SQRT_2;
-        let norm = 1.0 / (1.0 + k / q + k * k);
-        let b0 = k * k * norm;
-        LowPass {
-            b: [b0, 2.0 * b0, b0],
-            a: [2.0 * (k * k - 1.0) * norm, (1.0 - k / q + k * k) * norm],
-            x: [0.0; 2],
-            y: [0.0; 2],
+        let mut lp = LowPass {
+            phi: [[1.0, 0.0], [0.0, 1.0]],
+            x: 0.0,
+            v: 0.0,
             primed: false,
-            pass_through: false,
+            pass_through: hz <= 0.0,
+        };
+        if lp.pass_through {
+            return lp;
         }
+        let omega = 2.0 * std::f64::consts::PI * hz;
+        let zeta = std::f64::consts::FRAC_1_SQRT_2;
+        let sigma = zeta * omega;
+        let wd = omega * (1.0 - zeta * zeta).sqrt();
+        let (s, c) = (wd * dt).sin_cos();
+        let e = (-sigma * dt).exp();
+        lp.phi = [
+            [e * (c + sigma / wd * s), e * s / wd],
+            [-e * omega * omega / wd * s, e * (c - sigma / wd * s)],
+        ];
+        lp
     }
 
-    /// Filter one sample.
-    pub fn step(&mut self, x: f64) -> f64 {
+    /// Filter one sample (the input held over the step that ends here).
+    pub fn step(&mut self, u: f64) -> f64 {
         if self.pass_through {
-            return x;
+            return u;
         }
         if !self.primed {
             // Start from steady state at the first value (no start-up step).
-            self.x = [x; 2];
-            self.y = [x; 2];
+            self.x = u;
+            self.v = 0.0;
             self.primed = true;
+            return u;
         }
-        let y = self.b[0] * x + self.b[1] * self.x[0] + self.b[2] * self.x[1]
-            - self.a[0] * self.y[0]
-            - self.a[1] * self.y[1];
-        self.x = [x, self.x[0]];
-        self.y = [y, self.y[0]];
-        y
+        let (z0, z1) = (self.x - u, self.v);
+        let p = &self.phi;
+        self.x = u + p[0][0] * z0 + p[0][1] * z1;
+        self.v = p[1][0] * z0 + p[1][1] * z1;
+        self.x
     }
 }
 
@@ -84,5 +93,26 @@ mod tests {
         assert!((gain(1.0) - 1.0).abs() < 1e-3);
         assert!((gain(300.0) - std::f64::consts::FRAC_1_SQRT_2).abs() < 5e-3);
         assert!(gain(3000.0) < 0.02);
+    }
+
+    /// At any step, even one coarser than the cutoff's Nyquist rate, the
+    /// sampled output is the continuous filter's step response
+    /// `1 − e^{−σt} (cos ω_d t + σ/ω_d sin ω_d t)`.
+    #[test]
+    fn exact_step_response_at_any_step() {
+        let hz = 300.0;
+        let omega = 2.0 * std::f64::consts::PI * hz;
+        let sigma = omega * std::f64::consts::FRAC_1_SQRT_2;
+        let wd = sigma;
+        for dt in [1e-4, 8.3e-4, 2e-3, 5e-3] {
+            let mut lp = LowPass::new(hz, dt);
+            lp.step(0.0);
+            for n in 1..40 {
+                let t = n as f64 * dt;
+                let exact = 1.0 - (-sigma * t).exp() * ((wd * t).cos() + (wd * t).sin());
+                let y = lp.step(1.0);
+                assert!((y - exact).abs() < 1e-12, "dt {dt} step {n}: {y} vs {exact}");
+            }
+        }
     }
 }
