@@ -73,6 +73,12 @@ pub struct Point {
     pub y_safe: f64,
     /// Lowest y found failing.
     pub y_fail: f64,
+    /// Bottom of the failing band: the lowest failing y found (sweeps; a
+    /// Monte Carlo boundary repeats `y_fail`).
+    pub y_lowest_fail: f64,
+    /// Top of the band: the highest safe y found, above `y_lowest_fail`
+    /// where the outcome is not monotonic (NaN: none safe).
+    pub y_highest_safe: f64,
     /// Landings simulated.
     pub landings: u64,
     /// A safe scan point above the first failure.
@@ -233,25 +239,21 @@ impl Sweep {
         points as u64 * (self.scan_points as u64 + halvings)
     }
 
-    /// One curve point: coarse scan from below, then bisection.
+    /// One curve point: [`search`] of this sweep's y range at `x`.
     pub fn point(&self, x: f64, series: Option<f64>) -> crate::Result<Point> {
         let mut landings = 0u64;
-        let mut fails_at = |y: f64| -> crate::Result<bool> {
+        let fails_at = |y: f64| -> crate::Result<bool> {
             landings += 1;
             let model = self.model(x, y, series)?;
             Ok(self.fails(&simulate(&model, None)))
         };
-        let (lo, hi) = (self.y.1, self.y.2);
-        let n = self.scan_points;
-        let grid: Vec<f64> = (0..n)
-            .map(|k| lo + (hi - lo) * k as f64 / (n - 1) as f64)
-            .collect();
-        let mut outcome = Vec::with_capacity(n);
-        for y in &grid {
-            outcome.push(fails_at(*y)?);
-        }
-        let first = outcome.iter().position(|f| *f);
-        let mut p = Point {
+        let b = search(
+            (self.y.1, self.y.2),
+            self.scan_points,
+            self.tolerance,
+            fails_at,
+        )?;
+        Ok(Point {
             method: "sweep",
             level: f64::NAN,
             boundary: self.name.clone(),
@@ -260,43 +262,17 @@ impl Sweep {
             x: self.x.0.clone(),
             x_value: x,
             y: self.y.0.clone(),
-            y_critical: f64::NAN,
-            y_safe: f64::NAN,
-            y_fail: f64::NAN,
-            landings: 0,
-            non_monotonic: false,
-            fails_at_min: false,
-            safe_at_max: false,
+            y_critical: b.critical,
+            y_safe: b.safe,
+            y_fail: b.fail,
+            y_lowest_fail: b.lowest_fail,
+            y_highest_safe: b.highest_safe,
+            landings,
+            non_monotonic: b.non_monotonic,
+            fails_at_min: b.fails_at_min,
+            safe_at_max: b.safe_at_max,
             criterion: self.criterion.name(),
-        };
-        match first {
-            None => {
-                p.safe_at_max = true;
-                p.y_safe = hi;
-            }
-            Some(0) => {
-                p.fails_at_min = true;
-                p.y_fail = lo;
-                p.y_critical = lo;
-            }
-            Some(k) => {
-                p.non_monotonic = outcome[k..].iter().any(|f| !f);
-                let (mut safe, mut fail) = (grid[k - 1], grid[k]);
-                while fail - safe > self.tolerance * (hi - lo) {
-                    let mid = 0.5 * (safe + fail);
-                    if fails_at(mid)? {
-                        fail = mid;
-                    } else {
-                        safe = mid;
-                    }
-                }
-                p.y_safe = safe;
-                p.y_fail = fail;
-                p.y_critical = 0.5 * (safe + fail);
-            }
-        }
-        p.landings = landings;
-        Ok(p)
+        })
     }
 
     /// Every point of the sweep, in parallel.
@@ -311,6 +287,98 @@ impl Sweep {
             .collect();
         jobs.par_iter().map(|(s, x)| self.point(*x, *s)).collect()
     }
+}
+
+/// What [`search`] found on one line of y.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bracket {
+    /// Midpoint of the lower crossing's final bracket (NaN: never fails).
+    pub critical: f64,
+    /// Safe end of the lower crossing's bracket.
+    pub safe: f64,
+    /// Failing end of the lower crossing's bracket.
+    pub fail: f64,
+    /// Lowest failing value found (the bottom of the failing band).
+    pub lowest_fail: f64,
+    /// Highest safe value found (above `lowest_fail` when the outcome is not
+    /// monotonic: the top of the band within which the verdict flips).
+    pub highest_safe: f64,
+    /// A safe value lies above a failing one.
+    pub non_monotonic: bool,
+    /// Fails already at the bottom of the range.
+    pub fails_at_min: bool,
+    /// Safe up to the top of the range.
+    pub safe_at_max: bool,
+}
+
+/// Scan `[lo, hi]` at `n` points from below, then bisect the first
+/// safe-to-failing interval down to `tol (hi − lo)` (the lower crossing).
+/// Where a scan point above the first failure is safe, the outcome is not
+/// monotonic: the interval from the last safe scan point to the failing one
+/// above it (if any) is bisected too, so that the band between the lowest
+/// failing and the highest safe value is reported, not one crossing.
+pub fn search(
+    (lo, hi): (f64, f64),
+    n: usize,
+    tol: f64,
+    mut fails_at: impl FnMut(f64) -> crate::Result<bool>,
+) -> crate::Result<Bracket> {
+    let grid: Vec<f64> = (0..n)
+        .map(|k| lo + (hi - lo) * k as f64 / (n - 1) as f64)
+        .collect();
+    let mut outcome = Vec::with_capacity(n);
+    for y in &grid {
+        outcome.push(fails_at(*y)?);
+    }
+    let nan = f64::NAN;
+    let mut b = Bracket {
+        critical: nan,
+        safe: nan,
+        fail: nan,
+        lowest_fail: nan,
+        highest_safe: nan,
+        non_monotonic: false,
+        fails_at_min: false,
+        safe_at_max: false,
+    };
+    let mut bisect = |mut safe: f64, mut fail: f64| -> crate::Result<(f64, f64)> {
+        while (fail - safe).abs() > tol * (hi - lo) {
+            let mid = 0.5 * (safe + fail);
+            if fails_at(mid)? {
+                fail = mid;
+            } else {
+                safe = mid;
+            }
+        }
+        Ok((safe, fail))
+    };
+    let Some(first) = outcome.iter().position(|f| *f) else {
+        b.safe_at_max = true;
+        b.safe = hi;
+        b.highest_safe = hi;
+        return Ok(b);
+    };
+    if first == 0 {
+        b.fails_at_min = true;
+        b.fail = lo;
+        b.critical = lo;
+    } else {
+        let (safe, fail) = bisect(grid[first - 1], grid[first])?;
+        b.safe = safe;
+        b.fail = fail;
+        b.critical = 0.5 * (safe + fail);
+    }
+    b.lowest_fail = b.fail;
+    b.highest_safe = b.safe;
+    if let Some(last_safe) = outcome.iter().rposition(|f| !f).filter(|j| *j > first) {
+        b.non_monotonic = true;
+        b.highest_safe = if last_safe == n - 1 {
+            hi
+        } else {
+            bisect(grid[last_safe], grid[last_safe + 1])?.0
+        };
+    }
+    Ok(b)
 }
 
 /// Write `boundary.parquet`.
@@ -328,6 +396,8 @@ pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> cr
         Field::new("y_critical", DataType::Float64, false),
         Field::new("y_safe", DataType::Float64, false),
         Field::new("y_fail", DataType::Float64, false),
+        Field::new("y_lowest_fail", DataType::Float64, false),
+        Field::new("y_highest_safe", DataType::Float64, false),
         Field::new("landings", DataType::UInt64, false),
         Field::new("non_monotonic", DataType::Boolean, false),
         Field::new("fails_at_min", DataType::Boolean, false),
@@ -360,6 +430,8 @@ pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> cr
         f(&|p| p.y_critical),
         f(&|p| p.y_safe),
         f(&|p| p.y_fail),
+        f(&|p| p.y_lowest_fail),
+        f(&|p| p.y_highest_safe),
         Arc::new(UInt64Array::from_iter_values(
             points.iter().map(|p| p.landings),
         )),
@@ -399,6 +471,7 @@ pub fn read(path: &Path) -> crate::Result<Vec<Point>> {
             fl("y_safe")?,
             fl("y_fail")?,
         );
+        let (ylf, yhs) = (fl("y_lowest_fail")?, fl("y_highest_safe")?);
         let (nm, fm, sm) = (
             bo("non_monotonic")?,
             bo("fails_at_min")?,
@@ -427,6 +500,8 @@ pub fn read(path: &Path) -> crate::Result<Vec<Point>> {
                 y_critical: yc.value(i),
                 y_safe: ys.value(i),
                 y_fail: yf.value(i),
+                y_lowest_fail: ylf.value(i),
+                y_highest_safe: yhs.value(i),
                 landings: landings.value(i),
                 non_monotonic: nm.value(i),
                 fails_at_min: fm.value(i),
@@ -542,4 +617,36 @@ fn plot_boundaries(
         )?);
     }
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A verdict that fails only inside [2, 5] on [0, 10]: the band is
+    /// found to the tolerance at both ends and flagged non-monotonic; a
+    /// monotonic one gives a band of one bracket.
+    #[test]
+    fn non_monotonic_sweeps_report_the_band() {
+        let tol = 1e-3;
+        let b = search((0.0, 10.0), 11, tol, |y| Ok((2.0..=5.0).contains(&y))).unwrap();
+        assert!(b.non_monotonic && !b.fails_at_min && !b.safe_at_max);
+        assert!((b.lowest_fail - 2.0).abs() <= 10.0 * tol, "{b:?}");
+        assert!(
+            (b.highest_safe - 10.0).abs() < 1e-12,
+            "safe again to the top: {b:?}"
+        );
+        let b = search((0.0, 10.0), 11, tol, |y| {
+            Ok((2.5..=5.5).contains(&y) || y > 8.3)
+        })
+        .unwrap();
+        assert!(b.non_monotonic);
+        assert!((b.lowest_fail - 2.5).abs() <= 10.0 * tol, "{b:?}");
+        assert!((b.highest_safe - 8.3).abs() <= 10.0 * tol, "{b:?}");
+        assert!(b.highest_safe < 8.3 && b.lowest_fail >= 2.5);
+        let m = search((0.0, 10.0), 11, tol, |y| Ok(y > 3.3)).unwrap();
+        assert!(!m.non_monotonic);
+        assert_eq!((m.lowest_fail, m.highest_safe), (m.fail, m.safe));
+        assert!((m.critical - 3.3).abs() <= 10.0 * tol);
+    }
 }

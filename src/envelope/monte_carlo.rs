@@ -92,6 +92,8 @@ pub fn monte_carlo_boundaries(rows: &[BinRow], defs: &[Definition]) -> Vec<bound
                     Err(false) => above,
                 };
                 let cross = crossing(&c, &p, *level);
+                let safe = at(crossing(&c, &hi_p, *level), y_min, f64::NAN);
+                let fail = at(crossing(&c, &lo_p, *level), y_min, y_max);
                 out.push(boundary::Point {
                     method: "monte_carlo",
                     level: *level,
@@ -102,8 +104,10 @@ pub fn monte_carlo_boundaries(rows: &[BinRow], defs: &[Definition]) -> Vec<bound
                     x_value: 0.5 * (x_lo + x_hi),
                     y: d.y.as_ref().map_or(String::new(), |y| y.0.clone()),
                     y_critical: at(cross, y_min, f64::NAN),
-                    y_safe: at(crossing(&c, &hi_p, *level), y_min, f64::NAN),
-                    y_fail: at(crossing(&c, &lo_p, *level), y_min, y_max),
+                    y_safe: safe,
+                    y_fail: fail,
+                    y_lowest_fail: fail,
+                    y_highest_safe: safe,
                     landings: col.iter().map(|r| r.n).sum(),
                     non_monotonic: pooled,
                     fails_at_min: cross == Err(true),

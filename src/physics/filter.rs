@@ -111,7 +111,10 @@ mod tests {
                 let t = n as f64 * dt;
                 let exact = 1.0 - (-sigma * t).exp() * ((wd * t).cos() + (wd * t).sin());
                 let y = lp.step(1.0);
-                assert!((y - exact).abs() < 1e-12, "dt {dt} step {n}: {y} vs {exact}");
+                assert!(
+                    (y - exact).abs() < 1e-12,
+                    "dt {dt} step {n}: {y} vs {exact}"
+                );
             }
         }
     }
