@@ -10,7 +10,7 @@ use envelope::campaign::{Campaign, Overrides};
 use envelope::config::Document;
 
 /// Digest of the rows at the commit that last changed the physics.
-const DIGEST: u64 = 0x7011_f840_7ab3_23b5;
+const DIGEST: u64 = 0x9671_9cc6_fe08_6284;
 
 #[test]
 fn default_campaign_rows_are_pinned() {

@@ -298,3 +298,27 @@ fn campaign_margins_agree_with_flags_at_the_boundary() {
         assert_eq!(kept, all[..5].to_vec(), "{column}");
     }
 }
+
+/// `contact_changes` counts every change of every pad's ground contact:
+/// recorded at every step, the time history's `pad{i}_in_contact` toggles
+/// exactly as often (a bouncing, chattering landing shows a high count).
+#[test]
+fn contact_changes_count_every_toggle_of_ground_contact() {
+    let m = model("mars", &["simulation.record_interval_s=4e-4"]);
+    assert_eq!(m.sim.record_interval_s, m.sim.dt_s);
+    let mut rec = envelope::io::timeseries::Recorder::for_model(&m);
+    let r = simulate(&m, Some(&mut rec));
+    let mut total = 0;
+    for (i, pad) in r.pads.iter().enumerate() {
+        let c = rec.column(&format!("pad{i}_in_contact")).unwrap();
+        let mut toggles = u64::from(c[0] > 0.5);
+        toggles += c
+            .windows(2)
+            .filter(|w| (w[0] > 0.5) != (w[1] > 0.5))
+            .count() as u64;
+        assert_eq!(pad.contact_changes, toggles, "pad {i}");
+        assert!(toggles >= 1, "pad {i} touched");
+        total += toggles;
+    }
+    assert_eq!(r.contact_changes, total);
+}

@@ -1,7 +1,7 @@
 //! The `runs.parquet` row layout: `sample_id`, every dispersed input (named
 //! by its key path), `outcome` and `failure_stage` (dictionary strings), one
 //! boolean per mode, the landing metrics as flat unit-suffixed `f64`
-//! columns, per strut and per footpad columns, and `steps`.
+//! columns, per strut and per footpad columns, `contact_changes` and `steps`.
 
 use std::sync::Arc;
 
@@ -171,6 +171,7 @@ pub fn schema(dims: &[Dispersion], layout: &Layout) -> SchemaRef {
             ));
         }
     }
+    fields.push(Field::new("contact_changes", DataType::UInt64, false));
     fields.push(Field::new("steps", DataType::UInt64, false));
     Arc::new(Schema::new(fields))
 }
@@ -252,9 +253,13 @@ pub fn batch(schema: &SchemaRef, rows: &[Row], layout: &Layout) -> crate::Result
             ))));
         }
     }
-    cols.push(Arc::new(UInt64Array::from_iter_values(
-        rows.iter()
-            .map(|r| r.result.as_ref().map_or(0, |l| l.steps)),
-    )));
+    for f in [
+        |l: &LandingResult| l.contact_changes,
+        |l: &LandingResult| l.steps,
+    ] {
+        cols.push(Arc::new(UInt64Array::from_iter_values(
+            rows.iter().map(|r| r.result.as_ref().map_or(0, f)),
+        )));
+    }
     Ok(RecordBatch::try_new(schema.clone(), cols)?)
 }

@@ -82,6 +82,7 @@ struct PointMonitor {
 struct PadTrack {
     stats: PadStats,
     first_xy: Option<Vector2<f64>>,
+    in_contact: bool,
 }
 
 /// The tip-over watch: energy margin while inside, crossing while outside.
@@ -332,6 +333,12 @@ impl Monitor {
         let t = s.t;
         for (i, leg) in model.lander.legs.iter().enumerate() {
             let l = &ws.legs[i];
+            let contact = l.active && l.soil_normal_n > 0.0;
+            let pad = &mut self.pads[i];
+            if contact != pad.in_contact {
+                pad.in_contact = contact;
+                pad.stats.contact_changes += 1;
+            }
             if !l.active {
                 continue;
             }
@@ -596,6 +603,7 @@ impl Monitor {
             energy_error_fraction: self.max_residual_j / self.energy_scale_j,
             energy: self.energy,
             initial_kinetic_j: self.initial_kinetic_j,
+            contact_changes: self.pads.iter().map(|p| p.stats.contact_changes).sum(),
             steps,
             simulated_time_s: s.t,
             struts: self.struts,

@@ -226,6 +226,9 @@ pub struct PadStats {
     /// Path length of the pad's friction anchor over the landing, m (every
     /// slip, micro-slip included).
     pub slide_path_m: f64,
+    /// Times the pad went into or out of ground contact (soil normal force
+    /// above zero): 1 for a clean touchdown, 2 more for every bounce.
+    pub contact_changes: u64,
 }
 
 /// Energy terms, J: where the touchdown energy went.
@@ -341,6 +344,9 @@ pub struct LandingResult {
     pub energy: Energy,
     /// Kinetic energy at touchdown, J.
     pub initial_kinetic_j: f64,
+    /// Contact changes over all footpads ([`PadStats::contact_changes`]);
+    /// chatter shows as a count far above the number of legs.
+    pub contact_changes: u64,
     /// Integration steps.
     pub steps: u64,
     /// Simulated time, s.
