@@ -139,31 +139,22 @@ fn columns(batches: &[RecordBatch]) -> Vec<(String, arrow::array::ArrayRef)> {
         .collect()
 }
 
-fn envelope_cmd(out: &std::path::Path, extra: &[&str]) -> Command {
-    let mut cmd = common::envelope_bin();
-    cmd.arg("--config").arg(common::config_path("mars"));
-    for s in [
-        "campaign.samples=40",
-        "campaign.chunk_size=6",
-        "simulation.max_time_s=2.5",
-    ] {
-        cmd.args(["--set", s]);
-    }
-    cmd.arg("--quiet").arg("--out").arg(out).args(extra);
-    cmd
-}
-
 #[test]
 fn shards_merged_equal_a_single_run() {
     let dir = tempfile::tempdir().unwrap();
     let p = |n: &str| dir.path().join(n);
-    assert!(envelope_cmd(&p("single"), &[]).status().unwrap().success());
+    assert!(common::small_campaign(&p("single"), &[])
+        .status()
+        .unwrap()
+        .success());
     for k in 1..=3 {
         let shard = format!("{k}/3");
-        assert!(envelope_cmd(&p(&format!("s{k}")), &["--shard", &shard])
-            .status()
-            .unwrap()
-            .success());
+        assert!(
+            common::small_campaign(&p(&format!("s{k}")), &["--shard", &shard])
+                .status()
+                .unwrap()
+                .success()
+        );
     }
     let merge = |out: &str, shards: &[&str]| {
         let mut cmd = common::envelope_bin();
@@ -190,7 +181,7 @@ fn shards_merged_equal_a_single_run() {
     assert_eq!(dup.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&dup.stderr).contains("s2"));
     assert!(
-        envelope_cmd(&p("other"), &["--shard", "2/3", "--seed", "99"])
+        common::small_campaign(&p("other"), &["--shard", "2/3", "--seed", "99"])
             .status()
             .unwrap()
             .success()
@@ -214,8 +205,11 @@ fn interrupt_then_resume_equals_an_uninterrupted_run() {
         "--set",
         "campaign.chunk_size=10",
     ];
-    assert!(envelope_cmd(&p("full"), &big).status().unwrap().success());
-    let mut child = envelope_cmd(&p("cut"), &big).spawn().unwrap();
+    assert!(common::small_campaign(&p("full"), &big)
+        .status()
+        .unwrap()
+        .success());
+    let mut child = common::small_campaign(&p("cut"), &big).spawn().unwrap();
     // Wait until some chunks are on disk, then send SIGINT.
     let parts = p("cut").join("parts");
     let t0 = std::time::Instant::now();
@@ -243,7 +237,7 @@ fn interrupt_then_resume_equals_an_uninterrupted_run() {
     assert!(!p("cut").join("runs.parquet").exists());
     let done = committed();
     assert!((3..40).contains(&done), "{done} parts");
-    let resumed = envelope_cmd(&p("cut"), &big)
+    let resumed = common::small_campaign(&p("cut"), &big)
         .arg("--resume")
         .output()
         .unwrap();
@@ -265,7 +259,7 @@ fn interrupt_then_resume_equals_an_uninterrupted_run() {
 fn envelope_bins_sum_to_the_total_and_aggregate_reproduces_them() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let run = envelope_cmd(&out, &[]).output().unwrap();
+    let run = common::small_campaign(&out, &[]).output().unwrap();
     assert!(
         run.status.success(),
         "{}",

@@ -9,20 +9,9 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// The small campaign of these tests (40 landings in parts of 6, with the
-/// config's boundary sweep), into `out`.
+/// The small campaign of these tests, into `out`.
 fn run(out: &Path, extra: &[&str]) -> Command {
-    let mut cmd = common::envelope_bin();
-    cmd.arg("--config").arg(common::config_path("mars"));
-    for s in [
-        "campaign.samples=40",
-        "campaign.chunk_size=6",
-        "simulation.max_time_s=2.5",
-    ] {
-        cmd.args(["--set", s]);
-    }
-    cmd.arg("--quiet").arg("--out").arg(out).args(extra);
-    cmd
+    common::small_campaign(out, extra)
 }
 
 /// The same, told to stop at the fault point `at`.

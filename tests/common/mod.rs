@@ -165,3 +165,19 @@ pub fn rows_digest(batches: &[arrow::record_batch::RecordBatch]) -> u64 {
     }
     h
 }
+
+/// A small mars campaign on the command line (40 landings in parts of 6,
+/// short landings, the config's boundary sweep) into `out`.
+pub fn small_campaign(out: &std::path::Path, extra: &[&str]) -> std::process::Command {
+    let mut cmd = envelope_bin();
+    cmd.arg("--config").arg(config_path("mars"));
+    for s in [
+        "campaign.samples=40",
+        "campaign.chunk_size=6",
+        "simulation.max_time_s=2.5",
+    ] {
+        cmd.args(["--set", s]);
+    }
+    cmd.arg("--quiet").arg("--out").arg(out).args(extra);
+    cmd
+}
