@@ -46,6 +46,25 @@ assert (df["margin_any"][ok] - df[margins][ok].min(axis=1)).abs().max() == 0.0
 worst = pd.read_parquet(sys.argv[1] + "/worst.parquet")
 assert set(worst["mode"]) <= set(modes[:5]) and (worst["rank"] >= 1).all()
 
+# summary.json: P(safe) and the counts recomputed from the rows.
+import json
+summary = json.load(open(sys.argv[1] + "/summary.json"))
+failed = df[modes].any(axis=1)
+assert summary["landings"] == len(df)
+assert summary["safe"] == int((~failed).sum()), (summary["safe"], int((~failed).sum()))
+assert abs(summary["p_safe"] - (~failed).mean()) < 1e-12
+assert summary["outcomes"] == {k: int(v) for k, v in df["outcome"].value_counts().items() if v}
+for m in modes:
+    assert summary["modes"][m] == int(df[m].sum()), m
+assert 0.0 < summary["p_safe_lower_95"] <= summary["p_safe"]
+# No empty-string sentinels in any table of the run: missing is null.
+import glob
+for f in glob.glob(sys.argv[1] + "/*.parquet"):
+    tab = pq.read_table(f)
+    for c in tab.column_names:
+        if pa.types.is_string(tab.schema.field(c).type) or pa.types.is_dictionary(tab.schema.field(c).type):
+            assert "" not in tab.column(c).to_pylist(), (f, c)
+
 p = pl.read_parquet(path)
 assert p.schema["sample_id"] == pl.UInt64
 assert p.schema["outcome"] in (pl.Categorical, pl.Enum) or isinstance(p.schema["outcome"], pl.Categorical)

@@ -40,13 +40,20 @@ const TABLES: [&str; 5] = [
     "boundary.parquet",
 ];
 
-/// Every table of `a` equals `b`'s byte for byte.
+/// Every table of `a` equals `b`'s byte for byte, and so do their
+/// summaries (but for the folder named in the replay commands).
 fn same_tables(a: &Path, b: &Path, what: &str) {
     for t in TABLES {
         let (x, y) = (std::fs::read(a.join(t)), std::fs::read(b.join(t)));
         assert!(x.is_ok() && y.is_ok(), "{what}: {t} missing");
         assert!(x.unwrap() == y.unwrap(), "{what}: {t} differs");
     }
+    let summary = |d: &Path| {
+        std::fs::read_to_string(d.join("summary.json"))
+            .unwrap_or_else(|_| panic!("{what}: no summary.json in {}", d.display()))
+            .replace(&d.display().to_string(), "DIR")
+    };
+    assert_eq!(summary(a), summary(b), "{what}: summary.json differs");
 }
 
 fn stderr(o: &Output) -> String {
@@ -58,7 +65,7 @@ fn killed_in_every_phase_then_resumed_gives_the_uninterrupted_tables() {
     let dir = tempfile::tempdir().unwrap();
     let base = dir.path().join("base");
     ok(run(&base, &[]).output().unwrap());
-    for at in ["part:12", "join", "envelopes", "sweeps", "plots"] {
+    for at in ["part:12", "join", "envelopes", "sweeps", "plots", "report"] {
         let out = dir.path().join(at.replace(':', "_"));
         let killed = run_until(&out, at, &[]);
         assert_eq!(killed.status.code(), None, "{at}: killed by SIGKILL");

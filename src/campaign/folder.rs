@@ -286,6 +286,8 @@ pub enum Phase {
     Sweeps,
     /// The envelope and margin plots.
     Plots,
+    /// `summary.json`.
+    Report,
 }
 
 /// What `progress.json` holds: the run's identity, the phases done and the

@@ -30,6 +30,10 @@ pub fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
     for f in plots {
         outln!("  wrote {}", f.display());
     }
-    let requirements = envelope::envelope::requirements::parse(&agg.requirements)?;
-    super::campaign::report_requirements(&requirements, &agg)
+    let summary = envelope::envelope::post::report(dir, &name, &agg)?;
+    outln!(
+        "  wrote {}",
+        envelope::envelope::summary::write(dir, &summary)?.display()
+    );
+    super::campaign::report_requirements(&summary)
 }

@@ -14,7 +14,7 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
     let campaign_doc = doc.clone();
     // Every section is checked before any landing runs.
     let study = envelope::envelope::validate::study(&doc, &overrides)?;
-    let (campaign, requirements) = (study.campaign, study.requirements);
+    let campaign = study.campaign;
     let out = c
         .out
         .clone()
@@ -75,10 +75,10 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
             );
             return Ok(130);
         };
-        summarize(&done.agg, &opts.out)?;
+        summarize(&done.summary)?;
         print_boundaries(&done.points)?;
         files.extend(done.files);
-        code = report_requirements(&requirements, &done.agg)?;
+        code = report_requirements(&done.summary)?;
     }
     for f in &files {
         outln!("  wrote {}", f.display());
@@ -183,12 +183,9 @@ fn shard_and_threads(
 }
 
 /// Print each `[requirements]` verdict; exit code 1 if one is not met.
-pub fn report_requirements(
-    requirements: &[envelope::envelope::requirements::Requirement],
-    agg: &envelope::envelope::Aggregate,
-) -> anyhow::Result<i32> {
-    let verdicts = envelope::envelope::requirements::judge(requirements, &agg.rows[0]);
-    for v in &verdicts {
+pub fn report_requirements(sum: &envelope::envelope::summary::Summary) -> anyhow::Result<i32> {
+    let verdicts = &sum.requirements;
+    for v in verdicts {
         outln!(
             "  requirement {}: required {:.6}, achieved {:.6}: {}",
             v.key,
@@ -200,64 +197,48 @@ pub fn report_requirements(
     Ok(if verdicts.iter().all(|v| v.met) { 0 } else { 1 })
 }
 
-/// P(safe) with its bound and the worst landings, each with the command
-/// that replays it.
-fn summarize(agg: &envelope::envelope::Aggregate, dir: &Path) -> anyhow::Result<()> {
-    let overall = &agg.rows[0];
-    let p_safe = 1.0 - overall.p_failure();
-    let bound = 1.0
-        - envelope::envelope::interval::clopper_pearson_upper(overall.failures, overall.n, 0.05);
+/// P(safe) with its bound, the drivers, the margins and the worst landings,
+/// each with the command that replays it (the numbers of `summary.json`).
+fn summarize(sum: &envelope::envelope::summary::Summary) -> anyhow::Result<()> {
     outln!(
         "  P(safe) = {:.2} % ({} of {}), >= {:.2} % at 95 % confidence (one-sided Clopper-Pearson)",
-        100.0 * p_safe,
-        overall.n - overall.failures,
-        overall.n,
-        100.0 * bound
+        100.0 * sum.p_safe,
+        sum.safe,
+        sum.landings,
+        100.0 * sum.p_safe_lower_95
     );
     let criteria = std::iter::once("any_failure").chain(Outcome::FAILURES.iter().map(|m| m.name()));
     for mode in criteria {
-        let mut drivers: Vec<_> = agg
-            .sensitivity
-            .iter()
-            .filter(|r| r.method == "logistic" && r.target == mode && r.value.is_finite())
-            .collect();
-        drivers.sort_by(|a, b| b.value.abs().total_cmp(&a.value.abs()));
-        if let Some(top) = drivers.first() {
-            let list: Vec<String> = drivers
+        if let Some(list) = sum.drivers.get(mode) {
+            let text: Vec<String> = list
                 .iter()
-                .take(3)
-                .map(|r| format!("{} ({:+.2})", r.input, r.value))
+                .map(|d| format!("{} ({:+.2})", d.input, d.log_odds_per_std))
                 .collect();
             outln!(
-                "  {mode} is driven by {} (log-odds per std, {} landings, {} events)",
-                list.join(", "),
-                top.n,
-                top.events
+                "  {mode} is driven by {} (log-odds per std)",
+                text.join(", ")
             );
         }
     }
-    for h in &agg.histograms {
-        if h.n > 0 {
-            outln!(
-                "  {:<26} least {:+8.3}, {} failed ({:.2} %), {} within {} of the boundary",
-                h.column,
-                h.min,
-                h.below,
-                100.0 * h.below as f64 / h.n as f64,
-                h.near,
-                envelope::envelope::NEAR_BOUNDARY
-            );
-        }
+    for m in &sum.margins {
+        outln!(
+            "  {:<26} least {:+8.3}, {} failed ({:.2} %), {} within {} of the boundary",
+            m.column,
+            m.least,
+            m.failed,
+            100.0 * m.failed as f64 / m.n as f64,
+            m.near_boundary,
+            envelope::envelope::NEAR_BOUNDARY
+        );
     }
-    let per_mode = &overall.per_mode;
-    let unsettled = per_mode[Outcome::Unsettled];
+    let unsettled = sum.modes.get("unsettled").copied().unwrap_or(0);
     if unsettled > 0 {
         outln!(
             "  {unsettled} landings did not settle by simulation.max_time_s: they have no \
              verdict of their own; raise max_time_s to decide them"
         );
     }
-    let numeric = per_mode[Outcome::NumericalFailure];
+    let numeric = sum.modes.get("numerical_failure").copied().unwrap_or(0);
     if numeric > 0 {
         outln!(
             "  {numeric} landings failed numerically (non-finite state or energy balance): they \
@@ -265,19 +246,21 @@ fn summarize(agg: &envelope::envelope::Aggregate, dir: &Path) -> anyhow::Result<
         );
     }
     outln!(
-        "  worst landings per mode, by its margin (all {} in worst.parquet; replay with the command shown):",
+        "  worst landings per mode, by its margin (all {} in worst.parquet and summary.json):",
         envelope::envelope::worst::WORST
     );
-    for (mode, list) in &agg.worst.lists {
+    for mode in Outcome::with_margins().map(|m| m.name()) {
+        let Some(list) = sum.worst.get(mode) else {
+            continue;
+        };
         for w in list.iter().take(SUMMARY_WORST) {
             outln!(
-                "    {:<18} #{:<6} margin {:+8.3}  outcome {:<18} envelope simulate --from {} --sample {}",
-                mode.name(),
+                "    {:<18} #{:<6} margin {:+8.3}  outcome {:<18} {}",
+                mode,
                 w.sample_id,
                 w.margin,
                 w.outcome,
-                dir.display(),
-                w.sample_id
+                w.replay
             );
         }
     }

@@ -44,7 +44,7 @@ use slurm::cmd_slurm;
 
 /// Landing dynamics and stability envelopes for legged landers.
 #[derive(Debug, Parser)]
-#[command(name = "envelope", version, about)]
+#[command(name = "envelope", version, about, after_help = EXAMPLES)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -114,8 +114,23 @@ struct Common {
     dry_run: bool,
 }
 
+/// The examples `--help` ends with.
+const EXAMPLES: &str = "Examples:
+  envelope --config configs/mars.toml                      the campaign into envelopes/mars/
+  envelope run --config configs/mars.toml --samples 200000 the same, explicitly, overnight size
+  envelope run --config configs/mars.toml --resume         finish an interrupted campaign
+  envelope --config configs/mars.toml --dry-run            what it would run, and how long
+  envelope check --config configs/mars.toml                validate, print derived quantities
+  envelope simulate --config configs/mars.toml --set touchdown.vertical_velocity_mps=3
+  envelope simulate --from envelopes/mars --sample 1234    replay one row of a campaign
+  envelope aggregate envelopes/mars                        recompute the envelope tables
+  envelope slurm --config configs/mars.toml --tasks 64     a cluster job array and its merge";
+
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// The campaign (the explicit form of `envelope --config FILE ...`):
+    /// landings, envelope tables, sweeps, plots and the summary.
+    Run(CampaignArgs),
     /// Validate a config and print derived quantities.
     Check {
         /// Print one JSON object.
@@ -228,6 +243,7 @@ pub fn run() -> anyhow::Result<i32> {
         Some(Command::Merge { shards }) => cmd_merge(&cli.common, &shards),
         Some(Command::Aggregate { dir }) => cmd_aggregate(&cli.common, &dir),
         Some(Command::Boundary { threads }) => cmd_boundary(&cli.common, threads),
+        Some(Command::Run(a)) => cmd_campaign(&cli.common, &a),
         None => cmd_campaign(&cli.common, &cli.campaign),
     }
 }

@@ -388,7 +388,8 @@ pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> cr
         Field::new("level", DataType::Float64, false),
         Field::new("boundary", DataType::Utf8, false),
         Field::new("criterion", DataType::Utf8, false),
-        Field::new("series", DataType::Utf8, false),
+        // Null for a sweep without series, and Monte Carlo rows.
+        Field::new("series", DataType::Utf8, true),
         Field::new("series_value", DataType::Float64, false),
         Field::new("x", DataType::Utf8, false),
         Field::new("x_value", DataType::Float64, false),
@@ -422,7 +423,11 @@ pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> cr
         f(&|p| p.level),
         s(&|p| p.boundary.clone()),
         s(&|p| p.criterion.to_string()),
-        s(&|p| p.series.clone()),
+        Arc::new(StringArray::from_iter(
+            points
+                .iter()
+                .map(|p| Some(p.series.as_str()).filter(|v| !v.is_empty())),
+        )) as ArrayRef,
         f(&|p| p.series_value),
         s(&|p| p.x.clone()),
         f(&|p| p.x_value),
@@ -492,7 +497,11 @@ pub fn read(path: &Path) -> crate::Result<Vec<Point>> {
                 method,
                 level: level.value(i),
                 boundary: boundary.value(i).to_owned(),
-                series: series.value(i).to_owned(),
+                series: if arrow::array::Array::is_null(series, i) {
+                    String::new()
+                } else {
+                    series.value(i).to_owned()
+                },
                 series_value: sv.value(i),
                 x: x.value(i).to_owned(),
                 x_value: xv.value(i),

@@ -12,6 +12,7 @@ pub mod post;
 pub mod requirements;
 pub mod runs;
 pub mod sensitivity;
+pub mod summary;
 pub mod validate;
 pub mod worst;
 
@@ -282,10 +283,11 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> cra
     let mut fields = vec![
         Field::new("envelope", DataType::Utf8, false),
         Field::new("criterion", DataType::Utf8, false),
-        Field::new("x", DataType::Utf8, false),
+        // Null where the row has no such axis (the overall row, 1-D rows).
+        Field::new("x", DataType::Utf8, true),
         Field::new("x_lo", DataType::Float64, false),
         Field::new("x_hi", DataType::Float64, false),
-        Field::new("y", DataType::Utf8, false),
+        Field::new("y", DataType::Utf8, true),
         Field::new("y_lo", DataType::Float64, false),
         Field::new("y_hi", DataType::Float64, false),
         Field::new("n", DataType::UInt64, false),
@@ -315,6 +317,11 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> cra
     let s = |f: &dyn Fn(&BinRow) -> String| {
         Arc::new(StringArray::from_iter_values(rows.iter().map(f))) as ArrayRef
     };
+    let axis = |f: &dyn Fn(&BinRow) -> &str| {
+        Arc::new(StringArray::from_iter(
+            rows.iter().map(|r| Some(f(r)).filter(|a| !a.is_empty())),
+        )) as ArrayRef
+    };
     let f = |g: &dyn Fn(&BinRow) -> f64| {
         Arc::new(Float64Array::from_iter_values(rows.iter().map(g))) as ArrayRef
     };
@@ -324,10 +331,10 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> cra
     let mut cols: Vec<ArrayRef> = vec![
         s(&|r| r.envelope.clone()),
         s(&|r| r.criterion.to_string()),
-        s(&|r| r.x.clone()),
+        axis(&|r| &r.x),
         f(&|r| r.x_lo),
         f(&|r| r.x_hi),
-        s(&|r| r.y.clone()),
+        axis(&|r| &r.y),
         f(&|r| r.y_lo),
         f(&|r| r.y_hi),
         u(&|r| r.n),

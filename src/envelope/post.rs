@@ -1,7 +1,8 @@
 //! The phases after the landings of a whole (unsharded) run, each recorded
 //! in `progress.json` when done so that `--resume` completes only what is
 //! missing: envelopes (`envelope.parquet`, `sensitivity.parquet`,
-//! `worst.parquet`), sweeps (`boundary.parquet` and its plots), plots.
+//! `worst.parquet`), sweeps (`boundary.parquet` and its plots), plots, and
+//! the report (`summary.json`).
 //! When all are done the manifest lists every file and `progress.json`
 //! goes.
 //!
@@ -14,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::boundary::{self, Point};
-use super::{aggregate, plot, Aggregate};
+use super::{aggregate, plot, summary, Aggregate};
 use crate::campaign::folder::{self, FolderLock, Phase, Progress};
 use crate::config::Document;
 
@@ -27,6 +28,8 @@ pub struct Finished {
     /// Every file written by the post-processing (this invocation or an
     /// earlier one of the same run).
     pub files: Vec<PathBuf>,
+    /// The numbers of `summary.json`.
+    pub summary: summary::Summary,
 }
 
 /// Run the phases of `dir` not yet done, on `threads` workers; `None` when
@@ -84,9 +87,31 @@ pub fn finish(
         let files = plot(dir, &doc.name(), &agg, &points)?;
         progress.mark(dir, Phase::Plots, &files)?;
     }
+    if stopped() {
+        return Ok(None);
+    }
+    let summary = report(dir, &doc.name(), &agg)?;
+    if !progress.is_done(Phase::Report) {
+        crate::io::fault::point("report");
+        let path = summary::write(dir, &summary)?;
+        progress.mark(dir, Phase::Report, &[path])?;
+    }
     let files: Vec<PathBuf> = progress.files.iter().map(|f| dir.join(f)).collect();
     complete(dir, &progress)?;
-    Ok(Some(Finished { agg, points, files }))
+    Ok(Some(Finished {
+        agg,
+        points,
+        files,
+        summary,
+    }))
+}
+
+/// The summary of the finished landings in `dir` (outcome counts from its
+/// verified manifest).
+pub fn report(dir: &Path, name: &str, agg: &Aggregate) -> crate::Result<summary::Summary> {
+    let m = folder::verified_manifest(dir)?;
+    let outcomes = serde_json::from_value(m["counts"].clone()).unwrap_or_default();
+    summary::build(name, dir, agg, outcomes, super::worst::WORST)
 }
 
 /// Every phase done: the manifest lists the run's files, and the progress

@@ -10,7 +10,8 @@
 //! `join` (runs.parquet written, manifest not yet), `envelopes`
 //! (envelope.parquet written, the other tables not yet), `sweeps`
 //! (boundary.parquet written, its plots not yet), `plots` (heat maps
-//! drawn, margins not yet).
+//! drawn, margins not yet), `report` (every table and plot done,
+//! summary.json not yet).
 
 /// The environment variable naming the point to stop at.
 pub const KILL_AT: &str = "ENVELOPE_TEST_KILL_AT";

@@ -1,0 +1,199 @@
+//! `summary.json`: the numbers of the campaign's summary, for scripts. It
+//! holds what was run, P(safe) with its one-sided 95 % bound, the counts per
+//! outcome and per failure mode, each margin's least value and the landings
+//! near its boundary, the top drivers of each mode, the worst landings per
+//! mode with the command that replays each, and the `[requirements]`
+//! verdicts. The terminal summary prints the same numbers.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::interval::clopper_pearson_upper;
+use super::requirements::{judge, parse};
+use super::Aggregate;
+use crate::landing::outcome::Outcome;
+
+/// Drivers listed per mode.
+pub const DRIVERS: usize = 3;
+
+/// One driver of a failure mode.
+#[derive(Debug, Clone, Serialize)]
+pub struct Driver {
+    /// Dispersed input.
+    pub input: String,
+    /// Logistic-regression coefficient: change of log-odds per standard
+    /// deviation of the input.
+    pub log_odds_per_std: f64,
+}
+
+/// A margin's distribution at a glance.
+#[derive(Debug, Clone, Serialize)]
+pub struct MarginSummary {
+    /// `margin_<mode>` column.
+    pub column: String,
+    /// Least value.
+    pub least: f64,
+    /// Landings below zero (failed).
+    pub failed: u64,
+    /// Landings within [`super::NEAR_BOUNDARY`] of zero.
+    pub near_boundary: u64,
+    /// Landings with the margin.
+    pub n: u64,
+}
+
+/// One of the worst landings of a mode.
+#[derive(Debug, Clone, Serialize)]
+pub struct WorstLanding {
+    /// Sample id.
+    pub sample_id: u64,
+    /// The mode's margin.
+    pub margin: f64,
+    /// Outcome.
+    pub outcome: String,
+    /// The command that replays it.
+    pub replay: String,
+}
+
+/// One requirement's verdict.
+#[derive(Debug, Clone, Serialize)]
+pub struct RequirementVerdict {
+    /// Config key.
+    pub key: String,
+    /// Required value.
+    pub required: f64,
+    /// Achieved value.
+    pub achieved: f64,
+    /// Met.
+    pub met: bool,
+}
+
+/// The whole summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Config name.
+    pub name: String,
+    /// Tool version.
+    pub version: &'static str,
+    /// Landings.
+    pub landings: u64,
+    /// Landings that did not fail.
+    pub safe: u64,
+    /// P(safe), the fraction of landings that did not fail.
+    pub p_safe: f64,
+    /// One-sided 95 % lower bound on P(safe) (Clopper-Pearson).
+    pub p_safe_lower_95: f64,
+    /// Landings per outcome.
+    pub outcomes: std::collections::BTreeMap<String, u64>,
+    /// Landings flagged per failure mode (modes combine).
+    pub modes: std::collections::BTreeMap<String, u64>,
+    /// Per margin column.
+    pub margins: Vec<MarginSummary>,
+    /// Top drivers per criterion (`any_failure` and each mode).
+    pub drivers: std::collections::BTreeMap<String, Vec<Driver>>,
+    /// The worst landings per mode.
+    pub worst: std::collections::BTreeMap<String, Vec<WorstLanding>>,
+    /// `[requirements]` verdicts.
+    pub requirements: Vec<RequirementVerdict>,
+}
+
+/// The summary of the campaign in `dir` from its envelope tables and the
+/// outcome counts of its manifest.
+pub fn build(
+    name: &str,
+    dir: &Path,
+    agg: &Aggregate,
+    outcomes: std::collections::BTreeMap<String, u64>,
+    worst_per_mode: usize,
+) -> crate::Result<Summary> {
+    let requirements = parse(&agg.requirements)?;
+    let overall = &agg.rows[0];
+    let safe = overall.n - overall.failures;
+    let mut drivers = std::collections::BTreeMap::new();
+    let criteria = std::iter::once("any_failure").chain(Outcome::FAILURES.iter().map(|m| m.name()));
+    for mode in criteria {
+        let mut list: Vec<_> = agg
+            .sensitivity
+            .iter()
+            .filter(|r| r.method == "logistic" && r.target == mode && r.value.is_finite())
+            .collect();
+        list.sort_by(|a, b| b.value.abs().total_cmp(&a.value.abs()));
+        if !list.is_empty() {
+            drivers.insert(
+                mode.to_string(),
+                list.iter()
+                    .take(DRIVERS)
+                    .map(|r| Driver {
+                        input: r.input.clone(),
+                        log_odds_per_std: r.value,
+                    })
+                    .collect(),
+            );
+        }
+    }
+    let worst = agg
+        .worst
+        .lists
+        .iter()
+        .map(|(mode, list)| {
+            let rows = list
+                .iter()
+                .take(worst_per_mode)
+                .map(|w| WorstLanding {
+                    sample_id: w.sample_id,
+                    margin: w.margin,
+                    outcome: w.outcome.clone(),
+                    replay: format!(
+                        "envelope simulate --from {} --sample {}",
+                        dir.display(),
+                        w.sample_id
+                    ),
+                })
+                .collect();
+            (mode.name().to_string(), rows)
+        })
+        .collect();
+    Ok(Summary {
+        name: name.to_string(),
+        version: env!("CARGO_PKG_VERSION"),
+        landings: overall.n,
+        safe,
+        p_safe: safe as f64 / overall.n.max(1) as f64,
+        p_safe_lower_95: 1.0 - clopper_pearson_upper(overall.failures, overall.n, 0.05),
+        outcomes,
+        modes: Outcome::FAILURES
+            .iter()
+            .map(|m| (m.name().to_string(), overall.per_mode[*m]))
+            .collect(),
+        margins: agg
+            .histograms
+            .iter()
+            .filter(|h| h.n > 0)
+            .map(|h| MarginSummary {
+                column: h.column.to_string(),
+                least: h.min,
+                failed: h.below,
+                near_boundary: h.near,
+                n: h.n,
+            })
+            .collect(),
+        drivers,
+        worst,
+        requirements: judge(&requirements, overall)
+            .into_iter()
+            .map(|v| RequirementVerdict {
+                key: v.key,
+                required: v.required,
+                achieved: v.achieved,
+                met: v.met,
+            })
+            .collect(),
+    })
+}
+
+/// Write `dir/summary.json`; returns its path.
+pub fn write(dir: &Path, summary: &Summary) -> crate::Result<std::path::PathBuf> {
+    let path = dir.join("summary.json");
+    crate::io::fs::write_atomic(&path, serde_json::to_string_pretty(summary)?)?;
+    Ok(path)
+}
