@@ -455,3 +455,59 @@ criterion = "stroke_exceedance"
     assert_eq!(all.iter().filter(|p| p.method == "monte_carlo").count(), 2);
     assert_eq!(all.iter().filter(|p| p.method == "sweep").count(), 2);
 }
+
+/// `report.html` is self-contained (no script, no external resource), shows
+/// every figure inline, and its P(safe) is `summary.json`'s, which is the
+/// rows' safe fraction.
+#[test]
+fn the_report_page_and_summary_agree_with_the_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    assert!(common::small_campaign(&out, &[])
+        .status()
+        .unwrap()
+        .success());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let (_, batches) = read(&out.join("runs.parquet"));
+    let mut safe = 0u64;
+    let mut n = 0u64;
+    for b in &batches {
+        let flags: Vec<&arrow::array::BooleanArray> = envelope::landing::outcome::Outcome::FAILURES
+            .iter()
+            .map(|m| {
+                b.column_by_name(m.name())
+                    .unwrap()
+                    .as_any()
+                    .downcast_ref::<arrow::array::BooleanArray>()
+                    .unwrap()
+            })
+            .collect();
+        for i in 0..b.num_rows() {
+            n += 1;
+            safe += u64::from(!flags.iter().any(|f| f.value(i)));
+        }
+    }
+    assert_eq!(summary["landings"], n);
+    assert_eq!(summary["safe"], safe);
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let value = html
+        .split("id=\"p-safe\" data-value=\"")
+        .nth(1)
+        .and_then(|r| r.split('"').next())
+        .unwrap();
+    assert_eq!(value.parse::<f64>().unwrap(), safe as f64 / n as f64);
+    let figures = html.matches("<figure>").count();
+    assert!(figures >= 3, "{figures} figures");
+    assert_eq!(html.matches("<figure><svg").count(), figures);
+    for banned in [
+        "<script",
+        "src=\"http",
+        "href=\"http",
+        "<img",
+        "<link",
+        "@import",
+    ] {
+        assert!(!html.contains(banned), "report.html has {banned}");
+    }
+}

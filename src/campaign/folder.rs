@@ -34,7 +34,7 @@ pub const MANIFEST: &str = "manifest.json";
 pub const REJECTED: &str = "rejected";
 
 /// Files a run writes under fixed names (plots are recorded as written).
-pub const OWNED: [&str; 8] = [
+pub const OWNED: [&str; 9] = [
     "runs.parquet",
     MANIFEST,
     PROGRESS,
@@ -43,6 +43,7 @@ pub const OWNED: [&str; 8] = [
     "worst.parquet",
     "boundary.parquet",
     "summary.json",
+    "report.html",
 ];
 
 /// Folders this process holds the lock of (a nested acquire is a no-op).

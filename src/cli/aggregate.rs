@@ -27,7 +27,7 @@ pub fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
     outln!("  wrote {}", agg.path.display());
     outln!("  wrote {}", agg.sensitivity_path.display());
     outln!("  wrote {}", agg.worst_path.display());
-    for f in plots {
+    for f in &plots {
         outln!("  wrote {}", f.display());
     }
     let summary = envelope::envelope::post::report(dir, &name, &agg)?;
@@ -35,5 +35,12 @@ pub fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
         "  wrote {}",
         envelope::envelope::summary::write(dir, &summary)?.display()
     );
+    let figures: Vec<String> = plots
+        .iter()
+        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect();
+    for f in envelope::envelope::post::page(dir, &summary, &figures)? {
+        outln!("  wrote {}", f.display());
+    }
     super::campaign::report_requirements(&summary)
 }

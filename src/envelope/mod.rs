@@ -9,6 +9,7 @@ pub mod definition;
 pub mod interval;
 pub mod monte_carlo;
 pub mod post;
+pub mod report;
 pub mod requirements;
 pub mod runs;
 pub mod sensitivity;

@@ -93,8 +93,9 @@ pub fn finish(
     let summary = report(dir, &doc.name(), &agg)?;
     if !progress.is_done(Phase::Report) {
         crate::io::fault::point("report");
-        let path = summary::write(dir, &summary)?;
-        progress.mark(dir, Phase::Report, &[path])?;
+        let mut files = vec![summary::write(dir, &summary)?];
+        files.extend(page(dir, &summary, &progress.files)?);
+        progress.mark(dir, Phase::Report, &files)?;
     }
     let files: Vec<PathBuf> = progress.files.iter().map(|f| dir.join(f)).collect();
     complete(dir, &progress)?;
@@ -104,6 +105,40 @@ pub fn finish(
         files,
         summary,
     }))
+}
+
+/// `report.html` of the finished run in `dir`, with the figures among
+/// `files` (relative names) and its input profiles; returns the files
+/// written.
+pub fn page(
+    dir: &Path,
+    summary: &summary::Summary,
+    files: &[String],
+) -> crate::Result<Vec<PathBuf>> {
+    let manifest = folder::verified_manifest(dir)?;
+    let profiles = super::report::input_profiles(dir)?;
+    let mut written = super::report::probability_figures(dir, &profiles)?;
+    let config = manifest["config"].as_str().unwrap_or("");
+    let raw = Document::parse(config, "manifest")?.raw()?;
+    let dispersions = raw
+        .dispersions
+        .iter()
+        .map(|(k, d)| crate::campaign::dispersion::Dispersion::from_raw(k, d))
+        .collect::<crate::config::error::ConfigResult<Vec<_>>>()?;
+    let mut figures: Vec<PathBuf> = written
+        .iter()
+        .chain(files.iter().map(|f| dir.join(f)).collect::<Vec<_>>().iter())
+        .filter(|f| f.extension().is_some_and(|e| e == "svg"))
+        .cloned()
+        .collect();
+    figures.sort();
+    figures.dedup();
+    let info = super::report::RunInfo {
+        dispersions: &dispersions,
+        manifest: &manifest,
+    };
+    written.push(super::report::write(dir, summary, &info, &figures)?);
+    Ok(written)
 }
 
 /// The summary of the finished landings in `dir` (outcome counts from its

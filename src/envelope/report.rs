@@ -1,0 +1,287 @@
+//! `report.html`: the page an engineer opens after an overnight run. One
+//! self-contained file, with inline CSS and inline SVG figures and no script
+//! or network, readable from disk. It shows:
+//!
+//! * what was run;
+//! * P(safe) with its one-sided 95 % bound and the box of inputs it refers
+//!   to;
+//! * the outcomes and the margin of each failure mode;
+//! * the failure probability against each dispersed input, with Wilson 95 %
+//!   bands;
+//! * the boundary and heat-map figures;
+//! * the drivers of each mode, as a tornado of logistic coefficients;
+//! * the worst landings of each mode, with their replay commands;
+//! * links to the tables.
+//!
+//! The numbers are those of `summary.json` ([`super::summary`]). P(safe)
+//! carries `id="p-safe"` and its exact value in `data-value`, for checks.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use super::interval::wilson;
+use super::summary::Summary;
+use super::BinRow;
+use crate::campaign::dispersion::Dispersion;
+
+/// What the report says of the run besides the summary.
+pub struct RunInfo<'a> {
+    /// The dispersed keys and their distributions.
+    pub dispersions: &'a [Dispersion],
+    /// The manifest (seed, sampler, wall time, identity digest).
+    pub manifest: &'a serde_json::Value,
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn pct(p: f64) -> String {
+    if p > 0.0 && p < 0.001 {
+        format!("{:.4} %", 100.0 * p)
+    } else {
+        format!("{:.2} %", 100.0 * p)
+    }
+}
+
+/// A figure file's SVG, inline (the XML declaration dropped).
+fn inline_svg(path: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let start = text.find("<svg")?;
+    Some(text[start..].to_string())
+}
+
+/// P(any failure) in 10 equal bins of each dispersed input of the run in
+/// `dir` (the default 1-D envelopes, computed here whatever the config's
+/// `[[envelope]]` tables), in key order.
+pub fn input_profiles(dir: &Path) -> crate::Result<Vec<BinRow>> {
+    let runs = dir.join("runs.parquet");
+    let info = super::runs::inspect(&runs)?;
+    let config = info
+        .metadata
+        .get("envelope.config")
+        .ok_or_else(|| crate::err!("{} holds no envelope config", runs.display()))?;
+    let raw = crate::config::Document::parse(config, "runs")?.raw()?;
+    let dispersed: Vec<String> = raw.dispersions.keys().cloned().collect();
+    let defs = super::definitions(None, &dispersed, &info.numeric_names)?;
+    Ok(super::tables(&runs, &defs, &[], |_| {})?
+        .into_iter()
+        .skip(1)
+        .collect())
+}
+
+/// P(failure) against each dispersed input with the Wilson 95 % band, as
+/// figures `p_failure_K.svg/png` (K in key order); returns the files.
+pub fn probability_figures(dir: &Path, profiles: &[BinRow]) -> crate::Result<Vec<PathBuf>> {
+    let mut keys: Vec<&str> = profiles.iter().map(|r| r.x.as_str()).collect();
+    keys.dedup();
+    let mut files = Vec::new();
+    for (k, key) in keys.iter().enumerate() {
+        let rows: Vec<&BinRow> = profiles.iter().filter(|r| r.x == *key).collect();
+        if rows.is_empty() {
+            continue;
+        }
+        let x: Vec<f64> = rows.iter().map(|r| 0.5 * (r.x_lo + r.x_hi)).collect();
+        let p: Vec<f64> = rows.iter().map(|r| 100.0 * r.p_failure()).collect();
+        let band: Vec<(f64, f64)> = rows.iter().map(|r| wilson(r.failures, r.n, 0.05)).collect();
+        let lo: Vec<f64> = band.iter().map(|b| 100.0 * b.0).collect();
+        let hi: Vec<f64> = band.iter().map(|b| 100.0 * b.1).collect();
+        let panel = crate::io::plot::Panel {
+            y_label: "P(failure) (%)".into(),
+            series: vec![
+                crate::io::plot::Series {
+                    label: "P(failure)".into(),
+                    x: &x,
+                    y: &p,
+                },
+                crate::io::plot::Series {
+                    label: "Wilson 95 % low".into(),
+                    x: &x,
+                    y: &lo,
+                },
+                crate::io::plot::Series {
+                    label: "Wilson 95 % high".into(),
+                    x: &x,
+                    y: &hi,
+                },
+            ],
+        };
+        files.extend(crate::io::plot::line_figure(
+            &dir.join(format!("p_failure_{k}")),
+            &format!("P(any failure) against {key}"),
+            key,
+            &[panel],
+        )?);
+    }
+    Ok(files)
+}
+
+/// Write `dir/report.html`; `figures` are the SVG files to show.
+pub fn write(
+    dir: &Path,
+    summary: &Summary,
+    run: &RunInfo,
+    figures: &[PathBuf],
+) -> crate::Result<PathBuf> {
+    let mut h = String::new();
+    let m = run.manifest;
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <title>{name}: landing envelope</title><style>{CSS}</style></head><body>\
+         <h1>{name}: landing envelope</h1>\
+         <p class=\"run\">{n} landings, seed {seed}, sampler {sampler}, envelope {version}, \
+         run digest <code>{digest}</code>, {wall:.1} s of landings</p>",
+        name = esc(&summary.name),
+        n = summary.landings,
+        seed = m["seed"],
+        sampler = esc(m["sampler"].as_str().unwrap_or("")),
+        version = summary.version,
+        digest = esc(&m["runs_digest"]["run"].as_str().unwrap_or("")
+            [..12.min(m["runs_digest"]["run"].as_str().unwrap_or("").len())]),
+        wall = m["wall_time_s"].as_f64().unwrap_or(0.0),
+    );
+    let _ = write!(
+        h,
+        "<section><h2>P(safe)</h2><p class=\"big\"><span id=\"p-safe\" data-value=\"{:e}\">{}</span> \
+         ({} of {} landings safe), at least <span id=\"p-safe-lower\" data-value=\"{:e}\">{}</span> \
+         at 95 % confidence (one-sided Clopper-Pearson)</p>\
+         <p>over the box of inputs below (each landing samples every dispersed key):</p>\
+         <table><tr><th>dispersed key</th><th>distribution</th></tr>",
+        summary.p_safe,
+        pct(summary.p_safe),
+        summary.safe,
+        summary.landings,
+        summary.p_safe_lower_95,
+        pct(summary.p_safe_lower_95)
+    );
+    for d in run.dispersions {
+        let _ = write!(
+            h,
+            "<tr><td><code>{}</code></td><td>{}{}</td></tr>",
+            esc(&d.key),
+            esc(&d.distribution.to_string()),
+            if d.relative {
+                " × configured value"
+            } else {
+                ""
+            }
+        );
+    }
+    h.push_str("</table></section>");
+    h.push_str("<section><h2>Outcomes and margins</h2><table><tr><th>outcome</th><th>landings</th><th>share</th></tr>");
+    for (k, v) in &summary.outcomes {
+        let _ = write!(
+            h,
+            "<tr><td>{}</td><td class=\"num\">{v}</td><td class=\"num\">{}</td></tr>",
+            esc(k),
+            pct(*v as f64 / summary.landings.max(1) as f64)
+        );
+    }
+    h.push_str("</table><table><tr><th>margin</th><th>least</th><th>failed</th><th>within 0.05 of the boundary</th></tr>");
+    for mg in &summary.margins {
+        let _ = write!(
+            h,
+            "<tr><td><code>{}</code></td><td class=\"num\">{:+.3}</td><td class=\"num\">{}</td><td class=\"num\">{}</td></tr>",
+            esc(&mg.column),
+            mg.least,
+            mg.failed,
+            mg.near_boundary
+        );
+    }
+    h.push_str("</table></section><section><h2>Drivers</h2><p>Logistic regression of each failure on the standardised inputs: change of log-odds per standard deviation (right: more failures).</p>");
+    for (mode, list) in &summary.drivers {
+        let scale = list
+            .iter()
+            .map(|d| d.log_odds_per_std.abs())
+            .fold(1e-12, f64::max);
+        let _ = write!(h, "<h3>{}</h3><table class=\"tornado\">", esc(mode));
+        for d in list {
+            let w = 45.0 * d.log_odds_per_std.abs() / scale;
+            let (side, style) = if d.log_odds_per_std >= 0.0 {
+                ("pos", format!("margin-left:50%;width:{w:.1}%"))
+            } else {
+                ("neg", format!("margin-left:{:.1}%;width:{w:.1}%", 50.0 - w))
+            };
+            let _ = write!(
+                h,
+                "<tr><td><code>{}</code></td><td class=\"bar\"><div class=\"{side}\" style=\"{style}\"></div></td><td class=\"num\">{:+.2}</td></tr>",
+                esc(&d.input),
+                d.log_odds_per_std
+            );
+        }
+        h.push_str("</table>");
+    }
+    h.push_str("</section><section><h2>Figures</h2>");
+    for f in figures {
+        if let Some(svg) = inline_svg(f) {
+            let name = f
+                .file_name()
+                .map(|n| n.to_string_lossy())
+                .unwrap_or_default();
+            let _ = write!(
+                h,
+                "<figure>{svg}<figcaption>{}</figcaption></figure>",
+                esc(&name)
+            );
+        }
+    }
+    h.push_str("</section><section><h2>Worst landings</h2><table><tr><th>mode</th><th>sample</th><th>margin</th><th>outcome</th><th>replay</th></tr>");
+    for (mode, list) in &summary.worst {
+        for w in list {
+            let _ = write!(
+                h,
+                "<tr><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{:+.3}</td><td>{}</td><td><code>{}</code></td></tr>",
+                esc(mode),
+                w.sample_id,
+                w.margin,
+                esc(&w.outcome),
+                esc(&w.replay)
+            );
+        }
+    }
+    h.push_str("</table></section>");
+    if !summary.requirements.is_empty() {
+        h.push_str("<section><h2>Requirements</h2><table><tr><th>requirement</th><th>required</th><th>achieved</th><th>verdict</th></tr>");
+        for r in &summary.requirements {
+            let _ = write!(
+                h,
+                "<tr><td><code>{}</code></td><td class=\"num\">{:.6}</td><td class=\"num\">{:.6}</td><td>{}</td></tr>",
+                esc(&r.key),
+                r.required,
+                r.achieved,
+                if r.met { "met" } else { "<b>NOT MET</b>" }
+            );
+        }
+        h.push_str("</table></section>");
+    }
+    h.push_str("<section><h2>Tables</h2><ul>");
+    for t in [
+        "runs.parquet",
+        "envelope.parquet",
+        "boundary.parquet",
+        "sensitivity.parquet",
+        "worst.parquet",
+        "summary.json",
+        "manifest.json",
+    ] {
+        if dir.join(t).exists() {
+            let _ = write!(h, "<li><a href=\"{t}\">{t}</a></li>");
+        }
+    }
+    h.push_str("</ul></section></body></html>\n");
+    let path = dir.join("report.html");
+    crate::io::fs::write_atomic(&path, h)?;
+    Ok(path)
+}
+
+const CSS: &str = "body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}\
+h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em}\
+table{border-collapse:collapse;margin:.5em 0 1em}td,th{padding:.2em .6em;border-bottom:1px solid #eee;text-align:left}\
+td.num{text-align:right;font-variant-numeric:tabular-nums}.big{font-size:1.3em}.run{color:#555}\
+table.tornado{width:100%;table-layout:fixed}table.tornado td:first-child{width:42%}table.tornado td.num{width:8%}td.bar{width:50%;background:linear-gradient(90deg,transparent 49.8%,#999 49.8%,#999 50.2%,transparent 50.2%)}\
+td.bar div{height:.9em}div.pos{background:#d62728}div.neg{background:#1f77b4}\
+figure{margin:1em 0}figure svg{max-width:100%;height:auto}figcaption{color:#555;font-size:.9em}";
