@@ -511,3 +511,49 @@ fn the_report_page_and_summary_agree_with_the_rows() {
         assert!(!html.contains(banned), "report.html has {banned}");
     }
 }
+
+/// On slopes of 20 to 30 deg, where the legs point relative to downhill and
+/// where the lander moves relative to downhill decide tip-over: the derived
+/// inputs `velocity_from_downhill_deg` (toward downhill: more tip-overs) and
+/// `downhill_from_nearest_leg_deg` (between legs: more) rank among the
+/// three strongest tip-over drivers, with those signs, while the raw
+/// azimuths do not.
+#[test]
+fn relative_angles_rank_among_the_top_tip_over_drivers() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("steep");
+    let status = common::envelope_bin()
+        .arg("--config")
+        .arg(common::config_path("mars"))
+        .args([
+            "--samples",
+            "3000",
+            "--quiet",
+            "--set",
+            "dispersions.\"terrain.slope_deg\".min=20",
+            "--set",
+            "simulation.max_time_s=4",
+            "--out",
+        ])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let top = summary["drivers"]["tip_over"].as_array().unwrap();
+    let find = |name: &str| {
+        top.iter()
+            .find(|d| d["input"] == name)
+            .and_then(|d| d["log_odds_per_std"].as_f64())
+    };
+    let velocity = find("velocity_from_downhill_deg");
+    let between = find("downhill_from_nearest_leg_deg");
+    assert!(velocity.is_some_and(|v| v < 0.0), "{top:?}");
+    assert!(between.is_some_and(|v| v > 0.0), "{top:?}");
+    assert!(
+        top.iter()
+            .all(|d| !d["input"].as_str().unwrap().ends_with("azimuth_deg")),
+        "{top:?}"
+    );
+}

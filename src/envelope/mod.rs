@@ -6,6 +6,7 @@
 
 pub mod boundary;
 pub mod definition;
+pub mod derived;
 pub mod interval;
 pub mod monte_carlo;
 pub mod post;
@@ -409,7 +410,8 @@ pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> crate::Result<Aggreg
             &meta,
         )?;
     }
-    let sens = sensitivity::analyse(&runs_path, &dispersed, info.rows)?;
+    let geometry = derived::Geometry::of(&stored, &dispersed);
+    let sens = sensitivity::analyse(&runs_path, &dispersed, &geometry, info.rows)?;
     let sensitivity_path = dir.join("sensitivity.parquet");
     sensitivity::write(&sensitivity_path, &sens, &meta)?;
     let worst_path = dir.join("worst.parquet");

@@ -7,6 +7,12 @@
 //!   separable mode still converges); the coefficient is the change in
 //!   log-odds per standard deviation of the input.
 //!
+//! The inputs are the dispersed keys and the derived inputs of
+//! [`super::derived`] (cosines and sines of azimuths, downhill relative to
+//! the nearest leg, velocity relative to downhill). `value` is a rank
+//! correlation in `[-1, 1]` for `method = "spearman"` and a change of
+//! log-odds per standard deviation for `method = "logistic"`.
+//!
 //! At most [`MAX_ROWS`] landings are used (every k-th sample id), and the
 //! number used is reported.
 
@@ -18,6 +24,7 @@ use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 use nalgebra::{DMatrix, DVector};
 
+use super::derived::Geometry;
 use super::{scan, Criterion};
 use crate::landing::outcome::Outcome;
 
@@ -145,11 +152,22 @@ pub fn logistic(x: &[Vec<f64>], y: &[bool]) -> (Vec<f64>, bool) {
 }
 
 /// Compute every sensitivity from `runs.parquet`.
-pub fn analyse(runs_path: &Path, dispersed: &[String], rows_total: u64) -> crate::Result<Vec<Row>> {
+pub fn analyse(
+    runs_path: &Path,
+    dispersed: &[String],
+    geometry: &Geometry,
+    rows_total: u64,
+) -> crate::Result<Vec<Row>> {
     let stride = rows_total.div_ceil(MAX_ROWS).max(1);
     let mut columns: Vec<String> = dispersed.to_vec();
     columns.extend(TARGETS.iter().map(|s| s.to_string()));
-    let mut inputs: Vec<Vec<f64>> = vec![Vec::new(); dispersed.len()];
+    let derived = geometry.inputs();
+    let names: Vec<String> = dispersed
+        .iter()
+        .cloned()
+        .chain(derived.iter().map(|d| d.name.clone()))
+        .collect();
+    let mut inputs: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let mut targets: Vec<Vec<f64>> = vec![Vec::new(); TARGETS.len()];
     let criteria: Vec<Criterion> = std::iter::once(Criterion::AnyFailure)
         .chain(Outcome::FAILURES.into_iter().map(Criterion::Mode))
@@ -173,6 +191,10 @@ pub fn analyse(runs_path: &Path, dispersed: &[String], rows_total: u64) -> crate
             for (j, k) in dispersed.iter().enumerate() {
                 inputs[j].push(b.numeric.get(k).map_or(f64::NAN, |v| v[i]));
             }
+            let value = |k: &str| b.numeric.get(k).map_or(f64::NAN, |v| v[i]);
+            for (j, d) in derived.iter().enumerate() {
+                inputs[dispersed.len() + j].push(geometry.value(d, &value));
+            }
             for (j, t) in TARGETS.iter().enumerate() {
                 targets[j].push(b.numeric.get(*t).map_or(f64::NAN, |v| v[i]));
             }
@@ -184,7 +206,7 @@ pub fn analyse(runs_path: &Path, dispersed: &[String], rows_total: u64) -> crate
     })?;
     let n = inputs.first().map_or(0, |v| v.len()) as u64;
     let mut out = Vec::new();
-    for (j, k) in dispersed.iter().enumerate() {
+    for (j, k) in names.iter().enumerate() {
         for (t, tv) in TARGETS.iter().zip(&targets) {
             let (a, b): (Vec<f64>, Vec<f64>) = inputs[j]
                 .iter()
@@ -214,7 +236,7 @@ pub fn analyse(runs_path: &Path, dispersed: &[String], rows_total: u64) -> crate
         } else {
             logistic(&inputs, y)
         };
-        for (j, key) in dispersed.iter().enumerate() {
+        for (j, key) in names.iter().enumerate() {
             out.push(Row {
                 input: key.clone(),
                 target: name.to_string(),
