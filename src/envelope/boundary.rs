@@ -596,9 +596,9 @@ fn plot_boundaries(
                     .filter(|p| p.series_value == *s || (s.is_nan() && p.series_value.is_nan()))
                     .collect();
                 let label = if s.is_nan() {
-                    pts[0].y.clone()
+                    crate::io::plot::label(&pts[0].y)
                 } else {
-                    format!("{} = {s}", pts[0].series)
+                    format!("{} = {s}", crate::io::plot::label(&pts[0].series))
                 };
                 (
                     label,
@@ -608,7 +608,10 @@ fn plot_boundaries(
             })
             .collect();
         let panel = crate::io::plot::Panel {
-            y_label: format!("critical {}", pts[0].y),
+            y_label: format!(
+                "Critical {}",
+                crate::io::plot::label(&pts[0].y).to_lowercase()
+            ),
             series: data
                 .iter()
                 .map(|(l, x, y)| crate::io::plot::Series {
@@ -621,7 +624,7 @@ fn plot_boundaries(
         files.extend(crate::io::plot::line_figure(
             &dir.join(format!("boundary_{k}")),
             &format!("{}: {name} ({})", doc.name(), pts[0].criterion),
-            &pts[0].x,
+            &crate::io::plot::label(&pts[0].x),
             &[panel],
         )?);
     }

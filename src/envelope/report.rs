@@ -111,8 +111,11 @@ pub fn probability_figures(dir: &Path, profiles: &[BinRow]) -> crate::Result<Vec
         };
         files.extend(crate::io::plot::line_figure(
             &dir.join(format!("p_failure_{k}")),
-            &format!("P(any failure) against {key}"),
-            key,
+            &format!(
+                "P(any failure) against {}",
+                crate::io::plot::label(key).to_lowercase()
+            ),
+            &crate::io::plot::label(key),
             &[panel],
         )?);
     }

@@ -36,32 +36,39 @@ pub fn metadata(config_toml: &str, extra: &[(&str, String)]) -> Vec<(String, Str
     out
 }
 
-/// The unit of a column, read off its name's suffix.
-pub fn unit_of(name: &str) -> Option<&'static str> {
-    const UNITS: [(&str, &str); 16] = [
-        ("_mps", "m/s"),
-        ("_mps2", "m/s^2"),
-        ("_dps", "deg/s"),
-        ("_deg", "deg"),
-        ("_rad", "rad"),
-        ("_m", "m"),
-        ("_s", "s"),
-        ("_n", "N"),
-        ("_j", "J"),
-        ("_kg", "kg"),
-        ("_g", "g (9.80665 m/s^2)"),
-        ("_pa", "Pa"),
-        ("_hz", "Hz"),
-        ("_kg_m3", "kg/m^3"),
-        ("_n_per_m", "N/m"),
-        ("_fraction", "1"),
-    ];
+/// The unit suffix of a name (`_mps`), if it has one.
+pub fn unit_suffix(name: &str) -> Option<&'static str> {
     UNITS
         .iter()
         .filter(|(suffix, _)| name.ends_with(suffix))
         .max_by_key(|(suffix, _)| suffix.len())
-        .map(|(_, unit)| *unit)
+        .map(|(suffix, _)| *suffix)
 }
+
+/// The unit of a column, read off its name's suffix.
+pub fn unit_of(name: &str) -> Option<&'static str> {
+    unit_suffix(name).and_then(|s| UNITS.iter().find(|(k, _)| *k == s).map(|(_, u)| *u))
+}
+
+/// Unit suffixes of names and their units.
+const UNITS: [(&str, &str); 16] = [
+    ("_mps", "m/s"),
+    ("_mps2", "m/s^2"),
+    ("_dps", "deg/s"),
+    ("_deg", "deg"),
+    ("_rad", "rad"),
+    ("_m", "m"),
+    ("_s", "s"),
+    ("_n", "N"),
+    ("_j", "J"),
+    ("_kg", "kg"),
+    ("_g", "g (9.80665 m/s^2)"),
+    ("_pa", "Pa"),
+    ("_hz", "Hz"),
+    ("_kg_m3", "kg/m^3"),
+    ("_n_per_m", "N/m"),
+    ("_fraction", "1"),
+];
 
 /// A column of `array` (one column of a batch named `name`) as its Arrow
 /// array type, or an error naming the column and the type expected.

@@ -103,6 +103,22 @@ fn bounds<'a>(it: impl Iterator<Item = &'a f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// Series of at most this many points get a marker at each (sweeps and
+/// binned probabilities, not time histories).
+const MARKED_POINTS: usize = 60;
+
+/// A tick label with the digits it needs: `1800`, `0.25`, never `-0`.
+fn tick(v: f64) -> String {
+    let v = if v.abs() < 1e-12 { 0.0 } else { v };
+    let s = format!("{v:.4}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
+
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     title: &str,
@@ -130,6 +146,8 @@ where
             .configure_mesh()
             .x_desc(x_label)
             .y_desc(panel.y_label.as_str())
+            .x_label_formatter(&|v| tick(*v))
+            .y_label_formatter(&|v| tick(*v))
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(|e| crate::err!("{e:?}"))?;
@@ -140,6 +158,11 @@ where
                     .zip(s.y.iter())
                     .filter(|(x, y)| x.is_finite() && y.is_finite())
                     .map(|(x, y)| (*x, *y));
+            if s.x.len() <= MARKED_POINTS {
+                chart
+                    .draw_series(points.clone().map(|p| Circle::new(p, 4, color.filled())))
+                    .map_err(|e| crate::err!("{e:?}"))?;
+            }
             chart
                 .draw_series(LineSeries::new(points, color.stroke_width(2)))
                 .map_err(|e| crate::err!("{e:?}"))?
@@ -289,6 +312,53 @@ pub fn compare_rigid(
     )
 }
 
+/// Prose axis label with unit of a config key or column: the label table
+/// for the keys an engineer disperses most, else the key's last word(s)
+/// with its unit suffix read off (`soil.density_kg_m3` ⇒ `Density
+/// (kg/m^3)`).
+pub fn label(key: &str) -> String {
+    const TABLE: [(&str, &str); 14] = [
+        ("terrain.slope_deg", "Slope (deg)"),
+        ("terrain.downhill_azimuth_deg", "Downhill azimuth (deg)"),
+        ("touchdown.vertical_velocity_mps", "Vertical velocity (m/s)"),
+        (
+            "touchdown.horizontal_velocity_mps",
+            "Horizontal velocity (m/s)",
+        ),
+        ("touchdown.velocity_azimuth_deg", "Velocity azimuth (deg)"),
+        ("touchdown.pitch_deg", "Pitch (deg)"),
+        ("touchdown.roll_deg", "Roll (deg)"),
+        ("touchdown.yaw_deg", "Yaw (deg)"),
+        ("touchdown.pitch_rate_dps", "Pitch rate (deg/s)"),
+        ("touchdown.roll_rate_dps", "Roll rate (deg/s)"),
+        ("soil.friction_coefficient", "Footpad friction coefficient"),
+        ("soil.friction_angle_deg", "Soil friction angle (deg)"),
+        ("soil.density_kg_m3", "Soil density (kg/m^3)"),
+        ("soil.cohesion_pa", "Soil cohesion (Pa)"),
+    ];
+    if let Some((_, l)) = TABLE.iter().find(|(k, _)| *k == key) {
+        return (*l).to_string();
+    }
+    let last = key.rsplit('.').next().unwrap_or(key);
+    let unit = crate::io::parquet::unit_of(last);
+    let mut words = last.to_string();
+    if let Some(u) = unit {
+        let suffix = crate::io::parquet::unit_suffix(last).unwrap_or("");
+        words.truncate(words.len() - suffix.len());
+        let words = words.replace('_', " ");
+        return format!("{} ({u})", capitalise(words.trim()));
+    }
+    capitalise(&words.replace('_', " "))
+}
+
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_uppercase().collect::<String>() + c.as_str(),
+        None => String::new(),
+    }
+}
+
 /// A colour from white (0) to deep red (1).
 fn heat(p: f64) -> RGBColor {
     let p = if p.is_finite() {
@@ -322,6 +392,17 @@ pub fn heat_map(
     {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| crate::err!("{e:?}");
         root.fill(&WHITE).map_err(e)?;
+        // The colour scale runs to the largest cell probability (rounded up
+        // to a 1-2-5 step), so that a few per cent of tip-over shows.
+        let top = nice_ceiling(
+            cells
+                .iter()
+                .filter(|c| c.5 > 0)
+                .map(|c| c.4)
+                .fold(0.0, f64::max),
+        );
+        let (root, bar) = root.split_horizontally(root.dim_in_pixel().0 as i32 - 110);
+        colour_bar(&bar, top).map_err(e)?;
         let (x0, x1) = bounds(cells.iter().flat_map(|c| [&c.0, &c.1]));
         let (y0, y1) = bounds(cells.iter().flat_map(|c| [&c.2, &c.3]));
         let mut chart = ChartBuilder::on(&root)
@@ -333,8 +414,10 @@ pub fn heat_map(
             .map_err(e)?;
         chart
             .configure_mesh()
-            .x_desc(labels.0)
-            .y_desc(labels.1)
+            .x_desc(label(labels.0))
+            .y_desc(label(labels.1))
+            .x_label_formatter(&|v| tick(*v))
+            .y_label_formatter(&|v| tick(*v))
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(e)?;
@@ -343,7 +426,7 @@ pub fn heat_map(
                 let color = if c.5 == 0 {
                     RGBColor(230, 230, 230)
                 } else {
-                    heat(c.4)
+                    heat(c.4 / top)
                 };
                 Rectangle::new([(c.0, c.2), (c.1, c.3)], color.filled())
             }))
@@ -351,9 +434,9 @@ pub fn heat_map(
         chart
             .draw_series(cells.iter().filter(|c| c.5 > 0).map(|c| {
                 Text::new(
-                    format!("{:.0}%", 100.0 * c.4),
+                    format!("{} n={}", percent(c.4), c.5),
                     (0.5 * (c.0 + c.1), 0.5 * (c.2 + c.3)),
-                    ("sans-serif", 12),
+                    ("sans-serif", 11).into_font().style(FontStyle::Normal),
                 )
             }))
             .map_err(e)?;
@@ -374,6 +457,66 @@ pub fn heat_map(
         Ok(())
     }
     svg_and_png!(stem, (900, 650), draw_map(title, labels, cells, curve))
+}
+
+/// `p` as a percentage with the digits it needs.
+fn percent(p: f64) -> String {
+    if p == 0.0 {
+        "0%".into()
+    } else if p < 0.01 {
+        format!("{:.1}%", 100.0 * p)
+    } else {
+        format!("{:.0}%", 100.0 * p)
+    }
+}
+
+/// The least 1-2-5 step at or above `p` (at least 1 %, at most 1).
+fn nice_ceiling(p: f64) -> f64 {
+    let p = p.clamp(0.01, 1.0);
+    let decade = 10f64.powf(p.log10().floor());
+    for m in [1.0, 2.0, 5.0, 10.0] {
+        if m * decade >= p - 1e-12 {
+            return (m * decade).min(1.0);
+        }
+    }
+    1.0
+}
+
+/// A vertical colour bar from 0 to `top`, labelled in per cent.
+fn colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    top: f64,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let (w, h) = area.dim_in_pixel();
+    let (x0, y0, y1) = (20i32, 60i32, h as i32 - 60);
+    let steps = 50;
+    for k in 0..steps {
+        let f0 = k as f64 / steps as f64;
+        let f1 = (k + 1) as f64 / steps as f64;
+        let ya = y1 - ((y1 - y0) as f64 * f1) as i32;
+        let yb = y1 - ((y1 - y0) as f64 * f0) as i32;
+        area.draw(&Rectangle::new(
+            [(x0, ya), (x0 + 22, yb)],
+            heat(f0).filled(),
+        ))?;
+    }
+    area.draw(&Rectangle::new([(x0, y0), (x0 + 22, y1)], BLACK))?;
+    for k in 0..=4 {
+        let f = k as f64 / 4.0;
+        let y = y1 - ((y1 - y0) as f64 * f) as i32;
+        area.draw(&Text::new(
+            percent(f * top),
+            (x0 + 28, y - 7),
+            ("sans-serif", 13),
+        ))?;
+    }
+    area.draw(&Text::new(
+        "P(failure)",
+        (x0 - 10, y0 - 30),
+        ("sans-serif", 13),
+    ))?;
+    let _ = w;
+    Ok(())
 }
 
 /// Histograms, one panel each: `(label, bin edges, counts, limit)`.
