@@ -57,9 +57,14 @@ assert summary["outcomes"] == {k: int(v) for k, v in df["outcome"].value_counts(
 for m in modes:
     assert summary["modes"][m] == int(df[m].sum()), m
 assert 0.0 < summary["p_safe_lower_95"] <= summary["p_safe"]
-# No empty-string sentinels in any table of the run: missing is null.
+# No empty-string sentinels in any table of the run (missing is null), a
+# unit on every float column, the config in every file's metadata.
 import glob
 for f in glob.glob(sys.argv[1] + "/*.parquet"):
+    assert b"envelope.config" in pq.read_metadata(f).metadata, f
+    for field in pq.read_schema(f):
+        if pa.types.is_floating(field.type):
+            assert field.metadata and b"unit" in field.metadata, (f, field.name)
     tab = pq.read_table(f)
     for c in tab.column_names:
         if pa.types.is_string(tab.schema.field(c).type) or pa.types.is_dictionary(tab.schema.field(c).type):

@@ -1,6 +1,8 @@
 """Read the gear analysis tables as an analyst would and assert the types.
 
-Usage: python3 .ci/interop_gear.py DIR (an `envelope gear` output folder).
+Usage: python3 .ci/interop_gear.py DIR [SIMULATE_DIR] (an `envelope gear` output
+folder, and optionally an `envelope simulate` one whose tables get the same
+metadata checks).
 """
 import sys
 
@@ -19,4 +21,15 @@ assert hist["iterations"].dtype == pl.UInt64
 # The capability curve per friction, as one would plot Fig. 6.
 curve = cap.pivot_table(index="surface_angle_deg", columns="friction_coefficient", values="max_energy_j")
 assert curve.shape[1] == cap["friction_coefficient"].nunique()
+# Units on every float column, the config in every file's metadata.
+import glob
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+for f in glob.glob(d + "/*.parquet") + glob.glob(sys.argv[2] + "/*.parquet" if len(sys.argv) > 2 else "/nonexistent/*"):
+    assert b"envelope.config" in pq.read_metadata(f).metadata, f
+    for field in pq.read_schema(f):
+        if pa.types.is_floating(field.type):
+            assert field.metadata and b"unit" in field.metadata, (f, field.name)
 print(f"gear interop ok: {len(cap)} cases, {hist.height} steps")

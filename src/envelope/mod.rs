@@ -315,6 +315,17 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> cra
             false,
         ));
     }
+    let fields: Vec<Field> = fields
+        .into_iter()
+        .map(|f| {
+            let name = f.name().clone();
+            if f.metadata().is_empty() {
+                with_unit(f, &name)
+            } else {
+                f
+            }
+        })
+        .collect();
     let schema = Arc::new(Schema::new(fields));
     let s = |f: &dyn Fn(&BinRow) -> String| {
         Arc::new(StringArray::from_iter_values(rows.iter().map(f))) as ArrayRef

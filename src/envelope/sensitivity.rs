@@ -257,7 +257,7 @@ pub fn write(path: &Path, rows: &[Row], metadata: &[(String, String)]) -> crate:
         Field::new("input", DataType::Utf8, false),
         Field::new("target", DataType::Utf8, false),
         Field::new("method", DataType::Utf8, false),
-        Field::new("value", DataType::Float64, false),
+        crate::io::parquet::with_unit(Field::new("value", DataType::Float64, false), "value"),
         Field::new("n", DataType::UInt64, false),
         Field::new("events", DataType::UInt64, false),
         Field::new("converged", DataType::Boolean, false),

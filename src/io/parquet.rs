@@ -45,13 +45,41 @@ pub fn unit_suffix(name: &str) -> Option<&'static str> {
         .map(|(suffix, _)| *suffix)
 }
 
-/// The unit of a column, read off its name's suffix.
+/// The unit of a column: by its whole name for the columns whose unit is
+/// that of another column (`x_lo` in the unit of the key named in `x`) or
+/// none of the suffixes, else read off its name's suffix.
 pub fn unit_of(name: &str) -> Option<&'static str> {
+    const NAMED: [(&str, &str); 16] = [
+        ("level", "1"),
+        (
+            "value",
+            "1 (method spearman) or log-odds per standard deviation (logistic)",
+        ),
+        ("x_lo", "unit of the key named in x"),
+        ("x_hi", "unit of the key named in x"),
+        ("x_value", "unit of the key named in x"),
+        ("y_lo", "unit of the key named in y"),
+        ("y_hi", "unit of the key named in y"),
+        ("y_critical", "unit of the key named in y"),
+        ("y_safe", "unit of the key named in y"),
+        ("y_fail", "unit of the key named in y"),
+        ("y_lowest_fail", "unit of the key named in y"),
+        ("y_highest_safe", "unit of the key named in y"),
+        ("series_value", "unit of the key named in series"),
+        ("mean_iterations", "count"),
+        ("max_iterations", "count"),
+        ("margin", "1"),
+    ];
+    if let Some((_, u)) = NAMED.iter().find(|(k, _)| *k == name) {
+        return Some(u);
+    }
     unit_suffix(name).and_then(|s| UNITS.iter().find(|(k, _)| *k == s).map(|(_, u)| *u))
 }
 
 /// Unit suffixes of names and their units.
-const UNITS: [(&str, &str); 16] = [
+const UNITS: [(&str, &str); 18] = [
+    ("_coefficient", "1"),
+    ("_in_contact", "1 in contact, 0 not"),
     ("_mps", "m/s"),
     ("_mps2", "m/s^2"),
     ("_dps", "deg/s"),
