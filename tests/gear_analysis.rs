@@ -280,7 +280,8 @@ fn gear_command_writes_tables_and_plots() {
         "gear_history.parquet",
         "gear_capability.parquet",
         "gear_capability.svg",
-        "gear_load_stroke_1.svg",
+        "gear_load_stroke_mu0p4.svg",
+        "gear_load_stroke_mu0p8.svg",
     ] {
         assert!(dir.path().join(f).exists(), "{f}");
     }

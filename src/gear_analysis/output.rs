@@ -152,6 +152,18 @@ pub fn write_tables(
     Ok(vec![history, capability])
 }
 
+/// The load-stroke figure's file stem, named by what it shows:
+/// `gear_load_stroke_mu0p4` for μ = 0.4 (and `_az30` with several
+/// azimuths; `p` for the decimal point, which a file stem cannot carry).
+fn file_label(az: f64, mu: f64, azimuths: usize) -> String {
+    let name = |v: f64| v.to_string().replace('.', "p").replace('-', "m");
+    if azimuths > 1 {
+        format!("gear_load_stroke_mu{}_az{}", name(mu), name(az))
+    } else {
+        format!("gear_load_stroke_mu{}", name(mu))
+    }
+}
+
 fn mu_label(az: f64, mu: f64, azimuths: usize) -> String {
     if azimuths > 1 {
         format!("mu {mu} (azimuth {az} deg)")
@@ -214,7 +226,7 @@ pub fn plots(dir: &Path, a: &Analysis, results: &[CaseResult]) -> crate::Result<
         "surface angle (deg)",
         &[panel],
     )?;
-    for (k, g) in groups.iter().enumerate() {
+    for g in &groups {
         let cases: Vec<&CaseResult> = of(*g).collect();
         let stroke: Vec<Vec<Vec<f64>>> = cases
             .iter()
@@ -250,7 +262,7 @@ pub fn plots(dir: &Path, a: &Analysis, results: &[CaseResult]) -> crate::Result<
             })
             .collect();
         paths.extend(plot::line_figure(
-            &dir.join(format!("gear_load_stroke_{}", k + 1)),
+            &dir.join(file_label(g.0, g.1, azimuths)),
             &format!(
                 "{}: member load against stroke, {}",
                 a.name,

@@ -51,9 +51,10 @@ where
 {
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
-        .label_font(("sans-serif", 14))
+        .label_font(("sans-serif", 13))
         .draw()
         .map_err(|e| crate::err!("{e:?}"))
 }
@@ -76,7 +77,8 @@ pub struct Panel<'a> {
     pub series: Vec<Series<'a>>,
 }
 
-const COLORS: [RGBColor; 8] = [
+/// Ten distinct colours (Tableau 10); with more series the widths differ.
+const COLORS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -85,7 +87,12 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(140, 86, 75),
     RGBColor(227, 119, 194),
     RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
 ];
+
+/// Room right of every chart for its legend, px.
+const LEGEND_WIDTH: u32 = 220;
 
 fn bounds<'a>(it: impl Iterator<Item = &'a f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -138,6 +145,7 @@ where
         let (y0, y1) = bounds(panel.series.iter().flat_map(|s| s.y.iter()));
         let mut chart = ChartBuilder::on(&area)
             .margin(12)
+            .margin_right(LEGEND_WIDTH)
             .x_label_area_size(40)
             .y_label_area_size(70)
             .build_cartesian_2d(x0..x1, y0..y1)
@@ -151,8 +159,12 @@ where
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(|e| crate::err!("{e:?}"))?;
+        let count = panel.series.len();
         for (k, s) in panel.series.iter().enumerate() {
             let color = COLORS[k % COLORS.len()];
+            // Earlier series drawn wider, so that identical curves (legs of
+            // a symmetric landing) stay visible under the later ones.
+            let width = 2 + (count - 1 - k).min(3) as u32;
             let points =
                 s.x.iter()
                     .zip(s.y.iter())
@@ -164,14 +176,23 @@ where
                     .map_err(|e| crate::err!("{e:?}"))?;
             }
             chart
-                .draw_series(LineSeries::new(points, color.stroke_width(2)))
-                .map_err(|e| crate::err!("{e:?}"))?
-                .label(s.label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
+                .draw_series(LineSeries::new(points, color.stroke_width(width)))
+                .map_err(|e| crate::err!("{e:?}"))?;
+            // The legend sits in the margin right of the data, never on it.
+            let (w, _) = area.dim_in_pixel();
+            let (x, y) = (w as i32 - LEGEND_WIDTH as i32 + 16, 24 + 20 * k as i32);
+            area.draw(&PathElement::new(
+                vec![(x, y), (x + 24, y)],
+                color.stroke_width(width),
+            ))
+            .map_err(|e| crate::err!("{e:?}"))?;
+            area.draw(&Text::new(
+                s.label.clone(),
+                (x + 32, y - 7),
+                ("sans-serif", 13),
+            ))
+            .map_err(|e| crate::err!("{e:?}"))?;
         }
-        legend(&mut chart)?;
     }
     root.present().map_err(|e| crate::err!("{e:?}"))?;
     Ok(())
@@ -186,11 +207,12 @@ pub fn line_figure(
     panels: &[Panel],
 ) -> crate::Result<Vec<PathBuf>> {
     let height = 300 * panels.len() as u32 + 40;
-    svg_and_png!(stem, (900, height), draw(title, x_label, panels))
+    svg_and_png!(stem, (1100, height), draw(title, x_label, panels))
 }
 
-/// The paper's Figs. 9 and 10 for one landing: c.g. accelerations, and main
-/// strut load and stroke of every leg, against time.
+/// The paper's Figs. 9 and 10 for one landing (c.g. accelerations, and main
+/// strut load and stroke of every leg, against time), the tilt and static
+/// stability margin against time, and the footpad tracks in plan view.
 pub fn landing_figures(
     dir: &Path,
     name: &str,
@@ -242,6 +264,46 @@ pub fn landing_figures(
         &format!("{name}: main strut load and stroke"),
         "time, s",
         &strut,
+    )?);
+    let attitude = [
+        Panel {
+            y_label: "Tilt (deg)".into(),
+            series: vec![Series {
+                label: "body z from vertical".into(),
+                x: t,
+                y: col("tilt_deg"),
+            }],
+        },
+        Panel {
+            y_label: "Stability margin (deg)".into(),
+            series: vec![Series {
+                label: "c.g. to nearest edge".into(),
+                x: t,
+                y: col("stability_margin_deg"),
+            }],
+        },
+    ];
+    files.extend(line_figure(
+        &dir.join("attitude"),
+        &format!("{name}: tilt and static stability margin"),
+        "time, s",
+        &attitude,
+    )?);
+    let tracks = [Panel {
+        y_label: "y (m)".into(),
+        series: (0..legs)
+            .map(|i| Series {
+                label: format!("footpad {i}"),
+                x: col(&format!("pad{i}_x_m")),
+                y: col(&format!("pad{i}_y_m")),
+            })
+            .collect(),
+    }];
+    files.extend(line_figure(
+        &dir.join("footpad_tracks"),
+        &format!("{name}: footpad tracks, plan view"),
+        "x (m)",
+        &tracks,
     )?);
     Ok(files)
 }
@@ -456,7 +518,7 @@ pub fn heat_map(
         root.present().map_err(e)?;
         Ok(())
     }
-    svg_and_png!(stem, (900, 650), draw_map(title, labels, cells, curve))
+    svg_and_png!(stem, (1000, 650), draw_map(title, labels, cells, curve))
 }
 
 /// `p` as a percentage with the digits it needs.
