@@ -46,6 +46,9 @@ pub struct Sweep {
     /// The config with `set` applied, and the x, y (and series) keys
     /// resolved to their numbers.
     builder: CaseBuilder,
+    /// The campaign's other dispersed keys and the configured values the
+    /// sweep holds them at (its fixed conditions).
+    pub fixed: Vec<(String, f64)>,
 }
 
 /// One point of a boundary curve.
@@ -175,6 +178,13 @@ fn sweep(doc: &Document, path: &str, b: &RawBoundary) -> ConfigResult<Sweep> {
     }
     let builder = CaseBuilder::new(&fixed, &keys)
         .map_err(|e| ConfigError::new(path, format!("`{}`: {}", e.key, e.message)))?;
+    let raw = fixed.raw()?;
+    let held: Vec<(String, f64)> = raw
+        .dispersions
+        .keys()
+        .filter(|k| !keys.contains(k))
+        .filter_map(|k| raw.number(k).map(|v| (k.clone(), v)))
+        .collect();
     let sweep = Sweep {
         name,
         x,
@@ -184,6 +194,7 @@ fn sweep(doc: &Document, path: &str, b: &RawBoundary) -> ConfigResult<Sweep> {
         scan_points,
         criterion,
         builder,
+        fixed: held,
     };
     sweep.check_corners(path)?;
     Ok(sweep)
@@ -545,6 +556,36 @@ pub fn write_replacing(
     write(path, &all, metadata)
 }
 
+/// The caption of sweep figure `boundary_K` (and of the heat map its curve
+/// is drawn on): the conditions the sweep holds fixed.
+pub fn caption(s: &Sweep) -> String {
+    let held: Vec<String> = s
+        .fixed
+        .iter()
+        .map(|(k, v)| {
+            format!(
+                "{} = {v}",
+                crate::io::plot::lower_first(&crate::io::plot::label(k))
+            )
+        })
+        .collect();
+    let mut text = format!(
+        "Direct sweep ({}): critical {} against {}, bisected to {} of its range",
+        s.criterion.name(),
+        crate::io::plot::lower_first(&crate::io::plot::label(&s.y.0)),
+        crate::io::plot::lower_first(&crate::io::plot::label(&s.x.0)),
+        s.tolerance
+    );
+    if !held.is_empty() {
+        text.push_str(&format!(
+            "; every other dispersed input held at its configured value: {}",
+            held.join(", ")
+        ));
+    }
+    text.push_str(". A marker at the top of the range means safe up to it.");
+    text
+}
+
 /// Run every `[[boundary]]` sweep of `doc` on `threads` workers (0: all
 /// cores) and write their rows to `dir/boundary.parquet` (keeping its Monte
 /// Carlo rows) with a plot per sweep; returns the points and the files.
@@ -603,14 +644,24 @@ fn plot_boundaries(
                 (
                     label,
                     of.iter().map(|p| p.x_value).collect(),
-                    of.iter().map(|p| p.y_critical).collect(),
+                    // Safe to the top of the range: drawn there (the
+                    // curve's lower bound), not left out.
+                    of.iter()
+                        .map(|p| {
+                            if p.safe_at_max {
+                                p.y_safe
+                            } else {
+                                p.y_critical
+                            }
+                        })
+                        .collect(),
                 )
             })
             .collect();
         let panel = crate::io::plot::Panel {
             y_label: format!(
                 "Critical {}",
-                crate::io::plot::label(&pts[0].y).to_lowercase()
+                crate::io::plot::lower_first(&crate::io::plot::label(&pts[0].y))
             ),
             series: data
                 .iter()

@@ -119,7 +119,9 @@ pub fn page(
     let profiles = super::report::input_profiles(dir)?;
     let mut written = super::report::probability_figures(dir, &profiles)?;
     let config = manifest["config"].as_str().unwrap_or("");
-    let raw = Document::parse(config, "manifest")?.raw()?;
+    let doc = Document::parse(config, "manifest")?;
+    let raw = doc.raw()?;
+    let sweeps = boundary::sweeps(&doc)?;
     let dispersions = raw
         .dispersions
         .iter()
@@ -133,6 +135,13 @@ pub fn page(
         .collect();
     figures.sort();
     figures.dedup();
+    let figures: Vec<(PathBuf, String)> = figures
+        .into_iter()
+        .map(|f| {
+            let caption = super::report::caption(&f, &sweeps);
+            (f, caption)
+        })
+        .collect();
     let info = super::report::RunInfo {
         dispersions: &dispersions,
         manifest: &manifest,

@@ -113,7 +113,7 @@ pub fn probability_figures(dir: &Path, profiles: &[BinRow]) -> crate::Result<Vec
             &dir.join(format!("p_failure_{k}")),
             &format!(
                 "P(any failure) against {}",
-                crate::io::plot::label(key).to_lowercase()
+                crate::io::plot::lower_first(&crate::io::plot::label(key))
             ),
             &crate::io::plot::label(key),
             &[panel],
@@ -122,12 +122,43 @@ pub fn probability_figures(dir: &Path, profiles: &[BinRow]) -> crate::Result<Vec
     Ok(files)
 }
 
-/// Write `dir/report.html`; `figures` are the SVG files to show.
+/// What a figure of the run shows, in words, from its file name.
+pub fn caption(file: &Path, sweeps: &[super::boundary::Sweep]) -> String {
+    let stem = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let index = |prefix: &str| {
+        stem.strip_prefix(prefix)
+            .and_then(|k| k.parse::<usize>().ok())
+    };
+    if let Some(s) = index("boundary_").and_then(|k| sweeps.get(k)) {
+        return super::boundary::caption(s);
+    }
+    if index("envelope_").is_some() {
+        return "Cells: the failure probability of the landings in each cell, every other input \
+                dispersed (n per cell). Black curve, where drawn: the direct sweep, which holds \
+                the other inputs at their configured values (see its figure)."
+            .into();
+    }
+    if index("p_failure_").is_some() {
+        return "P(any failure) in 10 equal bins of this input, every other input dispersed; the \
+                other two lines bound its Wilson 95 % interval."
+            .into();
+    }
+    if stem == "margins" {
+        return "Each failure mode's margin over the campaign: below 0 the mode failed.".into();
+    }
+    stem
+}
+
+/// Write `dir/report.html`; `figures` are the SVG files to show with their
+/// captions.
 pub fn write(
     dir: &Path,
     summary: &Summary,
     run: &RunInfo,
-    figures: &[PathBuf],
+    figures: &[(PathBuf, String)],
 ) -> crate::Result<PathBuf> {
     let mut h = String::new();
     let m = run.manifest;
@@ -219,7 +250,7 @@ pub fn write(
         h.push_str("</table>");
     }
     h.push_str("</section><section><h2>Figures</h2>");
-    for f in figures {
+    for (f, caption) in figures {
         if let Some(svg) = inline_svg(f) {
             let name = f
                 .file_name()
@@ -227,7 +258,8 @@ pub fn write(
                 .unwrap_or_default();
             let _ = write!(
                 h,
-                "<figure>{svg}<figcaption>{}</figcaption></figure>",
+                "<figure>{svg}<figcaption>{} <span class=\"file\">({})</span></figcaption></figure>",
+                esc(caption),
                 esc(&name)
             );
         }

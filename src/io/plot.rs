@@ -413,6 +413,16 @@ pub fn label(key: &str) -> String {
     capitalise(&words.replace('_', " "))
 }
 
+/// A label inside a sentence: its first letter in lower case (units keep
+/// their case: `crush load (N)`).
+pub fn lower_first(s: &str) -> String {
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_lowercase().collect::<String>() + c.as_str(),
+        None => String::new(),
+    }
+}
+
 fn capitalise(s: &str) -> String {
     let mut c = s.chars();
     match c.next() {
