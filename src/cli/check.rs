@@ -11,10 +11,16 @@ pub fn cmd_check(c: &Common, json: bool) -> anyhow::Result<i32> {
     let valid = envelope::envelope::validate::document(&doc, &Default::default())?;
     if valid.study.is_some() {
         let report = check_report::report(&envelope::build_model(&doc)?);
+        // The digest of the resolved config (overrides applied), as
+        // report.html shows it for the run.
+        let digest = envelope::campaign::folder::hash_text(&doc.to_toml());
         if json {
-            outln!("{}", serde_json::to_string_pretty(&report)?);
+            let mut v = serde_json::to_value(&report)?;
+            v["config_digest"] = digest.into();
+            outln!("{}", serde_json::to_string_pretty(&v)?);
         } else {
             outln!("{}", report.to_string().trim_end());
+            outln!("  config digest        {}", &digest[..16]);
         }
     }
     if let Some(g) = valid.gear {

@@ -556,7 +556,7 @@ pub fn write_replacing(
     write(path, &all, metadata)
 }
 
-/// The caption of sweep figure `boundary_K` (and of the heat map its curve
+/// The caption of sweep figure `boundary_<name>` (and of the heat map its curve
 /// is drawn on): the conditions the sweep holds fixed.
 pub fn caption(s: &Sweep) -> String {
     let held: Vec<String> = s
@@ -625,7 +625,7 @@ fn plot_boundaries(
     let mut names: Vec<&str> = points.iter().map(|p| p.boundary.as_str()).collect();
     names.dedup();
     let mut files = Vec::new();
-    for (k, name) in names.iter().enumerate() {
+    for name in &names {
         let pts: Vec<_> = points.iter().filter(|p| p.boundary == *name).collect();
         let mut series: Vec<f64> = pts.iter().map(|p| p.series_value).collect();
         series.dedup_by(|a, b| a == b || (a.is_nan() && b.is_nan()));
@@ -673,7 +673,7 @@ fn plot_boundaries(
                 .collect(),
         };
         files.extend(crate::io::plot::line_figure(
-            &dir.join(format!("boundary_{k}")),
+            &dir.join(format!("boundary_{}", crate::io::plot::slug(name))),
             &format!("{}: {name} ({})", doc.name(), pts[0].criterion),
             &crate::io::plot::label(&pts[0].x),
             &[panel],

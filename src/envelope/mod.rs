@@ -528,7 +528,7 @@ pub fn plot(
         .map(|r| r.envelope.as_str())
         .collect();
     names.dedup();
-    for (k, env) in names.iter().enumerate() {
+    for env in &names {
         let rows: Vec<&BinRow> = agg.rows.iter().filter(|r| r.envelope == *env).collect();
         let cells: Vec<_> = rows
             .iter()
@@ -549,7 +549,7 @@ pub fn plot(
             .collect();
         let title = format!("{name}: P({}) — {env}", rows[0].criterion);
         files.extend(crate::io::plot::heat_map(
-            &dir.join(format!("envelope_{k}")),
+            &dir.join(format!("envelope_{}", crate::io::plot::slug(env))),
             &title,
             (x, y),
             &cells,

@@ -74,12 +74,12 @@ pub fn input_profiles(dir: &Path) -> crate::Result<Vec<BinRow>> {
 }
 
 /// P(failure) against each dispersed input with the Wilson 95 % band, as
-/// figures `p_failure_K.svg/png` (K in key order); returns the files.
+/// figures `p_failure_<key>.svg/png`; returns the files.
 pub fn probability_figures(dir: &Path, profiles: &[BinRow]) -> crate::Result<Vec<PathBuf>> {
     let mut keys: Vec<&str> = profiles.iter().map(|r| r.x.as_str()).collect();
     keys.dedup();
     let mut files = Vec::new();
-    for (k, key) in keys.iter().enumerate() {
+    for key in &keys {
         let rows: Vec<&BinRow> = profiles.iter().filter(|r| r.x == *key).collect();
         if rows.is_empty() {
             continue;
@@ -110,7 +110,7 @@ pub fn probability_figures(dir: &Path, profiles: &[BinRow]) -> crate::Result<Vec
             ],
         };
         files.extend(crate::io::plot::line_figure(
-            &dir.join(format!("p_failure_{k}")),
+            &dir.join(format!("p_failure_{}", crate::io::plot::slug(key))),
             &format!(
                 "P(any failure) against {}",
                 crate::io::plot::lower_first(&crate::io::plot::label(key))
@@ -128,20 +128,19 @@ pub fn caption(file: &Path, sweeps: &[super::boundary::Sweep]) -> String {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let index = |prefix: &str| {
-        stem.strip_prefix(prefix)
-            .and_then(|k| k.parse::<usize>().ok())
-    };
-    if let Some(s) = index("boundary_").and_then(|k| sweeps.get(k)) {
+    let named = |prefix: &str| stem.strip_prefix(prefix).map(str::to_owned);
+    if let Some(s) =
+        named("boundary_").and_then(|n| sweeps.iter().find(|s| crate::io::plot::slug(&s.name) == n))
+    {
         return super::boundary::caption(s);
     }
-    if index("envelope_").is_some() {
+    if named("envelope_").is_some() {
         return "Cells: the failure probability of the landings in each cell, every other input \
                 dispersed (n per cell). Black curve, where drawn: the direct sweep, which holds \
                 the other inputs at their configured values (see its figure)."
             .into();
     }
-    if index("p_failure_").is_some() {
+    if named("p_failure_").is_some() {
         return "P(any failure) in 10 equal bins of this input, every other input dispersed; the \
                 other two lines bound its Wilson 95 % interval."
             .into();
@@ -168,14 +167,14 @@ pub fn write(
          <title>{name}: landing envelope</title><style>{CSS}</style></head><body>\
          <h1>{name}: landing envelope</h1>\
          <p class=\"run\">{n} landings, seed {seed}, sampler {sampler}, envelope {version}, \
-         run digest <code>{digest}</code>, {wall:.1} s of landings</p>",
+         config digest <code>{config}</code> (as <code>envelope check</code> prints it), \
+         {wall:.1} s of landings</p>",
         name = esc(&summary.name),
         n = summary.landings,
         seed = m["seed"],
         sampler = esc(m["sampler"].as_str().unwrap_or("")),
         version = summary.version,
-        digest = esc(&m["runs_digest"]["run"].as_str().unwrap_or("")
-            [..12.min(m["runs_digest"]["run"].as_str().unwrap_or("").len())]),
+        config = &crate::campaign::folder::hash_text(m["config"].as_str().unwrap_or(""))[..16],
         wall = m["wall_time_s"].as_f64().unwrap_or(0.0),
     );
     let _ = write!(

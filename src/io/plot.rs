@@ -413,6 +413,23 @@ pub fn label(key: &str) -> String {
     capitalise(&words.replace('_', " "))
 }
 
+/// A file-name part of a name: lower-case letters, digits and single
+/// underscores (`critical touchdown.horizontal_velocity_mps vs slope` ⇒
+/// `critical_touchdown_horizontal_velocity_mps_vs_slope`), at most 80
+/// characters.
+pub fn slug(s: &str) -> String {
+    let mut out = String::new();
+    for c in s.chars() {
+        if c.is_ascii_alphanumeric() {
+            out.push(c.to_ascii_lowercase());
+        } else if !out.ends_with('_') {
+            out.push('_');
+        }
+    }
+    let out = out.trim_matches('_');
+    out.chars().take(80).collect()
+}
+
 /// A label inside a sentence: its first letter in lower case (units keep
 /// their case: `crush load (N)`).
 pub fn lower_first(s: &str) -> String {
@@ -477,8 +494,13 @@ pub fn heat_map(
         colour_bar(&bar, top).map_err(e)?;
         let (x0, x1) = bounds(cells.iter().flat_map(|c| [&c.0, &c.1]));
         let (y0, y1) = bounds(cells.iter().flat_map(|c| [&c.2, &c.3]));
+        let caption = if curve.is_empty() {
+            title.to_string()
+        } else {
+            format!("{title} (black: direct sweep)")
+        };
         let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 20))
+            .caption(caption, ("sans-serif", 20))
             .margin(12)
             .x_label_area_size(45)
             .y_label_area_size(70)
@@ -513,17 +535,13 @@ pub fn heat_map(
             }))
             .map_err(e)?;
         if !curve.is_empty() {
+            // Named in the title, not by a legend over the cells.
             chart
                 .draw_series(LineSeries::new(
                     curve.iter().copied(),
                     BLACK.stroke_width(3),
                 ))
-                .map_err(e)?
-                .label("critical (direct sweep)")
-                .legend(|(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(3))
-                });
-            legend(&mut chart)?;
+                .map_err(e)?;
         }
         root.present().map_err(e)?;
         Ok(())
