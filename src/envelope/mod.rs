@@ -547,6 +547,14 @@ pub fn plot(
             })
             .map(|p| (p.x_value, p.y_critical))
             .collect();
+        // The Monte Carlo boundary of this envelope at P = 50 %, with its
+        // band (y_safe..y_fail from the Wilson bounds of the fit).
+        let monte_carlo: Vec<(f64, f64, f64, f64)> = agg
+            .monte_carlo
+            .iter()
+            .filter(|p| p.boundary == **env && (p.level - 0.5).abs() < 1e-9)
+            .map(|p| (p.x_value, p.y_critical, p.y_safe, p.y_fail))
+            .collect();
         let title = format!("{name}: P({}) — {env}", rows[0].criterion);
         files.extend(crate::io::plot::heat_map(
             &dir.join(format!("envelope_{}", crate::io::plot::slug(env))),
@@ -554,6 +562,7 @@ pub fn plot(
             (x, y),
             &cells,
             &curve,
+            &monte_carlo,
         )?);
     }
     crate::io::fault::point("plots");

@@ -137,7 +137,8 @@ pub fn caption(file: &Path, sweeps: &[super::boundary::Sweep]) -> String {
     if named("envelope_").is_some() {
         return "Cells: the failure probability of the landings in each cell, every other input \
                 dispersed (n per cell). Black curve, where drawn: the direct sweep, which holds \
-                the other inputs at their configured values (see its figure)."
+                the other inputs at their configured values (see its figure). Blue: where the \
+                cells' monotone fit crosses P = 50 %, with the band of its Wilson 95 % bounds."
             .into();
     }
     if named("p_failure_").is_some() {

@@ -468,6 +468,7 @@ pub fn heat_map(
     labels: (&str, &str),
     cells: &[(f64, f64, f64, f64, f64, u64)],
     curve: &[(f64, f64)],
+    monte_carlo: &[(f64, f64, f64, f64)],
 ) -> crate::Result<Vec<PathBuf>> {
     fn draw_map<DB: DrawingBackend>(
         root: DrawingArea<DB, Shift>,
@@ -475,6 +476,7 @@ pub fn heat_map(
         labels: (&str, &str),
         cells: &[(f64, f64, f64, f64, f64, u64)],
         curve: &[(f64, f64)],
+        monte_carlo: &[(f64, f64, f64, f64)],
     ) -> crate::Result<()>
     where
         DB::ErrorType: 'static,
@@ -494,13 +496,20 @@ pub fn heat_map(
         colour_bar(&bar, top).map_err(e)?;
         let (x0, x1) = bounds(cells.iter().flat_map(|c| [&c.0, &c.1]));
         let (y0, y1) = bounds(cells.iter().flat_map(|c| [&c.2, &c.3]));
-        let caption = if curve.is_empty() {
+        let mut said = Vec::new();
+        if !curve.is_empty() {
+            said.push("black: sweep");
+        }
+        if !monte_carlo.is_empty() {
+            said.push("blue: P = 50 % ± 95 %");
+        }
+        let caption = if said.is_empty() {
             title.to_string()
         } else {
-            format!("{title} (black: direct sweep)")
+            format!("{title} ({})", said.join("; "))
         };
         let mut chart = ChartBuilder::on(&root)
-            .caption(caption, ("sans-serif", 20))
+            .caption(caption, ("sans-serif", 17))
             .margin(12)
             .x_label_area_size(45)
             .y_label_area_size(70)
@@ -543,10 +552,34 @@ pub fn heat_map(
                 ))
                 .map_err(e)?;
         }
+        let finite = |v: f64| v.is_finite();
+        let blue = COLORS[0];
+        for (k, width) in [(1usize, 3u32), (2, 1), (3, 1)] {
+            let line: Vec<(f64, f64)> = monte_carlo
+                .iter()
+                .map(|p| (p.0, [p.1, p.2, p.3][k - 1]))
+                .filter(|p| finite(p.1))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(
+                    line.iter().copied(),
+                    blue.stroke_width(width),
+                ))
+                .map_err(e)?;
+            if k == 1 {
+                chart
+                    .draw_series(line.iter().map(|p| Circle::new(*p, 3, blue.filled())))
+                    .map_err(e)?;
+            }
+        }
         root.present().map_err(e)?;
         Ok(())
     }
-    svg_and_png!(stem, (1000, 650), draw_map(title, labels, cells, curve))
+    svg_and_png!(
+        stem,
+        (1000, 650),
+        draw_map(title, labels, cells, curve, monte_carlo)
+    )
 }
 
 /// `p` as a percentage with the digits it needs.
