@@ -582,7 +582,11 @@ pub fn caption(s: &Sweep) -> String {
             held.join(", ")
         ));
     }
-    text.push_str(". A marker at the top of the range means safe up to it.");
+    text.push_str(
+        ". A marker at the top of the range means safe up to it; where the verdict turns safe \
+         again above the crossing, a second line marks the highest safe value found (the band \
+         in which it flips).",
+    );
     text
 }
 
@@ -629,35 +633,47 @@ fn plot_boundaries(
         let pts: Vec<_> = points.iter().filter(|p| p.boundary == *name).collect();
         let mut series: Vec<f64> = pts.iter().map(|p| p.series_value).collect();
         series.dedup_by(|a, b| a == b || (a.is_nan() && b.is_nan()));
-        let data: Vec<(String, Vec<f64>, Vec<f64>)> = series
-            .iter()
-            .map(|s| {
-                let of: Vec<_> = pts
+        let mut data: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
+        for s in &series {
+            let of: Vec<_> = pts
+                .iter()
+                .filter(|p| p.series_value == *s || (s.is_nan() && p.series_value.is_nan()))
+                .collect();
+            let label = if s.is_nan() {
+                crate::io::plot::label(&pts[0].y)
+            } else {
+                format!("{} = {s}", crate::io::plot::label(&pts[0].series))
+            };
+            let x: Vec<f64> = of.iter().map(|p| p.x_value).collect();
+            // Safe to the top of the range: drawn there (the curve's lower
+            // bound), not left out.
+            let y = of
+                .iter()
+                .map(|p| {
+                    if p.safe_at_max {
+                        p.y_safe
+                    } else {
+                        p.y_critical
+                    }
+                })
+                .collect();
+            data.push((label.clone(), x.clone(), y));
+            // Where the verdict is not monotonic, the top of the band in
+            // which it flips (the highest safe value found).
+            if of.iter().any(|p| p.non_monotonic) {
+                let top = of
                     .iter()
-                    .filter(|p| p.series_value == *s || (s.is_nan() && p.series_value.is_nan()))
+                    .map(|p| {
+                        if p.non_monotonic {
+                            p.y_highest_safe
+                        } else {
+                            p.y_critical
+                        }
+                    })
                     .collect();
-                let label = if s.is_nan() {
-                    crate::io::plot::label(&pts[0].y)
-                } else {
-                    format!("{} = {s}", crate::io::plot::label(&pts[0].series))
-                };
-                (
-                    label,
-                    of.iter().map(|p| p.x_value).collect(),
-                    // Safe to the top of the range: drawn there (the
-                    // curve's lower bound), not left out.
-                    of.iter()
-                        .map(|p| {
-                            if p.safe_at_max {
-                                p.y_safe
-                            } else {
-                                p.y_critical
-                            }
-                        })
-                        .collect(),
-                )
-            })
-            .collect();
+                data.push((format!("{label}: safe again up to"), x, top));
+            }
+        }
         let panel = crate::io::plot::Panel {
             y_label: format!(
                 "Critical {}",
