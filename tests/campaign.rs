@@ -157,12 +157,8 @@ fn shards_merged_equal_a_single_run() {
         );
     }
     let merge = |out: &str, shards: &[&str]| {
-        let mut cmd = common::envelope_bin();
-        cmd.arg("merge").arg("--out").arg(p(out));
-        for s in shards {
-            cmd.arg(p(s));
-        }
-        cmd.output().unwrap()
+        let shards: Vec<_> = shards.iter().map(|s| p(s)).collect();
+        common::merge(&p(out), &shards)
     };
     let ok = merge("merged", &["s2", "s1", "s3"]);
     assert!(

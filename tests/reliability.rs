@@ -205,12 +205,8 @@ fn merge_and_aggregate_refuse_tables_that_do_not_match_their_manifests() {
             .unwrap());
     }
     let merge = |out: &str, shards: &[&str]| {
-        let mut cmd = common::envelope_bin();
-        cmd.arg("merge").arg("--out").arg(p(out));
-        for s in shards {
-            cmd.arg(p(s));
-        }
-        cmd.output().unwrap()
+        let shards: Vec<_> = shards.iter().map(|s| p(s)).collect();
+        common::merge(&p(out), &shards)
     };
     ok(merge("merged", &["s1", "s2"]));
     ok(common::envelope_bin()

@@ -39,6 +39,15 @@ fn esc(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// One table row: code-formatted key cell, then right-aligned number cells.
+fn row(h: &mut String, key: &str, numbers: &[String]) {
+    let _ = write!(h, "<tr><td><code>{}</code></td>", esc(key));
+    for n in numbers {
+        let _ = write!(h, "<td class=\"num\">{n}</td>");
+    }
+    h.push_str("</tr>");
+}
+
 fn pct(p: f64) -> String {
     if p > 0.0 && p < 0.001 {
         format!("{:.4} %", 100.0 * p)
@@ -217,14 +226,12 @@ pub fn write(
     }
     h.push_str("</table><table><tr><th>margin</th><th>least</th><th>failed</th><th>within 0.05 of the boundary</th></tr>");
     for mg in &summary.margins {
-        let _ = write!(
-            h,
-            "<tr><td><code>{}</code></td><td class=\"num\">{:+.3}</td><td class=\"num\">{}</td><td class=\"num\">{}</td></tr>",
-            esc(&mg.column),
-            mg.least,
-            mg.failed,
-            mg.near_boundary
-        );
+        let numbers = [
+            format!("{:+.3}", mg.least),
+            mg.failed.to_string(),
+            mg.near_boundary.to_string(),
+        ];
+        row(&mut h, &mg.column, &numbers);
     }
     h.push_str("</table></section><section><h2>Drivers</h2><p>Logistic regression of each failure on the standardised inputs: change of log-odds per standard deviation (right: more failures).</p>");
     for (mode, list) in &summary.drivers {
@@ -282,14 +289,13 @@ pub fn write(
     if !summary.requirements.is_empty() {
         h.push_str("<section><h2>Requirements</h2><table><tr><th>requirement</th><th>required</th><th>achieved</th><th>verdict</th></tr>");
         for r in &summary.requirements {
-            let _ = write!(
-                h,
-                "<tr><td><code>{}</code></td><td class=\"num\">{:.6}</td><td class=\"num\">{:.6}</td><td>{}</td></tr>",
-                esc(&r.key),
-                r.required,
-                r.achieved,
-                if r.met { "met" } else { "<b>NOT MET</b>" }
-            );
+            let verdict = if r.met { "met" } else { "<b>NOT MET</b>" };
+            let numbers = [
+                format!("{:.6}", r.required),
+                format!("{:.6}", r.achieved),
+                verdict.to_string(),
+            ];
+            row(&mut h, &r.key, &numbers);
         }
         h.push_str("</table></section>");
     }

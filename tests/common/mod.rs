@@ -181,3 +181,11 @@ pub fn small_campaign(out: &std::path::Path, extra: &[&str]) -> std::process::Co
     cmd.arg("--quiet").arg("--out").arg(out).args(extra);
     cmd
 }
+
+/// `envelope merge --out OUT SHARD...`, its output.
+pub fn merge(out: &std::path::Path, shards: &[std::path::PathBuf]) -> std::process::Output {
+    let mut cmd = envelope_bin();
+    cmd.arg("merge").arg("--out").arg(out);
+    cmd.args(shards);
+    cmd.output().unwrap()
+}
