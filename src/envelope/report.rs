@@ -215,13 +215,29 @@ pub fn write(
         );
     }
     h.push_str("</table></section>");
-    h.push_str("<section><h2>Outcomes and margins</h2><table><tr><th>outcome</th><th>landings</th><th>share</th></tr>");
+    h.push_str("<section><h2>Outcomes and margins</h2><table class=\"share\"><tr><th>outcome</th><th>landings</th><th>share</th><th></th></tr>");
     for (k, v) in &summary.outcomes {
+        let share = *v as f64 / summary.landings.max(1) as f64;
+        let colour = if k == "stable" { "#2ca02c" } else { "#d62728" };
         let _ = write!(
             h,
-            "<tr><td>{}</td><td class=\"num\">{v}</td><td class=\"num\">{}</td></tr>",
+            "<tr><td>{}</td><td class=\"num\">{v}</td><td class=\"num\">{}</td>\
+             <td class=\"sharebar\"><div style=\"width:{:.1}%;background:{colour}\"></div></td></tr>",
             esc(k),
-            pct(*v as f64 / summary.landings.max(1) as f64)
+            pct(share),
+            100.0 * share
+        );
+    }
+    h.push_str("</table><p>Failure modes flagged (a landing can fail several ways; the outcome is the first in time):</p><table class=\"share\">");
+    for (mode, n) in &summary.modes {
+        let share = *n as f64 / summary.landings.max(1) as f64;
+        let _ = write!(
+            h,
+            "<tr><td>{}</td><td class=\"num\">{n}</td><td class=\"num\">{}</td>\
+             <td class=\"sharebar\"><div style=\"width:{:.1}%;background:#d62728\"></div></td></tr>",
+            esc(mode),
+            pct(share),
+            100.0 * share
         );
     }
     h.push_str("</table><table><tr><th>margin</th><th>least</th><th>failed</th><th>within 0.05 of the boundary</th></tr>");
@@ -325,4 +341,5 @@ table{border-collapse:collapse;margin:.5em 0 1em}td,th{padding:.2em .6em;border-
 td.num{text-align:right;font-variant-numeric:tabular-nums}.big{font-size:1.3em}.run{color:#555}\
 table.tornado{width:100%;table-layout:fixed}table.tornado td:first-child{width:42%}table.tornado td.num{width:8%}td.bar{width:50%;background:linear-gradient(90deg,transparent 49.8%,#999 49.8%,#999 50.2%,transparent 50.2%)}\
 td.bar div{height:.9em}div.pos{background:#d62728}div.neg{background:#1f77b4}\
+table.share{min-width:60%}td.sharebar{width:45%}td.sharebar div{height:.9em}\
 figure{margin:1em 0}figure svg{max-width:100%;height:auto}figcaption{color:#555;font-size:.9em}";

@@ -38,27 +38,6 @@ macro_rules! svg_and_png {
     }};
 }
 
-/// The legend box every chart here uses.
-fn legend<'a, DB: DrawingBackend + 'a>(
-    chart: &mut ChartContext<
-        'a,
-        DB,
-        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
-    >,
-) -> crate::Result<()>
-where
-    DB::ErrorType: 'static,
-{
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()
-        .map_err(|e| crate::err!("{e:?}"))
-}
-
 /// One line of a panel.
 pub struct Series<'a> {
     /// Legend label.
@@ -670,10 +649,19 @@ pub fn histograms(
                 .y_label_area_size(70)
                 .build_cartesian_2d(x0..x1, 0.0..top)
                 .map_err(e)?;
+            // The limit is named in the axis label, not by a legend over
+            // the bars.
+            let desc = format!(
+                "{} (red line: limit {}, failed below it; beyond the axis in the end bins)",
+                self::label(label),
+                tick(*limit)
+            );
             chart
                 .configure_mesh()
-                .x_desc(label.as_str())
+                .x_desc(desc)
                 .y_desc("landings")
+                .x_label_formatter(&|v| tick(*v))
+                .y_label_formatter(&|v| tick(*v))
                 .label_style(("sans-serif", 14))
                 .draw()
                 .map_err(e)?;
@@ -690,12 +678,7 @@ pub fn histograms(
                     [(*limit, 0.0), (*limit, top)],
                     COLORS[1].stroke_width(3),
                 ))
-                .map_err(e)?
-                .label(format!("limit {limit}"))
-                .legend(|(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], COLORS[1].stroke_width(3))
-                });
-            legend(&mut chart)?;
+                .map_err(e)?;
         }
         root.present().map_err(e)?;
         Ok(())
