@@ -89,6 +89,16 @@ impl FolderLock {
                     pid.trim()
                 );
             }
+            // A file system without locks (Lustre mounted without `flock`,
+            // some NFS): say so and go on unlocked rather than refuse the
+            // cluster's scratch space.
+            Err(std::fs::TryLockError::Error(e)) if unsupported(&e) => {
+                eprintln!(
+                    "envelope: warning: {} does not support file locks ({e}); running without \
+                     the folder lock: do not start two runs into this folder",
+                    dir.display()
+                );
+            }
             Err(std::fs::TryLockError::Error(e)) => return fs::at("lock", &path, Err(e)),
         }
         // The pid is for the message of a second run; a stale pid of a
@@ -131,6 +141,12 @@ impl Drop for FolderLock {
             }
         }
     }
+}
+
+/// Whether a lock error means the file system has no locks (ENOLCK,
+/// ENOSYS, EOPNOTSUPP on Linux), as opposed to a failure to report.
+fn unsupported(e: &std::io::Error) -> bool {
+    e.kind() == std::io::ErrorKind::Unsupported || matches!(e.raw_os_error(), Some(37 | 38 | 95))
 }
 
 /// SHA-256 (hex) and size of a file, read in 1 MiB blocks.
