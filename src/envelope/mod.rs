@@ -14,6 +14,7 @@ pub mod report;
 pub mod requirements;
 pub mod runs;
 pub mod sensitivity;
+pub mod subset;
 pub mod summary;
 pub mod validate;
 pub mod worst;
