@@ -38,6 +38,30 @@ macro_rules! svg_and_png {
     }};
 }
 
+/// The grid, axis labels and ticks every chart here uses.
+fn mesh<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    x: &str,
+    y: &str,
+) -> crate::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_mesh()
+        .x_desc(x)
+        .y_desc(y)
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| crate::err!("{e:?}"))
+}
+
 /// One line of a panel.
 pub struct Series<'a> {
     /// Legend label.
@@ -129,15 +153,7 @@ where
             .y_label_area_size(70)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(|e| crate::err!("{e:?}"))?;
-        chart
-            .configure_mesh()
-            .x_desc(x_label)
-            .y_desc(panel.y_label.as_str())
-            .x_label_formatter(&|v| tick(*v))
-            .y_label_formatter(&|v| tick(*v))
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(|e| crate::err!("{e:?}"))?;
+        mesh(&mut chart, x_label, &panel.y_label)?;
         let count = panel.series.len();
         for (k, s) in panel.series.iter().enumerate() {
             let color = COLORS[k % COLORS.len()];
@@ -494,15 +510,7 @@ pub fn heat_map(
             .y_label_area_size(70)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(e)?;
-        chart
-            .configure_mesh()
-            .x_desc(label(labels.0))
-            .y_desc(label(labels.1))
-            .x_label_formatter(&|v| tick(*v))
-            .y_label_formatter(&|v| tick(*v))
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(e)?;
+        mesh(&mut chart, &label(labels.0), &label(labels.1))?;
         chart
             .draw_series(cells.iter().map(|c| {
                 let color = if c.5 == 0 {
@@ -656,15 +664,7 @@ pub fn histograms(
                 self::label(label),
                 tick(*limit)
             );
-            chart
-                .configure_mesh()
-                .x_desc(desc)
-                .y_desc("landings")
-                .x_label_formatter(&|v| tick(*v))
-                .y_label_formatter(&|v| tick(*v))
-                .label_style(("sans-serif", 14))
-                .draw()
-                .map_err(e)?;
+            mesh(&mut chart, &desc, "landings")?;
             chart
                 .draw_series(counts.iter().enumerate().map(|(k, c)| {
                     Rectangle::new(
