@@ -15,7 +15,6 @@ use std::sync::Arc;
 
 use arrow::array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt64Array};
 use arrow::datatypes::{DataType, Field, Schema};
-use arrow::record_batch::RecordBatch;
 use rayon::prelude::*;
 
 use super::Criterion;
@@ -455,10 +454,7 @@ pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> cr
         b(&|p| p.fails_at_min),
         b(&|p| p.safe_at_max),
     ];
-    let batch = RecordBatch::try_new(schema.clone(), cols)?;
-    let mut w = crate::io::parquet::Writer::create(path, schema, metadata, &[])?;
-    w.write(&batch)?;
-    w.finish()
+    crate::io::parquet::write_table(path, schema, cols, metadata)
 }
 
 /// Read `boundary.parquet` back (for replacing one method's rows).

@@ -363,10 +363,7 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> cra
     for m in Outcome::FAILURES {
         cols.push(u(&|r| r.per_mode[m]));
     }
-    let batch = RecordBatch::try_new(schema.clone(), cols)?;
-    let mut w = crate::io::parquet::Writer::create(path, schema, metadata, &[])?;
-    w.write(&batch)?;
-    w.finish()
+    crate::io::parquet::write_table(path, schema, cols, metadata)
 }
 
 /// Recompute `envelope.parquet` in `dir` from its `runs.parquet`, with the

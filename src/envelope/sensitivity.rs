@@ -21,7 +21,6 @@ use std::sync::Arc;
 
 use arrow::array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt64Array};
 use arrow::datatypes::{DataType, Field, Schema};
-use arrow::record_batch::RecordBatch;
 use nalgebra::{DMatrix, DVector};
 
 use super::derived::Geometry;
@@ -277,10 +276,7 @@ pub fn write(path: &Path, rows: &[Row], metadata: &[(String, String)]) -> crate:
             rows.iter().map(|r| Some(r.converged)),
         )),
     ];
-    let batch = RecordBatch::try_new(schema.clone(), cols)?;
-    let mut w = crate::io::parquet::Writer::create(path, schema, metadata, &[])?;
-    w.write(&batch)?;
-    w.finish()
+    crate::io::parquet::write_table(path, schema, cols, metadata)
 }
 
 #[cfg(test)]

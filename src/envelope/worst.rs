@@ -8,7 +8,6 @@ use std::sync::Arc;
 
 use arrow::array::{ArrayRef, Float64Array, StringArray, UInt64Array};
 use arrow::datatypes::{DataType, Field, Schema};
-use arrow::record_batch::RecordBatch;
 
 use super::Runs;
 use crate::landing::outcome::Outcome;
@@ -123,10 +122,7 @@ pub fn write(path: &Path, ranking: &Ranking, metadata: &[(String, String)]) -> c
             rows.iter().map(|w| w.outcome.as_str()),
         )),
     ];
-    let batch = RecordBatch::try_new(schema.clone(), cols)?;
-    let mut w = crate::io::parquet::Writer::create(path, schema, metadata, &[])?;
-    w.write(&batch)?;
-    w.finish()
+    crate::io::parquet::write_table(path, schema, cols, metadata)
 }
 
 #[cfg(test)]

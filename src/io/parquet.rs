@@ -150,6 +150,19 @@ pub fn read_all(path: &Path) -> crate::Result<Vec<RecordBatch>> {
         .map_err(|e| named(&e))
 }
 
+/// Write one small table (one batch of `columns`) to `path`, atomically.
+pub fn write_table(
+    path: &Path,
+    schema: SchemaRef,
+    columns: Vec<arrow::array::ArrayRef>,
+    metadata: &[(String, String)],
+) -> crate::Result<()> {
+    let batch = RecordBatch::try_new(schema.clone(), columns)?;
+    let mut w = Writer::create(path, schema, metadata, &[])?;
+    w.write(&batch)?;
+    w.finish()
+}
+
 /// A Parquet file being written under a temporary name (removed if the
 /// writer is dropped unfinished, e.g. on a full disk).
 pub struct Writer {
