@@ -377,11 +377,7 @@ pub fn prior_identity(out: &Path) -> Result<Option<serde_json::Value>, String> {
     }
     let manifest = out.join(MANIFEST);
     if manifest.exists() {
-        let m: serde_json::Value = std::fs::read_to_string(&manifest)
-            .ok()
-            .and_then(|t| serde_json::from_str(&t).ok())
-            .unwrap_or_default();
-        return match m.get("identity") {
+        return match manifest_value(out).get("identity") {
             Some(id) => Ok(Some(id.clone())),
             None => Err(format!("{} of another version", manifest.display())),
         };
@@ -392,6 +388,16 @@ pub fn prior_identity(out: &Path) -> Result<Option<serde_json::Value>, String> {
     Ok(None)
 }
 
+/// The manifest in `out` as JSON, unverified (null when absent or
+/// unreadable): for placing an earlier run's outputs, never for trusting
+/// its table (that is [`verified_manifest`]).
+fn manifest_value(out: &Path) -> serde_json::Value {
+    std::fs::read_to_string(out.join(MANIFEST))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or_default()
+}
+
 /// Files of an earlier run recorded in `out` (progress and manifest).
 fn recorded_files(out: &Path) -> Vec<String> {
     let mut files = Progress::read(out)
@@ -399,11 +405,7 @@ fn recorded_files(out: &Path) -> Vec<String> {
         .flatten()
         .map(|p| p.files)
         .unwrap_or_default();
-    let manifest: serde_json::Value = std::fs::read_to_string(out.join(MANIFEST))
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or_default();
-    if let Some(list) = manifest.get("files").and_then(|f| f.as_array()) {
+    if let Some(list) = manifest_value(out).get("files").and_then(|f| f.as_array()) {
         files.extend(list.iter().filter_map(|f| f.as_str().map(str::to_owned)));
     }
     files

@@ -39,7 +39,7 @@ pub fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
         .iter()
         .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
         .collect();
-    for f in envelope::envelope::post::page(dir, &summary, &figures)? {
+    for f in envelope::envelope::post::page(dir, &summary, &agg, &figures)? {
         outln!("  wrote {}", f.display());
     }
     super::campaign::report_requirements(&summary)

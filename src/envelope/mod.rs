@@ -371,7 +371,7 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> cra
 /// (`worst.parquet`).
 pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> crate::Result<Aggregate> {
     let _lock = crate::campaign::folder::FolderLock::acquire(dir)?;
-    crate::campaign::folder::verified_manifest(dir)?;
+    let manifest = crate::campaign::folder::verified_manifest(dir)?;
     let runs_path = dir.join("runs.parquet");
     let info = inspect(&runs_path)?;
     let text = info.metadata.get("envelope.config").ok_or_else(|| {
@@ -435,6 +435,7 @@ pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> crate::Result<Aggreg
         sensitivity: sens,
         sensitivity_path,
         monte_carlo,
+        manifest,
     })
 }
 
@@ -606,4 +607,6 @@ pub struct Aggregate {
     pub sensitivity_path: std::path::PathBuf,
     /// Monte Carlo boundary points of the 2-D envelopes.
     pub monte_carlo: Vec<boundary::Point>,
+    /// The run's manifest, verified against its `runs.parquet` on the way.
+    pub manifest: serde_json::Value,
 }

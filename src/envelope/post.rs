@@ -94,7 +94,7 @@ pub fn finish(
     if !progress.is_done(Phase::Report) {
         crate::io::fault::point("report");
         let mut files = vec![summary::write(dir, &summary)?];
-        files.extend(page(dir, &summary, &progress.files)?);
+        files.extend(page(dir, &summary, &agg, &progress.files)?);
         progress.mark(dir, Phase::Report, &files)?;
     }
     let files: Vec<PathBuf> = progress.files.iter().map(|f| dir.join(f)).collect();
@@ -107,15 +107,16 @@ pub fn finish(
     }))
 }
 
-/// `report.html` of the finished run in `dir`, with the figures among
-/// `files` (relative names) and its input profiles; returns the files
-/// written.
+/// `report.html` of the finished run in `dir` (its tables in `agg`), with
+/// the figures among `files` (relative names) and its input profiles;
+/// returns the files written.
 pub fn page(
     dir: &Path,
     summary: &summary::Summary,
+    agg: &Aggregate,
     files: &[String],
 ) -> crate::Result<Vec<PathBuf>> {
-    let manifest = folder::verified_manifest(dir)?;
+    let manifest = &agg.manifest;
     let profiles = super::report::input_profiles(dir)?;
     let mut written = super::report::probability_figures(dir, &profiles)?;
     let config = manifest["config"].as_str().unwrap_or("");
@@ -144,17 +145,16 @@ pub fn page(
         .collect();
     let info = super::report::RunInfo {
         dispersions: &dispersions,
-        manifest: &manifest,
+        manifest,
     };
     written.push(super::report::write(dir, summary, &info, &figures)?);
     Ok(written)
 }
 
-/// The summary of the finished landings in `dir` (outcome counts from its
-/// verified manifest).
+/// The summary of the finished landings in `dir` (outcome counts from the
+/// manifest `agg` verified).
 pub fn report(dir: &Path, name: &str, agg: &Aggregate) -> crate::Result<summary::Summary> {
-    let m = folder::verified_manifest(dir)?;
-    let outcomes = serde_json::from_value(m["counts"].clone()).unwrap_or_default();
+    let outcomes = serde_json::from_value(agg.manifest["counts"].clone()).unwrap_or_default();
     summary::build(name, dir, agg, outcomes, super::worst::WORST)
 }
 

@@ -150,7 +150,8 @@ pub fn estimate(dim: usize, seed: u64, s: &Settings, g: impl Fn(&[f64]) -> f64 +
     let mut probability = 1.0;
     let mut cov2 = 0.0;
     let mut evaluations = n;
-    for level in 0..=s.max_levels {
+    let mut level = 0;
+    loop {
         let mut values: Vec<f64> = points.iter().map(|p| p.1).collect();
         values.sort_by(f64::total_cmp);
         let quantile = 0.5 * (values[seeds_per_level - 1] + values[seeds_per_level]);
@@ -203,8 +204,8 @@ pub fn estimate(dim: usize, seed: u64, s: &Settings, g: impl Fn(&[f64]) -> f64 +
             .collect();
         evaluations = chains.len() * (steps - 1);
         points = chains.iter().flatten().cloned().collect();
+        level += 1;
     }
-    unreachable!("the last level returns")
 }
 
 /// A modified-Metropolis chain of `steps` states from `start` (included),
