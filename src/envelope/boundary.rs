@@ -641,32 +641,20 @@ fn plot_boundaries(
                 format!("{} = {s}", crate::io::plot::label(&pts[0].series))
             };
             let x: Vec<f64> = of.iter().map(|p| p.x_value).collect();
+            // Each point's critical value, or `other` where `when` holds.
+            let curve = |when: fn(&Point) -> bool, other: fn(&Point) -> f64| -> Vec<f64> {
+                of.iter()
+                    .map(|p| if when(p) { other(p) } else { p.y_critical })
+                    .collect()
+            };
             // Safe to the top of the range: drawn there (the curve's lower
             // bound), not left out.
-            let y = of
-                .iter()
-                .map(|p| {
-                    if p.safe_at_max {
-                        p.y_safe
-                    } else {
-                        p.y_critical
-                    }
-                })
-                .collect();
+            let y = curve(|p| p.safe_at_max, |p| p.y_safe);
             data.push((label.clone(), x.clone(), y));
             // Where the verdict is not monotonic, the top of the band in
             // which it flips (the highest safe value found).
             if of.iter().any(|p| p.non_monotonic) {
-                let top = of
-                    .iter()
-                    .map(|p| {
-                        if p.non_monotonic {
-                            p.y_highest_safe
-                        } else {
-                            p.y_critical
-                        }
-                    })
-                    .collect();
+                let top = curve(|p| p.non_monotonic, |p| p.y_highest_safe);
                 data.push((format!("{label}: safe again up to"), x, top));
             }
         }

@@ -217,28 +217,12 @@ pub fn write(
     h.push_str("</table></section>");
     h.push_str("<section><h2>Outcomes and margins</h2><table class=\"share\"><tr><th>outcome</th><th>landings</th><th>share</th><th></th></tr>");
     for (k, v) in &summary.outcomes {
-        let share = *v as f64 / summary.landings.max(1) as f64;
         let colour = if k == "stable" { "#2ca02c" } else { "#d62728" };
-        let _ = write!(
-            h,
-            "<tr><td>{}</td><td class=\"num\">{v}</td><td class=\"num\">{}</td>\
-             <td class=\"sharebar\"><div style=\"width:{:.1}%;background:{colour}\"></div></td></tr>",
-            esc(k),
-            pct(share),
-            100.0 * share
-        );
+        share_row(&mut h, k, *v, summary.landings, colour);
     }
     h.push_str("</table><p>Failure modes flagged (a landing can fail several ways; the outcome is the first in time):</p><table class=\"share\">");
     for (mode, n) in &summary.modes {
-        let share = *n as f64 / summary.landings.max(1) as f64;
-        let _ = write!(
-            h,
-            "<tr><td>{}</td><td class=\"num\">{n}</td><td class=\"num\">{}</td>\
-             <td class=\"sharebar\"><div style=\"width:{:.1}%;background:#d62728\"></div></td></tr>",
-            esc(mode),
-            pct(share),
-            100.0 * share
-        );
+        share_row(&mut h, mode, *n, summary.landings, "#d62728");
     }
     h.push_str("</table><table><tr><th>margin</th><th>least</th><th>failed</th><th>within 0.05 of the boundary</th></tr>");
     for mg in &summary.margins {
@@ -343,3 +327,16 @@ table.tornado{width:100%;table-layout:fixed}table.tornado td:first-child{width:4
 td.bar div{height:.9em}div.pos{background:#d62728}div.neg{background:#1f77b4}\
 table.share{min-width:60%}td.sharebar{width:45%}td.sharebar div{height:.9em}\
 figure{margin:1em 0}figure svg{max-width:100%;height:auto}figcaption{color:#555;font-size:.9em}";
+
+/// One row of a share table: name, count, percentage and a bar.
+fn share_row(h: &mut String, name: &str, count: u64, landings: u64, colour: &str) {
+    let share = count as f64 / landings.max(1) as f64;
+    let _ = write!(
+        h,
+        "<tr><td>{}</td><td class=\"num\">{count}</td><td class=\"num\">{}</td>\
+         <td class=\"sharebar\"><div style=\"width:{:.1}%;background:{colour}\"></div></td></tr>",
+        esc(name),
+        pct(share),
+        100.0 * share
+    );
+}
