@@ -109,14 +109,8 @@ fn energy_balance_closes_on_every_soil_model() {
             "soil.cutoff_pressure_pa=6e4",
             "soil.cutoff_depth_m=0.05",
         ],
-        // A hard surface: the 2 kg pad on 2 MN/m rings at ω = 1000 rad/s,
-        // which the balance resolves to 0.5 % at ω dt ≤ 0.2 (the configured
-        // 0.4 ms step gives 0.53 %), so this case runs at 0.2 ms.
-        &[
-            "soil.model=rigid",
-            "soil.stiffness_n_per_m=2e6",
-            "simulation.dt_s=2e-4",
-        ],
+        // A hard surface: an exact, plastic contact.
+        &["soil.model=rigid"],
     ];
     for soil in soils {
         for extra in [
@@ -209,7 +203,6 @@ fn tip_case(config: &str, legs: &str, orientation: &str, offset_deg: f64) -> Out
             "touchdown.vertical_velocity_mps=0",
             "touchdown.horizontal_velocity_mps=0",
             "soil.model=rigid",
-            "soil.stiffness_n_per_m=2e7",
             "soil.friction_coefficient=3.0",
             "simulation.max_time_s=12",
             "simulation.dt_s=1e-4",
@@ -368,7 +361,6 @@ fn plastic_soil_work_never_goes_negative() {
             "soil.cutoff_depth_m=0.005",
             "soil.unloading_stiffness_n_per_m=1e8",
             "soil.friction_coefficient=5.0",
-            "soil.tangential_stiffness_n_per_m=1e7",
             "simulation.dt_s=2e-5",
             "simulation.max_time_s=6",
             "limits.max_normal_accel_g=1000",
@@ -473,7 +465,7 @@ fn footpad_honeycomb_caps_the_soil_force_and_closes_the_energy_balance() {
          stroke_compression_m=0.3, stroke_extension_m=0.001}}"
     );
     let soils: [&[&str]; 2] = [
-        &["soil.model=rigid", "soil.stiffness_n_per_m=2e6"],
+        &["soil.model=rigid"],
         &["soil.model=bearing_capacity"],
     ];
     for soil in soils {

@@ -14,7 +14,6 @@ use envelope::landing::{self, initial_state, simulate, Workspace};
 fn rigid(mu: f64) -> Vec<String> {
     vec![
         "soil.model=rigid".into(),
-        "soil.stiffness_n_per_m=2e6".into(),
         format!("soil.friction_coefficient={mu}"),
     ]
 }
@@ -177,21 +176,11 @@ fn tip_margin_changes_sign_where_the_landing_tips() {
 /// The explicit-stability limit is refused above it (naming the step key
 /// and the safe step); with the refusal bypassed, 1.5x the limit blows up
 /// and ends as `numerical_failure` (the energy check, never a physical
-/// mode), and 0.5x keeps the energy balance within 0.5 %. The case stands
-/// the lander on a soft surface so that the struts, whose stiffness the
-/// limit resolves exactly, set it (the soil term of the limit is a bound
-/// over every pad orientation, tight only when the surface normal lines up
-/// with the gear's stiffest direction).
+/// mode), and 0.5x keeps the energy balance within 0.5 %. The footpads are
+/// implicit, so the limit is the center body's on its gear.
 #[test]
 fn steps_above_the_stability_limit_are_refused_and_blow_up_honestly() {
-    let soft = [
-        "soil.model=rigid",
-        "soil.stiffness_n_per_m=2e5",
-        "soil.tangential_stiffness_n_per_m=1e5",
-        // The 300 Hz filter's sampling limits the step on its own (the
-        // contact issue lifts that); this case is about the integrator.
-        "simulation.accel_filter_hz=0",
-    ];
+    let soft = ["soil.model=rigid", "simulation.accel_filter_hz=0"];
     let limit = envelope::config::check::report(&model("mars", &soft)).step_limit_s;
     let with = |factor: f64| {
         let mut sets: Vec<String> = soft.iter().map(|s| s.to_string()).collect();

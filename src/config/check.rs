@@ -124,7 +124,7 @@ pub fn report(model: &Model) -> Report {
             });
         }
     }
-    let limit = crate::physics::step_limit::explicit_limit(l, &model.soil);
+    let limit = crate::physics::step_limit::explicit_limit(l);
     let td = &model.touchdown;
     let v2 = td.vertical_velocity_mps.powi(2) + td.horizontal_velocity_mps.powi(2);
     Report {

@@ -90,16 +90,18 @@ pub fn pad_crush_law(key: &str, raw: &RawStrut) -> ConfigResult<StrutLaw> {
 }
 
 /// Keep a strut's regularised friction stable at the step: below its
-/// regularisation speed the friction load acts as a damper `c = F/v_r` on
-/// the footpad (the body is much heavier), and an explicit step of a damper
-/// on a mass `m` overshoots (and chatters forever) once `c dt/m > 1`. The
-/// regularisation speed is therefore at least `F dt/m`: 10 mm/s for 100 N on
-/// a 2 kg pad at 0.2 ms. Faster stroking, where the friction is the constant
-/// load, is unchanged.
-pub fn stabilise_friction(law: &mut StrutLaw, pad_mass_kg: f64, dt_s: f64) {
+/// regularisation speed the friction load acts as a damper `c = F/v_r`
+/// between the implicit footpad and the explicit center body, and an
+/// explicit step of a damper on the mass `m` the body shows to the strut
+/// ([`crate::physics::step_limit::strut_body_masses`]) overshoots (and
+/// chatters forever) once `c dt/m > 1`. The regularisation speed is
+/// therefore at least `F dt/m`. Faster stroking, where the friction is the constant
+/// load, is unchanged. (A smoothed lock: the friction lock of the contact
+/// issue replaces it.)
+pub fn stabilise_friction(law: &mut StrutLaw, mass_kg: f64, dt_s: f64) {
     law.friction_velocity_mps = law
         .friction_velocity_mps
-        .max(law.friction_n * dt_s / pad_mass_kg);
+        .max(law.friction_n * dt_s / mass_kg);
 }
 
 /// `gear.kind` ⇒ whether the gear is a cantilever.

@@ -169,15 +169,16 @@ impl Model {
         let mut lander = build_lander(raw, g)?;
         let soil = build_soil(raw, g, &lander)?;
         let dt = positive("simulation.dt_s", raw.simulation.dt_s)?;
-        if checks.step_limit {
-            let limit = crate::physics::step_limit::explicit_limit(&lander, &soil);
-            if dt > limit.dt_max_s {
-                return Err(ConfigError::new("simulation.dt_s", limit.refusal(dt)));
+        let masses = crate::physics::step_limit::strut_body_masses(&lander);
+        for (leg, masses) in lander.legs.iter_mut().zip(masses) {
+            for (s, m) in leg.struts.iter_mut().zip(masses) {
+                stabilise_friction(s, m, dt);
             }
         }
-        for leg in &mut lander.legs {
-            for s in &mut leg.struts {
-                stabilise_friction(s, lander.pad_mass_kg, dt);
+        if checks.step_limit {
+            let limit = crate::physics::step_limit::explicit_limit(&lander);
+            if dt > limit.dt_max_s {
+                return Err(ConfigError::new("simulation.dt_s", limit.refusal(dt)));
             }
         }
         let terrain = build_terrain(raw)?;

@@ -231,18 +231,16 @@ pub struct RawSoil {
     /// (default [`DEFAULT_SEATING_DEPTH_M`]).
     #[serde(default = "d_seating")]
     pub seating_depth_m: f64,
-    /// rigid: normal stiffness, N/m.
+    /// Retired (rigid ground is an exact constraint): refused with the fix.
     #[serde(default)]
     pub stiffness_n_per_m: Option<f64>,
-    /// rigid: normal damping, N·s/m (default: damping ratio 0.5 on the pad).
+    /// Retired (rigid ground is an exact constraint): refused with the fix.
     #[serde(default)]
     pub damping_n_s_per_m: Option<f64>,
-    /// Stick spring stiffness, N/m (default
-    /// [`DEFAULT_TANGENTIAL_STIFFNESS_N_PER_M`]).
-    #[serde(default = "d_tangential")]
-    pub tangential_stiffness_n_per_m: f64,
-    /// Stick spring damping, N·s/m (default: damping ratio 0.7 on each pad's
-    /// share of the lander mass).
+    /// Retired (friction sticks exactly, no stick spring): refused with the fix.
+    #[serde(default)]
+    pub tangential_stiffness_n_per_m: Option<f64>,
+    /// Retired (friction sticks exactly, no stick spring): refused with the fix.
     #[serde(default)]
     pub tangential_damping_n_s_per_m: Option<f64>,
 }
@@ -264,14 +262,6 @@ fn d_seating() -> f64 {
     DEFAULT_SEATING_DEPTH_M
 }
 
-/// Default `soil.tangential_stiffness_n_per_m`, N/m: the stick spring that
-/// holds a pad at its friction anchor (a regularisation of this tool, not a
-/// soil property).
-pub const DEFAULT_TANGENTIAL_STIFFNESS_N_PER_M: f64 = 1e6;
-fn d_tangential() -> f64 {
-    DEFAULT_TANGENTIAL_STIFFNESS_N_PER_M
-}
-
 /// `soil.model`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -281,7 +271,7 @@ pub enum SoilModel {
     PressureCutoff,
     /// Static bearing capacity plus a dynamic term, plastic.
     BearingCapacity,
-    /// Penalty spring and damper (a hard test surface).
+    /// A hard surface: exact unilateral contact (a test surface).
     Rigid,
 }
 

@@ -8,10 +8,10 @@ use crate::physics::soil::{effective_friction_angle, BearingFactors, NormalLaw, 
 
 pub(super) fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResult<Soil> {
     let s = &raw.soil;
+    retired(s)?;
     let mu = non_negative("soil.friction_coefficient", s.friction_coefficient)?;
     let diameter = lander.pad_diameter_m;
     let area = 0.25 * std::f64::consts::PI * diameter * diameter;
-    let m = lander.pad_mass_kg;
     let model = s.model.name();
     let (normal, loading_slope) = match s.model {
         config::SoilModel::PressureCutoff => {
@@ -32,23 +32,7 @@ pub(super) fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResu
             )
         }
         config::SoilModel::BearingCapacity => bearing_capacity(s, g, diameter, mu)?,
-        config::SoilModel::Rigid => {
-            let k = positive(
-                "soil.stiffness_n_per_m",
-                require("soil.stiffness_n_per_m", s.stiffness_n_per_m, model)?,
-            )?;
-            let c = match s.damping_n_s_per_m {
-                Some(c) => non_negative("soil.damping_n_s_per_m", c)?,
-                None => (k * m).sqrt(),
-            };
-            (
-                NormalLaw::Rigid {
-                    stiffness_n_per_m: k,
-                    damping_n_s_per_m: c,
-                },
-                k,
-            )
-        }
+        config::SoilModel::Rigid => (NormalLaw::Rigid, f64::INFINITY),
     };
     let unloading = match s.unloading_stiffness_n_per_m {
         Some(u) => positive("soil.unloading_stiffness_n_per_m", u)?,
@@ -65,27 +49,11 @@ pub(super) fn build_soil(raw: &RawConfig, g: f64, lander: &Lander) -> ConfigResu
             ),
         ));
     }
-    let kt = positive(
-        "soil.tangential_stiffness_n_per_m",
-        s.tangential_stiffness_n_per_m,
-    )?;
-    // The stick spring carries the lander, not just the pad: damp it at a
-    // ratio of 0.7 for each pad's share of the total mass, so that the
-    // lander does not rock on its friction springs (an artefact of the
-    // stick-slip regularisation, not physics).
-    let total = lander.body_mass_kg + m * lander.legs.len() as f64;
-    let share = total / lander.legs.len() as f64;
-    let ct = match s.tangential_damping_n_s_per_m {
-        Some(c) => non_negative("soil.tangential_damping_n_s_per_m", c)?,
-        None => 1.4 * (kt * share).sqrt(),
-    };
     Ok(Soil {
         normal,
         pad_diameter_m: diameter,
         unloading_stiffness_n_per_m: unloading,
         friction_coefficient: mu,
-        tangential_stiffness_n_per_m: kt,
-        tangential_damping_n_s_per_m: ct,
     })
 }
 
@@ -140,8 +108,23 @@ fn bearing_capacity(
         pad_diameter_m: diameter,
         unloading_stiffness_n_per_m: 1.0,
         friction_coefficient: mu,
-        tangential_stiffness_n_per_m: 1.0,
-        tangential_damping_n_s_per_m: 0.0,
     };
     Ok((law, probe.loading_force(seating) / seating))
+}
+
+/// Keys of the penalty contact and the stick spring, which the exact
+/// contact step retired: refused with the fix rather than silently ignored.
+fn retired(s: &config::RawSoil) -> ConfigResult<()> {
+    let keys = [
+        ("soil.stiffness_n_per_m", s.stiffness_n_per_m, "rigid ground is an exact unilateral contact without a penalty spring"),
+        ("soil.damping_n_s_per_m", s.damping_n_s_per_m, "rigid ground is an exact, plastic contact without a damper"),
+        ("soil.tangential_stiffness_n_per_m", s.tangential_stiffness_n_per_m, "friction sticks exactly, without a stick spring"),
+        ("soil.tangential_damping_n_s_per_m", s.tangential_damping_n_s_per_m, "friction sticks exactly, without a stick spring"),
+    ];
+    for (key, value, why) in keys {
+        if value.is_some() {
+            return Err(ConfigError::new(key, format!("is no longer used: {why}; remove the key")));
+        }
+    }
+    Ok(())
 }

@@ -9,8 +9,11 @@
 //!    re-attaching is a plastic impact whose loss is booked as damping);
 //! 2. `body_kinematics`: body frame ⇒ thrust, attach and pad points;
 //! 3. `strut_loads`: leg points ⇒ strokes, rates, strut loads, leg forces;
-//! 4. `soil_loads`: pad points ⇒ soil normal and stick-slip friction forces;
-//! 5. `integrate`: forces ⇒ semi-implicit (symplectic) Euler update;
+//! 4. `pad_steps`: strut loads and slopes, pad points ⇒ each free pad's
+//!    implicit step on the ground (`physics::footpad`): end-of-step pad
+//!    velocity, ground forces, the strut loads pad and body receive;
+//! 5. `integrate`: forces ⇒ pads take their solved velocities, the body a
+//!    semi-implicit (symplectic) Euler update;
 //! 6. the [`monitor`]: state ⇒ energy balance, extremes, flags, margins,
 //!    verdict.
 //!
@@ -44,9 +47,10 @@ pub trait Observer {
 /// Advance one step without monitoring (for tests and tools that drive the
 /// state themselves).
 pub fn step(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
-    stages::forces(model, s, ws, &mut Energy::default(), None);
+    // A failed pad solve leaves the pads' previous end-of-step velocities.
+    let _ = stages::forces(model, s, ws, &mut Energy::default(), None);
     let surface = ws.surface;
-    stages::integrate(model, s, ws, &surface);
+    stages::integrate(model, s, ws);
 }
 
 /// Simulate one landing of `model`; report to `observer` if given.
@@ -76,8 +80,12 @@ pub fn run(
     let mut steps = 0;
     let mut next_record = 0.0;
     while steps < max_steps {
-        stages::forces(model, s, ws, &mut mon.energy, Some(&mut mon.struts));
+        let solved = stages::forces(model, s, ws, &mut mon.energy, Some(&mut mon.struts));
         mon.book_work(ws);
+        if let Err(stage) = solved {
+            mon.numerical_failure(stage, s.t);
+            break;
+        }
         if let Some(stage) = stages::check_loads(ws) {
             mon.numerical_failure(stage, s.t);
             break;
@@ -92,7 +100,7 @@ pub fn run(
         if done {
             break;
         }
-        stages::integrate(model, s, ws, &surface);
+        stages::integrate(model, s, ws);
         steps += 1;
         if !stages::check_state(s) {
             mon.numerical_failure("integrate", s.t);

@@ -245,12 +245,14 @@ impl Monitor {
             if hist.valid {
                 let work = hist.strut_work(&l.kin.stroke_m, &l.loads);
                 book_struts(&work, &mut self.energy, Some(&mut self.struts[i]));
-                let dd = l.penetration_m - hist.penetration_m;
-                self.energy.soil_j += 0.5 * (hist.normal_n + l.soil_normal_n) * dd;
+                // The ground's work over the last step, as the pad step
+                // applied it; the footpad honeycomb's share of the normal
+                // work (trapezoid on its stroke) is booked as crush.
                 let dc = l.crush_stroke_m - hist.crush_stroke_m;
-                self.energy.footpad_crush_j += 0.5 * (hist.normal_n + l.soil_normal_n) * dc;
-                let dx = l.surface_xy_m - hist.surface_xy_m;
-                self.energy.friction_j -= 0.5 * (hist.tangential_n + l.soil_tangential_n).dot(&dx);
+                let crush = 0.5 * (hist.normal_n + l.soil_normal_n) * dc;
+                self.energy.footpad_crush_j += crush;
+                self.energy.soil_j -= hist.ground_work_j.0 + crush;
+                self.energy.friction_j -= hist.ground_work_j.1;
             }
             *hist = super::state::LegHistory {
                 valid: true,
@@ -262,6 +264,7 @@ impl Monitor {
                 normal_n: l.soil_normal_n,
                 surface_xy_m: l.surface_xy_m,
                 tangential_n: l.soil_tangential_n,
+                ground_work_j: l.ground_work_j,
             };
         }
     }

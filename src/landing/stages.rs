@@ -14,6 +14,8 @@ use super::state::{
 use crate::config::model::{Model, PadDynamics};
 use crate::landing::outcome::{Energy, StrutStats};
 use crate::physics::body::{composite, MassProps};
+use crate::physics::footpad::{self, Ground, Normal};
+use crate::physics::soil::NormalLaw;
 use crate::physics::gear::{self, LegPoints};
 use crate::physics::strut::StrutLoad;
 
@@ -48,11 +50,13 @@ fn contact_transitions(
         let pad = s.pads[i];
         if pad.attached {
             let p = origin + rot * pad.rel_b;
-            let depth = -surface.height(&p) - pad.crush_stroke_m;
+            let v = s.vel + omega.cross(&(p - s.pos));
+            // Detach when the pad would pass the soil's floor within this
+            // step, so that a rigid ground meets it at the surface.
+            let depth = -surface.height(&(p + v * model.sim.dt_s)) - pad.crush_stroke_m;
             if depth > model.soil.floor_depth(&pad.contact) {
                 // Detach: the pad leaves the composite with the velocity of
                 // its body point; momentum is unchanged.
-                let v = s.vel + omega.cross(&(p - s.pos));
                 s.pads[i].attached = false;
                 s.pads[i].pos = p;
                 s.pads[i].vel = v;
@@ -84,6 +88,9 @@ fn contact_transitions(
                 let kin = gear::kinematics(leg, &points);
                 let hist = &mut ws.history[i];
                 if hist.valid {
+                    // The ground's work over the last step (see book_work).
+                    energy.soil_j -= hist.ground_work_j.0;
+                    energy.friction_j -= hist.ground_work_j.1;
                     let work = hist.strut_work(&kin.stroke_m, &[StrutLoad::default(); 3]);
                     book_struts(
                         &work,
@@ -216,6 +223,7 @@ fn body_kinematics(model: &Model, s: &LandingState, ws: &mut Workspace) {
 
 /// Stage 3: leg points ⇒ strokes, rates, strut loads and leg forces.
 fn strut_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
+    let dt = model.sim.dt_s;
     for (i, leg) in model.lander.legs.iter().enumerate() {
         let Some(points) = ws.legs[i].points else {
             ws.legs[i].active = false;
@@ -224,22 +232,39 @@ fn strut_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
         let kin = gear::kinematics(leg, &points);
         let mut totals = [0.0; 3];
         let mut loads = [StrutLoad::default(); 3];
+        let mut slopes = [0.0; 3];
         for j in 0..3 {
-            loads[j] =
-                leg.struts[j].load(&mut s.pads[i].struts[j], kin.stroke_m[j], kin.rate_mps[j]);
-            totals[j] = loads[j].total();
+            let (load, k, c) = leg.struts[j].load_slopes(
+                &mut s.pads[i].struts[j],
+                kin.stroke_m[j],
+                kin.rate_mps[j],
+            );
+            loads[j] = load;
+            slopes[j] = k * dt + c;
+            totals[j] = load.total();
         }
         let scratch = &mut ws.legs[i];
         scratch.kin = kin;
         scratch.loads = loads;
+        scratch.slopes = slopes;
+        scratch.gradients = gear::pad_gradients(leg, &kin);
         scratch.forces = gear::forces(leg, &kin, &totals);
         scratch.active = true;
     }
 }
 
-/// Stage 4: pad points ⇒ soil normal and tangential forces on free pads.
-fn soil_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: &Surface) {
+/// Stage 4: strut loads and slopes, pad points ⇒ each free pad's step
+/// (`physics::footpad`): its end-of-step velocity, the ground's normal and
+/// friction forces over the step, and the strut loads at the end of the
+/// step, which pad and body both receive.
+fn pad_steps(
+    model: &Model,
+    s: &mut LandingState,
+    ws: &mut Workspace,
+    surface: &Surface,
+) -> Result<(), &'static str> {
     let gravity = Vector3::new(0.0, 0.0, -model.gravity_mps2);
+    let (mp, dt) = (model.lander.pad_mass_kg, model.sim.dt_s);
     for i in 0..s.pads.len() {
         let scratch = &mut ws.legs[i];
         if !scratch.active {
@@ -248,30 +273,87 @@ fn soil_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: 
         let pad = &mut s.pads[i];
         let depth = -surface.height(&pad.pos);
         let rate = -surface.n.dot(&pad.vel);
-        let (normal, depth) = match &model.lander.pad_crush {
-            None => (
-                model.soil.normal_force(&mut pad.contact, depth, rate),
-                depth,
-            ),
-            Some(law) => honeycomb_on_soil(model, law, pad, depth, rate),
-        };
-        scratch.crush_stroke_m = pad.crush_stroke_m;
+        // A = m I + dt Σ κ g gᵀ, b = m v + dt (F_pad + m g) + dt Σ κ g gᵀ v.
+        let mut a = Matrix3::identity() * mp;
+        for j in 0..3 {
+            let g = scratch.gradients[j];
+            a += g * g.transpose() * (dt * scratch.slopes[j]);
+        }
+        let b = a * pad.vel + (scratch.forces.pad + gravity * mp) * dt;
         let xy = surface.xy(&pad.pos);
-        // In-plane velocity the pad reaches under its other forces.
-        let mp = model.lander.pad_mass_kg;
-        let h = model.sim.dt_s / mp;
-        let other = scratch.forces.pad + surface.n * normal + gravity * mp;
-        let v_xy = surface.xy(&(pad.vel + other * h));
-        let tangential =
+        let ground = Ground {
+            n: surface.n,
+            t: [surface.t1, surface.t2],
+            depth_m: depth,
+            xy_m: xy,
+            anchor_m: pad.contact.anchored.then_some(pad.contact.anchor_m),
+            friction_coefficient: model.soil.friction_coefficient,
+            passive_n: model.soil.passive_resistance(depth.max(0.0)),
+        };
+        let step = match (&model.lander.pad_crush, model.soil.normal) {
+            (None, NormalLaw::Rigid) => footpad::solve(&a, &b, dt, &ground, HARD),
+            (None, _) => {
+                let contact = pad.contact;
+                let law = |d: f64, r: f64| model.soil.normal_force(&mut contact.clone(), d, r);
+                footpad::solve(&a, &b, dt, &ground, Normal::Law(law))
+            }
+            (Some(law), _) => {
+                // The honeycomb in series with the soil, held over the step.
+                let (force, base) = honeycomb_on_soil(model, law, pad, depth, rate);
+                let ground = Ground {
+                    passive_n: model.soil.passive_resistance(base.max(0.0)),
+                    ..ground
+                };
+                footpad::solve(&a, &b, dt, &ground, Normal::Law(|_, _| force))
+            }
+        }
+        .ok_or("footpad")?;
+        if model.lander.pad_crush.is_none() {
+            // Commit the soil's memory at the end-of-step depth.
+            let end_depth = depth - dt * surface.n.dot(&step.vel);
             model
                 .soil
-                .tangential_force(&mut pad.contact, xy, v_xy, normal, depth.max(0.0), h);
-        scratch.penetration_m = depth;
-        scratch.soil_normal_n = normal;
-        scratch.soil_tangential_n = tangential;
+                .normal_force(&mut pad.contact, end_depth, -surface.n.dot(&step.vel));
+        }
+        let c = &mut pad.contact;
+        if step.normal_n > 0.0 {
+            if !c.anchored {
+                c.anchor_m = xy;
+                c.anchored = true;
+            }
+            if step.slipping {
+                c.slide_m += (step.end_xy_m - c.anchor_m).norm();
+                c.anchor_m = step.end_xy_m;
+            }
+            c.slipping = step.slipping;
+        } else {
+            c.anchored = false;
+            c.slipping = false;
+        }
+        // The strut loads at the end of the step: F⁺ = F − κ g·(v⁺ − v).
+        let dv = step.vel - pad.vel;
+        for j in 0..3 {
+            scratch.applied_n[j] =
+                scratch.loads[j].total() - scratch.slopes[j] * scratch.gradients[j].dot(&dv);
+        }
+        scratch.forces = gear::forces(&model.lander.legs[i], &scratch.kin, &scratch.applied_n);
+        let mean = (step.vel + pad.vel) * 0.5;
+        scratch.ground_work_j = (
+            step.normal_n * dt * surface.n.dot(&mean),
+            surface.world(&step.tangential_n).dot(&mean) * dt,
+        );
+        scratch.pad_vel = step.vel;
+        scratch.crush_stroke_m = pad.crush_stroke_m;
+        scratch.penetration_m = depth - pad.crush_stroke_m;
+        scratch.soil_normal_n = step.normal_n;
+        scratch.soil_tangential_n = step.tangential_n;
         scratch.surface_xy_m = xy;
     }
+    Ok(())
 }
+
+/// The rigid ground's normal law: a constraint.
+const HARD: Normal<fn(f64, f64) -> f64> = Normal::Hard;
 
 /// The footpad honeycomb in series with the soil: the massless base between
 /// them carries the same force, `F_h(c) = F_soil(d − c, ḋ − ċ)`, with `d`
@@ -299,7 +381,16 @@ fn honeycomb_on_soil(
             .normal_force(&mut soil, depth - c, rate - (c - c_prev) / dt);
         (fh - fs, h, soil, fs)
     };
-    let c = if hi0 <= lo0 {
+    let c = if model.soil.normal == NormalLaw::Rigid {
+        // The base cannot enter rigid ground: the honeycomb takes the
+        // whole penetration.
+        let c = depth.max(lo0);
+        let mut h = pad.crush;
+        let force = law.law_load(&mut h, c).max(0.0);
+        pad.crush = h;
+        pad.crush_stroke_m = c;
+        return (force, depth - c);
+    } else if hi0 <= lo0 {
         // The base is off the soil even with the honeycomb unloaded.
         lo0
     } else {
@@ -329,11 +420,9 @@ pub(crate) fn integrate(
     model: &Model,
     s: &mut LandingState,
     ws: &mut Workspace,
-    surface: &Surface,
 ) {
     let dt = model.sim.dt_s;
     let g = Vector3::new(0.0, 0.0, -model.gravity_mps2);
-    let mp = model.lander.pad_mass_kg;
     let mut force = ws.thrust_force;
     let mut torque = (ws.thrust_point - s.pos).cross(&ws.thrust_force);
     for i in 0..s.pads.len() {
@@ -348,9 +437,8 @@ pub(crate) fn integrate(
         torque += (points.main - s.pos).cross(&f.main)
             + (points.drag[0] - s.pos).cross(&f.drag[0])
             + (points.drag[1] - s.pos).cross(&f.drag[1]);
-        let soil = surface.n * scratch.soil_normal_n + surface.world(&scratch.soil_tangential_n);
         let pad = &mut s.pads[i];
-        pad.vel += (f.pad + soil) * (dt / mp) + g * dt;
+        pad.vel = scratch.pad_vel;
         pad.pos += pad.vel * dt;
     }
     ws.body_force = force;
@@ -446,18 +534,18 @@ pub(crate) fn check_state(s: &LandingState) -> bool {
 }
 
 /// Stages 0 to 4: state ⇒ every force of this step (and the bookkeeping of
-/// contact transitions).
+/// contact transitions); the stage whose solve failed, if one did.
 pub(crate) fn forces(
     model: &Model,
     s: &mut LandingState,
     ws: &mut Workspace,
     energy: &mut Energy,
     strut_stats: Option<&mut [[StrutStats; 3]]>,
-) {
+) -> Result<(), &'static str> {
     let surface = ws.surface;
     body_frame(s, ws);
     contact_transitions(model, s, ws, &surface, energy, strut_stats);
     body_kinematics(model, s, ws);
     strut_loads(model, s, ws);
-    soil_loads(model, s, ws, &surface);
+    pad_steps(model, s, ws, &surface)
 }

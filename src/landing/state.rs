@@ -86,6 +86,18 @@ pub struct LegScratch {
     pub surface_xy_m: Vector2<f64>,
     /// Whether this leg's struts and soil were evaluated this step.
     pub active: bool,
+    /// Pad force per unit load of each strut ([`crate::physics::gear::pad_gradients`]).
+    pub gradients: [Vector3<f64>; 3],
+    /// Implicit slope of each strut load in its stroke rate over the step,
+    /// `κ = k_t dt + ∂F/∂ṡ`, N·s/m.
+    pub slopes: [f64; 3],
+    /// Strut loads at the end of the step, as applied to pad and body, N.
+    pub applied_n: [f64; 3],
+    /// Pad velocity at the end of the step (world), m/s.
+    pub pad_vel: Vector3<f64>,
+    /// Work of the ground's normal and friction forces on the pad over the
+    /// step (impulse times mean velocity; negative: dissipated), J.
+    pub ground_work_j: (f64, f64),
 }
 
 /// Bookkeeping carried from one step to the next, per leg: the previous
@@ -101,6 +113,7 @@ pub(crate) struct LegHistory {
     pub normal_n: f64,
     pub surface_xy_m: Vector2<f64>,
     pub tangential_n: Vector2<f64>,
+    pub ground_work_j: (f64, f64),
 }
 
 impl LegHistory {

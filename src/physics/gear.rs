@@ -118,6 +118,17 @@ pub fn forces(leg: &Leg, k: &LegKinematics, loads: &[f64; 3]) -> LegForces {
     f
 }
 
+/// The pad force per unit load of each strut, `g_j = ∂F_pad/∂F_j`; by
+/// virtual work also minus the stroke rate's gradient in the pad velocity,
+/// `∂ṡ_j/∂v_pad = −g_j`.
+pub fn pad_gradients(leg: &Leg, k: &LegKinematics) -> [Vector3<f64>; 3] {
+    let drag = |i: usize| match leg.junction {
+        Junction::Pad => k.u[i],
+        Junction::OnMainStrut(l) => (k.u[i] - k.n * k.n.dot(&k.u[i])) * (l / k.length),
+    };
+    [k.n, drag(0), drag(1)]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -195,6 +206,22 @@ mod tests {
                     "{i}: {fd} vs {}",
                     k.rate_mps[i]
                 );
+            }
+        }
+    }
+
+    /// The gradients are the pad forces of unit loads.
+    #[test]
+    fn pad_gradients_are_unit_load_forces() {
+        for junction in [Junction::Pad, Junction::OnMainStrut(0.4)] {
+            let leg = leg(junction);
+            let p = points(&leg, Vector3::new(0.01, 0.02, 0.03), Vector3::zeros());
+            let k = kinematics(&leg, &p);
+            let g = pad_gradients(&leg, &k);
+            for (j, gj) in g.iter().enumerate() {
+                let mut unit = [0.0; 3];
+                unit[j] = 1.0;
+                assert!((forces(&leg, &k, &unit).pad - gj).norm() < 1e-15);
             }
         }
     }

@@ -1,4 +1,5 @@
-//! The laws (bottom floor): strut load-stroke, soil, gear kinematics, mass
+//! The laws (bottom floor): strut load-stroke, soil, gear kinematics, the
+//! footpad's implicit step on the ground, mass
 //! properties, the flexible body's modes, support-polygon stability, the
 //! acceleration filter, the explicit-stability limit of the step, and the
 //! lander parameters they act on. Plain functions of plain data; nothing
@@ -7,6 +8,7 @@
 pub mod body;
 pub mod filter;
 pub mod flexible;
+pub mod footpad;
 pub mod gear;
 pub mod lander;
 pub mod soil;

@@ -27,13 +27,13 @@
 //!   (Rankine), to the sliding resistance. Optional cohesion `c` adds
 //!   Vesić's `c N_c s_c d_c` (reduced to ⅔ c in local shear like `tan φ`),
 //!   since the Viking sites' soils had 0.2 to 10 kPa (Moore et al., 1987).
-//! * **Rigid**: penalty spring and damper, no memory (a hard test surface).
+//! * **Rigid**: a hard surface, no penetration and no memory (a unilateral
+//!   constraint solved exactly within the step, [`crate::physics::footpad`]).
 //!
-//! Tangential: an elastic-plastic (stick-slip) friction element. The pad is
-//! tied to an anchor on the surface by a stiff spring with damping; while the
-//! resulting force stays inside the friction cone `μ N + passive` the anchor
-//! does not move, so a parked lander does not creep; outside it the anchor
-//! slides and the force is the cone limit, opposite the slip.
+//! Tangential: Coulomb friction `μ N` plus the passive resistance of the
+//! buried pad edge, decided exactly within the step by the footpad's step
+//! ([`crate::physics::footpad`]): the pad sticks to its anchor without a
+//! spring, or slips on the cone opposite its slip.
 
 use nalgebra::Vector2;
 
@@ -65,13 +65,9 @@ pub enum NormalLaw {
         /// Depth over which the surface term is ramped in, m.
         seating_depth_m: f64,
     },
-    /// Penalty contact.
-    Rigid {
-        /// Normal stiffness, N/m.
-        stiffness_n_per_m: f64,
-        /// Normal damping, N·s/m.
-        damping_n_s_per_m: f64,
-    },
+    /// Rigid ground: a unilateral constraint, no penetration
+    /// ([`crate::physics::footpad`]).
+    Rigid,
 }
 
 /// Soil parameters of one contact (immutable).
@@ -85,10 +81,6 @@ pub struct Soil {
     pub unloading_stiffness_n_per_m: f64,
     /// Coulomb friction coefficient μ.
     pub friction_coefficient: f64,
-    /// Stiffness of the stick spring, N/m.
-    pub tangential_stiffness_n_per_m: f64,
-    /// Damping of the stick spring, N·s/m.
-    pub tangential_damping_n_s_per_m: f64,
 }
 
 /// Memory of one pad's contact (per landing).
@@ -189,9 +181,7 @@ impl Soil {
                 let surface = (gamma * b * f.surface + cohesion) * ramp;
                 area * (gamma * d * f.nq_sq * dq + surface)
             }
-            NormalLaw::Rigid {
-                stiffness_n_per_m, ..
-            } => stiffness_n_per_m * d,
+            NormalLaw::Rigid => 0.0,
         }
     }
 
@@ -199,16 +189,8 @@ impl Soil {
     /// memory. Returns `(force, static part)`; the force is never negative.
     pub fn normal_force(&self, st: &mut ContactState, d: f64, r: f64) -> f64 {
         match self.normal {
-            NormalLaw::Rigid {
-                stiffness_n_per_m,
-                damping_n_s_per_m,
-            } => {
-                if d <= 0.0 {
-                    0.0
-                } else {
-                    (stiffness_n_per_m * d + damping_n_s_per_m * r).max(0.0)
-                }
-            }
+            // The constraint's force is the footpad step's impulse.
+            NormalLaw::Rigid => 0.0,
             _ => {
                 let static_force = if d >= st.crater_depth_m {
                     st.crater_depth_m = d;
@@ -237,7 +219,7 @@ impl Soil {
     /// force, m. A pad above it is off the soil.
     pub fn floor_depth(&self, st: &ContactState) -> f64 {
         match self.normal {
-            NormalLaw::Rigid { .. } => 0.0,
+            NormalLaw::Rigid => 0.0,
             _ => {
                 if st.crater_force_n > 0.0 {
                     st.crater_depth_m - st.crater_force_n / self.unloading_stiffness_n_per_m
@@ -259,53 +241,6 @@ impl Soil {
             _ => 0.0,
         }
     }
-
-    /// Tangential force (surface coordinates, N) on a pad at in-plane
-    /// position `x`, under normal force `n` at depth `d`. Stick while inside
-    /// the friction cone, slip on it.
-    ///
-    /// The damper acts on the pad's velocity at the end of the step
-    /// (linearly implicit): with `v` the velocity the pad would reach under
-    /// all its other forces and `h = dt/m_pad`, the stick force is
-    /// `(−k (x − a) − c v)/(1 + c h)`. This is unconditionally stable for
-    /// the light pad under a damper sized for the lander it carries; `h = 0`
-    /// gives the explicit law.
-    pub fn tangential_force(
-        &self,
-        st: &mut ContactState,
-        x: Vector2<f64>,
-        v: Vector2<f64>,
-        n: f64,
-        d: f64,
-        h: f64,
-    ) -> Vector2<f64> {
-        if n <= 0.0 {
-            st.anchored = false;
-            st.slipping = false;
-            return Vector2::zeros();
-        }
-        if !st.anchored {
-            st.anchor_m = x;
-            st.anchored = true;
-        }
-        let cap = self.friction_coefficient * n + self.passive_resistance(d);
-        let k = self.tangential_stiffness_n_per_m;
-        let c = self.tangential_damping_n_s_per_m;
-        let trial = (-k * (x - st.anchor_m) - c * v) / (1.0 + c * h);
-        let magnitude = trial.norm();
-        if magnitude <= cap {
-            st.slipping = false;
-            return trial;
-        }
-        // Slip: force on the cone along the trial direction; the anchor
-        // moves so that the spring alone carries it.
-        let force = trial * (cap / magnitude);
-        let anchor = x + force / k;
-        st.slide_m += (anchor - st.anchor_m).norm();
-        st.anchor_m = anchor;
-        st.slipping = true;
-        force
-    }
 }
 
 #[cfg(test)]
@@ -321,8 +256,6 @@ mod tests {
             pad_diameter_m: 0.3,
             unloading_stiffness_n_per_m: 1e7,
             friction_coefficient: 0.5,
-            tangential_stiffness_n_per_m: 1e5,
-            tangential_damping_n_s_per_m: 0.0,
         }
     }
 
@@ -386,52 +319,5 @@ mod tests {
         let f2 = soil.normal_force(&mut st, d, 2.0);
         assert!((f2 - f - 0.5 * 2.0 * 1500.0 * 4.0 * soil.pad_area_m2()).abs() < 1e-9 * f);
         assert!(soil.passive_resistance(d) > 0.0);
-    }
-
-    #[test]
-    fn friction_sticks_inside_the_cone_and_slips_on_it() {
-        let soil = cutoff();
-        let mut st = ContactState::default();
-        let n = 1000.0;
-        // First contact sets the anchor; a small displacement is held.
-        let f0 = soil.tangential_force(
-            &mut st,
-            Vector2::new(0.0, 0.0),
-            Vector2::zeros(),
-            n,
-            0.01,
-            0.0,
-        );
-        assert_eq!(f0, Vector2::zeros());
-        let f = soil.tangential_force(
-            &mut st,
-            Vector2::new(0.001, 0.0),
-            Vector2::zeros(),
-            n,
-            0.01,
-            0.0,
-        );
-        assert!((f.x + 100.0).abs() < 1e-9 && !st.slipping);
-        // Past μN / k = 5 mm it slips at exactly μN, and the anchor follows.
-        let f = soil.tangential_force(
-            &mut st,
-            Vector2::new(0.02, 0.0),
-            Vector2::zeros(),
-            n,
-            0.01,
-            0.0,
-        );
-        assert!((f.norm() - 500.0).abs() < 1e-9 && st.slipping);
-        assert!((st.slide_m - 0.015).abs() < 1e-12);
-        // Held again when pushed back inside the cone: no creep.
-        let f = soil.tangential_force(
-            &mut st,
-            Vector2::new(0.018, 0.0),
-            Vector2::zeros(),
-            n,
-            0.01,
-            0.0,
-        );
-        assert!(!st.slipping && (f.x + 300.0).abs() < 1e-9);
     }
 }

@@ -1,110 +1,67 @@
 //! The explicit-stability limit of the landing step.
 //!
-//! The step integrates the footpads, the lightest masses of the lander, by
-//! symplectic Euler. A free pad of mass `m` sits on its struts (stiffness
-//! matrix `K_s = Σ k_j g_j g_jᵀ`, `g_j = ∂L_j/∂P` the strut's length
-//! gradient at the pad, which for a cantilever passes through the junction
-//! lever), on the soil (normal stiffness `k_n`, the steeper of its loading
-//! and unloading slopes) and on its stick spring `k_t` in the surface plane.
-//! By Weyl's inequality the largest stiffness it meets in any direction is
-//! at most `K = λ_max(K_s) + max(k_n, k_t)`, and the explicit linear dampers
-//! on it (strut viscous terms, rigid-soil damping) at most `C`. Symplectic
-//! Euler on `m ẍ = −K x − C ẋ` is stable while
+//! The footpads, the light masses the stiff elements act on, are advanced
+//! implicitly ([`crate::physics::footpad`]): their struts, the soil and the
+//! friction do not limit the step. What stays explicit is the center body
+//! on its gear: it receives the strut loads its own motion changes, through
+//! legs of stiffness matrix `K_s = Σ k_j g_j gᵀ_j` at each pad (`g_j` the
+//! strut's length gradient at the pad, through the junction lever for a
+//! cantilever) and damping `C_s = Σ c_j g_j gᵀ_j` (viscous terms, and
+//! the friction load over its regularisation speed). The smallest mass the
+//! body shows at a pad in any direction is `m = 1/(1/M + r²/I_min)` (its
+//! mass `M`, least principal inertia `I_min`, `r` the pad's distance from
+//! the c.g.). By Weyl's inequality the stiffest mode of the body on all its
+//! legs is at most `K = Σ λ_max(K_s)` over that mass, damped by at most
+//! `C = Σ λ_max(C_s)`, and symplectic Euler on `m ẍ = −K x − C ẋ` is
+//! stable while
 //!
 //! ```text
 //! (K/m) dt² + 2 (C/m) dt < 4
 //! ```
 //!
 //! (trace and determinant of its one-step matrix; `ω dt < 2` undamped).
-//! The stick spring's damper is linearly implicit and the flexible modes
-//! are advanced exactly, so neither limits the step; the center body on its
-//! gear is hundreds of times heavier than a pad and stable at any step the
-//! pads allow. Strut friction below its regularisation speed is a damper
-//! whose force is capped at the friction load, so a step too coarse for it
-//! chatters at a bounded speed rather than diverging;
-//! [`crate::config::model::stabilise_friction`] keeps it from chattering. The strut
-//! stops beyond the available stroke are left out: a strut there has
-//! already failed, and if the stop blows the step up the energy check makes
-//! the landing a `numerical_failure`.
+//! The footpad honeycomb, in series with the soil, is held over the step on
+//! its pad: it adds the same bound for the pad mass on the honeycomb's
+//! elastic slope. The flexible modes are advanced exactly. The strut stops
+//! beyond the available stroke are left out: a strut there has already
+//! failed, and if the stop blows the step up the energy check makes the
+//! landing a `numerical_failure`.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 use super::lander::Lander;
+use crate::physics::body::composite;
 use crate::physics::gear::{self, LegPoints};
-use crate::physics::soil::{NormalLaw, Soil};
 
-/// The largest stable step of a lander on a soil, and what sets it.
+/// The largest stable step of a lander, and what sets it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepLimit {
     /// Largest stable step, s.
     pub dt_max_s: f64,
     /// The config key of the stiffest element in the bound.
     pub dominant_key: String,
-    /// The leg whose pad sets the limit (the first of equal ones).
+    /// The leg with the stiffest gear (the first of equal ones).
     pub leg: usize,
-    /// Bound on the strut stiffness at a pad, N/m.
-    pub strut_stiffness_n_per_m: f64,
-    /// Soil normal stiffness, N/m.
-    pub soil_stiffness_n_per_m: f64,
-    /// Stick spring stiffness, N/m.
-    pub stick_stiffness_n_per_m: f64,
-    /// Explicit damping at the limit step, N·s/m.
-    pub damping_n_s_per_m: f64,
-    /// Footpad mass, kg.
-    pub pad_mass_kg: f64,
+    /// Squared frequency of the body's stiffest mode on its gear, 1/s².
+    pub omega2_per_s2: f64,
+    /// Largest damping rate of the body on its gear, 1/s.
+    pub damping_per_s: f64,
 }
 
 impl StepLimit {
     /// What the refusal of a step `dt` says.
     pub fn refusal(&self, dt: f64) -> String {
         format!(
-            "{dt:e} s is above the explicit-stability limit {:.3e} s of the {} kg footpad on its \
-             stiff elements (struts up to {:.3e} N/m, soil {:.3e} N/m, stick spring {:.3e} N/m, \
-             explicit damping {:.3e} N s/m; `{}` dominates, leg {}): use dt_s <= {:.3e}",
+            "{dt:e} s is above the explicit-stability limit {:.3e} s of the center body on its \
+             gear (stiffest mode {:.0} rad/s, damping rate {:.0} 1/s; `{}` dominates, leg {}): \
+             use dt_s <= {:.3e}",
             self.dt_max_s,
-            self.pad_mass_kg,
-            self.strut_stiffness_n_per_m,
-            self.soil_stiffness_n_per_m,
-            self.stick_stiffness_n_per_m,
-            self.damping_n_s_per_m,
+            self.omega2_per_s2.sqrt(),
+            self.damping_per_s,
             self.dominant_key,
             self.leg,
             self.dt_max_s
         )
-    }
-}
-
-/// Soil normal stiffness and damping that act explicitly on a pad, with the
-/// key that sets the stiffness.
-fn soil_terms(soil: &Soil) -> (f64, f64, &'static str) {
-    let unloading = soil.unloading_stiffness_n_per_m;
-    match soil.normal {
-        NormalLaw::Rigid {
-            stiffness_n_per_m,
-            damping_n_s_per_m,
-        } => (
-            stiffness_n_per_m,
-            damping_n_s_per_m,
-            "soil.stiffness_n_per_m",
-        ),
-        NormalLaw::PressureCutoff { cutoff_depth_m, .. } => {
-            let loading = soil.loading_force(cutoff_depth_m) / cutoff_depth_m;
-            if loading >= unloading {
-                (loading, 0.0, "soil.cutoff_pressure_pa")
-            } else {
-                (unloading, 0.0, "soil.unloading_stiffness_n_per_m")
-            }
-        }
-        NormalLaw::BearingCapacity {
-            seating_depth_m, ..
-        } => {
-            let loading = soil.loading_force(seating_depth_m) / seating_depth_m;
-            if loading >= unloading {
-                (loading, 0.0, "soil.seating_depth_m")
-            } else {
-                (unloading, 0.0, "soil.unloading_stiffness_n_per_m")
-            }
-        }
     }
 }
 
@@ -117,72 +74,107 @@ fn largest_stable_step(k: f64, m: f64, c: f64) -> f64 {
 
 const STRUT_KEYS: [&str; 3] = ["main_strut", "drag_strut", "drag_strut"];
 
-/// The step limit of `lander` on `soil`.
-pub fn explicit_limit(lander: &Lander, soil: &Soil) -> StepLimit {
-    let m = lander.pad_mass_kg;
-    let (k_n, c_n, soil_key) = soil_terms(soil);
-    let k_t = soil.tangential_stiffness_n_per_m;
-    let mut worst: Option<StepLimit> = None;
-    for (i, leg) in lander.legs.iter().enumerate() {
-        let points = LegPoints {
-            main: leg.main_upper_m,
-            drag: leg.drag_upper_m,
-            pad: leg.pad_m,
-            main_v: Vector3::zeros(),
-            drag_v: [Vector3::zeros(); 2],
-            pad_v: Vector3::zeros(),
-        };
-        let kin = gear::kinematics(leg, &points);
-        let grads: [Vector3<f64>; 3] = std::array::from_fn(|j| {
-            let mut unit = [0.0; 3];
-            unit[j] = 1.0;
-            gear::forces(leg, &kin, &unit).pad
-        });
-        let matrix = |w: &dyn Fn(usize) -> f64| -> f64 {
-            let mut a = Matrix3::zeros();
-            for (j, g) in grads.iter().enumerate() {
-                a += g * g.transpose() * w(j);
-            }
-            a.symmetric_eigenvalues().max().max(0.0)
-        };
-        let k_s = matrix(&|j| leg.struts[j].stiffness_n_per_m);
-        let k = k_s + k_n.max(k_t);
-        let c = matrix(&|j| leg.struts[j].damping_n_s_per_m) + c_n;
-        let lo = largest_stable_step(k, m, c);
-        let strongest = (0..3)
-            .max_by(|a, b| {
-                let ka = leg.struts[*a].stiffness_n_per_m * grads[*a].norm_squared();
-                let kb = leg.struts[*b].stiffness_n_per_m * grads[*b].norm_squared();
-                ka.total_cmp(&kb)
+/// Each strut's generalised load direction on the center body: the force
+/// and the moment about the c.g. (body axes, at rest) of a unit compressive
+/// load, `[main, drag, drag]` per leg.
+fn body_directions(lander: &Lander) -> Vec<[Vector6<f64>; 3]> {
+    let cg = composite(lander, std::iter::empty()).cg_m;
+    lander
+        .legs
+        .iter()
+        .map(|leg| {
+            let points = LegPoints {
+                main: leg.main_upper_m,
+                drag: leg.drag_upper_m,
+                pad: leg.pad_m,
+                main_v: Vector3::zeros(),
+                drag_v: [Vector3::zeros(); 2],
+                pad_v: Vector3::zeros(),
+            };
+            let kin = gear::kinematics(leg, &points);
+            std::array::from_fn(|j| {
+                let mut unit = [0.0; 3];
+                unit[j] = 1.0;
+                let f = gear::forces(leg, &kin, &unit);
+                let force = f.main + f.drag[0] + f.drag[1];
+                let moment = (leg.main_upper_m - cg).cross(&f.main)
+                    + (leg.drag_upper_m[0] - cg).cross(&f.drag[0])
+                    + (leg.drag_upper_m[1] - cg).cross(&f.drag[1]);
+                Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z)
             })
-            .unwrap_or(0);
-        let dominant_key = if k_s >= k_n.max(k_t) {
-            format!("gear.leg.{}.stiffness_n_per_m", STRUT_KEYS[strongest])
-        } else if k_n >= k_t {
-            soil_key.to_owned()
-        } else {
-            "soil.tangential_stiffness_n_per_m".to_owned()
-        };
-        let limit = StepLimit {
-            leg: i,
-            dt_max_s: lo,
-            dominant_key,
-            strut_stiffness_n_per_m: k_s,
-            soil_stiffness_n_per_m: k_n,
-            stick_stiffness_n_per_m: k_t,
-            damping_n_s_per_m: c,
-            pad_mass_kg: m,
-        };
-        // Legs built alike differ only by round-off: keep the first.
-        let tolerance = 1.0 - 1e-9;
-        if worst
-            .as_ref()
-            .is_none_or(|w| limit.dt_max_s < w.dt_max_s * tolerance)
-        {
-            worst = Some(limit);
+        })
+        .collect()
+}
+
+/// `M^{-1/2}` of the center body (mass and principal inertia, body axes).
+fn inverse_root_mass(lander: &Lander) -> Matrix6<f64> {
+    let props = composite(lander, std::iter::empty());
+    let eig = props.inertia.symmetric_eigen();
+    let root = eig.eigenvectors
+        * Matrix3::from_diagonal(&eig.eigenvalues.map(|x| 1.0 / x.sqrt()))
+        * eig.eigenvectors.transpose();
+    let mut m = Matrix6::zeros();
+    let t = 1.0 / props.mass_kg.sqrt();
+    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&(Matrix3::identity() * t));
+    m.fixed_view_mut::<3, 3>(3, 3).copy_from(&root);
+    m
+}
+
+/// The mass the center body shows to each strut's load, kg:
+/// `1/(Gᵀ M⁻¹ G)`, `[main, drag, drag]` per leg.
+pub fn strut_body_masses(lander: &Lander) -> Vec<[f64; 3]> {
+    let w = inverse_root_mass(lander);
+    body_directions(lander)
+        .iter()
+        .map(|g| std::array::from_fn(|j| 1.0 / (w * g[j]).norm_squared()))
+        .collect()
+}
+
+/// The step limit of `lander`: the center body's stiffest mode on its gear
+/// (pads held), `λ_max(M^{-1/2} K M^{-1/2})` with `K = Σ k_j G_j G_jᵀ`,
+/// and its damping likewise.
+pub fn explicit_limit(lander: &Lander) -> StepLimit {
+    let w = inverse_root_mass(lander);
+    let (mut k, mut c) = (Matrix6::zeros(), Matrix6::zeros());
+    let mut stiffest = (0, 0, 0.0);
+    for (i, (leg, dirs)) in lander.legs.iter().zip(body_directions(lander)).enumerate() {
+        for (j, g) in dirs.iter().enumerate() {
+            let s = &leg.struts[j];
+            let wg = w * g;
+            let outer = wg * wg.transpose();
+            k += outer * s.stiffness_n_per_m;
+            c += outer * (s.damping_n_s_per_m + s.friction_n / s.friction_velocity_mps);
+            let kj = s.stiffness_n_per_m * wg.norm_squared();
+            // Legs built alike differ only by round-off: keep the first.
+            if kj > stiffest.2 * (1.0 + 1e-9) {
+                stiffest = (i, j, kj);
+            }
         }
     }
-    worst.expect("a validated lander has at least three legs")
+    // Per unit mass: λ_max(M⁻¹K) and λ_max(M⁻¹C).
+    let omega2 = k.symmetric_eigenvalues().max().max(0.0);
+    let damping = c.symmetric_eigenvalues().max().max(0.0);
+    let mut limit = StepLimit {
+        dt_max_s: largest_stable_step(omega2, 1.0, damping),
+        dominant_key: format!("gear.leg.{}.stiffness_n_per_m", STRUT_KEYS[stiffest.1]),
+        leg: stiffest.0,
+        omega2_per_s2: omega2,
+        damping_per_s: damping,
+    };
+    if let Some(crush) = &lander.pad_crush {
+        let m = lander.pad_mass_kg;
+        let dt = largest_stable_step(crush.stiffness_n_per_m / m, 1.0, 0.0);
+        if dt < limit.dt_max_s {
+            limit = StepLimit {
+                dt_max_s: dt,
+                dominant_key: "footpad.crush.stiffness_n_per_m".to_owned(),
+                leg: 0,
+                omega2_per_s2: crush.stiffness_n_per_m / m,
+                damping_per_s: 0.0,
+            };
+        }
+    }
+    limit
 }
 
 #[cfg(test)]

@@ -195,6 +195,25 @@ impl StrutLaw {
         }
     }
 
+    /// As [`StrutLaw::load`], also returning the slopes the implicit step
+    /// needs: `(load, ∂F/∂s, ∂F/∂ṡ)`. The stroke slope is the law's tangent
+    /// ([`StrutLaw::law_load_tangent`]); the rate slope that of the
+    /// viscous, cubic and (inside its regularisation speed) friction terms.
+    pub fn load_slopes(&self, state: &mut StrutState, s: f64, v: f64) -> (StrutLoad, f64, f64) {
+        let (law_n, k) = self.law_load_tangent(state, s);
+        let friction = if self.friction_n > 0.0 && v.abs() < self.friction_velocity_mps {
+            self.friction_n / self.friction_velocity_mps
+        } else {
+            0.0
+        };
+        let c = self.damping_n_s_per_m + 3.0 * self.cubic_damping_n_s3_per_m3 * v * v + friction;
+        let load = StrutLoad {
+            law_n,
+            rate_n: self.rate_load(v),
+        };
+        (load, k, c)
+    }
+
     /// Whether stroke `s` lies beyond the available stroke either way.
     pub fn exceeded(&self, s: f64) -> bool {
         s > self.stroke_compression_m || s < -self.stroke_extension_m

@@ -56,9 +56,6 @@ pub fn rigid_pivot_sets(theta_deg: f64, vv: f64) -> Vec<String> {
         "soil.cutoff_pressure_pa=3e6".into(),
         "soil.cutoff_depth_m=0.002".into(),
         "soil.unloading_stiffness_n_per_m=2e8".into(),
-        // A stiff, well-damped stick spring: the pivot pads stop without
-        // tangential rebound.
-        "soil.tangential_stiffness_n_per_m=1e7".into(),
         "soil.friction_coefficient=5.0".into(),
         "simulation.dt_s=1e-5".into(),
         "simulation.max_time_s=4".into(),
