@@ -464,10 +464,7 @@ fn footpad_honeycomb_caps_the_soil_force_and_closes_the_energy_balance() {
          compression_stages=[{{crush_load_n={crush}, end_stroke_m=0.3}}], \
          stroke_compression_m=0.3, stroke_extension_m=0.001}}"
     );
-    let soils: [&[&str]; 2] = [
-        &["soil.model=rigid"],
-        &["soil.model=bearing_capacity"],
-    ];
+    let soils: [&[&str]; 2] = [&["soil.model=rigid"], &["soil.model=bearing_capacity"]];
     for soil in soils {
         let mut sets = soil.to_vec();
         sets.extend_from_slice(&["touchdown.vertical_velocity_mps=3.0", &honeycomb]);

@@ -116,14 +116,33 @@ fn bearing_capacity(
 /// contact step retired: refused with the fix rather than silently ignored.
 fn retired(s: &config::RawSoil) -> ConfigResult<()> {
     let keys = [
-        ("soil.stiffness_n_per_m", s.stiffness_n_per_m, "rigid ground is an exact unilateral contact without a penalty spring"),
-        ("soil.damping_n_s_per_m", s.damping_n_s_per_m, "rigid ground is an exact, plastic contact without a damper"),
-        ("soil.tangential_stiffness_n_per_m", s.tangential_stiffness_n_per_m, "friction sticks exactly, without a stick spring"),
-        ("soil.tangential_damping_n_s_per_m", s.tangential_damping_n_s_per_m, "friction sticks exactly, without a stick spring"),
+        (
+            "soil.stiffness_n_per_m",
+            s.stiffness_n_per_m,
+            "rigid ground is an exact unilateral contact without a penalty spring",
+        ),
+        (
+            "soil.damping_n_s_per_m",
+            s.damping_n_s_per_m,
+            "rigid ground is an exact, plastic contact without a damper",
+        ),
+        (
+            "soil.tangential_stiffness_n_per_m",
+            s.tangential_stiffness_n_per_m,
+            "friction sticks exactly, without a stick spring",
+        ),
+        (
+            "soil.tangential_damping_n_s_per_m",
+            s.tangential_damping_n_s_per_m,
+            "friction sticks exactly, without a stick spring",
+        ),
     ];
     for (key, value, why) in keys {
         if value.is_some() {
-            return Err(ConfigError::new(key, format!("is no longer used: {why}; remove the key")));
+            return Err(ConfigError::new(
+                key,
+                format!("is no longer used: {why}; remove the key"),
+            ));
         }
     }
     Ok(())

@@ -15,8 +15,8 @@ use crate::config::model::{Model, PadDynamics};
 use crate::landing::outcome::{Energy, StrutStats};
 use crate::physics::body::{composite, MassProps};
 use crate::physics::footpad::{self, Ground, Normal};
-use crate::physics::soil::NormalLaw;
 use crate::physics::gear::{self, LegPoints};
+use crate::physics::soil::NormalLaw;
 use crate::physics::strut::StrutLoad;
 
 /// Stage 1: pad penetration ⇒ attached set and composite mass properties.
@@ -233,6 +233,7 @@ fn strut_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
         let mut totals = [0.0; 3];
         let mut loads = [StrutLoad::default(); 3];
         let mut slopes = [0.0; 3];
+        let mut rate_slopes = [0.0; 3];
         for j in 0..3 {
             let (load, k, c) = leg.struts[j].load_slopes(
                 &mut s.pads[i].struts[j],
@@ -240,13 +241,15 @@ fn strut_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
                 kin.rate_mps[j],
             );
             loads[j] = load;
-            slopes[j] = k * dt + c;
+            slopes[j] = k * dt;
+            rate_slopes[j] = c;
             totals[j] = load.total();
         }
         let scratch = &mut ws.legs[i];
         scratch.kin = kin;
         scratch.loads = loads;
         scratch.slopes = slopes;
+        scratch.rate_slopes = rate_slopes;
         scratch.gradients = gear::pad_gradients(leg, &kin);
         scratch.forces = gear::forces(leg, &kin, &totals);
         scratch.active = true;
@@ -273,15 +276,8 @@ fn pad_steps(
         let pad = &mut s.pads[i];
         let depth = -surface.height(&pad.pos);
         let rate = -surface.n.dot(&pad.vel);
-        // A = m I + dt Σ κ g gᵀ, b = m v + dt (F_pad + m g) + dt Σ κ g gᵀ v.
-        let mut a = Matrix3::identity() * mp;
-        for j in 0..3 {
-            let g = scratch.gradients[j];
-            a += g * g.transpose() * (dt * scratch.slopes[j]);
-        }
-        let b = a * pad.vel + (scratch.forces.pad + gravity * mp) * dt;
         let xy = surface.xy(&pad.pos);
-        let ground = Ground {
+        let mut ground = Ground {
             n: surface.n,
             t: [surface.t1, surface.t2],
             depth_m: depth,
@@ -290,24 +286,63 @@ fn pad_steps(
             friction_coefficient: model.soil.friction_coefficient,
             passive_n: model.soil.passive_resistance(depth.max(0.0)),
         };
-        let step = match (&model.lander.pad_crush, model.soil.normal) {
-            (None, NormalLaw::Rigid) => footpad::solve(&a, &b, dt, &ground, HARD),
-            (None, _) => {
-                let contact = pad.contact;
-                let law = |d: f64, r: f64| model.soil.normal_force(&mut contact.clone(), d, r);
-                footpad::solve(&a, &b, dt, &ground, Normal::Law(law))
-            }
-            (Some(law), _) => {
-                // The honeycomb in series with the soil, held over the step.
+        // The honeycomb in series with the soil is held over the step.
+        let crush_force = match &model.lander.pad_crush {
+            Some(law) => {
                 let (force, base) = honeycomb_on_soil(model, law, pad, depth, rate);
-                let ground = Ground {
-                    passive_n: model.soil.passive_resistance(base.max(0.0)),
-                    ..ground
+                ground.passive_n = model.soil.passive_resistance(base.max(0.0));
+                Some(force)
+            }
+            None => None,
+        };
+        let leg = &model.lander.legs[i];
+        let rates = scratch.kin.rate_mps;
+        // The rate terms' slopes: tangents at the start, then secants to
+        // the end-of-step rates until they agree (the friction's
+        // regularisation saturates, so its tangent must not be
+        // extrapolated across a stroke reversal or a pad's impact).
+        let mut slopes: [f64; 3] =
+            std::array::from_fn(|j| scratch.slopes[j] + scratch.rate_slopes[j]);
+        let mut step = None;
+        for _ in 0..RATE_ITERATIONS {
+            // A = m I + dt Σ κ g gᵀ, b = m v + dt (F_pad + m g) + dt Σ κ g gᵀ v.
+            let mut a = Matrix3::identity() * mp;
+            for j in 0..3 {
+                let g = scratch.gradients[j];
+                a += g * g.transpose() * (dt * slopes[j]);
+            }
+            let b = a * pad.vel + (scratch.forces.pad + gravity * mp) * dt;
+            let solved = match (crush_force, model.soil.normal) {
+                (Some(force), _) => footpad::solve(&a, &b, dt, &ground, Normal::Law(|_, _| force)),
+                (None, NormalLaw::Rigid) => footpad::solve(&a, &b, dt, &ground, HARD),
+                (None, _) => {
+                    let contact = pad.contact;
+                    let law = |d: f64, r: f64| model.soil.normal_force(&mut contact.clone(), d, r);
+                    footpad::solve(&a, &b, dt, &ground, Normal::Law(law))
+                }
+            }
+            .ok_or("footpad")?;
+            let dv = solved.vel - pad.vel;
+            let mut change = 0.0_f64;
+            for j in 0..3 {
+                let strut = &leg.struts[j];
+                let dr = -scratch.gradients[j].dot(&dv);
+                let secant = if dr.abs() > 1e-9 {
+                    (strut.rate_load(rates[j] + dr) - strut.rate_load(rates[j])) / dr
+                } else {
+                    scratch.rate_slopes[j]
                 };
-                footpad::solve(&a, &b, dt, &ground, Normal::Law(|_, _| force))
+                let next = scratch.slopes[j] + secant;
+                change = change.max((next - slopes[j]).abs() / next.abs().max(1.0));
+                slopes[j] = next;
+            }
+            step = Some(solved);
+            if change < 1e-9 {
+                break;
             }
         }
-        .ok_or("footpad")?;
+        let step = step.ok_or("footpad")?;
+        scratch.slopes = slopes;
         if model.lander.pad_crush.is_none() {
             // Commit the soil's memory at the end-of-step depth.
             let end_depth = depth - dt * surface.n.dot(&step.vel);
@@ -337,10 +372,19 @@ fn pad_steps(
                 scratch.loads[j].total() - scratch.slopes[j] * scratch.gradients[j].dot(&dv);
         }
         scratch.forces = gear::forces(&model.lander.legs[i], &scratch.kin, &scratch.applied_n);
-        let mean = (step.vel + pad.vel) * 0.5;
+        // The ground's work on the realized displacement (none on rigid
+        // ground, none while stuck), plus, in contact, the pad's loss in
+        // the step's velocity jump, ½ m |Δv|²: the plastic impact (the
+        // rest of the pad's kinetic-energy change is the work of its
+        // struts and gravity on the same displacement).
+        let loss = if step.normal_n > 0.0 {
+            0.5 * mp * dv.norm_squared()
+        } else {
+            0.0
+        };
         scratch.ground_work_j = (
-            step.normal_n * dt * surface.n.dot(&mean),
-            surface.world(&step.tangential_n).dot(&mean) * dt,
+            step.normal_n * dt * surface.n.dot(&step.vel) - loss,
+            surface.world(&step.tangential_n).dot(&step.vel) * dt,
         );
         scratch.pad_vel = step.vel;
         scratch.crush_stroke_m = pad.crush_stroke_m;
@@ -351,6 +395,9 @@ fn pad_steps(
     }
     Ok(())
 }
+
+/// Most re-linearisations of the strut rate terms in one pad step.
+const RATE_ITERATIONS: usize = 8;
 
 /// The rigid ground's normal law: a constraint.
 const HARD: Normal<fn(f64, f64) -> f64> = Normal::Hard;
@@ -416,11 +463,7 @@ fn honeycomb_on_soil(
 }
 
 /// Stage 5: forces ⇒ semi-implicit Euler update of body and free pads.
-pub(crate) fn integrate(
-    model: &Model,
-    s: &mut LandingState,
-    ws: &mut Workspace,
-) {
+pub(crate) fn integrate(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
     let dt = model.sim.dt_s;
     let g = Vector3::new(0.0, 0.0, -model.gravity_mps2);
     let mut force = ws.thrust_force;

@@ -91,6 +91,9 @@ pub struct LegScratch {
     /// Implicit slope of each strut load in its stroke rate over the step,
     /// `κ = k_t dt + ∂F/∂ṡ`, N·s/m.
     pub slopes: [f64; 3],
+    /// Each strut load's tangent slope in its stroke rate at the start of
+    /// the step, N·s/m.
+    pub rate_slopes: [f64; 3],
     /// Strut loads at the end of the step, as applied to pad and body, N.
     pub applied_n: [f64; 3],
     /// Pad velocity at the end of the step (world), m/s.

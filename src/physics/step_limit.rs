@@ -115,7 +115,8 @@ fn inverse_root_mass(lander: &Lander) -> Matrix6<f64> {
         * eig.eigenvectors.transpose();
     let mut m = Matrix6::zeros();
     let t = 1.0 / props.mass_kg.sqrt();
-    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&(Matrix3::identity() * t));
+    m.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(Matrix3::identity() * t));
     m.fixed_view_mut::<3, 3>(3, 3).copy_from(&root);
     m
 }
