@@ -38,6 +38,13 @@ pub fn strut_law(key: &str, raw: &RawStrut) -> ConfigResult<StrutLaw> {
         }
         Ok(out)
     };
+    if raw.friction_velocity_mps.is_some() {
+        return Err(ConfigError::new(
+            format!("{key}.friction_velocity_mps"),
+            "is no longer used: the strut friction is exact Coulomb (it holds any load up to \
+             friction_n at rest, decided within the step); remove the key",
+        ));
+    }
     let bottoming = match raw.bottoming_stiffness_n_per_m {
         Some(b) => positive(&format!("{key}.bottoming_stiffness_n_per_m"), b)?,
         None => 10.0 * k,
@@ -61,10 +68,6 @@ pub fn strut_law(key: &str, raw: &RawStrut) -> ConfigResult<StrutLaw> {
             raw.cubic_damping_n_s3_per_m3,
         )?,
         friction_n: non_negative(&format!("{key}.friction_n"), raw.friction_n)?,
-        friction_velocity_mps: positive(
-            &format!("{key}.friction_velocity_mps"),
-            raw.friction_velocity_mps,
-        )?,
     })
 }
 
@@ -87,21 +90,6 @@ pub fn pad_crush_law(key: &str, raw: &RawStrut) -> ConfigResult<StrutLaw> {
         ));
     }
     Ok(law)
-}
-
-/// Keep a strut's regularised friction stable at the step: below its
-/// regularisation speed the friction load acts as a damper `c = F/v_r`
-/// between the implicit footpad and the explicit center body, and an
-/// explicit step of a damper on the mass `m` the body shows to the strut
-/// ([`crate::physics::step_limit::strut_body_masses`]) overshoots (and
-/// chatters forever) once `c dt/m > 1`. The regularisation speed is
-/// therefore at least `F dt/m`. Faster stroking, where the friction is the constant
-/// load, is unchanged. (A smoothed lock: the friction lock of the contact
-/// issue replaces it.)
-pub fn stabilise_friction(law: &mut StrutLaw, mass_kg: f64, dt_s: f64) {
-    law.friction_velocity_mps = law
-        .friction_velocity_mps
-        .max(law.friction_n * dt_s / mass_kg);
 }
 
 /// `gear.kind` ⇒ whether the gear is a cantilever.

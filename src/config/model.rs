@@ -10,7 +10,7 @@ use super::validate::{finite, non_negative, positive, v3};
 use super::{self as config, RawConfig};
 use crate::physics::soil::Soil;
 
-pub use super::gear::{is_cantilever, leg, pad_crush_law, stabilise_friction, strut_law};
+pub use super::gear::{is_cantilever, leg, pad_crush_law, strut_law};
 
 /// Most legs a lander may have (fixed-size per-leg scratch).
 pub const MAX_LEGS: usize = 8;
@@ -166,15 +166,9 @@ impl Model {
     /// Validate `raw` into a model with the given checks.
     pub fn build(raw: &RawConfig, checks: Checks) -> ConfigResult<Model> {
         let g = positive("environment.gravity_mps2", raw.environment.gravity_mps2)?;
-        let mut lander = build_lander(raw, g)?;
+        let lander = build_lander(raw, g)?;
         let soil = build_soil(raw, g, &lander)?;
         let dt = positive("simulation.dt_s", raw.simulation.dt_s)?;
-        let masses = crate::physics::step_limit::strut_body_masses(&lander);
-        for (leg, masses) in lander.legs.iter_mut().zip(masses) {
-            for (s, m) in leg.struts.iter_mut().zip(masses) {
-                stabilise_friction(s, m, dt);
-            }
-        }
         if checks.step_limit {
             let limit = crate::physics::step_limit::explicit_limit(&lander);
             if dt > limit.dt_max_s {

@@ -107,9 +107,11 @@ impl RawStrutPatch {
             stroke_extension_m,
             damping_n_s_per_m,
             cubic_damping_n_s3_per_m3,
-            friction_n,
-            friction_velocity_mps
+            friction_n
         );
+        if self.friction_velocity_mps.is_some() {
+            s.friction_velocity_mps = self.friction_velocity_mps;
+        }
         if self.bottoming_stiffness_n_per_m.is_some() {
             s.bottoming_stiffness_n_per_m = self.bottoming_stiffness_n_per_m;
         }
@@ -194,15 +196,10 @@ pub struct RawStrut {
     /// Constant friction load, N.
     #[serde(default)]
     pub friction_n: f64,
-    /// Regularisation speed of the friction load, m/s (raised to at least
-    /// `friction_n · dt_s / footpad.mass_kg`, which keeps it stable at the
-    /// step).
-    #[serde(default = "default_friction_velocity")]
-    pub friction_velocity_mps: f64,
-}
-
-fn default_friction_velocity() -> f64 {
-    1e-3
+    /// Retired (the friction is exact Coulomb, not regularised): refused
+    /// with the fix.
+    #[serde(default)]
+    pub friction_velocity_mps: Option<f64>,
 }
 
 /// One honeycomb stage.

@@ -251,6 +251,20 @@ fn strut_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
         scratch.slopes = slopes;
         scratch.rate_slopes = rate_slopes;
         scratch.gradients = gear::pad_gradients(leg, &kin);
+        for j in 0..3 {
+            let mut unit = [0.0; 3];
+            unit[j] = 1.0;
+            let f = gear::forces(leg, &kin, &unit);
+            scratch.body_force_dir[j] = f.main + f.drag[0] + f.drag[1];
+            scratch.body_moment_dir[j] = (points.main - s.pos).cross(&f.main)
+                + (points.drag[0] - s.pos).cross(&f.drag[0])
+                + (points.drag[1] - s.pos).cross(&f.drag[1]);
+        }
+        // The pad's step carries the friction the struts held last step.
+        for j in 0..3 {
+            scratch.pad_known_friction[j] = scratch.friction_impulse[j];
+            totals[j] += scratch.friction_impulse[j] / dt;
+        }
         scratch.forces = gear::forces(leg, &kin, &totals);
         scratch.active = true;
     }
@@ -387,6 +401,16 @@ fn pad_steps(
             surface.world(&step.tangential_n).dot(&step.vel) * dt,
         );
         scratch.pad_vel = step.vel;
+        // How the pad answers a strut's friction impulse: freely in the
+        // air, along the surface while it slides, not at all while stuck.
+        scratch.pad_delassus = if step.normal_n <= 0.0 {
+            step.delassus
+        } else if step.slipping {
+            let wn = step.delassus * surface.n;
+            step.delassus - wn * wn.transpose() / surface.n.dot(&wn)
+        } else {
+            Matrix3::zeros()
+        };
         scratch.crush_stroke_m = pad.crush_stroke_m;
         scratch.penetration_m = depth - pad.crush_stroke_m;
         scratch.soil_normal_n = step.normal_n;
@@ -462,17 +486,14 @@ fn honeycomb_on_soil(
     (fs, depth - c)
 }
 
-/// Stage 5: forces ⇒ semi-implicit Euler update of body and free pads.
-pub(crate) fn integrate(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
+/// Stage 5: every load but the strut friction ⇒ the body's velocity and
+/// angular momentum at the end of the step (explicit).
+fn body_velocity(model: &Model, s: &LandingState, ws: &mut Workspace) {
     let dt = model.sim.dt_s;
     let g = Vector3::new(0.0, 0.0, -model.gravity_mps2);
     let mut force = ws.thrust_force;
     let mut torque = (ws.thrust_point - s.pos).cross(&ws.thrust_force);
-    for i in 0..s.pads.len() {
-        let scratch = &ws.legs[i];
-        if !scratch.active {
-            continue;
-        }
+    for scratch in ws.legs.iter().filter(|l| l.active) {
         let (Some(points), f) = (scratch.points, scratch.forces) else {
             continue;
         };
@@ -480,14 +501,150 @@ pub(crate) fn integrate(model: &Model, s: &mut LandingState, ws: &mut Workspace)
         torque += (points.main - s.pos).cross(&f.main)
             + (points.drag[0] - s.pos).cross(&f.drag[0])
             + (points.drag[1] - s.pos).cross(&f.drag[1]);
+    }
+    ws.body_force = force;
+    ws.body_vel = s.vel + force * (dt / s.props.mass_kg) + g * dt;
+    ws.body_h = s.h + torque * dt;
+}
+
+/// Stage 6: the strut friction, exact Coulomb: every strut with friction
+/// `F` either holds (its stroke rate at the end of the step is zero, with
+/// any friction load up to `F`) or slides at `F` against its stroke. The
+/// friction impulses `λ ∈ [−F dt, F dt]` act on the body (mass and world
+/// inertia) and on the pad (its Delassus matrix in its ground contact:
+/// none when it sticks); they are found by projected Gauss–Seidel over the
+/// struts, warm-started from the last step, to a tolerance of 1e-12 of
+/// `F dt`. The work of the sliding friction on the realized strokes is
+/// booked as damping. The pad step took the last step's friction as a
+/// known load, so that the ground carries it.
+fn friction_locks(
+    model: &Model,
+    s: &LandingState,
+    ws: &mut Workspace,
+    energy: &mut Energy,
+    mut strut_stats: Option<&mut [[StrutStats; 3]]>,
+) -> Result<(), &'static str> {
+    let dt = model.sim.dt_s;
+    let inv_mass = 1.0 / s.props.mass_kg;
+    let inv_inertia = ws.rot * s.props.inertia_inv * ws.rot.transpose();
+    let mut omega = inv_inertia * ws.body_h;
+    let mut vel = ws.body_vel;
+    // Row masses, and the warm start applied.
+    let mut any = false;
+    for (i, leg) in model.lander.legs.iter().enumerate() {
+        let l = &mut ws.legs[i];
+        if !l.active {
+            l.friction_impulse = [0.0; 3];
+            continue;
+        }
+        for j in 0..3 {
+            let cap = leg.struts[j].friction_n * dt;
+            if cap <= 0.0 {
+                l.friction_impulse[j] = 0.0;
+                continue;
+            }
+            any = true;
+            let (gf, gt, gp) = (l.body_force_dir[j], l.body_moment_dir[j], l.gradients[j]);
+            l.row_inverse_mass[j] = gp.dot(&(l.pad_delassus * gp))
+                + gf.norm_squared() * inv_mass
+                + gt.dot(&(inv_inertia * gt));
+            let lambda = l.friction_impulse[j].clamp(-cap, cap);
+            l.friction_impulse[j] = lambda;
+            vel += gf * (lambda * inv_mass);
+            omega += inv_inertia * gt * lambda;
+            l.pad_vel += l.pad_delassus * gp * (lambda - l.pad_known_friction[j]);
+        }
+    }
+    if any {
+        let mut converged = false;
+        for _ in 0..FRICTION_SWEEPS {
+            let mut change = 0.0_f64;
+            let mut scale = 0.0_f64;
+            for (i, leg) in model.lander.legs.iter().enumerate() {
+                let l = &mut ws.legs[i];
+                if !l.active {
+                    continue;
+                }
+                for j in 0..3 {
+                    let cap = leg.struts[j].friction_n * dt;
+                    if cap <= 0.0 {
+                        continue;
+                    }
+                    let (gf, gt, gp) = (l.body_force_dir[j], l.body_moment_dir[j], l.gradients[j]);
+                    let rate = -(gp.dot(&l.pad_vel) + gf.dot(&vel) + gt.dot(&omega));
+                    let old = l.friction_impulse[j];
+                    let new = (old + rate / l.row_inverse_mass[j]).clamp(-cap, cap);
+                    let d = new - old;
+                    if d != 0.0 {
+                        l.friction_impulse[j] = new;
+                        vel += gf * (d * inv_mass);
+                        omega += inv_inertia * gt * d;
+                        l.pad_vel += l.pad_delassus * gp * d;
+                    }
+                    change = change.max(d.abs());
+                    scale = scale.max(cap);
+                }
+            }
+            if change <= 1e-12 * scale {
+                converged = true;
+                break;
+            }
+        }
+        if !converged {
+            return Err("strut_friction");
+        }
+    }
+    // The friction's share of the strut loads, its work, and the body's
+    // end-of-step motion.
+    let mut h = ws.body_h;
+    for (i, leg) in model.lander.legs.iter().enumerate() {
+        let l = &mut ws.legs[i];
+        if !l.active {
+            continue;
+        }
+        let mut work = 0.0;
+        for j in 0..3 {
+            let lambda = l.friction_impulse[j];
+            if lambda == 0.0 {
+                continue;
+            }
+            let (gf, gt, gp) = (l.body_force_dir[j], l.body_moment_dir[j], l.gradients[j]);
+            let rate = -(gp.dot(&l.pad_vel) + gf.dot(&vel) + gt.dot(&omega));
+            let w = lambda * rate;
+            work += w;
+            if let Some(st) = strut_stats.as_deref_mut() {
+                st[i][j].energy_j += w;
+            }
+            l.applied_n[j] += lambda / dt;
+            ws.body_force += gf * (lambda / dt);
+            h += gt * lambda;
+        }
+        energy.damping_j += work;
+        l.forces = gear::forces(leg, &l.kin, &l.applied_n);
+    }
+    ws.body_vel = vel;
+    ws.body_h = h;
+    Ok(())
+}
+
+/// Most projected Gauss–Seidel sweeps of the strut friction.
+const FRICTION_SWEEPS: usize = 500;
+
+/// Stage 7: the solved velocities ⇒ the positions (semi-implicit Euler).
+pub(crate) fn integrate(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
+    let dt = model.sim.dt_s;
+    for i in 0..s.pads.len() {
+        let scratch = &ws.legs[i];
+        if !scratch.active {
+            continue;
+        }
         let pad = &mut s.pads[i];
         pad.vel = scratch.pad_vel;
         pad.pos += pad.vel * dt;
     }
-    ws.body_force = force;
-    s.vel += force * (dt / s.props.mass_kg) + g * dt;
+    s.vel = ws.body_vel;
     s.pos += s.vel * dt;
-    s.h += torque * dt;
+    s.h = ws.body_h;
     let omega = omega_of(s, &ws.rot);
     ws.alpha = (omega - ws.omega) / dt;
     if let Some(f) = &model.lander.flexible {
@@ -583,12 +740,14 @@ pub(crate) fn forces(
     s: &mut LandingState,
     ws: &mut Workspace,
     energy: &mut Energy,
-    strut_stats: Option<&mut [[StrutStats; 3]]>,
+    mut strut_stats: Option<&mut [[StrutStats; 3]]>,
 ) -> Result<(), &'static str> {
     let surface = ws.surface;
     body_frame(s, ws);
-    contact_transitions(model, s, ws, &surface, energy, strut_stats);
+    contact_transitions(model, s, ws, &surface, energy, strut_stats.as_deref_mut());
     body_kinematics(model, s, ws);
     strut_loads(model, s, ws);
-    pad_steps(model, s, ws, &surface)
+    pad_steps(model, s, ws, &surface)?;
+    body_velocity(model, s, ws);
+    friction_locks(model, s, ws, energy, strut_stats)
 }

@@ -98,6 +98,19 @@ pub struct LegScratch {
     pub applied_n: [f64; 3],
     /// Pad velocity at the end of the step (world), m/s.
     pub pad_vel: Vector3<f64>,
+    /// The pad's velocity change per unit impulse in its ground contact
+    /// this step (world), 1/kg.
+    pub pad_delassus: Matrix3<f64>,
+    /// Force on the body per unit compressive load of each strut (world).
+    pub body_force_dir: [Vector3<f64>; 3],
+    /// Moment about the c.g. per unit compressive load of each strut (world).
+    pub body_moment_dir: [Vector3<f64>; 3],
+    /// Strut friction impulses of the step, N·s (compression positive).
+    pub friction_impulse: [f64; 3],
+    /// The friction impulses the pad's step took as known, N·s.
+    pub pad_known_friction: [f64; 3],
+    /// Inverse mass of each strut's friction row, 1/kg.
+    pub row_inverse_mass: [f64; 3],
     /// Work of the ground's normal and friction forces on the pad over the
     /// step (impulse times mean velocity; negative: dissipated), J.
     pub ground_work_j: (f64, f64),
@@ -166,6 +179,10 @@ pub struct Workspace {
     pub origin: Vector3<f64>,
     /// Net non-gravity force on the composite, N.
     pub body_force: Vector3<f64>,
+    /// The composite's c.g. velocity at the end of the step, m/s.
+    pub body_vel: Vector3<f64>,
+    /// Its angular momentum at the end of the step, kg·m²/s.
+    pub body_h: Vector3<f64>,
     /// Angular acceleration of the last step, world, rad/s².
     pub alpha: Vector3<f64>,
     /// Modal accelerations of the last step.

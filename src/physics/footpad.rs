@@ -78,6 +78,8 @@ pub struct PadStep {
     pub slipping: bool,
     /// In-plane position at the end of the step, m.
     pub end_xy_m: Vector2<f64>,
+    /// The pad's Delassus matrix `W = A⁻¹` (world), 1/kg.
+    pub delassus: Matrix3<f64>,
 }
 
 /// Most block Gauss–Seidel sweeps before the solve is declared failed.
@@ -174,6 +176,7 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
         tangential_n: p_t / dt,
         slipping,
         end_xy_m: g.xy_m + v_t * dt,
+        delassus: w,
     })
 }
 

@@ -6,8 +6,8 @@
 //! on its gear: it receives the strut loads its own motion changes, through
 //! legs of stiffness matrix `K_s = Σ k_j g_j gᵀ_j` at each pad (`g_j` the
 //! strut's length gradient at the pad, through the junction lever for a
-//! cantilever) and damping `C_s = Σ c_j g_j gᵀ_j` (viscous terms, and
-//! the friction load over its regularisation speed). The smallest mass the
+//! cantilever) and damping `C_s = Σ c_j g_j gᵀ_j` (viscous terms; the
+//! strut friction is exact and implicit). The smallest mass the
 //! body shows at a pad in any direction is `m = 1/(1/M + r²/I_min)` (its
 //! mass `M`, least principal inertia `I_min`, `r` the pad's distance from
 //! the c.g.). By Weyl's inequality the stiffest mode of the body on all its
@@ -144,7 +144,7 @@ pub fn explicit_limit(lander: &Lander) -> StepLimit {
             let wg = w * g;
             let outer = wg * wg.transpose();
             k += outer * s.stiffness_n_per_m;
-            c += outer * (s.damping_n_s_per_m + s.friction_n / s.friction_velocity_mps);
+            c += outer * s.damping_n_s_per_m;
             let kj = s.stiffness_n_per_m * wg.norm_squared();
             // Legs built alike differ only by round-off: keep the first.
             if kj > stiffest.2 * (1.0 + 1e-9) {

@@ -24,8 +24,9 @@
 //! On top of the path-dependent load come the paper's rate terms: a load
 //! proportional to the stroke velocity, one proportional to its cube (sign
 //! kept: binding friction of the cantilever main strut) and a constant
-//! (Coulomb) friction load, regularised linearly below `friction_velocity`
-//! so that it stays bounded through a stroke reversal.
+//! (Coulomb) friction load, exact: it holds the strut at rest under any
+//! load up to `friction_n` and opposes stroking with it otherwise, decided
+//! within the step by the landing (`landing::stages`).
 
 /// One honeycomb stage: constant crush load until the consumed plastic stroke
 /// reaches `end_stroke_m`.
@@ -57,10 +58,8 @@ pub struct StrutLaw {
     pub damping_n_s_per_m: f64,
     /// Load proportional to the cube of the stroke velocity, N·s³/m³.
     pub cubic_damping_n_s3_per_m3: f64,
-    /// Constant friction load opposing stroking, N.
+    /// Coulomb friction load opposing stroking (held up to it at rest), N.
     pub friction_n: f64,
-    /// Stroke speed below which the friction load is scaled down linearly, m/s.
-    pub friction_velocity_mps: f64,
 }
 
 /// Plastic memory of one strut (small, per landing).
@@ -101,7 +100,6 @@ impl StrutLaw {
             damping_n_s_per_m: 0.0,
             cubic_damping_n_s3_per_m3: 0.0,
             friction_n: 0.0,
-            friction_velocity_mps: 1e-3,
         }
     }
 
@@ -177,14 +175,12 @@ impl StrutLaw {
         }
     }
 
-    /// Rate-dependent load at stroke velocity `v` (m/s, compression positive).
+    /// Viscous load at stroke velocity `v` (m/s, compression positive): the
+    /// linear and cubic terms. The Coulomb friction is set-valued (it holds
+    /// any load up to `friction_n` at rest) and is decided within the step
+    /// by the landing's friction stage, not here.
     pub fn rate_load(&self, v: f64) -> f64 {
-        let friction = if self.friction_n > 0.0 {
-            self.friction_n * (v / self.friction_velocity_mps).clamp(-1.0, 1.0)
-        } else {
-            0.0
-        };
-        self.damping_n_s_per_m * v + self.cubic_damping_n_s3_per_m3 * v * v * v + friction
+        self.damping_n_s_per_m * v + self.cubic_damping_n_s3_per_m3 * v * v * v
     }
 
     /// Full load at stroke `s` and stroke velocity `v`, updating the memory.
@@ -198,15 +194,10 @@ impl StrutLaw {
     /// As [`StrutLaw::load`], also returning the slopes the implicit step
     /// needs: `(load, ∂F/∂s, ∂F/∂ṡ)`. The stroke slope is the law's tangent
     /// ([`StrutLaw::law_load_tangent`]); the rate slope that of the
-    /// viscous, cubic and (inside its regularisation speed) friction terms.
+    /// viscous and cubic terms.
     pub fn load_slopes(&self, state: &mut StrutState, s: f64, v: f64) -> (StrutLoad, f64, f64) {
         let (law_n, k) = self.law_load_tangent(state, s);
-        let friction = if self.friction_n > 0.0 && v.abs() < self.friction_velocity_mps {
-            self.friction_n / self.friction_velocity_mps
-        } else {
-            0.0
-        };
-        let c = self.damping_n_s_per_m + 3.0 * self.cubic_damping_n_s3_per_m3 * v * v + friction;
+        let c = self.damping_n_s_per_m + 3.0 * self.cubic_damping_n_s3_per_m3 * v * v;
         let load = StrutLoad {
             law_n,
             rate_n: self.rate_load(v),
@@ -423,10 +414,10 @@ mod tests {
         };
         let up = law.rate_load(2.0);
         let down = law.rate_load(-2.0);
-        assert!((up - (20.0 + 800.0 + 50.0)).abs() < 1e-9);
+        // The friction is set-valued and not part of the rate load.
+        assert!((up - (20.0 + 800.0)).abs() < 1e-9);
         assert!((down + up).abs() < 1e-9);
         assert!(law.rate_load(0.0).abs() < 1e-12);
-        assert!((law.rate_load(0.5e-3) - (5e-3 + 1.25e-8 + 25.0)).abs() < 1e-9);
     }
 
     #[test]
