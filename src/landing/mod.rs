@@ -81,7 +81,7 @@ pub fn run(
     let mut next_record = 0.0;
     while steps < max_steps {
         let solved = stages::forces(model, s, ws, &mut mon.energy, Some(&mut mon.struts));
-        mon.book_work(ws);
+        mon.book_work(ws, model.sim.dt_s);
         if let Err(stage) = solved {
             mon.numerical_failure(stage, s.t);
             break;

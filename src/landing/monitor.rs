@@ -231,7 +231,7 @@ impl Monitor {
 
     /// Book the work of this step's forces over the displacement since the
     /// previous evaluation (trapezoid rule).
-    pub fn book_work(&mut self, ws: &mut Workspace) {
+    pub fn book_work(&mut self, ws: &mut Workspace, dt: f64) {
         if let Some((f, p)) = self.thrust_prev {
             self.energy.thrust_j += 0.5 * (f + ws.thrust_force).dot(&(ws.thrust_point - p));
         }
@@ -243,7 +243,7 @@ impl Monitor {
             }
             let hist = &mut ws.history[i];
             if hist.valid {
-                let work = hist.strut_work(&l.kin.stroke_m, &l.loads);
+                let work = hist.strut_work(&l.kin.rate_mps, dt);
                 book_struts(&work, &mut self.energy, Some(&mut self.struts[i]));
                 // The ground's work over the last step, as the pad step
                 // applied it; the footpad honeycomb's share of the normal
@@ -257,8 +257,9 @@ impl Monitor {
             *hist = super::state::LegHistory {
                 valid: true,
                 stroke_m: l.kin.stroke_m,
-                law_n: [l.loads[0].law_n, l.loads[1].law_n, l.loads[2].law_n],
-                rate_n: [l.loads[0].rate_n, l.loads[1].rate_n, l.loads[2].rate_n],
+                rate_mps: l.kin.rate_mps,
+                law_n: l.applied_law_n,
+                rate_n: l.applied_rate_n,
                 penetration_m: l.penetration_m,
                 crush_stroke_m: l.crush_stroke_m,
                 normal_n: l.soil_normal_n,

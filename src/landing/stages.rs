@@ -77,13 +77,18 @@ fn contact_transitions(
                 // Close the strut work trapezoid at the current strokes.
                 let leg = &model.lander.legs[i];
                 let at = |b: &Vector3<f64>| origin + rot * b;
+                let vel = |p: Vector3<f64>| s.vel + omega.cross(&(p - s.pos));
+                let (main, drag) = (
+                    at(&leg.main_upper_m),
+                    [at(&leg.drag_upper_m[0]), at(&leg.drag_upper_m[1])],
+                );
                 let points = LegPoints {
-                    main: at(&leg.main_upper_m),
-                    drag: [at(&leg.drag_upper_m[0]), at(&leg.drag_upper_m[1])],
+                    main,
+                    drag,
                     pad: pad.pos,
-                    main_v: Vector3::zeros(),
-                    drag_v: [Vector3::zeros(); 2],
-                    pad_v: Vector3::zeros(),
+                    main_v: vel(main),
+                    drag_v: [vel(drag[0]), vel(drag[1])],
+                    pad_v: pad.vel,
                 };
                 let kin = gear::kinematics(leg, &points);
                 let hist = &mut ws.history[i];
@@ -91,7 +96,7 @@ fn contact_transitions(
                     // The ground's work over the last step (see book_work).
                     energy.soil_j -= hist.ground_work_j.0;
                     energy.friction_j -= hist.ground_work_j.1;
-                    let work = hist.strut_work(&kin.stroke_m, &[StrutLoad::default(); 3]);
+                    let work = hist.strut_work(&kin.rate_mps, model.sim.dt_s);
                     book_struts(
                         &work,
                         energy,
@@ -311,19 +316,20 @@ fn pad_steps(
         };
         let leg = &model.lander.legs[i];
         let rates = scratch.kin.rate_mps;
-        // The rate terms' slopes: tangents at the start, then secants to
-        // the end-of-step rates until they agree (the friction's
-        // regularisation saturates, so its tangent must not be
-        // extrapolated across a stroke reversal or a pad's impact).
-        let mut slopes: [f64; 3] =
-            std::array::from_fn(|j| scratch.slopes[j] + scratch.rate_slopes[j]);
+        // The strut loads' slopes in the pad's stroke rate: tangents at the
+        // start, then secants to the end of the step until they agree, so
+        // that the applied load is the law's at the end of the step (a
+        // tangent extrapolated across a crush load or a stop would
+        // overshoot it at a pad's impact).
+        let mut law_slopes = scratch.slopes;
+        let mut rate_slopes = scratch.rate_slopes;
         let mut step = None;
         for _ in 0..RATE_ITERATIONS {
             // A = m I + dt Σ κ g gᵀ, b = m v + dt (F_pad + m g) + dt Σ κ g gᵀ v.
             let mut a = Matrix3::identity() * mp;
             for j in 0..3 {
                 let g = scratch.gradients[j];
-                a += g * g.transpose() * (dt * slopes[j]);
+                a += g * g.transpose() * (dt * (law_slopes[j] + rate_slopes[j]));
             }
             let b = a * pad.vel + (scratch.forces.pad + gravity * mp) * dt;
             let solved = match (crush_force, model.soil.normal) {
@@ -341,14 +347,23 @@ fn pad_steps(
             for j in 0..3 {
                 let strut = &leg.struts[j];
                 let dr = -scratch.gradients[j].dot(&dv);
-                let secant = if dr.abs() > 1e-9 {
-                    (strut.rate_load(rates[j] + dr) - strut.rate_load(rates[j])) / dr
+                let (law, rate) = if dr.abs() > 1e-9 {
+                    // The law at the stroke the pad's own motion reaches
+                    // (on a copy of its memory) and the viscous terms at
+                    // the end-of-step rate.
+                    let mut memory = pad.struts[j];
+                    let law = strut.law_load(&mut memory, scratch.kin.stroke_m[j] + dt * dr)
+                        - scratch.loads[j].law_n;
+                    let viscous = strut.rate_load(rates[j] + dr) - strut.rate_load(rates[j]);
+                    (law / dr, viscous / dr)
                 } else {
-                    scratch.rate_slopes[j]
+                    (scratch.slopes[j], scratch.rate_slopes[j])
                 };
-                let next = scratch.slopes[j] + secant;
-                change = change.max((next - slopes[j]).abs() / next.abs().max(1.0));
-                slopes[j] = next;
+                let next = law + rate;
+                let before = law_slopes[j] + rate_slopes[j];
+                change = change.max((next - before).abs() / next.abs().max(1.0));
+                law_slopes[j] = law;
+                rate_slopes[j] = rate;
             }
             step = Some(solved);
             if change < 1e-9 {
@@ -356,7 +371,6 @@ fn pad_steps(
             }
         }
         let step = step.ok_or("footpad")?;
-        scratch.slopes = slopes;
         if model.lander.pad_crush.is_none() {
             // Commit the soil's memory at the end-of-step depth.
             let end_depth = depth - dt * surface.n.dot(&step.vel);
@@ -382,23 +396,20 @@ fn pad_steps(
         // The strut loads at the end of the step: F⁺ = F − κ g·(v⁺ − v).
         let dv = step.vel - pad.vel;
         for j in 0..3 {
-            scratch.applied_n[j] =
-                scratch.loads[j].total() - scratch.slopes[j] * scratch.gradients[j].dot(&dv);
+            let dr = -scratch.gradients[j].dot(&dv);
+            scratch.applied_law_n[j] = scratch.loads[j].law_n + law_slopes[j] * dr;
+            scratch.applied_rate_n[j] = scratch.loads[j].rate_n + rate_slopes[j] * dr;
+            scratch.applied_n[j] = scratch.applied_law_n[j] + scratch.applied_rate_n[j];
         }
         scratch.forces = gear::forces(&model.lander.legs[i], &scratch.kin, &scratch.applied_n);
-        // The ground's work on the realized displacement (none on rigid
-        // ground, none while stuck), plus, in contact, the pad's loss in
-        // the step's velocity jump, ½ m |Δv|²: the plastic impact (the
-        // rest of the pad's kinetic-energy change is the work of its
-        // struts and gravity on the same displacement).
-        let loss = if step.normal_n > 0.0 {
-            0.5 * mp * dv.norm_squared()
-        } else {
-            0.0
-        };
+        // The ground's work: its impulse times the pad's mean velocity over
+        // the step (the pad's kinetic-energy change is exactly the sum of
+        // its impulses times that velocity), which books a plastic impact's
+        // loss as the ground's.
+        let mean = (step.vel + pad.vel) * 0.5;
         scratch.ground_work_j = (
-            step.normal_n * dt * surface.n.dot(&step.vel) - loss,
-            surface.world(&step.tangential_n).dot(&step.vel) * dt,
+            step.normal_n * dt * surface.n.dot(&mean),
+            surface.world(&step.tangential_n).dot(&mean) * dt,
         );
         scratch.pad_vel = step.vel;
         // How the pad answers a strut's friction impulse: freely in the
@@ -610,7 +621,9 @@ fn friction_locks(
             }
             let (gf, gt, gp) = (l.body_force_dir[j], l.body_moment_dir[j], l.gradients[j]);
             let rate = -(gp.dot(&l.pad_vel) + gf.dot(&vel) + gt.dot(&omega));
-            let w = lambda * rate;
+            // Impulse times the mean stroke rate over the step (as the
+            // ground's work): a strut that locks books its stop.
+            let w = lambda * 0.5 * (rate + l.kin.rate_mps[j]);
             work += w;
             if let Some(st) = strut_stats.as_deref_mut() {
                 st[i][j].energy_j += w;

@@ -96,6 +96,10 @@ pub struct LegScratch {
     pub rate_slopes: [f64; 3],
     /// Strut loads at the end of the step, as applied to pad and body, N.
     pub applied_n: [f64; 3],
+    /// Their path-dependent (law) part, N.
+    pub applied_law_n: [f64; 3],
+    /// Their viscous part, N.
+    pub applied_rate_n: [f64; 3],
     /// Pad velocity at the end of the step (world), m/s.
     pub pad_vel: Vector3<f64>,
     /// The pad's velocity change per unit impulse in its ground contact
@@ -122,6 +126,7 @@ pub struct LegScratch {
 pub(crate) struct LegHistory {
     pub valid: bool,
     pub stroke_m: [f64; 3],
+    pub rate_mps: [f64; 3],
     pub law_n: [f64; 3],
     pub rate_n: [f64; 3],
     pub penetration_m: f64,
@@ -133,15 +138,15 @@ pub(crate) struct LegHistory {
 }
 
 impl LegHistory {
-    /// Trapezoid work `(law, rate)` of each strut from the stored strokes
-    /// and loads to `stroke` under `loads`, J.
-    pub fn strut_work(&self, stroke: &[f64; 3], loads: &[StrutLoad; 3]) -> [(f64, f64); 3] {
+    /// Work `(law, rate)` of each strut's applied loads over the last step,
+    /// J: the load times the mean of the stroke rates at the step's start
+    /// (stored) and end (`rate`), times the step. Every velocity is
+    /// updated by its step's impulse, so impulse times mean velocity is
+    /// exactly each point's kinetic-energy change, impacts included.
+    pub fn strut_work(&self, rate: &[f64; 3], dt: f64) -> [(f64, f64); 3] {
         std::array::from_fn(|j| {
-            let ds = stroke[j] - self.stroke_m[j];
-            (
-                0.5 * (self.law_n[j] + loads[j].law_n) * ds,
-                0.5 * (self.rate_n[j] + loads[j].rate_n) * ds,
-            )
+            let ds = 0.5 * (rate[j] + self.rate_mps[j]) * dt;
+            (self.law_n[j] * ds, self.rate_n[j] * ds)
         })
     }
 }

@@ -110,10 +110,7 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
     let w_tt = Matrix2::new(wc[(0, 0)], wc[(0, 1)], wc[(1, 0)], wc[(1, 1)]);
     let w_tn = Vector2::new(wc[(0, 2)], wc[(1, 2)]);
     let w_nn = wc[(2, 2)];
-    let Some(w_tt_inv) = w_tt.try_inverse() else {
-        eprintln!("DEBUG wtt");
-        return None;
-    };
+    let w_tt_inv = w_tt.try_inverse()?;
     let v_t0 = Vector2::new(vc.x, vc.y);
     let target_t = g.anchor_m.map_or(Vector2::zeros(), |a| (a - g.xy_m) / dt);
     // Normal velocity (out of the ground) under a normal impulse p.
@@ -132,11 +129,7 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
                 let depth = |p: f64| g.depth_m - dt * (vn0 + w_nn * p);
                 let rate = |p: f64| -(vn0 + w_nn * p);
                 let hi = dt * law(depth(0.0), rate(0.0));
-                let Some(r) = root(|p| p - dt * law(depth(p), rate(p)), hi) else {
-                    eprintln!("DEBUG root hi {hi}");
-                    return None;
-                };
-                r
+                root(|p| p - dt * law(depth(p), rate(p)), hi)?
             }
         };
         let cap = g.friction_coefficient * p_n_new + dt * g.passive_n;
@@ -148,7 +141,7 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
             if stick.norm() <= cap {
                 (stick, false)
             } else {
-                (slip_impulse(&w_tt, &c_t, cap)?, true)
+                (slip_impulse(&w_tt, &(c_t - target_t), cap)?, true)
             }
         };
         let change = (p_n_new - p_n).abs() + (p_t_new - p_t).norm();
@@ -161,10 +154,6 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
         }
     }
     if !converged {
-        eprintln!(
-            "DEBUG no conv pn {p_n} pt {p_t} vc {vc} w {wc} depth {} anchor {:?}",
-            g.depth_m, g.anchor_m
-        );
         return None;
     }
     let impulse = g.t[0] * p_t.x + g.t[1] * p_t.y + g.n * p_n;
