@@ -253,6 +253,7 @@ impl Monitor {
                 self.energy.footpad_crush_j += crush;
                 self.energy.soil_j -= hist.ground_work_j.0 + crush;
                 self.energy.friction_j -= hist.ground_work_j.1;
+                self.energy.damping_j += hist.friction_work_j;
             }
             *hist = super::state::LegHistory {
                 valid: true,
@@ -266,6 +267,7 @@ impl Monitor {
                 surface_xy_m: l.surface_xy_m,
                 tangential_n: l.soil_tangential_n,
                 ground_work_j: l.ground_work_j,
+                friction_work_j: l.friction_work_j,
             };
         }
     }

@@ -93,9 +93,11 @@ fn contact_transitions(
                 let kin = gear::kinematics(leg, &points);
                 let hist = &mut ws.history[i];
                 if hist.valid {
-                    // The ground's work over the last step (see book_work).
+                    // The ground's and the strut friction's work over the
+                    // last step (see book_work).
                     energy.soil_j -= hist.ground_work_j.0;
                     energy.friction_j -= hist.ground_work_j.1;
+                    energy.damping_j += hist.friction_work_j;
                     let work = hist.strut_work(&kin.rate_mps, model.sim.dt_s);
                     book_struts(
                         &work,
@@ -324,6 +326,7 @@ fn pad_steps(
         let mut law_slopes = scratch.slopes;
         let mut rate_slopes = scratch.rate_slopes;
         let mut step = None;
+        let mut pad_matrix = Matrix3::zeros();
         for _ in 0..RATE_ITERATIONS {
             // A = m I + dt Σ κ g gᵀ, b = m v + dt (F_pad + m g) + dt Σ κ g gᵀ v.
             let mut a = Matrix3::identity() * mp;
@@ -332,6 +335,7 @@ fn pad_steps(
                 a += g * g.transpose() * (dt * (law_slopes[j] + rate_slopes[j]));
             }
             let b = a * pad.vel + (scratch.forces.pad + gravity * mp) * dt;
+            pad_matrix = a;
             let solved = match (crush_force, model.soil.normal) {
                 (Some(force), _) => footpad::solve(&a, &b, dt, &ground, Normal::Law(|_, _| force)),
                 (None, NormalLaw::Rigid) => footpad::solve(&a, &b, dt, &ground, HARD),
@@ -402,15 +406,10 @@ fn pad_steps(
             scratch.applied_n[j] = scratch.applied_law_n[j] + scratch.applied_rate_n[j];
         }
         scratch.forces = gear::forces(&model.lander.legs[i], &scratch.kin, &scratch.applied_n);
-        // The ground's work: its impulse times the pad's mean velocity over
-        // the step (the pad's kinetic-energy change is exactly the sum of
-        // its impulses times that velocity), which books a plastic impact's
-        // loss as the ground's.
-        let mean = (step.vel + pad.vel) * 0.5;
-        scratch.ground_work_j = (
-            step.normal_n * dt * surface.n.dot(&mean),
-            surface.world(&step.tangential_n).dot(&mean) * dt,
-        );
+        scratch.pad_start_vel = pad.vel;
+        scratch.ground_impulse =
+            (surface.n * step.normal_n + surface.world(&step.tangential_n)) * dt;
+        scratch.pad_matrix = pad_matrix;
         scratch.pad_vel = step.vel;
         // How the pad answers a strut's friction impulse: freely in the
         // air, along the surface while it slides, not at all while stuck.
@@ -525,14 +524,13 @@ fn body_velocity(model: &Model, s: &LandingState, ws: &mut Workspace) {
 /// inertia) and on the pad (its Delassus matrix in its ground contact:
 /// none when it sticks); they are found by projected Gauss–Seidel over the
 /// struts, warm-started from the last step, to a tolerance of 1e-12 of
-/// `F dt`. The work of the sliding friction on the realized strokes is
-/// booked as damping. The pad step took the last step's friction as a
+/// `F dt`. Its work (impulse times the mean stroke rate) is booked as
+/// damping with the next step's work. The pad step took the last step's friction as a
 /// known load, so that the ground carries it.
 fn friction_locks(
     model: &Model,
     s: &LandingState,
     ws: &mut Workspace,
-    energy: &mut Energy,
     mut strut_stats: Option<&mut [[StrutStats; 3]]>,
 ) -> Result<(), &'static str> {
     let dt = model.sim.dt_s;
@@ -546,6 +544,7 @@ fn friction_locks(
         let l = &mut ws.legs[i];
         if !l.active {
             l.friction_impulse = [0.0; 3];
+            l.friction_work_j = 0.0;
             continue;
         }
         for j in 0..3 {
@@ -632,8 +631,27 @@ fn friction_locks(
             ws.body_force += gf * (lambda / dt);
             h += gt * lambda;
         }
-        energy.damping_j += work;
+        l.friction_work_j = work;
         l.forces = gear::forces(leg, &l.kin, &l.applied_n);
+        // The ground's impulse, with what it took of the friction's change
+        // from the known load (`A Δv = g Δλ + ΔP`), and its work: impulse
+        // times the pad's mean velocity over the step (the pad's kinetic-
+        // energy change is exactly the sum of its impulses times that
+        // velocity), which books a plastic impact's loss as the ground's.
+        let mut strut = Vector3::zeros();
+        for j in 0..3 {
+            strut += l.gradients[j] * (l.friction_impulse[j] - l.pad_known_friction[j]);
+        }
+        let impulse = l.ground_impulse + l.pad_matrix * (l.pad_delassus * strut) - strut;
+        let n = ws.surface.n;
+        let mean = (l.pad_vel + l.pad_start_vel) * 0.5;
+        let normal = n.dot(&impulse);
+        let tangential = impulse - n * normal;
+        l.ground_work_j = (normal * n.dot(&mean), tangential.dot(&mean));
+        if l.soil_normal_n > 0.0 {
+            l.soil_normal_n = normal.max(0.0) / dt;
+            l.soil_tangential_n = ws.surface.xy(&tangential) / dt;
+        }
     }
     ws.body_vel = vel;
     ws.body_h = h;
@@ -762,5 +780,5 @@ pub(crate) fn forces(
     strut_loads(model, s, ws);
     pad_steps(model, s, ws, &surface)?;
     body_velocity(model, s, ws);
-    friction_locks(model, s, ws, energy, strut_stats)
+    friction_locks(model, s, ws, strut_stats)
 }

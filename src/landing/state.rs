@@ -115,6 +115,14 @@ pub struct LegScratch {
     pub pad_known_friction: [f64; 3],
     /// Inverse mass of each strut's friction row, 1/kg.
     pub row_inverse_mass: [f64; 3],
+    /// Work of the strut friction over the step (dissipated), J.
+    pub friction_work_j: f64,
+    /// Pad velocity at the start of the step (world), m/s.
+    pub pad_start_vel: Vector3<f64>,
+    /// The ground's impulse on the pad over the step (world), N·s.
+    pub ground_impulse: Vector3<f64>,
+    /// The pad's step matrix `A` (world), kg.
+    pub pad_matrix: Matrix3<f64>,
     /// Work of the ground's normal and friction forces on the pad over the
     /// step (impulse times mean velocity; negative: dissipated), J.
     pub ground_work_j: (f64, f64),
@@ -135,6 +143,7 @@ pub(crate) struct LegHistory {
     pub surface_xy_m: Vector2<f64>,
     pub tangential_n: Vector2<f64>,
     pub ground_work_j: (f64, f64),
+    pub friction_work_j: f64,
 }
 
 impl LegHistory {
