@@ -9,7 +9,7 @@
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use super::state::{
-    book_struts, mechanical_energy, omega_of, LandingState, Pad, Surface, Workspace,
+    PadResponse, book_struts, mechanical_energy, omega_of, LandingState, Pad, Surface, Workspace,
 };
 use crate::config::model::{Model, PadDynamics};
 use crate::landing::outcome::{Energy, StrutStats};
@@ -411,16 +411,19 @@ fn pad_steps(
             (surface.n * step.normal_n + surface.world(&step.tangential_n)) * dt;
         scratch.pad_matrix = pad_matrix;
         scratch.pad_vel = step.vel;
-        // How the pad answers a strut's friction impulse: freely in the
-        // air, along the surface while it slides, not at all while stuck.
-        scratch.pad_delassus = if step.normal_n <= 0.0 {
-            step.delassus
+        scratch.pad_solved_vel = step.vel;
+        scratch.pad_w = step.delassus;
+        scratch.pad_delassus = Matrix3::zeros();
+        scratch.pad_response = if step.normal_n <= 0.0 {
+            PadResponse::Free
         } else if step.slipping {
-            let wn = step.delassus * surface.n;
-            step.delassus - wn * wn.transpose() / surface.n.dot(&wn)
+            PadResponse::Sliding
         } else {
-            Matrix3::zeros()
+            PadResponse::Stuck
         };
+        scratch.depth_m = depth;
+        scratch.hard_ground = model.soil.normal == NormalLaw::Rigid;
+        scratch.cone = (model.soil.friction_coefficient, ground.passive_n * dt);
         scratch.crush_stroke_m = pad.crush_stroke_m;
         scratch.penetration_m = depth - pad.crush_stroke_m;
         scratch.soil_normal_n = step.normal_n;
@@ -523,8 +526,8 @@ fn body_velocity(model: &Model, s: &LandingState, ws: &mut Workspace) {
 /// friction impulses `λ ∈ [−F dt, F dt]` act on the body (mass and world
 /// inertia) and on the pad (its Delassus matrix in its ground contact:
 /// none when it sticks); they are found by projected Gauss–Seidel over the
-/// struts, warm-started from the last step, to a tolerance of 1e-12 of
-/// `F dt`. Its work (impulse times the mean stroke rate) is booked as
+/// struts, warm-started from the last step, until no stroke rate moves by
+/// more than [`FRICTION_RATE_TOLERANCE_MPS`] in a sweep. Its work (impulse times the mean stroke rate) is booked as
 /// damping with the next step's work. The pad step took the last step's friction as a
 /// known load, so that the ground carries it.
 fn friction_locks(
@@ -536,40 +539,57 @@ fn friction_locks(
     let dt = model.sim.dt_s;
     let inv_mass = 1.0 / s.props.mass_kg;
     let inv_inertia = ws.rot * s.props.inertia_inv * ws.rot.transpose();
-    let mut omega = inv_inertia * ws.body_h;
+    let n = ws.surface.n;
     let mut vel = ws.body_vel;
-    // Row masses, and the warm start applied.
-    let mut any = false;
-    for (i, leg) in model.lander.legs.iter().enumerate() {
-        let l = &mut ws.legs[i];
+    let mut omega = inv_inertia * ws.body_h;
+    let any = model
+        .lander
+        .legs
+        .iter()
+        .enumerate()
+        .any(|(i, leg)| ws.legs[i].active && leg.struts.iter().any(|s| s.friction_n > 0.0));
+    for l in ws.legs.iter_mut() {
         if !l.active {
             l.friction_impulse = [0.0; 3];
             l.friction_work_j = 0.0;
-            continue;
-        }
-        for j in 0..3 {
-            let cap = leg.struts[j].friction_n * dt;
-            if cap <= 0.0 {
-                l.friction_impulse[j] = 0.0;
-                continue;
-            }
-            any = true;
-            let (gf, gt, gp) = (l.body_force_dir[j], l.body_moment_dir[j], l.gradients[j]);
-            l.row_inverse_mass[j] = gp.dot(&(l.pad_delassus * gp))
-                + gf.norm_squared() * inv_mass
-                + gt.dot(&(inv_inertia * gt));
-            let lambda = l.friction_impulse[j].clamp(-cap, cap);
-            l.friction_impulse[j] = lambda;
-            vel += gf * (lambda * inv_mass);
-            omega += inv_inertia * gt * lambda;
-            l.pad_vel += l.pad_delassus * gp * (lambda - l.pad_known_friction[j]);
         }
     }
-    if any {
+    // Active set on the pads' ground contact: solve the struts with each
+    // pad stuck, sliding or free as its step left it, then release a stuck
+    // or sliding pad whose ground would have to pull, and hold a free or
+    // sliding one the friction would push into the ground; repeat until the
+    // set stands.
+    for _pass in 0..if any { CONTACT_PASSES } else { 0 } {
+        vel = ws.body_vel;
+        omega = inv_inertia * ws.body_h;
+        for (i, leg) in model.lander.legs.iter().enumerate() {
+            let l = &mut ws.legs[i];
+            if !l.active {
+                continue;
+            }
+            l.pad_delassus = l.pad_response.matrix(&l.pad_w, &n);
+            l.pad_vel = l.pad_solved_vel;
+            for j in 0..3 {
+                let cap = leg.struts[j].friction_n * dt;
+                if cap <= 0.0 {
+                    l.friction_impulse[j] = 0.0;
+                    continue;
+                }
+                let (gf, gt, gp) = (l.body_force_dir[j], l.body_moment_dir[j], l.gradients[j]);
+                l.row_inverse_mass[j] = gp.dot(&(l.pad_delassus * gp))
+                    + gf.norm_squared() * inv_mass
+                    + gt.dot(&(inv_inertia * gt));
+                let lambda = l.friction_impulse[j].clamp(-cap, cap);
+                l.friction_impulse[j] = lambda;
+                vel += gf * (lambda * inv_mass);
+                omega += inv_inertia * gt * lambda;
+                l.pad_vel += l.pad_delassus * gp * (lambda - l.pad_known_friction[j]);
+            }
+        }
         let mut converged = false;
         for _ in 0..FRICTION_SWEEPS {
+            // The largest stroke-rate correction of the sweep, m/s.
             let mut change = 0.0_f64;
-            let mut scale = 0.0_f64;
             for (i, leg) in model.lander.legs.iter().enumerate() {
                 let l = &mut ws.legs[i];
                 if !l.active {
@@ -591,17 +611,42 @@ fn friction_locks(
                         omega += inv_inertia * gt * d;
                         l.pad_vel += l.pad_delassus * gp * d;
                     }
-                    change = change.max(d.abs());
-                    scale = scale.max(cap);
+                    change = change.max(d.abs() * l.row_inverse_mass[j]);
                 }
             }
-            if change <= 1e-12 * scale {
+            if change <= FRICTION_RATE_TOLERANCE_MPS {
                 converged = true;
                 break;
             }
         }
         if !converged {
             return Err("strut_friction");
+        }
+        // Does the set stand?
+        let mut changed = false;
+        for l in ws.legs.iter_mut().filter(|l| l.active) {
+            let impulse = l.ground_impulse_with_friction();
+            let normal = n.dot(&impulse);
+            let next = match l.pad_response {
+                PadResponse::Stuck | PadResponse::Sliding if normal < 0.0 => PadResponse::Free,
+                PadResponse::Stuck if (impulse - n * normal).norm() > l.cone_impulse(normal) => {
+                    PadResponse::Sliding
+                }
+                PadResponse::Free | PadResponse::Sliding
+                    if l.depth_m - dt * n.dot(&l.pad_vel) > l.depth_m.max(0.0) + 1e-12
+                        && l.hard_ground =>
+                {
+                    PadResponse::Sliding
+                }
+                same => same,
+            };
+            if next != l.pad_response {
+                l.pad_response = next;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
         }
     }
     // The friction's share of the strut loads, its work, and the body's
@@ -638,11 +683,7 @@ fn friction_locks(
         // times the pad's mean velocity over the step (the pad's kinetic-
         // energy change is exactly the sum of its impulses times that
         // velocity), which books a plastic impact's loss as the ground's.
-        let mut strut = Vector3::zeros();
-        for j in 0..3 {
-            strut += l.gradients[j] * (l.friction_impulse[j] - l.pad_known_friction[j]);
-        }
-        let impulse = l.ground_impulse + l.pad_matrix * (l.pad_delassus * strut) - strut;
+        let impulse = l.ground_impulse_with_friction();
         let n = ws.surface.n;
         let mean = (l.pad_vel + l.pad_start_vel) * 0.5;
         let normal = n.dot(&impulse);
@@ -660,6 +701,13 @@ fn friction_locks(
 
 /// Most projected Gauss–Seidel sweeps of the strut friction.
 const FRICTION_SWEEPS: usize = 500;
+
+/// The strut friction solve's tolerance on the stroke rates, m/s: a
+/// thousandth of the creep a held strut is allowed (1e-6 m/s).
+const FRICTION_RATE_TOLERANCE_MPS: f64 = 1e-9;
+
+/// Most passes of the pads' contact set under the strut friction.
+const CONTACT_PASSES: usize = 6;
 
 /// Stage 7: the solved velocities ⇒ the positions (semi-implicit Euler).
 pub(crate) fn integrate(model: &Model, s: &mut LandingState, ws: &mut Workspace) {

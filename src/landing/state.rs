@@ -123,9 +123,66 @@ pub struct LegScratch {
     pub ground_impulse: Vector3<f64>,
     /// The pad's step matrix `A` (world), kg.
     pub pad_matrix: Matrix3<f64>,
+    /// Its inverse, the pad's Delassus matrix `W` (world), 1/kg.
+    pub pad_w: Matrix3<f64>,
+    /// The pad velocity its step solved for, before the strut friction, m/s.
+    pub pad_solved_vel: Vector3<f64>,
+    /// How the pad answers a strut friction impulse.
+    pub pad_response: PadResponse,
+    /// Penetration at the start of the step, m.
+    pub depth_m: f64,
+    /// Whether the ground is rigid (a constraint).
+    pub hard_ground: bool,
+    /// The friction cone: coefficient and passive impulse, N·s.
+    pub cone: (f64, f64),
     /// Work of the ground's normal and friction forces on the pad over the
     /// step (impulse times mean velocity; negative: dissipated), J.
     pub ground_work_j: (f64, f64),
+}
+
+/// How a pad answers an impulse of its struts' friction within the step.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum PadResponse {
+    /// Off the ground: freely.
+    #[default]
+    Free,
+    /// Sliding: along the surface only.
+    Sliding,
+    /// Stuck: not at all (the ground takes it).
+    Stuck,
+}
+
+impl PadResponse {
+    /// The pad's velocity change per unit impulse given its Delassus
+    /// matrix `w` and the surface normal `n`.
+    pub fn matrix(self, w: &Matrix3<f64>, n: &Vector3<f64>) -> Matrix3<f64> {
+        match self {
+            PadResponse::Free => *w,
+            PadResponse::Sliding => {
+                let wn = w * n;
+                w - wn * wn.transpose() / n.dot(&wn)
+            }
+            PadResponse::Stuck => Matrix3::zeros(),
+        }
+    }
+}
+
+impl LegScratch {
+    /// The ground's impulse on the pad over the step, with what it takes of
+    /// the strut friction's change from the load the pad's step knew
+    /// (`A Δv = g Δλ + ΔP`), N·s.
+    pub fn ground_impulse_with_friction(&self) -> Vector3<f64> {
+        let mut strut = Vector3::zeros();
+        for j in 0..3 {
+            strut += self.gradients[j] * (self.friction_impulse[j] - self.pad_known_friction[j]);
+        }
+        self.ground_impulse + self.pad_matrix * (self.pad_delassus * strut) - strut
+    }
+
+    /// The friction cone's impulse under a normal impulse `normal`, N·s.
+    pub fn cone_impulse(&self, normal: f64) -> f64 {
+        self.cone.0 * normal + self.cone.1
+    }
 }
 
 /// Bookkeeping carried from one step to the next, per leg: the previous
