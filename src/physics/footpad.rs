@@ -30,7 +30,8 @@
 //!   [`slip_impulse`]), and the anchor moves to where the pad ends the step.
 //!
 //! Normal and tangential rows are coupled through `W` (inclined struts);
-//! they are solved alternately (block Gauss–Seidel) to a relative
+//! they are solved alternately (block Gauss–Seidel, the normal update
+//! relaxed when strong friction coupling makes it overshoot) to a relative
 //! tolerance of 1e-12. A solve that does not converge is reported, and the
 //! landing becomes a `numerical_failure` rather than take a guessed force.
 //!
@@ -118,6 +119,10 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
     let mut slipping = false;
     let scale = (a.norm() * (v_free.norm() + 1e-3)).max(1e-12);
     let mut converged = false;
+    // Relaxation of the normal update: strong friction coupling (large μ
+    // through inclined struts) makes the plain alternation overshoot, so
+    // it is halved whenever a sweep fails to shrink the change.
+    let (mut relax, mut last_change) = (1.0_f64, f64::INFINITY);
     for _ in 0..MAX_SWEEPS {
         let vn0 = vc.z + w_tn.dot(&p_t);
         let p_n_new = match &mut normal {
@@ -132,6 +137,8 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
                 root(|p| p - dt * law(depth(p), rate(p)), hi)?
             }
         };
+        let residual = (p_n_new - p_n).abs();
+        let p_n_new = p_n + relax * (p_n_new - p_n);
         let cap = g.friction_coefficient * p_n_new + dt * g.passive_n;
         let c_t = v_t0 + w_tn * p_n_new;
         let (p_t_new, slip) = if p_n_new <= 0.0 {
@@ -144,7 +151,7 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
                 (slip_impulse(&w_tt, &(c_t - target_t), cap)?, true)
             }
         };
-        let change = (p_n_new - p_n).abs() + (p_t_new - p_t).norm();
+        let change = residual + (p_t_new - p_t).norm();
         p_n = p_n_new;
         p_t = p_t_new;
         slipping = slip;
@@ -152,9 +159,15 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
             converged = true;
             break;
         }
+        if change > 0.9 * last_change {
+            relax = (relax * 0.5).max(1.0 / 64.0);
+        }
+        last_change = change;
     }
     if !converged {
-        return None;
+        // The alternation cycles between stick and slip: decide them
+        // directly (see `decided`).
+        (p_n, p_t, slipping) = decided(&w_tt, &w_tn, w_nn, &vc, &target_t, dt, g, &mut normal)?;
     }
     let impulse = g.t[0] * p_t.x + g.t[1] * p_t.y + g.n * p_n;
     let vel = v_free + w * impulse;
@@ -167,6 +180,99 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
         end_xy_m: g.xy_m + v_t * dt,
         delassus: w,
     })
+}
+
+/// The contact impulse decided case by case, when the alternation of
+/// normal and tangential rows does not settle (strong friction coupling
+/// near the stick-slip boundary):
+///
+/// * **stick**: the tangential rows hold the pad at its target, so
+///   `p_t = W_tt⁻¹ (v* − c − W_tn pₙ)` is linear in `pₙ`, and the normal
+///   row is a scalar equation in `pₙ` alone (slope the Schur complement
+///   `W_nn − W_ntᵀ W_tt⁻¹ W_tn > 0`); accepted when `p_t` lies in the cone;
+/// * **slip** along a unit direction `s`: `p_t = −(μ pₙ + R dt) s`, the
+///   normal row again scalar in `pₙ`; the direction is the root of
+///   `s × v_t(s) = 0` with `s · v_t ≥ 0` (the slip opposite the friction),
+///   found by scanning the circle and bisecting a sign change.
+#[allow(clippy::too_many_arguments)]
+fn decided<F: FnMut(f64, f64) -> f64>(
+    w_tt: &Matrix2<f64>,
+    w_tn: &Vector2<f64>,
+    w_nn: f64,
+    vc: &Vector3<f64>,
+    target_t: &Vector2<f64>,
+    dt: f64,
+    g: &Ground,
+    normal: &mut Normal<F>,
+) -> Option<(f64, Vector2<f64>, bool)> {
+    let w_tt_inv = w_tt.try_inverse()?;
+    let v_t0 = Vector2::new(vc.x, vc.y);
+    // The normal impulse when the normal velocity is `alpha + beta pₙ`.
+    let mut normal_impulse = |alpha: f64, beta: f64| -> Option<f64> {
+        if beta <= 0.0 {
+            return None;
+        }
+        match normal {
+            Normal::Hard => Some(((g.depth_m.min(0.0) / dt - alpha) / beta).max(0.0)),
+            Normal::Law(law) => {
+                let vn = |p: f64| alpha + beta * p;
+                let hi = dt * law(g.depth_m - dt * vn(0.0), -vn(0.0));
+                root(|p| p - dt * law(g.depth_m - dt * vn(p), -vn(p)), hi)
+            }
+        }
+    };
+    // Stick.
+    let k = w_tt_inv * (target_t - v_t0);
+    let kn = w_tt_inv * w_tn;
+    let stick_n = normal_impulse(vc.z + w_tn.dot(&k), w_nn - w_tn.dot(&kn))?;
+    let stick_t = k - kn * stick_n;
+    let passive = dt * g.passive_n;
+    if stick_n <= 0.0 {
+        return Some((0.0, Vector2::zeros(), false));
+    }
+    if stick_t.norm() <= g.friction_coefficient * stick_n + passive {
+        return Some((stick_n, stick_t, false));
+    }
+    // Slip along s(θ): the impulses and the sign of s × v_t.
+    let mu = g.friction_coefficient;
+    let mut at = |theta: f64| -> Option<(f64, f64, f64, Vector2<f64>)> {
+        let sd = Vector2::new(theta.cos(), theta.sin());
+        let p_n = normal_impulse(vc.z - passive * w_tn.dot(&sd), w_nn - mu * w_tn.dot(&sd))?;
+        let p_t = -sd * (mu * p_n + passive);
+        let v_t = v_t0 + w_tn * p_n + w_tt * p_t - target_t;
+        Some((sd.perp(&v_t), sd.dot(&v_t), p_n, p_t))
+    };
+    const SCAN: usize = 72;
+    let step = std::f64::consts::TAU / SCAN as f64;
+    let mut prev: Option<(f64, f64)> = None;
+    for i in 0..=SCAN {
+        let theta = i as f64 * step;
+        let Some((f, along, _, _)) = at(theta) else {
+            prev = None;
+            continue;
+        };
+        if let Some((theta0, f0)) = prev {
+            if f0.signum() != f.signum() && along >= 0.0 {
+                let (mut lo, mut hi, mut flo) = (theta0, theta, f0);
+                for _ in 0..80 {
+                    let mid = 0.5 * (lo + hi);
+                    let (fm, _, _, _) = at(mid)?;
+                    if fm.signum() == flo.signum() {
+                        lo = mid;
+                        flo = fm;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                let (_, along, p_n, p_t) = at(0.5 * (lo + hi))?;
+                if along >= 0.0 {
+                    return Some((p_n, p_t, true));
+                }
+            }
+        }
+        prev = Some((theta, f));
+    }
+    None
 }
 
 /// The slip impulse: `p = −(W + σ I)⁻¹ c` on the cone `|p| = cap`, so that

@@ -51,13 +51,16 @@ pub fn rigid_pivot_sets(theta_deg: f64, vv: f64) -> Vec<String> {
         "gear.leg.main_strut.stiffness_n_per_m=5e7".into(),
         "gear.leg.drag_strut.stiffness_n_per_m=5e7".into(),
         "gear.leg.main_strut.friction_n=0".into(),
+        // Stiff struts are springs, and an undamped spring gear bounces the
+        // lander off its pads: damped near critically on the body (about
+        // 2 √(k m) with the 60 kg the body shows at a pad), the gear takes
+        // the pivot impact plastically, as the rigid-pivot criterion does.
+        "gear.leg.main_strut.damping_n_s_per_m=1e5".into(),
+        "gear.leg.drag_strut.damping_n_s_per_m=1e5".into(),
         "footpad.mass_kg=2.0".into(),
-        "soil.model=pressure_cutoff".into(),
-        "soil.cutoff_pressure_pa=3e6".into(),
-        "soil.cutoff_depth_m=0.002".into(),
-        "soil.unloading_stiffness_n_per_m=2e8".into(),
+        "soil.model=rigid".into(),
         "soil.friction_coefficient=5.0".into(),
-        "simulation.dt_s=1e-5".into(),
+        "simulation.dt_s=2e-5".into(),
         "simulation.max_time_s=4".into(),
         "simulation.accel_filter_hz=0".into(),
         "limits.max_normal_accel_g=1000".into(),
