@@ -253,7 +253,10 @@ impl Monitor {
                 self.energy.footpad_crush_j += crush;
                 self.energy.soil_j -= hist.ground_work_j.0 + crush;
                 self.energy.friction_j -= hist.ground_work_j.1;
-                self.energy.damping_j += hist.friction_work_j;
+                for (st, w) in self.struts[i].iter_mut().zip(hist.friction_work_j) {
+                    self.energy.damping_j += w;
+                    st.energy_j += w;
+                }
             }
             *hist = super::state::LegHistory {
                 valid: true,

@@ -97,7 +97,7 @@ fn contact_transitions(
                     // last step (see book_work).
                     energy.soil_j -= hist.ground_work_j.0;
                     energy.friction_j -= hist.ground_work_j.1;
-                    energy.damping_j += hist.friction_work_j;
+                    energy.damping_j += hist.friction_work_j.iter().sum::<f64>();
                     let work = hist.strut_work(&kin.rate_mps, model.sim.dt_s);
                     book_struts(
                         &work,
@@ -267,12 +267,11 @@ fn strut_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
                 + (points.drag[0] - s.pos).cross(&f.drag[0])
                 + (points.drag[1] - s.pos).cross(&f.drag[1]);
         }
-        // The pad's step carries the friction the struts held last step.
-        for j in 0..3 {
-            scratch.pad_known_friction[j] = scratch.friction_impulse[j];
-            totals[j] += scratch.friction_impulse[j] / dt;
-        }
+        // The pad's step starts from the friction the struts held last
+        // step (see `forces`).
+        scratch.pad_known_friction = scratch.friction_impulse;
         scratch.forces = gear::forces(leg, &kin, &totals);
+        scratch.pad_force_base = scratch.forces.pad;
         scratch.active = true;
     }
 }
@@ -294,7 +293,9 @@ fn pad_steps(
         if !scratch.active {
             continue;
         }
-        let pad = &mut s.pads[i];
+        // The step works on a copy of the pad; `commit_pads` keeps it.
+        let mut copy = s.pads[i];
+        let pad = &mut copy;
         let depth = -surface.height(&pad.pos);
         let rate = -surface.n.dot(&pad.vel);
         let xy = surface.xy(&pad.pos);
@@ -334,7 +335,11 @@ fn pad_steps(
                 let g = scratch.gradients[j];
                 a += g * g.transpose() * (dt * (law_slopes[j] + rate_slopes[j]));
             }
-            let b = a * pad.vel + (scratch.forces.pad + gravity * mp) * dt;
+            let mut pad_force = scratch.pad_force_base;
+            for j in 0..3 {
+                pad_force += scratch.gradients[j] * (scratch.pad_known_friction[j] / dt);
+            }
+            let b = a * pad.vel + (pad_force + gravity * mp) * dt;
             pad_matrix = a;
             let solved = match (crush_force, model.soil.normal) {
                 (Some(force), _) => footpad::solve(&a, &b, dt, &ground, Normal::Law(|_, _| force)),
@@ -429,6 +434,7 @@ fn pad_steps(
         scratch.soil_normal_n = step.normal_n;
         scratch.soil_tangential_n = step.tangential_n;
         scratch.surface_xy_m = xy;
+        scratch.pad_next = copy;
     }
     Ok(())
 }
@@ -530,12 +536,7 @@ fn body_velocity(model: &Model, s: &LandingState, ws: &mut Workspace) {
 /// more than [`FRICTION_RATE_TOLERANCE_MPS`] in a sweep. Its work (impulse times the mean stroke rate) is booked as
 /// damping with the next step's work. The pad step took the last step's friction as a
 /// known load, so that the ground carries it.
-fn friction_locks(
-    model: &Model,
-    s: &LandingState,
-    ws: &mut Workspace,
-    mut strut_stats: Option<&mut [[StrutStats; 3]]>,
-) -> Result<(), &'static str> {
+fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result<(), &'static str> {
     let dt = model.sim.dt_s;
     let inv_mass = 1.0 / s.props.mass_kg;
     let inv_inertia = ws.rot * s.props.inertia_inv * ws.rot.transpose();
@@ -551,7 +552,7 @@ fn friction_locks(
     for l in ws.legs.iter_mut() {
         if !l.active {
             l.friction_impulse = [0.0; 3];
-            l.friction_work_j = 0.0;
+            l.friction_work_j = [0.0; 3];
         }
     }
     // Active set on the pads' ground contact: solve the struts with each
@@ -657,7 +658,7 @@ fn friction_locks(
         if !l.active {
             continue;
         }
-        let mut work = 0.0;
+        l.friction_work_j = [0.0; 3];
         for j in 0..3 {
             let lambda = l.friction_impulse[j];
             if lambda == 0.0 {
@@ -667,16 +668,11 @@ fn friction_locks(
             let rate = -(gp.dot(&l.pad_vel) + gf.dot(&vel) + gt.dot(&omega));
             // Impulse times the mean stroke rate over the step (as the
             // ground's work): a strut that locks books its stop.
-            let w = lambda * 0.5 * (rate + l.kin.rate_mps[j]);
-            work += w;
-            if let Some(st) = strut_stats.as_deref_mut() {
-                st[i][j].energy_j += w;
-            }
+            l.friction_work_j[j] = lambda * 0.5 * (rate + l.kin.rate_mps[j]);
             l.applied_n[j] += lambda / dt;
             ws.body_force += gf * (lambda / dt);
             h += gt * lambda;
         }
-        l.friction_work_j = work;
         l.forces = gear::forces(leg, &l.kin, &l.applied_n);
         // The ground's impulse, with what it took of the friction's change
         // from the known load (`A Δv = g Δλ + ΔP`), and its work: impulse
@@ -819,14 +815,52 @@ pub(crate) fn forces(
     s: &mut LandingState,
     ws: &mut Workspace,
     energy: &mut Energy,
-    mut strut_stats: Option<&mut [[StrutStats; 3]]>,
+    strut_stats: Option<&mut [[StrutStats; 3]]>,
 ) -> Result<(), &'static str> {
     let surface = ws.surface;
     body_frame(s, ws);
-    contact_transitions(model, s, ws, &surface, energy, strut_stats.as_deref_mut());
+    contact_transitions(model, s, ws, &surface, energy, strut_stats);
     body_kinematics(model, s, ws);
     strut_loads(model, s, ws);
-    pad_steps(model, s, ws, &surface)?;
-    body_velocity(model, s, ws);
-    friction_locks(model, s, ws, strut_stats)
+    // The pads' steps take the strut friction as a known load and the
+    // friction solve then finds it; repeated with the found friction until
+    // the two agree, so that each pad sticks, slides or lifts under the
+    // friction its struts really carry.
+    for _ in 0..FRICTION_ITERATIONS {
+        pad_steps(model, s, ws, &surface)?;
+        body_velocity(model, s, ws);
+        friction_locks(model, s, ws)?;
+        let mut agree = true;
+        for (l, leg) in ws.legs.iter_mut().zip(&model.lander.legs) {
+            for j in 0..3 {
+                let tolerance = FRICTION_AGREEMENT * leg.struts[j].friction_n * model.sim.dt_s;
+                if (l.friction_impulse[j] - l.pad_known_friction[j]).abs() > tolerance {
+                    agree = false;
+                }
+            }
+            l.pad_known_friction = l.friction_impulse;
+        }
+        if agree {
+            break;
+        }
+    }
+    commit_pads(s, ws);
+    Ok(())
+}
+
+/// Most rounds of the pads' steps and the strut friction solve in a step.
+const FRICTION_ITERATIONS: usize = 4;
+
+/// The friction impulses the pads' steps took agree with the solved ones
+/// within this fraction of `F dt`.
+const FRICTION_AGREEMENT: f64 = 1e-3;
+
+/// Keep what the pads' steps did to their memories (soil, anchor,
+/// honeycomb); their positions and velocities move in `integrate`.
+fn commit_pads(s: &mut LandingState, ws: &Workspace) {
+    for (pad, l) in s.pads.iter_mut().zip(&ws.legs) {
+        if l.active {
+            *pad = l.pad_next;
+        }
+    }
 }

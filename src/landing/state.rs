@@ -19,7 +19,7 @@ use crate::physics::soil::ContactState;
 use crate::physics::strut::{StrutLoad, StrutState};
 
 /// One footpad and its leg's plastic memory.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct Pad {
     /// Part of the composite body (off the surface, attached mode).
     pub attached: bool,
@@ -115,8 +115,12 @@ pub struct LegScratch {
     pub pad_known_friction: [f64; 3],
     /// Inverse mass of each strut's friction row, 1/kg.
     pub row_inverse_mass: [f64; 3],
-    /// Work of the strut friction over the step (dissipated), J.
-    pub friction_work_j: f64,
+    /// Work of each strut's friction over the step (dissipated), J.
+    pub friction_work_j: [f64; 3],
+    /// The pad force of the strut loads without their friction, N.
+    pub pad_force_base: Vector3<f64>,
+    /// The pad as its step left it (memories to commit).
+    pub pad_next: Pad,
     /// Pad velocity at the start of the step (world), m/s.
     pub pad_start_vel: Vector3<f64>,
     /// The ground's impulse on the pad over the step (world), N·s.
@@ -200,7 +204,7 @@ pub(crate) struct LegHistory {
     pub surface_xy_m: Vector2<f64>,
     pub tangential_n: Vector2<f64>,
     pub ground_work_j: (f64, f64),
-    pub friction_work_j: f64,
+    pub friction_work_j: [f64; 3],
 }
 
 impl LegHistory {
