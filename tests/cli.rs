@@ -138,7 +138,7 @@ fn bad_configs_exit_2_naming_the_key() {
         "touchdown.vertical_velocity_mps",
     );
     bad(
-        &["simulation.dt_s=0.005", "simulation.accel_filter_hz=0"],
+        &["simulation.dt_s=0.05", "simulation.accel_filter_hz=0"],
         "simulation.dt_s",
     );
     bad(

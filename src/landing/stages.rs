@@ -408,6 +408,7 @@ fn pad_steps(
             let dr = -scratch.gradients[j].dot(&dv);
             scratch.applied_law_n[j] = scratch.loads[j].law_n + law_slopes[j] * dr;
             scratch.applied_rate_n[j] = scratch.loads[j].rate_n + rate_slopes[j] * dr;
+            scratch.applied_slopes[j] = (law_slopes[j], rate_slopes[j]);
             scratch.applied_n[j] = scratch.applied_law_n[j] + scratch.applied_rate_n[j];
         }
         scratch.forces = gear::forces(&model.lander.legs[i], &scratch.kin, &scratch.applied_n);
@@ -576,15 +577,21 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                     l.friction_impulse[j] = 0.0;
                     continue;
                 }
-                let (gf, gt, gp) = (l.body_force_dir[j], l.body_moment_dir[j], l.gradients[j]);
-                l.row_inverse_mass[j] = gp.dot(&(l.pad_delassus * gp))
-                    + gf.norm_squared() * inv_mass
-                    + gt.dot(&(inv_inertia * gt));
+                let gp = l.gradients[j];
+                let dv = l.pad_delassus * gp;
+                let (f, t) = l.body_impulse(j, 1.0, &dv, dt);
+                l.row_inverse_mass[j] =
+                    gp.dot(&dv) + l.body_force_dir[j].dot(&f) * inv_mass
+                        + l.body_moment_dir[j].dot(&(inv_inertia * t));
                 let lambda = l.friction_impulse[j].clamp(-cap, cap);
                 l.friction_impulse[j] = lambda;
-                vel += gf * (lambda * inv_mass);
-                omega += inv_inertia * gt * lambda;
-                l.pad_vel += l.pad_delassus * gp * (lambda - l.pad_known_friction[j]);
+                // The body takes λ; the pad the change from what its step
+                // knew, and the body what the pad's struts answer to it.
+                let moved = dv * (lambda - l.pad_known_friction[j]);
+                let (f, t) = l.body_impulse(j, lambda, &moved, dt);
+                vel += f * inv_mass;
+                omega += inv_inertia * t;
+                l.pad_vel += moved;
             }
         }
         let mut converged = false;
@@ -608,9 +615,11 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                     let d = new - old;
                     if d != 0.0 {
                         l.friction_impulse[j] = new;
-                        vel += gf * (d * inv_mass);
-                        omega += inv_inertia * gt * d;
-                        l.pad_vel += l.pad_delassus * gp * d;
+                        let dv = l.pad_delassus * gp * d;
+                        let (f, t) = l.body_impulse(j, d, &dv, dt);
+                        vel += f * inv_mass;
+                        omega += inv_inertia * t;
+                        l.pad_vel += dv;
                     }
                     change = change.max(d.abs() * l.row_inverse_mass[j]);
                 }
@@ -652,11 +661,19 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
     }
     // The friction's share of the strut loads, its work, and the body's
     // end-of-step motion.
-    let mut h = ws.body_h;
     for (i, leg) in model.lander.legs.iter().enumerate() {
         let l = &mut ws.legs[i];
         if !l.active {
             continue;
+        }
+        // The struts' implicit loads answer the pad's velocity change.
+        let dv = l.pad_vel - l.pad_solved_vel;
+        for k in 0..3 {
+            let dr = -l.gradients[k].dot(&dv);
+            l.applied_law_n[k] += l.applied_slopes[k].0 * dr;
+            l.applied_rate_n[k] += l.applied_slopes[k].1 * dr;
+            l.applied_n[k] = l.applied_law_n[k] + l.applied_rate_n[k];
+            ws.body_force += l.body_force_dir[k] * (l.applied_slopes[k].0 + l.applied_slopes[k].1) * dr;
         }
         l.friction_work_j = [0.0; 3];
         for j in 0..3 {
@@ -671,7 +688,6 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
             l.friction_work_j[j] = lambda * 0.5 * (rate + l.kin.rate_mps[j]);
             l.applied_n[j] += lambda / dt;
             ws.body_force += gf * (lambda / dt);
-            h += gt * lambda;
         }
         l.forces = gear::forces(leg, &l.kin, &l.applied_n);
         // The ground's impulse, with what it took of the friction's change
@@ -691,7 +707,8 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
         }
     }
     ws.body_vel = vel;
-    ws.body_h = h;
+    // The angular momentum of the solved rate (impulses included).
+    ws.body_h = ws.rot * s.props.inertia * ws.rot.transpose() * omega;
     Ok(())
 }
 

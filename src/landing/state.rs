@@ -121,6 +121,9 @@ pub struct LegScratch {
     pub pad_force_base: Vector3<f64>,
     /// The pad as its step left it (memories to commit).
     pub pad_next: Pad,
+    /// Each strut load's slopes (law, viscous) in its stroke rate over the
+    /// step, as the pad's step linearised them, N·s/m.
+    pub applied_slopes: [(f64, f64); 3],
     /// Pad velocity at the start of the step (world), m/s.
     pub pad_start_vel: Vector3<f64>,
     /// The ground's impulse on the pad over the step (world), N·s.
@@ -181,6 +184,28 @@ impl LegScratch {
             strut += self.gradients[j] * (self.friction_impulse[j] - self.pad_known_friction[j]);
         }
         self.ground_impulse + self.pad_matrix * (self.pad_delassus * strut) - strut
+    }
+
+    /// The impulse (force, moment about the c.g.) the body receives when
+    /// strut `j` takes a friction impulse `amount` and the pad's velocity
+    /// changes by `dv` with it: the unit load itself, less the change of
+    /// the struts' implicit loads, `−κ_k dt g_k·dv`, which the body takes
+    /// as the pad does.
+    pub fn body_impulse(
+        &self,
+        j: usize,
+        amount: f64,
+        dv: &Vector3<f64>,
+        dt: f64,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let (mut f, mut t) = (self.body_force_dir[j] * amount, self.body_moment_dir[j] * amount);
+        for k in 0..3 {
+            let (law, rate) = self.applied_slopes[k];
+            let load = -(law + rate) * dt * self.gradients[k].dot(dv);
+            f += self.body_force_dir[k] * load;
+            t += self.body_moment_dir[k] * load;
+        }
+        (f, t)
     }
 
     /// The friction cone's impulse under a normal impulse `normal`, N·s.
