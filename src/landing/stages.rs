@@ -428,7 +428,7 @@ fn pad_steps(
             PadResponse::Stuck
         };
         scratch.depth_m = depth;
-        scratch.hard_ground = model.soil.normal == NormalLaw::Rigid;
+        scratch.hard_ground = crush_force.is_none() && model.soil.normal == NormalLaw::Rigid;
         scratch.cone = (model.soil.friction_coefficient, ground.passive_n * dt);
         scratch.crush_stroke_m = pad.crush_stroke_m;
         scratch.penetration_m = depth - pad.crush_stroke_m;
@@ -499,11 +499,13 @@ fn honeycomb_on_soil(
         }
         0.5 * (lo + hi)
     };
-    let (_, h, soil, fs) = eval(c);
+    let (gap, h, soil, fs) = eval(c);
     pad.crush = h;
     pad.contact = soil;
     pad.crush_stroke_m = c;
-    (fs, depth - c)
+    // Where the soil's dynamic term switches on the root is a jump, and
+    // the series force is the honeycomb's (inside the soil's jump).
+    (fs + gap.min(0.0), depth - c)
 }
 
 /// Stage 5: every load but the strut friction ⇒ the body's velocity and
@@ -541,7 +543,8 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
     let dt = model.sim.dt_s;
     let inv_mass = 1.0 / s.props.mass_kg;
     let inv_inertia = ws.rot * s.props.inertia_inv * ws.rot.transpose();
-    let n = ws.surface.n;
+    let surface = ws.surface;
+    let n = surface.n;
     let mut vel = ws.body_vel;
     let mut omega = inv_inertia * ws.body_h;
     let any = model
@@ -569,7 +572,7 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
             if !l.active {
                 continue;
             }
-            l.pad_delassus = l.pad_response.matrix(&l.pad_w, &n);
+            l.pad_delassus = l.pad_response.matrix(&l.pad_w, &surface, l.hard_ground);
             l.pad_vel = l.pad_solved_vel;
             for j in 0..3 {
                 let cap = leg.struts[j].friction_n * dt;

@@ -161,15 +161,31 @@ pub enum PadResponse {
 
 impl PadResponse {
     /// The pad's velocity change per unit impulse given its Delassus
-    /// matrix `w` and the surface normal `n`.
-    pub fn matrix(self, w: &Matrix3<f64>, n: &Vector3<f64>) -> Matrix3<f64> {
-        match self {
-            PadResponse::Free => *w,
-            PadResponse::Sliding => {
-                let wn = w * n;
-                w - wn * wn.transpose() / n.dot(&wn)
+    /// matrix `w` on the surface `s`: on rigid ground (`hard`) a sliding
+    /// pad keeps its normal velocity and a stuck one all of it; on soil the
+    /// normal is a force law, so the pad moves along it freely (a sliding
+    /// pad in every direction, a stuck one along the normal only).
+    pub fn matrix(self, w: &Matrix3<f64>, s: &Surface, hard: bool) -> Matrix3<f64> {
+        // `w` with the velocity along the columns of `c` held.
+        let held = |c: &[Vector3<f64>]| -> Matrix3<f64> {
+            let mut out = *w;
+            for (k, ck) in c.iter().enumerate() {
+                // Sequential projection (exact for the orthogonal axes here,
+                // since each step keeps the earlier ones held).
+                let _ = k;
+                let wc = out * ck;
+                let d = ck.dot(&wc);
+                if d > 0.0 {
+                    out -= wc * wc.transpose() / d;
+                }
             }
-            PadResponse::Stuck => Matrix3::zeros(),
+            out
+        };
+        match (self, hard) {
+            (PadResponse::Free, _) | (PadResponse::Sliding, false) => *w,
+            (PadResponse::Sliding, true) => held(&[s.n]),
+            (PadResponse::Stuck, true) => Matrix3::zeros(),
+            (PadResponse::Stuck, false) => held(&[s.t1, s.t2]),
         }
     }
 }
