@@ -598,6 +598,7 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
             }
         }
         let mut converged = false;
+        let mut last_sweep_change = 0.0;
         for _ in 0..FRICTION_SWEEPS {
             // The largest stroke-rate correction of the sweep, m/s.
             let mut change = 0.0_f64;
@@ -627,12 +628,16 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                     change = change.max(d.abs() * l.row_inverse_mass[j]);
                 }
             }
+            last_sweep_change = change;
             if change <= FRICTION_RATE_TOLERANCE_MPS {
                 converged = true;
                 break;
             }
         }
-        if !converged {
+        // Indeterminate supports (four legs held) converge slowly along
+        // their redundant mode: what a held strut may creep bounds what is
+        // accepted.
+        if !converged && last_sweep_change > FRICTION_RATE_ACCEPTED_MPS {
             return Err("strut_friction");
         }
         // Does the set stand?
@@ -721,6 +726,10 @@ const FRICTION_SWEEPS: usize = 500;
 /// The strut friction solve's tolerance on the stroke rates, m/s: a
 /// thousandth of the creep a held strut is allowed (1e-6 m/s).
 const FRICTION_RATE_TOLERANCE_MPS: f64 = 1e-9;
+
+/// The largest stroke-rate correction of a last sweep that is still
+/// accepted, m/s: the creep a held strut is allowed.
+const FRICTION_RATE_ACCEPTED_MPS: f64 = 1e-6;
 
 /// Most passes of the pads' contact set under the strut friction.
 const CONTACT_PASSES: usize = 6;
