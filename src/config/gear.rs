@@ -67,6 +67,10 @@ pub fn strut_law(key: &str, raw: &RawStrut) -> ConfigResult<StrutLaw> {
             &format!("{key}.cubic_damping_n_s3_per_m3"),
             raw.cubic_damping_n_s3_per_m3,
         )?,
+        elastic_damping_n_s_per_m: non_negative(
+            &format!("{key}.elastic_damping_n_s_per_m"),
+            raw.elastic_damping_n_s_per_m,
+        )?,
         friction_n: non_negative(&format!("{key}.friction_n"), raw.friction_n)?,
     })
 }
@@ -81,12 +85,15 @@ pub fn pad_crush_law(key: &str, raw: &RawStrut) -> ConfigResult<StrutLaw> {
             "a footpad honeycomb crushes in compression only: remove tension_stages",
         ));
     }
-    if law.damping_n_s_per_m != 0.0 || law.cubic_damping_n_s3_per_m3 != 0.0 || law.friction_n != 0.0
+    if law.damping_n_s_per_m != 0.0
+        || law.cubic_damping_n_s3_per_m3 != 0.0
+        || law.elastic_damping_n_s_per_m != 0.0
+        || law.friction_n != 0.0
     {
         return Err(ConfigError::new(
             key,
             "a footpad honeycomb has no damping or friction load: remove damping_n_s_per_m, \
-             cubic_damping_n_s3_per_m3 and friction_n",
+             cubic_damping_n_s3_per_m3, elastic_damping_n_s_per_m and friction_n",
         ));
     }
     Ok(law)

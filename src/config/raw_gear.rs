@@ -84,6 +84,9 @@ pub struct RawStrutPatch {
     /// See [`RawStrut::cubic_damping_n_s3_per_m3`].
     #[serde(default)]
     pub cubic_damping_n_s3_per_m3: Option<f64>,
+    /// See [`RawStrut::elastic_damping_n_s_per_m`].
+    #[serde(default)]
+    pub elastic_damping_n_s_per_m: Option<f64>,
     /// See [`RawStrut::friction_n`].
     #[serde(default)]
     pub friction_n: Option<f64>,
@@ -107,6 +110,7 @@ impl RawStrutPatch {
             stroke_extension_m,
             damping_n_s_per_m,
             cubic_damping_n_s3_per_m3,
+            elastic_damping_n_s_per_m,
             friction_n
         );
         if self.friction_velocity_mps.is_some() {
@@ -193,6 +197,11 @@ pub struct RawStrut {
     /// Load ∝ stroke velocity³, N·s³/m³.
     #[serde(default)]
     pub cubic_damping_n_s3_per_m3: f64,
+    /// Structural damping of the strut's elastic deformation, N·s/m: acts
+    /// on the stroke rate while the strut deforms elastically (rising,
+    /// unloading, ringing), not while its honeycomb crushes.
+    #[serde(default)]
+    pub elastic_damping_n_s_per_m: f64,
     /// Constant friction load, N.
     #[serde(default)]
     pub friction_n: f64,

@@ -364,7 +364,8 @@ fn pad_steps(
                     let law = strut.law_load(&mut memory, scratch.kin.stroke_m[j] + dt * dr)
                         - scratch.loads[j].law_n;
                     let viscous = strut.rate_load(rates[j] + dr) - strut.rate_load(rates[j]);
-                    (law / dr, viscous / dr)
+                    let elastic = strut.elastic_damping(scratch.slopes[j]);
+                    (law / dr, viscous / dr + elastic)
                 } else {
                     (scratch.slopes[j], scratch.rate_slopes[j])
                 };

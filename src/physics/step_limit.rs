@@ -144,7 +144,7 @@ pub fn explicit_limit(lander: &Lander) -> StepLimit {
             let wg = w * g;
             let outer = wg * wg.transpose();
             k += outer * s.stiffness_n_per_m;
-            c += outer * s.damping_n_s_per_m;
+            c += outer * (s.damping_n_s_per_m + s.elastic_damping_n_s_per_m);
             let kj = s.stiffness_n_per_m * wg.norm_squared();
             // Legs built alike differ only by round-off: keep the first.
             if kj > stiffest.2 * (1.0 + 1e-9) {

@@ -58,6 +58,9 @@ pub struct StrutLaw {
     pub damping_n_s_per_m: f64,
     /// Load proportional to the cube of the stroke velocity, N·s³/m³.
     pub cubic_damping_n_s3_per_m3: f64,
+    /// Structural damping of the elastic deformation, N·s/m (acts while
+    /// the strut deforms elastically, not while a stage crushes).
+    pub elastic_damping_n_s_per_m: f64,
     /// Coulomb friction load opposing stroking (held up to it at rest), N.
     pub friction_n: f64,
 }
@@ -99,6 +102,7 @@ impl StrutLaw {
             bottoming_stiffness_n_per_m: 0.0,
             damping_n_s_per_m: 0.0,
             cubic_damping_n_s3_per_m3: 0.0,
+            elastic_damping_n_s_per_m: 0.0,
             friction_n: 0.0,
         }
     }
@@ -197,12 +201,26 @@ impl StrutLaw {
     /// viscous and cubic terms.
     pub fn load_slopes(&self, state: &mut StrutState, s: f64, v: f64) -> (StrutLoad, f64, f64) {
         let (law_n, k) = self.law_load_tangent(state, s);
-        let c = self.damping_n_s_per_m + 3.0 * self.cubic_damping_n_s3_per_m3 * v * v;
+        let elastic = self.elastic_damping(k);
+        let c = self.damping_n_s_per_m + 3.0 * self.cubic_damping_n_s3_per_m3 * v * v + elastic;
         let load = StrutLoad {
             law_n,
-            rate_n: self.rate_load(v),
+            rate_n: self.rate_load(v) + elastic * v,
         };
         (load, k, c)
+    }
+
+    /// The structural damping that acts at a law tangent `k`: the elastic
+    /// damper while the strut deforms elastically (`k > 0`), none on a
+    /// crush plateau, where the elastic deformation holds at the crush
+    /// load and the honeycomb takes the stroke (a Kelvin–Voigt element in
+    /// series with the crushing slider), N·s/m.
+    pub fn elastic_damping(&self, k: f64) -> f64 {
+        if k > 0.0 {
+            self.elastic_damping_n_s_per_m
+        } else {
+            0.0
+        }
     }
 
     /// Whether stroke `s` lies beyond the available stroke either way.
@@ -440,6 +458,24 @@ mod tests {
         // Past the stop the stop's slope adds.
         let mut st = StrutState::default();
         assert_eq!(law.law_load_tangent(&mut st, 0.26).1, 1e5 + 1e7);
+    }
+
+    /// The structural damper acts on the elastic deformation only: on the
+    /// elastic rise and unloading it adds `c v`; while a stage crushes it
+    /// adds nothing (the crush load is unchanged).
+    #[test]
+    fn elastic_damping_acts_off_the_crush_plateau_only() {
+        let law = StrutLaw {
+            elastic_damping_n_s_per_m: 500.0,
+            ..fig3()
+        };
+        let mut st = StrutState::default();
+        let (rise, k, c) = law.load_slopes(&mut st, 0.005, 2.0);
+        assert!((rise.rate_n - 1000.0).abs() < 1e-9 && k > 0.0 && (c - 500.0).abs() < 1e-12);
+        let (crush, k, c) = law.load_slopes(&mut st, 0.05, 2.0);
+        assert_eq!((crush.law_n, crush.rate_n, k, c), (1000.0, 0.0, 0.0, 0.0));
+        let (unload, _, c) = law.load_slopes(&mut st, 0.045, -1.0);
+        assert!((unload.rate_n + 500.0).abs() < 1e-9 && c == 500.0);
     }
 
     #[test]
