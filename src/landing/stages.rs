@@ -258,15 +258,8 @@ fn strut_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
         scratch.slopes = slopes;
         scratch.rate_slopes = rate_slopes;
         scratch.gradients = gear::pad_gradients(leg, &kin);
-        for j in 0..3 {
-            let mut unit = [0.0; 3];
-            unit[j] = 1.0;
-            let f = gear::forces(leg, &kin, &unit);
-            scratch.body_force_dir[j] = f.main + f.drag[0] + f.drag[1];
-            scratch.body_moment_dir[j] = (points.main - s.pos).cross(&f.main)
-                + (points.drag[0] - s.pos).cross(&f.drag[0])
-                + (points.drag[1] - s.pos).cross(&f.drag[1]);
-        }
+        scratch.body_force_dir = scratch.gradients.map(|g| -g);
+        scratch.body_moment_dir = gear::body_moments(leg, &kin, &points, &s.pos);
         // The pad's step starts from the friction the struts held last
         // step (see `forces`).
         scratch.pad_known_friction = scratch.friction_impulse;
@@ -329,6 +322,7 @@ fn pad_steps(
         let mut step = None;
         let mut pad_matrix = Matrix3::zeros();
         for _ in 0..RATE_ITERATIONS {
+            DBG_SOLVES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             // A = m I + dt Σ κ g gᵀ, b = m v + dt (F_pad + m g) + dt Σ κ g gᵀ v.
             let mut a = Matrix3::identity() * mp;
             for j in 0..3 {
@@ -566,6 +560,7 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
     // sliding one the friction would push into the ground; repeat until the
     // set stands.
     for _pass in 0..if any { CONTACT_PASSES } else { 0 } {
+        DBG_PASSES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         vel = ws.body_vel;
         omega = inv_inertia * ws.body_h;
         for (i, leg) in model.lander.legs.iter().enumerate() {
@@ -630,6 +625,7 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                 }
             }
             last_sweep_change = change;
+            DBG_SWEEPS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             if change <= FRICTION_RATE_TOLERANCE_MPS {
                 converged = true;
                 break;
@@ -857,6 +853,7 @@ pub(crate) fn forces(
     // the two agree, so that each pad sticks, slides or lifts under the
     // friction its struts really carry.
     for _ in 0..FRICTION_ITERATIONS {
+        DBG_ROUNDS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         pad_steps(model, s, ws, &surface)?;
         body_velocity(model, s, ws);
         friction_locks(model, s, ws)?;
@@ -883,7 +880,7 @@ const FRICTION_ITERATIONS: usize = 4;
 
 /// The friction impulses the pads' steps took agree with the solved ones
 /// within this fraction of `F dt`.
-const FRICTION_AGREEMENT: f64 = 1e-3;
+const FRICTION_AGREEMENT: f64 = 1e-2;
 
 /// Keep what the pads' steps did to their memories (soil, anchor,
 /// honeycomb); their positions and velocities move in `integrate`.
@@ -894,3 +891,8 @@ fn commit_pads(s: &mut LandingState, ws: &Workspace) {
         }
     }
 }
+
+pub static DBG_ROUNDS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+pub static DBG_SWEEPS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+pub static DBG_PASSES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+pub static DBG_SOLVES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);

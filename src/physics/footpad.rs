@@ -29,10 +29,11 @@
 //!   pad's Delassus metric `W = A⁻¹` a one-dimensional root, see
 //!   [`slip_impulse`]), and the anchor moves to where the pad ends the step.
 //!
-//! Normal and tangential rows are coupled through `W` (inclined struts);
-//! they are solved alternately (block Gauss–Seidel, the normal update
-//! relaxed when strong friction coupling makes it overshoot) to a relative
-//! tolerance of 1e-12. A solve that does not converge is reported, and the
+//! Normal and tangential rows are coupled through `W` (inclined struts).
+//! Sticking is decided directly (the normal row is then scalar); a slip
+//! alternates the normal row and the slip impulse (block Gauss–Seidel,
+//! relaxed when strong friction coupling makes it overshoot), and falls
+//! back to a scan over slip directions when that does not settle. A solve that does not converge is reported, and the
 //! landing becomes a `numerical_failure` rather than take a guessed force.
 //!
 //! [`gear`]: crate::physics::gear
@@ -111,64 +112,26 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
     let w_tt = Matrix2::new(wc[(0, 0)], wc[(0, 1)], wc[(1, 0)], wc[(1, 1)]);
     let w_tn = Vector2::new(wc[(0, 2)], wc[(1, 2)]);
     let w_nn = wc[(2, 2)];
-    let w_tt_inv = w_tt.try_inverse()?;
-    let v_t0 = Vector2::new(vc.x, vc.y);
     let target_t = g.anchor_m.map_or(Vector2::zeros(), |a| (a - g.xy_m) / dt);
-    // Normal velocity (out of the ground) under a normal impulse p.
-    let (mut p_n, mut p_t) = (0.0_f64, Vector2::zeros());
-    let mut slipping = false;
-    let scale = (a.norm() * (v_free.norm() + 1e-3)).max(1e-12);
-    let mut converged = false;
-    // Relaxation of the normal update: strong friction coupling (large μ
-    // through inclined struts) makes the plain alternation overshoot, so
-    // it is halved whenever a sweep fails to shrink the change.
-    let (mut relax, mut last_change) = (1.0_f64, f64::INFINITY);
-    for _ in 0..MAX_SWEEPS {
-        let vn0 = vc.z + w_tn.dot(&p_t);
-        let p_n_new = match &mut normal {
-            Normal::Hard => {
-                let bound = g.depth_m.min(0.0) / dt;
-                ((bound - vn0) / w_nn).max(0.0)
-            }
-            Normal::Law(law) => {
-                let depth = |p: f64| g.depth_m - dt * (vn0 + w_nn * p);
-                let rate = |p: f64| -(vn0 + w_nn * p);
-                let hi = dt * law(depth(0.0), rate(0.0));
-                root(|p| p - dt * law(depth(p), rate(p)), hi)?
-            }
-        };
-        let residual = (p_n_new - p_n).abs();
-        let p_n_new = p_n + relax * (p_n_new - p_n);
-        let cap = g.friction_coefficient * p_n_new + dt * g.passive_n;
-        let c_t = v_t0 + w_tn * p_n_new;
-        let (p_t_new, slip) = if p_n_new <= 0.0 {
-            (Vector2::zeros(), false)
-        } else {
-            let stick = w_tt_inv * (target_t - c_t);
-            if stick.norm() <= cap {
-                (stick, false)
-            } else {
-                (slip_impulse(&w_tt, &(c_t - target_t), cap)?, true)
-            }
-        };
-        let change = residual + (p_t_new - p_t).norm();
-        p_n = p_n_new;
-        p_t = p_t_new;
-        slipping = slip;
-        if change <= TOLERANCE * (scale * dt + p_n.abs() + p_t.norm()) {
-            converged = true;
-            break;
+    let f = Frame {
+        w_tt,
+        w_tt_inv: w_tt.try_inverse()?,
+        w_tn,
+        w_nn,
+        v_t: Vector2::new(vc.x, vc.y) - target_t,
+        v_n: vc.z,
+    };
+    // Most steps: no contact, or a pad that sticks.
+    let (p_n, p_t, slipping) = match stick(&f, dt, g, &mut normal)? {
+        Some((p_n, p_t)) => (p_n, p_t, false),
+        None => {
+            let (p_n, p_t) = match slide(&f, dt, g, &mut normal) {
+                Some(p) => p,
+                None => slip_scan(&f, dt, g, &mut normal)?,
+            };
+            (p_n, p_t, true)
         }
-        if change > 0.9 * last_change {
-            relax = (relax * 0.5).max(1.0 / 64.0);
-        }
-        last_change = change;
-    }
-    if !converged {
-        // The alternation cycles between stick and slip: decide them
-        // directly (see `decided`).
-        (p_n, p_t, slipping) = decided(&w_tt, &w_tn, w_nn, &vc, &target_t, dt, g, &mut normal)?;
-    }
+    };
     let impulse = g.t[0] * p_t.x + g.t[1] * p_t.y + g.n * p_n;
     let vel = v_free + w * impulse;
     let v_t = Vector2::new(g.t[0].dot(&vel), g.t[1].dot(&vel));
@@ -182,64 +145,86 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
     })
 }
 
-/// The contact impulse decided case by case, when the alternation of
-/// normal and tangential rows does not settle (strong friction coupling
-/// near the stick-slip boundary):
-///
-/// * **stick**: the tangential rows hold the pad at its target, so
-///   `p_t = W_tt⁻¹ (v* − c − W_tn pₙ)` is linear in `pₙ`, and the normal
-///   row is a scalar equation in `pₙ` alone (slope the Schur complement
-///   `W_nn − W_ntᵀ W_tt⁻¹ W_tn > 0`); accepted when `p_t` lies in the cone;
-/// * **slip** along a unit direction `s`: `p_t = −(μ pₙ + R dt) s`, the
-///   normal row again scalar in `pₙ`; the direction is the root of
-///   `s × v_t(s) = 0` with `s · v_t ≥ 0` (the slip opposite the friction),
-///   found by scanning the circle and bisecting a sign change.
-#[allow(clippy::too_many_arguments)]
-fn decided<F: FnMut(f64, f64) -> f64>(
-    w_tt: &Matrix2<f64>,
-    w_tn: &Vector2<f64>,
+/// The normal impulse when the normal velocity is `alpha + beta pₙ`
+/// (`beta > 0`; else `None`, the Painlevé case of friction that would
+/// press the pad in faster than the ground pushes it out).
+fn normal_impulse<F: FnMut(f64, f64) -> f64>(
+    normal: &mut Normal<F>,
+    g: &Ground,
+    dt: f64,
+    alpha: f64,
+    beta: f64,
+) -> Option<f64> {
+    if beta <= 0.0 {
+        return None;
+    }
+    match normal {
+        Normal::Hard => Some(((g.depth_m.min(0.0) / dt - alpha) / beta).max(0.0)),
+        Normal::Law(law) => {
+            let vn = |p: f64| alpha + beta * p;
+            let hi = dt * law(g.depth_m - dt * vn(0.0), -vn(0.0));
+            root(|p| p - dt * law(g.depth_m - dt * vn(p), -vn(p)), hi)
+        }
+    }
+}
+
+/// The pad in contact frame: Delassus blocks and free velocity.
+struct Frame {
+    w_tt: Matrix2<f64>,
+    w_tt_inv: Matrix2<f64>,
+    w_tn: Vector2<f64>,
     w_nn: f64,
-    vc: &Vector3<f64>,
-    target_t: &Vector2<f64>,
+    /// Free tangential velocity relative to the stick target.
+    v_t: Vector2<f64>,
+    v_n: f64,
+}
+
+/// **Stick**, decided directly: the tangential rows hold the pad at its
+/// target, so `p_t = W_tt⁻¹ (−c − W_tn pₙ)` is linear in `pₙ` and the
+/// normal row is a scalar equation in `pₙ` alone (slope the Schur
+/// complement `W_nn − W_ntᵀ W_tt⁻¹ W_tn > 0`). `Some((pₙ, p_t))` when it
+/// holds inside the cone (`pₙ = 0`: no contact), `None` when it leaves it.
+fn stick<F: FnMut(f64, f64) -> f64>(
+    f: &Frame,
     dt: f64,
     g: &Ground,
     normal: &mut Normal<F>,
-) -> Option<(f64, Vector2<f64>, bool)> {
-    let w_tt_inv = w_tt.try_inverse()?;
-    let v_t0 = Vector2::new(vc.x, vc.y);
-    // The normal impulse when the normal velocity is `alpha + beta pₙ`.
-    let mut normal_impulse = |alpha: f64, beta: f64| -> Option<f64> {
-        if beta <= 0.0 {
-            return None;
-        }
-        match normal {
-            Normal::Hard => Some(((g.depth_m.min(0.0) / dt - alpha) / beta).max(0.0)),
-            Normal::Law(law) => {
-                let vn = |p: f64| alpha + beta * p;
-                let hi = dt * law(g.depth_m - dt * vn(0.0), -vn(0.0));
-                root(|p| p - dt * law(g.depth_m - dt * vn(p), -vn(p)), hi)
-            }
-        }
-    };
-    // Stick.
-    let k = w_tt_inv * (target_t - v_t0);
-    let kn = w_tt_inv * w_tn;
-    let stick_n = normal_impulse(vc.z + w_tn.dot(&k), w_nn - w_tn.dot(&kn))?;
-    let stick_t = k - kn * stick_n;
-    let passive = dt * g.passive_n;
-    if stick_n <= 0.0 {
-        return Some((0.0, Vector2::zeros(), false));
+) -> Option<Option<(f64, Vector2<f64>)>> {
+    let k = -(f.w_tt_inv * f.v_t);
+    let kn = f.w_tt_inv * f.w_tn;
+    let p_n = normal_impulse(normal, g, dt, f.v_n + f.w_tn.dot(&k), f.w_nn - f.w_tn.dot(&kn))?;
+    if p_n <= 0.0 {
+        return Some(Some((0.0, Vector2::zeros())));
     }
-    if stick_t.norm() <= g.friction_coefficient * stick_n + passive {
-        return Some((stick_n, stick_t, false));
-    }
-    // Slip along s(θ): the impulses and the sign of s × v_t.
-    let mu = g.friction_coefficient;
+    let p_t = k - kn * p_n;
+    let cap = g.friction_coefficient * p_n + dt * g.passive_n;
+    Some((p_t.norm() <= cap).then_some((p_n, p_t)))
+}
+
+/// **Slip** along a unit direction `s`: `p_t = −(μ pₙ + R dt) s`, the
+/// normal row scalar in `pₙ`; the direction is the root of
+/// `s × v_t(s) = 0` with `s · v_t ≥ 0` (the slip opposite the friction),
+/// found by scanning the circle and bisecting a sign change. The fallback
+/// when the alternation of normal and tangential rows does not settle
+/// (strong friction coupling near the stick-slip boundary).
+fn slip_scan<F: FnMut(f64, f64) -> f64>(
+    f: &Frame,
+    dt: f64,
+    g: &Ground,
+    normal: &mut Normal<F>,
+) -> Option<(f64, Vector2<f64>)> {
+    let (mu, passive) = (g.friction_coefficient, dt * g.passive_n);
     let mut at = |theta: f64| -> Option<(f64, f64, f64, Vector2<f64>)> {
         let sd = Vector2::new(theta.cos(), theta.sin());
-        let p_n = normal_impulse(vc.z - passive * w_tn.dot(&sd), w_nn - mu * w_tn.dot(&sd))?;
+        let p_n = normal_impulse(
+            normal,
+            g,
+            dt,
+            f.v_n - passive * f.w_tn.dot(&sd),
+            f.w_nn - mu * f.w_tn.dot(&sd),
+        )?;
         let p_t = -sd * (mu * p_n + passive);
-        let v_t = v_t0 + w_tn * p_n + w_tt * p_t - target_t;
+        let v_t = f.v_t + f.w_tn * p_n + f.w_tt * p_t;
         Some((sd.perp(&v_t), sd.dot(&v_t), p_n, p_t))
     };
     const SCAN: usize = 72;
@@ -247,12 +232,12 @@ fn decided<F: FnMut(f64, f64) -> f64>(
     let mut prev: Option<(f64, f64)> = None;
     for i in 0..=SCAN {
         let theta = i as f64 * step;
-        let Some((f, along, _, _)) = at(theta) else {
+        let Some((fv, along, _, _)) = at(theta) else {
             prev = None;
             continue;
         };
         if let Some((theta0, f0)) = prev {
-            if f0.signum() != f.signum() && along >= 0.0 {
+            if f0.signum() != fv.signum() && along >= 0.0 {
                 let (mut lo, mut hi, mut flo) = (theta0, theta, f0);
                 for _ in 0..80 {
                     let mid = 0.5 * (lo + hi);
@@ -266,11 +251,48 @@ fn decided<F: FnMut(f64, f64) -> f64>(
                 }
                 let (_, along, p_n, p_t) = at(0.5 * (lo + hi))?;
                 if along >= 0.0 {
-                    return Some((p_n, p_t, true));
+                    return Some((p_n, p_t));
                 }
             }
         }
-        prev = Some((theta, f));
+        prev = Some((theta, fv));
+    }
+    None
+}
+
+/// **Slip** by alternating the normal row and the slip impulse on the
+/// cone (block Gauss–Seidel, the normal update relaxed when strong
+/// friction coupling makes it overshoot) to a relative tolerance of 1e-12;
+/// `None` if it does not settle.
+fn slide<F: FnMut(f64, f64) -> f64>(
+    f: &Frame,
+    dt: f64,
+    g: &Ground,
+    normal: &mut Normal<F>,
+) -> Option<(f64, Vector2<f64>)> {
+    let (mut p_n, mut p_t) = (0.0_f64, Vector2::zeros());
+    let (mut relax, mut last_change) = (1.0_f64, f64::INFINITY);
+    for _ in 0..MAX_SWEEPS {
+        let p_n_new = normal_impulse(normal, g, dt, f.v_n + f.w_tn.dot(&p_t), f.w_nn)?;
+        let residual = (p_n_new - p_n).abs();
+        let p_n_next = p_n + relax * (p_n_new - p_n);
+        let cap = g.friction_coefficient * p_n_next + dt * g.passive_n;
+        let c_t = f.v_t + f.w_tn * p_n_next;
+        let p_t_next = if cap <= 0.0 {
+            Vector2::zeros()
+        } else {
+            slip_impulse(&f.w_tt, &c_t, cap)?
+        };
+        let change = residual + (p_t_next - p_t).norm();
+        p_n = p_n_next;
+        p_t = p_t_next;
+        if change <= TOLERANCE * (p_n.abs() + p_t.norm()).max(1e-300) {
+            return Some((p_n, p_t));
+        }
+        if change > 0.9 * last_change {
+            relax = (relax * 0.5).max(1.0 / 64.0);
+        }
+        last_change = change;
     }
     None
 }
@@ -281,32 +303,59 @@ fn decided<F: FnMut(f64, f64) -> f64>(
 /// falls monotonically in `σ ≥ 0` from `|W⁻¹ c| > cap` (the stick impulse
 /// left the cone) to at most `cap` at `σ = |c|/cap`: a bracketed root.
 fn slip_impulse(w_tt: &Matrix2<f64>, c: &Vector2<f64>, cap: f64) -> Option<Vector2<f64>> {
-    let p = |sigma: f64| -> Option<Vector2<f64>> {
-        Some(-((w_tt + Matrix2::identity() * sigma).try_inverse()? * c))
-    };
-    let hi = c.norm() / cap;
-    let mut failed = false;
-    let sigma = bracketed(
-        |sigma| match p(sigma) {
-            Some(v) => v.norm() - cap,
-            None => {
-                failed = true;
-                0.0
-            }
-        },
-        0.0,
-        hi,
-    )?;
-    if failed {
+    // In the eigenbasis of W (λ₁, λ₂ > 0): |p(σ)|² = Σ cᵢ²/(λᵢ + σ)², so
+    // φ(σ) = 1/|p(σ)| − 1/cap is increasing and nearly linear in σ:
+    // Newton from σ = 0 converges monotonically (Moré and Sorensen's
+    // secular equation of the trust-region problem).
+    let (l, q) = eigen2(w_tt);
+    if l.min() <= 0.0 {
         return None;
     }
-    // On the cone exactly (the root is to round-off).
-    p(sigma).map(|v| v * (cap / v.norm()))
+    let cq = q.transpose() * c;
+    let norm = |sigma: f64| -> (f64, f64) {
+        let (a, b) = (cq.x / (l.x + sigma), cq.y / (l.y + sigma));
+        let n2 = a * a + b * b;
+        // d|p|²/dσ = −2 Σ cᵢ²/(λᵢ + σ)³
+        let d = -2.0 * (a * a / (l.x + sigma) + b * b / (l.y + sigma));
+        (n2, d)
+    };
+    let mut sigma = 0.0_f64;
+    for _ in 0..MAX_ROOT_ITERATIONS {
+        let (n2, d) = norm(sigma);
+        let n = n2.sqrt();
+        let phi = 1.0 / n - 1.0 / cap;
+        // dφ/dσ = −½ |p|⁻³ d|p|²/dσ
+        let dphi = -0.5 * d / (n2 * n);
+        let next = (sigma - phi / dphi).max(0.0);
+        if (next - sigma).abs() <= TOLERANCE * (sigma + l.max()) {
+            sigma = next;
+            let p = -(q * Vector2::new(cq.x / (l.x + sigma), cq.y / (l.y + sigma)));
+            // On the cone exactly (the root is to round-off).
+            return Some(p * (cap / p.norm()));
+        }
+        sigma = next;
+    }
+    None
+}
+
+/// Eigenvalues and eigenvectors (columns) of a symmetric 2×2 matrix, in
+/// closed form (a rotation by half the angle of its deviator).
+fn eigen2(m: &Matrix2<f64>) -> (Vector2<f64>, Matrix2<f64>) {
+    let (a, b, d) = (m[(0, 0)], 0.5 * (m[(0, 1)] + m[(1, 0)]), m[(1, 1)]);
+    let mean = 0.5 * (a + d);
+    let radius = (0.25 * (a - d) * (a - d) + b * b).sqrt();
+    let theta = 0.5 * (2.0 * b).atan2(a - d);
+    let (sn, cs) = theta.sin_cos();
+    (
+        Vector2::new(mean + radius, mean - radius),
+        Matrix2::new(cs, -sn, sn, cs),
+    )
 }
 
 /// The root of `f` between `a` and `b`, where `f` changes sign (Illinois
-/// regula falsi); an end where `f` vanishes is returned as it is.
-fn bracketed(mut f: impl FnMut(f64) -> f64, mut a: f64, mut b: f64) -> Option<f64> {
+/// regula falsi) to `|f| <= ftol`; an end where `f` vanishes is returned
+/// as it is.
+fn bracketed(mut f: impl FnMut(f64) -> f64, mut a: f64, mut b: f64, ftol: f64) -> Option<f64> {
     let (mut fa, mut fb) = (f(a), f(b));
     if fa == 0.0 {
         return Some(a);
@@ -319,7 +368,7 @@ fn bracketed(mut f: impl FnMut(f64) -> f64, mut a: f64, mut b: f64) -> Option<f6
     for _ in 0..MAX_ROOT_ITERATIONS {
         let c = (a * fb - b * fa) / (fb - fa);
         let fc = f(c);
-        if fc == 0.0 || (b - a).abs() <= TOLERANCE * width {
+        if fc.abs() <= ftol || (b - a).abs() <= TOLERANCE * width {
             return Some(c);
         }
         if fc.signum() == fb.signum() {
@@ -337,7 +386,6 @@ fn bracketed(mut f: impl FnMut(f64) -> f64, mut a: f64, mut b: f64) -> Option<f6
             }
             side = -1;
         }
-        let _ = fa;
     }
     None
 }
@@ -348,7 +396,7 @@ fn root(phi: impl FnMut(f64) -> f64, hi: f64) -> Option<f64> {
     if hi <= 0.0 {
         return Some(0.0);
     }
-    bracketed(phi, 0.0, hi)
+    bracketed(phi, 0.0, hi, TOLERANCE * hi)
 }
 
 #[cfg(test)]

@@ -129,6 +129,29 @@ pub fn pad_gradients(leg: &Leg, k: &LegKinematics) -> [Vector3<f64>; 3] {
     [k.n, drag(0), drag(1)]
 }
 
+/// The moment about `cg` of the body's loads per unit compressive load of
+/// each strut (the body's forces are minus [`pad_gradients`]).
+pub fn body_moments(
+    leg: &Leg,
+    k: &LegKinematics,
+    p: &LegPoints,
+    cg: &Vector3<f64>,
+) -> [Vector3<f64>; 3] {
+    let main = p.main - cg;
+    let drag = |i: usize| -> Vector3<f64> {
+        let u = k.u[i];
+        let on_drag = (p.drag[i] - cg).cross(&(-u));
+        match leg.junction {
+            Junction::Pad => on_drag,
+            Junction::OnMainStrut(l) => {
+                let lateral = (u - k.n * k.n.dot(&u)) * (l / k.length);
+                on_drag + main.cross(&(u - lateral))
+            }
+        }
+    };
+    [main.cross(&(-k.n)), drag(0), drag(1)]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -210,18 +233,27 @@ mod tests {
         }
     }
 
-    /// The gradients are the pad forces of unit loads.
+    /// The gradients are the pad forces of unit loads, and the body's
+    /// moments those of the unit loads' body forces.
     #[test]
-    fn pad_gradients_are_unit_load_forces() {
+    fn pad_gradients_and_body_moments_are_unit_load_forces() {
         for junction in [Junction::Pad, Junction::OnMainStrut(0.4)] {
             let leg = leg(junction);
             let p = points(&leg, Vector3::new(0.01, 0.02, 0.03), Vector3::zeros());
             let k = kinematics(&leg, &p);
             let g = pad_gradients(&leg, &k);
+            let cg = Vector3::new(0.1, -0.2, 0.4);
+            let moments = body_moments(&leg, &k, &p, &cg);
             for (j, gj) in g.iter().enumerate() {
                 let mut unit = [0.0; 3];
                 unit[j] = 1.0;
-                assert!((forces(&leg, &k, &unit).pad - gj).norm() < 1e-15);
+                let f = forces(&leg, &k, &unit);
+                assert!((f.pad - gj).norm() < 1e-15);
+                assert!((f.main + f.drag[0] + f.drag[1] + gj).norm() < 1e-14);
+                let m = (p.main - cg).cross(&f.main)
+                    + (p.drag[0] - cg).cross(&f.drag[0])
+                    + (p.drag[1] - cg).cross(&f.drag[1]);
+                assert!((m - moments[j]).norm() < 1e-14, "{junction:?} {j}");
             }
         }
     }
