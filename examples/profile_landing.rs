@@ -18,8 +18,5 @@ fn main() -> anyhow::Result<()> {
         1e9 * wall / steps as f64,
         n as f64 / wall
     );
-    use std::sync::atomic::Ordering::Relaxed;
-    use envelope::landing::stages as st;
-    println!("per step: rounds {:.2} solves {:.2} passes {:.2} sweeps {:.2}", st::DBG_ROUNDS.load(Relaxed) as f64 / steps as f64, st::DBG_SOLVES.load(Relaxed) as f64 / steps as f64, st::DBG_PASSES.load(Relaxed) as f64 / steps as f64, st::DBG_SWEEPS.load(Relaxed) as f64 / steps as f64);
     Ok(())
 }

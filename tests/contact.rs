@@ -88,7 +88,7 @@ fn drive(m: &Model, seconds: f64, mut each: impl FnMut(f64, &landing::LandingSta
 #[test]
 fn a_friction_strut_below_its_friction_load_holds_without_creep() {
     let m = telescoping(&[]);
-    let mut at = |t: f64| -> Vec<f64> {
+    let at = |t: f64| -> Vec<f64> {
         let mut strokes = Vec::new();
         drive(&m, t, |_, _, ws| {
             strokes = ws.legs.iter().map(|l| l.kin.stroke_m[0]).collect();
@@ -120,7 +120,12 @@ fn a_drop_on_rigid_ground_comes_to_rest_without_rebound_or_chatter() {
     assert!(rebound < 0.02 * impact, "rebound {rebound} m/s");
     let r = simulate(&m, None);
     assert_eq!(r.outcome, envelope::landing::outcome::Outcome::Stable);
-    assert_eq!(r.contact_changes, m.lander.legs.len() as u64, "{:?}", r.pads);
+    assert_eq!(
+        r.contact_changes,
+        m.lander.legs.len() as u64,
+        "{:?}",
+        r.pads
+    );
 }
 
 /// A stuck pad holds its anchor: landing on a 12 deg slope (below atan μ)
@@ -128,7 +133,10 @@ fn a_drop_on_rigid_ground_comes_to_rest_without_rebound_or_chatter() {
 /// stick spring let it scrub about 1 cm).
 #[test]
 fn a_loaded_stuck_pad_does_not_scrub() {
-    let m = telescoping(&["terrain.slope_deg=12", "touchdown.attitude_relative_to=surface"]);
+    let m = telescoping(&[
+        "terrain.slope_deg=12",
+        "touchdown.attitude_relative_to=surface",
+    ]);
     let mut first = vec![None; m.lander.legs.len()];
     let mut travel: f64 = 0.0;
     let mut loaded = 0;
@@ -165,14 +173,27 @@ fn halving_the_shipped_step_changes_nothing_that_matters() {
     for name in ["mars", "moon", "mars-flexible"] {
         let base = common::model(name, &[]);
         let dt = base.sim.dt_s;
-        let run = |dt: f64| simulate(&common::model(name, &[&format!("simulation.dt_s={dt}")]), None);
+        let run = |dt: f64| {
+            simulate(
+                &common::model(name, &[&format!("simulation.dt_s={dt}")]),
+                None,
+            )
+        };
         let (a, b) = (run(dt), run(0.5 * dt));
         assert_eq!(a.outcome, b.outcome, "{name}");
         let stroke = |r: &envelope::landing::outcome::LandingResult| {
-            r.struts.iter().map(|l| l[0].max_compression_m).fold(0.0, f64::max)
+            r.struts
+                .iter()
+                .map(|l| l[0].max_compression_m)
+                .fold(0.0, f64::max)
         };
         let rel = |x: f64, y: f64| ((x - y) / y).abs();
-        assert!(rel(stroke(&a), stroke(&b)) < 0.01, "{name}: stroke {} vs {}", stroke(&a), stroke(&b));
+        assert!(
+            rel(stroke(&a), stroke(&b)) < 0.01,
+            "{name}: stroke {} vs {}",
+            stroke(&a),
+            stroke(&b)
+        );
         assert!(
             rel(a.peak_normal_accel_g, b.peak_normal_accel_g) < 0.01,
             "{name}: peak g {} vs {}",
@@ -183,6 +204,10 @@ fn halving_the_shipped_step_changes_nothing_that_matters() {
             let (x, y) = (a.settle_time_s, b.settle_time_s);
             assert!(rel(x, y) < 0.15, "{name}: settled at {x} and {y} s");
         }
-        assert!(a.energy_error_fraction < 0.005, "{name}: {}", a.energy_error_fraction);
+        assert!(
+            a.energy_error_fraction < 0.005,
+            "{name}: {}",
+            a.energy_error_fraction
+        );
     }
 }

@@ -49,7 +49,6 @@ pub trait Observer {
 pub fn step(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
     // A failed pad solve leaves the pads' previous end-of-step velocities.
     let _ = stages::forces(model, s, ws, &mut Energy::default(), None);
-    let surface = ws.surface;
     stages::integrate(model, s, ws);
 }
 

@@ -260,15 +260,11 @@ impl Monitor {
             }
             *hist = super::state::LegHistory {
                 valid: true,
-                stroke_m: l.kin.stroke_m,
                 rate_mps: l.kin.rate_mps,
                 law_n: l.applied_law_n,
                 rate_n: l.applied_rate_n,
-                penetration_m: l.penetration_m,
                 crush_stroke_m: l.crush_stroke_m,
                 normal_n: l.soil_normal_n,
-                surface_xy_m: l.surface_xy_m,
-                tangential_n: l.soil_tangential_n,
                 ground_work_j: l.ground_work_j,
                 friction_work_j: l.friction_work_j,
             };

@@ -9,7 +9,7 @@
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use super::state::{
-    PadResponse, book_struts, mechanical_energy, omega_of, LandingState, Pad, Surface, Workspace,
+    book_struts, mechanical_energy, omega_of, LandingState, Pad, PadResponse, Surface, Workspace,
 };
 use crate::config::model::{Model, PadDynamics};
 use crate::landing::outcome::{Energy, StrutStats};
@@ -73,7 +73,10 @@ fn contact_transitions(
             let relative = (pad.vel - s.vel - omega.cross(&(pad.pos - s.pos))).norm();
             let floor = model.soil.floor_depth(&pad.contact);
             let lifted = depth < floor - LIFT_GAP_M || relative < ATTACH_SPEED_MPS;
-            if unloaded && rate < 0.0 && depth < floor && lifted {
+            // Off the floor, not merely touching it unloaded: a pad resting
+            // or sliding on rigid ground with no load stays a free pad.
+            let off = depth < floor - OFF_FLOOR_M;
+            if unloaded && rate < 0.0 && off && lifted {
                 // Close the strut work trapezoid at the current strokes.
                 let leg = &model.lander.legs[i];
                 let at = |b: &Vector3<f64>| origin + rot * b;
@@ -135,6 +138,11 @@ fn contact_transitions(
 
 /// Relative speed below which an unloaded pad re-attaches to the body, m/s.
 pub const ATTACH_SPEED_MPS: f64 = 0.05;
+
+/// Height above the soil's floor below which an unloaded pad still touches
+/// it (and stays free rather than re-attaching), m: a tenth of a micron,
+/// far above round-off and far below any stroke.
+pub const OFF_FLOOR_M: f64 = 1e-7;
 
 /// Height above the crater floor at which an unloaded pad moving away has
 /// clearly lifted off and re-attaches whatever its vibration, m.
@@ -322,7 +330,6 @@ fn pad_steps(
         let mut step = None;
         let mut pad_matrix = Matrix3::zeros();
         for _ in 0..RATE_ITERATIONS {
-            DBG_SOLVES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             // A = m I + dt Σ κ g gᵀ, b = m v + dt (F_pad + m g) + dt Σ κ g gᵀ v.
             let mut a = Matrix3::identity() * mp;
             for j in 0..3 {
@@ -560,7 +567,6 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
     // sliding one the friction would push into the ground; repeat until the
     // set stands.
     for _pass in 0..if any { CONTACT_PASSES } else { 0 } {
-        DBG_PASSES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         vel = ws.body_vel;
         omega = inv_inertia * ws.body_h;
         for (i, leg) in model.lander.legs.iter().enumerate() {
@@ -579,9 +585,9 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                 let gp = l.gradients[j];
                 let dv = l.pad_delassus * gp;
                 let (f, t) = l.body_impulse(j, 1.0, &dv, dt);
-                l.row_inverse_mass[j] =
-                    gp.dot(&dv) + l.body_force_dir[j].dot(&f) * inv_mass
-                        + l.body_moment_dir[j].dot(&(inv_inertia * t));
+                l.row_inverse_mass[j] = gp.dot(&dv)
+                    + l.body_force_dir[j].dot(&f) * inv_mass
+                    + l.body_moment_dir[j].dot(&(inv_inertia * t));
                 let lambda = l.friction_impulse[j].clamp(-cap, cap);
                 l.friction_impulse[j] = lambda;
                 // The body takes λ; the pad the change from what its step
@@ -625,7 +631,6 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                 }
             }
             last_sweep_change = change;
-            DBG_SWEEPS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             if change <= FRICTION_RATE_TOLERANCE_MPS {
                 converged = true;
                 break;
@@ -678,7 +683,8 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
             l.applied_law_n[k] += l.applied_slopes[k].0 * dr;
             l.applied_rate_n[k] += l.applied_slopes[k].1 * dr;
             l.applied_n[k] = l.applied_law_n[k] + l.applied_rate_n[k];
-            ws.body_force += l.body_force_dir[k] * (l.applied_slopes[k].0 + l.applied_slopes[k].1) * dr;
+            ws.body_force +=
+                l.body_force_dir[k] * (l.applied_slopes[k].0 + l.applied_slopes[k].1) * dr;
         }
         l.friction_work_j = [0.0; 3];
         for j in 0..3 {
@@ -853,7 +859,6 @@ pub(crate) fn forces(
     // the two agree, so that each pad sticks, slides or lifts under the
     // friction its struts really carry.
     for _ in 0..FRICTION_ITERATIONS {
-        DBG_ROUNDS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         pad_steps(model, s, ws, &surface)?;
         body_velocity(model, s, ws);
         friction_locks(model, s, ws)?;
@@ -891,8 +896,3 @@ fn commit_pads(s: &mut LandingState, ws: &Workspace) {
         }
     }
 }
-
-pub static DBG_ROUNDS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-pub static DBG_SWEEPS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-pub static DBG_PASSES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-pub static DBG_SOLVES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);

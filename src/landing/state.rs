@@ -165,7 +165,7 @@ impl PadResponse {
     /// pad keeps its normal velocity and a stuck one all of it; on soil the
     /// normal is a force law, so the pad moves along it freely (a sliding
     /// pad in every direction, a stuck one along the normal only).
-    pub fn matrix(self, w: &Matrix3<f64>, s: &Surface, hard: bool) -> Matrix3<f64> {
+    pub(crate) fn matrix(self, w: &Matrix3<f64>, s: &Surface, hard: bool) -> Matrix3<f64> {
         // `w` with the velocity along the columns of `c` held.
         let held = |c: &[Vector3<f64>]| -> Matrix3<f64> {
             let mut out = *w;
@@ -214,7 +214,10 @@ impl LegScratch {
         dv: &Vector3<f64>,
         dt: f64,
     ) -> (Vector3<f64>, Vector3<f64>) {
-        let (mut f, mut t) = (self.body_force_dir[j] * amount, self.body_moment_dir[j] * amount);
+        let (mut f, mut t) = (
+            self.body_force_dir[j] * amount,
+            self.body_moment_dir[j] * amount,
+        );
         for k in 0..3 {
             let (law, rate) = self.applied_slopes[k];
             let load = -(law + rate) * dt * self.gradients[k].dot(dv);
@@ -235,15 +238,11 @@ impl LegScratch {
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct LegHistory {
     pub valid: bool,
-    pub stroke_m: [f64; 3],
     pub rate_mps: [f64; 3],
     pub law_n: [f64; 3],
     pub rate_n: [f64; 3],
-    pub penetration_m: f64,
     pub crush_stroke_m: f64,
     pub normal_n: f64,
-    pub surface_xy_m: Vector2<f64>,
-    pub tangential_n: Vector2<f64>,
     pub ground_work_j: (f64, f64),
     pub friction_work_j: [f64; 3],
 }

@@ -192,7 +192,13 @@ fn stick<F: FnMut(f64, f64) -> f64>(
 ) -> Option<Option<(f64, Vector2<f64>)>> {
     let k = -(f.w_tt_inv * f.v_t);
     let kn = f.w_tt_inv * f.w_tn;
-    let p_n = normal_impulse(normal, g, dt, f.v_n + f.w_tn.dot(&k), f.w_nn - f.w_tn.dot(&kn))?;
+    let p_n = normal_impulse(
+        normal,
+        g,
+        dt,
+        f.v_n + f.w_tn.dot(&k),
+        f.w_nn - f.w_tn.dot(&kn),
+    )?;
     if p_n <= 0.0 {
         return Some(Some((0.0, Vector2::zeros())));
     }
