@@ -295,7 +295,7 @@ fn campaign_margins_agree_with_flags_at_the_boundary() {
 /// exactly as often (a bouncing, chattering landing shows a high count).
 #[test]
 fn contact_changes_count_every_toggle_of_ground_contact() {
-    let m = model("mars", &["simulation.record_interval_s=1e-3"]);
+    let m = model("mars", &["simulation.record_interval_s=5e-4"]);
     assert_eq!(m.sim.record_interval_s, m.sim.dt_s);
     let mut rec = envelope::io::timeseries::Recorder::for_model(&m);
     let r = simulate(&m, Some(&mut rec));

@@ -382,13 +382,6 @@ fn pad_steps(
             }
         }
         let step = step.ok_or("footpad")?;
-        if model.lander.pad_crush.is_none() {
-            // Commit the soil's memory at the end-of-step depth.
-            let end_depth = depth - dt * surface.n.dot(&step.vel);
-            model
-                .soil
-                .normal_force(&mut pad.contact, end_depth, -surface.n.dot(&step.vel));
-        }
         let c = &mut pad.contact;
         if step.normal_n > 0.0 {
             if !c.anchored {
@@ -876,7 +869,7 @@ pub(crate) fn forces(
             break;
         }
     }
-    commit_pads(s, ws);
+    commit_pads(model, s, ws);
     Ok(())
 }
 
@@ -887,12 +880,22 @@ const FRICTION_ITERATIONS: usize = 4;
 /// within this fraction of `F dt`.
 const FRICTION_AGREEMENT: f64 = 1e-2;
 
-/// Keep what the pads' steps did to their memories (soil, anchor,
-/// honeycomb); their positions and velocities move in `integrate`.
-fn commit_pads(s: &mut LandingState, ws: &Workspace) {
+/// Keep what the pads' steps did to their memories (anchor, honeycomb),
+/// and commit the soil's crater memory at the depth each pad really
+/// reaches at the end of the step (its velocity after the strut friction);
+/// positions and velocities move in `integrate`.
+fn commit_pads(model: &Model, s: &mut LandingState, ws: &Workspace) {
+    let (n, dt) = (ws.surface.n, model.sim.dt_s);
     for (pad, l) in s.pads.iter_mut().zip(&ws.legs) {
-        if l.active {
-            *pad = l.pad_next;
+        if !l.active {
+            continue;
+        }
+        *pad = l.pad_next;
+        if model.lander.pad_crush.is_none() {
+            let rate = -n.dot(&l.pad_vel);
+            model
+                .soil
+                .normal_force(&mut pad.contact, l.depth_m + dt * rate, rate);
         }
     }
 }
