@@ -123,9 +123,9 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
     };
     // Most steps: no contact, or a pad that sticks.
     let (p_n, p_t, slipping) = match stick(&f, dt, g, &mut normal)? {
-        Some((p_n, p_t)) => (p_n, p_t, false),
-        None => {
-            let (p_n, p_t) = match slide(&f, dt, g, &mut normal) {
+        Ok((p_n, p_t)) => (p_n, p_t, false),
+        Err(stick_n) => {
+            let (p_n, p_t) = match slide(&f, dt, g, &mut normal, stick_n) {
                 Some(p) => p,
                 None => slip_scan(&f, dt, g, &mut normal)?,
             };
@@ -182,14 +182,16 @@ struct Frame {
 /// **Stick**, decided directly: the tangential rows hold the pad at its
 /// target, so `p_t = W_tt⁻¹ (−c − W_tn pₙ)` is linear in `pₙ` and the
 /// normal row is a scalar equation in `pₙ` alone (slope the Schur
-/// complement `W_nn − W_ntᵀ W_tt⁻¹ W_tn > 0`). `Some((pₙ, p_t))` when it
-/// holds inside the cone (`pₙ = 0`: no contact), `None` when it leaves it.
+/// complement `W_nn − W_ntᵀ W_tt⁻¹ W_tn > 0`). `Ok((pₙ, p_t))` when it
+/// holds inside the cone (`pₙ = 0`: no contact), `Err(pₙ)` when it leaves
+/// it (the stick normal impulse, where a slide starts).
+#[allow(clippy::type_complexity)]
 fn stick<F: FnMut(f64, f64) -> f64>(
     f: &Frame,
     dt: f64,
     g: &Ground,
     normal: &mut Normal<F>,
-) -> Option<Option<(f64, Vector2<f64>)>> {
+) -> Option<Result<(f64, Vector2<f64>), f64>> {
     let k = -(f.w_tt_inv * f.v_t);
     let kn = f.w_tt_inv * f.w_tn;
     let p_n = normal_impulse(
@@ -200,11 +202,15 @@ fn stick<F: FnMut(f64, f64) -> f64>(
         f.w_nn - f.w_tn.dot(&kn),
     )?;
     if p_n <= 0.0 {
-        return Some(Some((0.0, Vector2::zeros())));
+        return Some(Ok((0.0, Vector2::zeros())));
     }
     let p_t = k - kn * p_n;
     let cap = g.friction_coefficient * p_n + dt * g.passive_n;
-    Some((p_t.norm() <= cap).then_some((p_n, p_t)))
+    Some(if p_t.norm() <= cap {
+        Ok((p_n, p_t))
+    } else {
+        Err(p_n)
+    })
 }
 
 /// **Slip** along a unit direction `s`: `p_t = −(μ pₙ + R dt) s`, the
@@ -275,8 +281,12 @@ fn slide<F: FnMut(f64, f64) -> f64>(
     dt: f64,
     g: &Ground,
     normal: &mut Normal<F>,
+    start_n: f64,
 ) -> Option<(f64, Vector2<f64>)> {
-    let (mut p_n, mut p_t) = (0.0_f64, Vector2::zeros());
+    // From the stick normal impulse, with its slip impulse on the cone.
+    let mut p_n = start_n;
+    let cap0 = g.friction_coefficient * p_n + dt * g.passive_n;
+    let mut p_t = slip_impulse(&f.w_tt, &(f.v_t + f.w_tn * p_n), cap0)?;
     let (mut relax, mut last_change) = (1.0_f64, f64::INFINITY);
     for _ in 0..MAX_SWEEPS {
         let p_n_new = normal_impulse(normal, g, dt, f.v_n + f.w_tn.dot(&p_t), f.w_nn)?;
