@@ -329,7 +329,7 @@ fn pad_steps(
         let mut rate_slopes = scratch.rate_slopes;
         let mut step = None;
         let mut pad_matrix = Matrix3::zeros();
-        for _ in 0..RATE_ITERATIONS {
+        for round in 0..RATE_ITERATIONS {
             // A = m I + dt Σ κ g gᵀ, b = m v + dt (F_pad + m g) + dt Σ κ g gᵀ v.
             let mut a = Matrix3::identity() * mp;
             for j in 0..3 {
@@ -370,6 +370,15 @@ fn pad_steps(
                 } else {
                     (scratch.slopes[j], scratch.rate_slopes[j])
                 };
+                // At a kink of the law (a stage end, a stop) the secant
+                // can cycle between the two sides: past the second round
+                // each update is averaged with the last, which converges
+                // on the kink like a bisection.
+                let keep = if round >= 2 { 0.5 } else { 0.0 };
+                let (law, rate) = (
+                    keep * law_slopes[j] + (1.0 - keep) * law,
+                    keep * rate_slopes[j] + (1.0 - keep) * rate,
+                );
                 let next = law + rate;
                 let before = law_slopes[j] + rate_slopes[j];
                 change = change.max((next - before).abs() / next.abs().max(1.0));
@@ -436,7 +445,7 @@ fn pad_steps(
 }
 
 /// Most re-linearisations of the strut rate terms in one pad step.
-const RATE_ITERATIONS: usize = 8;
+const RATE_ITERATIONS: usize = 40;
 
 /// The rigid ground's normal law: a constraint.
 const HARD: Normal<fn(f64, f64) -> f64> = Normal::Hard;
