@@ -10,7 +10,7 @@ use envelope::campaign::{Campaign, Overrides};
 use envelope::config::Document;
 
 /// Digest of the rows at the commit that last changed the physics.
-const DIGEST: u64 = 0xde12_3247_a250_f767;
+const DIGEST: u64 = 0xebbd_ae97_5809_f796;
 
 #[test]
 fn default_campaign_rows_are_pinned() {

@@ -176,9 +176,9 @@ fn tip_margin_changes_sign_where_the_landing_tips() {
 }
 
 /// The explicit-stability limit is refused above it (naming the step key
-/// and the safe step); with the refusal bypassed, 1.5x the limit blows up
-/// and ends as `numerical_failure` (the energy check, never a physical
-/// mode), and 0.5x keeps the energy balance within 0.5 %. The footpads are
+/// and the safe step); with the refusal bypassed, 1.2x and 1.5x the limit
+/// end as `numerical_failure` (the energy check, never a physical mode:
+/// there the unchecked landing would be a false stroke exceedance), and 0.5x keeps the energy balance within 0.5 %. The footpads are
 /// implicit, so the limit is the center body's on its gear.
 #[test]
 fn steps_above_the_stability_limit_are_refused_and_blow_up_honestly() {
@@ -194,9 +194,11 @@ fn steps_above_the_stability_limit_are_refused_and_blow_up_honestly() {
     let e = envelope::build_model(&doc).unwrap_err();
     assert_eq!(e.key, "simulation.dt_s");
     assert!(e.message.contains("use dt_s <="), "{e}");
-    let unstable = simulate(&model_unchecked("mars", &refs(&with(1.5))), None);
-    assert_eq!(unstable.outcome, Outcome::NumericalFailure);
-    assert_eq!(unstable.failure_stage, Some("energy_balance"));
+    for factor in [1.2, 1.5] {
+        let unstable = simulate(&model_unchecked("mars", &refs(&with(factor))), None);
+        assert_eq!(unstable.outcome, Outcome::NumericalFailure, "{factor}");
+        assert_eq!(unstable.failure_stage, Some("energy_balance"));
+    }
     let stable = simulate(&model("mars", &refs(&with(0.5))), None);
     assert!(!stable.flags[Outcome::NumericalFailure]);
     assert!(
@@ -295,7 +297,8 @@ fn campaign_margins_agree_with_flags_at_the_boundary() {
 /// exactly as often (a bouncing, chattering landing shows a high count).
 #[test]
 fn contact_changes_count_every_toggle_of_ground_contact() {
-    let m = model("mars", &["simulation.record_interval_s=5e-4"]);
+    let dt = model("mars", &[]).sim.dt_s;
+    let m = model("mars", &[&format!("simulation.record_interval_s={dt:e}")]);
     assert_eq!(m.sim.record_interval_s, m.sim.dt_s);
     let mut rec = envelope::io::timeseries::Recorder::for_model(&m);
     let r = simulate(&m, Some(&mut rec));

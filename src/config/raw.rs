@@ -474,12 +474,15 @@ fn d_tip() -> f64 {
 fn d_record() -> f64 {
     1e-3
 }
-/// Default `simulation.max_energy_error_fraction`: 3 %, an order of
-/// magnitude above the residual of a converged landing (at most 0.6 % over
-/// the 8000 landings of `configs/mars.toml`), well below the residual of a
-/// landing whose step has gone unstable (tens to thousands of times the
-/// touchdown energy).
-pub const DEFAULT_MAX_ENERGY_ERROR_FRACTION: f64 = 0.03;
+/// Default `simulation.max_energy_error_fraction`: 0.5 %, the accuracy the
+/// engine claims (issue 14: the rigid-soil energy balance within 0.5 % at
+/// the shipped step). A converged landing stays well below it (median
+/// 0.04 %, 0.3 % of the dispersed `configs/mars.toml` landings above it);
+/// a landing above it is outside what the tool can sign. A step 1.2 times
+/// the body-on-gear stability limit keeps its residual below 1 % while its
+/// verdict is wrong (a stroke exceedance where the converged landing is
+/// stable), so a looser bound would let it through.
+pub const DEFAULT_MAX_ENERGY_ERROR_FRACTION: f64 = 0.005;
 fn d_energy() -> f64 {
     DEFAULT_MAX_ENERGY_ERROR_FRACTION
 }

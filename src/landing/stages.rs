@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use super::state::{
     book_struts, mechanical_energy, omega_of, LandingState, Pad, PadResponse, Surface, Workspace,
 };
-use crate::config::model::{Model, PadDynamics};
+use crate::config::model::{Model, PadDynamics, MAX_LEGS};
 use crate::landing::outcome::{Energy, StrutStats};
 use crate::physics::body::{composite, MassProps};
 use crate::physics::footpad::{self, Ground, Normal};
@@ -286,14 +286,23 @@ fn pad_steps(
     s: &mut LandingState,
     ws: &mut Workspace,
     surface: &Surface,
+    reuse: &[bool],
 ) -> Result<(), &'static str> {
     let gravity = Vector3::new(0.0, 0.0, -model.gravity_mps2);
     let (mp, dt) = (model.lander.pad_mass_kg, model.sim.dt_s);
     for i in 0..s.pads.len() {
-        let scratch = &mut ws.legs[i];
-        if !scratch.active {
+        if !ws.legs[i].active {
             continue;
         }
+        if reuse[i] {
+            // Same inputs as its last pad step: the same step (the strut
+            // friction's warm start is kept).
+            let friction = ws.legs[i].friction_impulse;
+            ws.legs[i] = ws.pad_solved[i];
+            ws.legs[i].friction_impulse = friction;
+            continue;
+        }
+        let scratch = &mut ws.legs[i];
         // The step works on a copy of the pad; `commit_pads` keeps it.
         let mut copy = s.pads[i];
         let pad = &mut copy;
@@ -308,6 +317,7 @@ fn pad_steps(
             anchor_m: pad.contact.anchored.then_some(pad.contact.anchor_m),
             friction_coefficient: model.soil.friction_coefficient,
             passive_n: model.soil.passive_resistance(depth.max(0.0)),
+            hint: scratch.pad_hint,
         };
         // The honeycomb in series with the soil is held over the step.
         let crush_force = match &model.lander.pad_crush {
@@ -352,6 +362,7 @@ fn pad_steps(
                 }
             }
             .ok_or("footpad")?;
+            ground.hint = solved.hint;
             let dv = solved.vel - pad.vel;
             let mut change = 0.0_f64;
             for j in 0..3 {
@@ -440,6 +451,8 @@ fn pad_steps(
         scratch.soil_tangential_n = step.tangential_n;
         scratch.surface_xy_m = xy;
         scratch.pad_next = copy;
+        scratch.pad_hint = step.hint;
+        ws.pad_solved[i] = *scratch;
     }
     Ok(())
 }
@@ -759,8 +772,15 @@ pub(crate) fn integrate(model: &Model, s: &mut LandingState, ws: &mut Workspace)
     if let Some(f) = &model.lander.flexible {
         integrate_modes(f, dt, s, ws);
     }
+    // The attitude turns at the angular velocity of the half-turned body
+    // (implicit midpoint on the attitude, one correction): with `h` held
+    // over the step, the rotational energy of a torque-free body drifts at
+    // second order in dt rather than first.
+    let half = UnitQuaternion::from_scaled_axis(omega * (0.5 * dt)) * s.q;
+    let r_half = half.to_rotation_matrix().into_inner();
+    let omega_half = omega_of(s, &r_half);
     s.q = UnitQuaternion::new_normalize(
-        (UnitQuaternion::from_scaled_axis(omega * dt) * s.q).into_inner(),
+        (UnitQuaternion::from_scaled_axis(omega_half * dt) * s.q).into_inner(),
     );
     s.t += dt;
 }
@@ -860,19 +880,31 @@ pub(crate) fn forces(
     // friction solve then finds it; repeated with the found friction until
     // the two agree, so that each pad sticks, slides or lifts under the
     // friction its struts really carry.
+    // A leg whose friction agreed keeps its pad step in the next round.
+    let mut reuse = [false; MAX_LEGS];
+    let reuse = &mut reuse[..s.pads.len()];
     for _ in 0..FRICTION_ITERATIONS {
-        pad_steps(model, s, ws, &surface)?;
+        pad_steps(model, s, ws, &surface, reuse)?;
         body_velocity(model, s, ws);
         friction_locks(model, s, ws)?;
         let mut agree = true;
-        for (l, leg) in ws.legs.iter_mut().zip(&model.lander.legs) {
+        for ((l, leg), same) in ws
+            .legs
+            .iter_mut()
+            .zip(&model.lander.legs)
+            .zip(reuse.iter_mut())
+        {
+            *same = true;
             for j in 0..3 {
                 let tolerance = FRICTION_AGREEMENT * leg.struts[j].friction_n * model.sim.dt_s;
                 if (l.friction_impulse[j] - l.pad_known_friction[j]).abs() > tolerance {
-                    agree = false;
+                    *same = false;
                 }
             }
-            l.pad_known_friction = l.friction_impulse;
+            agree &= *same;
+            if !*same {
+                l.pad_known_friction = l.friction_impulse;
+            }
         }
         if agree {
             break;

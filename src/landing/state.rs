@@ -121,6 +121,8 @@ pub struct LegScratch {
     pub pad_force_base: Vector3<f64>,
     /// The pad as its step left it (memories to commit).
     pub pad_next: Pad,
+    /// The pad solve's unknowns last step, where this step's roots start.
+    pub pad_hint: crate::physics::footpad::Hint,
     /// Each strut load's slopes (law, viscous) in its stroke rate over the
     /// step, as the pad's step linearised them, N·s/m.
     pub applied_slopes: [(f64, f64); 3],
@@ -284,6 +286,9 @@ pub(crate) fn book_struts(
 pub struct Workspace {
     /// Per leg.
     pub legs: Vec<LegScratch>,
+    /// Each leg as its pad step left it (before the strut friction), so
+    /// that a later round of the step can reuse a leg whose friction agreed.
+    pub(crate) pad_solved: Vec<LegScratch>,
     pub(crate) history: Vec<LegHistory>,
     pub(crate) pad_points: Vec<Vector3<f64>>,
     /// Rotation body to world.
@@ -315,6 +320,7 @@ impl Workspace {
         let n = model.lander.legs.len();
         Workspace {
             legs: vec![LegScratch::default(); n],
+            pad_solved: vec![LegScratch::default(); n],
             history: vec![LegHistory::default(); n],
             pad_points: vec![Vector3::zeros(); n],
             surface: Surface::new(model),
@@ -328,6 +334,8 @@ impl Workspace {
         let n = model.lander.legs.len();
         self.legs.clear();
         self.legs.resize(n, LegScratch::default());
+        self.pad_solved.clear();
+        self.pad_solved.resize(n, LegScratch::default());
         self.history.clear();
         self.history.resize(n, LegHistory::default());
         self.pad_points.clear();

@@ -25,16 +25,28 @@
 //!   anchor (`v_t⁺ = (a − x)/dt`: no stick spring, no scrub) while the impulse
 //!   that holds it lies in the cone `|P_t| ≤ μ Pₙ + dt R_passive`; outside
 //!   it slips, with the friction impulse on the cone exactly opposite its
-//!   slip velocity at the end of the step, `P_t = −cap v_t⁺/|v_t⁺|` (in the
-//!   pad's Delassus metric `W = A⁻¹` a one-dimensional root, see
-//!   [`slip_impulse`]), and the anchor moves to where the pad ends the step.
+//!   slip velocity at the end of the step, `v_t⁺ = −σ P_t` (`σ > 0`), and
+//!   the anchor moves to where the pad ends the step.
 //!
-//! Normal and tangential rows are coupled through `W` (inclined struts).
-//! Sticking is decided directly (the normal row is then scalar); a slip
-//! alternates the normal row and the slip impulse (block Gauss–Seidel,
-//! relaxed when strong friction coupling makes it overshoot), and falls
-//! back to a scan over slip directions when that does not settle. A solve that does not converge is reported, and the
+//! Normal and tangential rows are coupled through the Delassus matrix
+//! `W = A⁻¹` (inclined struts). For a given `σ` the tangential rows give
+//! `P_t` linear in `Pₙ` and the normal row is then one scalar equation in
+//! `Pₙ` (its slope a Schur complement of `W`, positive): so stick (`σ = 0`)
+//! and slip are decided in one unknown, the slip being the root in `σ` of
+//! "the impulse lies on the cone" (`coulomb`, the maximum-dissipation
+//! impulse; no alternation of rows that could cycle, no regularisation).
+//! Roots start from the last step's unknowns ([`Hint`]) and are taken to a
+//! relative 1e-12. A solve that does not converge is reported, and the
 //! landing becomes a `numerical_failure` rather than take a guessed force.
+//!
+//! The strut Coulomb friction acting on the pad is solved one level up
+//! (`landing::stages::friction_locks`): a strut holds any load below its
+//! friction force with no creep, or slides at it. Tests holding the engine
+//! to this: this module's (plastic hard contact, stick and slip opposite
+//! the slip with an anisotropic `W`, the soil law met at the end of the
+//! step) and `tests/contact.rs` (a friction strut under load does not
+//! creep, a stuck pad does not scrub, a dropped lander does not rebound
+//! or chatter, step halving on every shipped config).
 //!
 //! [`gear`]: crate::physics::gear
 
@@ -57,6 +69,18 @@ pub struct Ground {
     pub friction_coefficient: f64,
     /// Lateral passive resistance of the buried pad, N (added to the cone).
     pub passive_n: f64,
+    /// Where the roots start (the last solve's, or zero): the answer does
+    /// not depend on it beyond the solve's tolerance.
+    pub hint: Hint,
+}
+
+/// The last solve's unknowns, where the next solve's roots start.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Hint {
+    /// Normal impulse, N s.
+    pub normal_ns: f64,
+    /// Friction multiplier `σ` of a slip (0 when the pad stuck), 1/kg.
+    pub sigma: f64,
 }
 
 /// How the ground resists along its normal.
@@ -82,10 +106,9 @@ pub struct PadStep {
     pub end_xy_m: Vector2<f64>,
     /// The pad's Delassus matrix `W = A⁻¹` (world), 1/kg.
     pub delassus: Matrix3<f64>,
+    /// The solve's unknowns, to start the next one from.
+    pub hint: Hint,
 }
-
-/// Most block Gauss–Seidel sweeps before the solve is declared failed.
-pub const MAX_SWEEPS: usize = 200;
 
 /// Most root-finding iterations on a soil law.
 const MAX_ROOT_ITERATIONS: usize = 100;
@@ -103,7 +126,13 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
     g: &Ground,
     mut normal: Normal<F>,
 ) -> Option<PadStep> {
-    let w = a.cholesky()?.inverse();
+    // Positive definite by its leading minors (Sylvester), inverted in
+    // closed form.
+    let minor2 = a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)];
+    if !(a[(0, 0)] > 0.0 && minor2 > 0.0 && a.determinant() > 0.0) {
+        return None;
+    }
+    let w = a.try_inverse()?;
     let v_free = w * b;
     // Contact frame: rows t1, t2, n.
     let r = Matrix3::from_rows(&[g.t[0].transpose(), g.t[1].transpose(), g.n.transpose()]);
@@ -115,23 +144,13 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
     let target_t = g.anchor_m.map_or(Vector2::zeros(), |a| (a - g.xy_m) / dt);
     let f = Frame {
         w_tt,
-        w_tt_inv: w_tt.try_inverse()?,
         w_tn,
         w_nn,
         v_t: Vector2::new(vc.x, vc.y) - target_t,
         v_n: vc.z,
     };
-    // Most steps: no contact, or a pad that sticks.
-    let (p_n, p_t, slipping) = match stick(&f, dt, g, &mut normal)? {
-        Ok((p_n, p_t)) => (p_n, p_t, false),
-        Err(stick_n) => {
-            let (p_n, p_t) = match slide(&f, dt, g, &mut normal, stick_n) {
-                Some(p) => p,
-                None => slip_scan(&f, dt, g, &mut normal)?,
-            };
-            (p_n, p_t, true)
-        }
-    };
+    let (p_n, p_t, sigma) = coulomb(&f, dt, g, &mut normal)?;
+    let slipping = sigma > 0.0;
     let impulse = g.t[0] * p_t.x + g.t[1] * p_t.y + g.n * p_n;
     let vel = v_free + w * impulse;
     let v_t = Vector2::new(g.t[0].dot(&vel), g.t[1].dot(&vel));
@@ -142,12 +161,15 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
         slipping,
         end_xy_m: g.xy_m + v_t * dt,
         delassus: w,
+        hint: Hint {
+            normal_ns: p_n,
+            sigma: if sigma.is_finite() { sigma } else { 0.0 },
+        },
     })
 }
 
 /// The normal impulse when the normal velocity is `alpha + beta pₙ`
-/// (`beta > 0`; else `None`, the Painlevé case of friction that would
-/// press the pad in faster than the ground pushes it out).
+/// (`beta > 0`, the Schur complement of the normal row).
 fn normal_impulse<F: FnMut(f64, f64) -> f64>(
     normal: &mut Normal<F>,
     g: &Ground,
@@ -161,9 +183,25 @@ fn normal_impulse<F: FnMut(f64, f64) -> f64>(
     match normal {
         Normal::Hard => Some(((g.depth_m.min(0.0) / dt - alpha) / beta).max(0.0)),
         Normal::Law(law) => {
+            // φ(p) = p − dt N(d − dt vₙ(p), −vₙ(p)) rises from −hi at 0
+            // (N falls as p lifts the pad) to ≥ 0 at hi.
             let vn = |p: f64| alpha + beta * p;
             let hi = dt * law(g.depth_m - dt * vn(0.0), -vn(0.0));
-            root(|p| p - dt * law(g.depth_m - dt * vn(p), -vn(p)), hi)
+            if hi <= 0.0 {
+                return Some(0.0);
+            }
+            let start = if g.hint.normal_ns > 0.0 && g.hint.normal_ns < hi {
+                g.hint.normal_ns
+            } else {
+                hi
+            };
+            secant(
+                |p| p - dt * law(g.depth_m - dt * vn(p), -vn(p)),
+                (0.0, -hi),
+                hi,
+                start,
+                TOLERANCE * hi,
+            )
         }
     }
 }
@@ -171,7 +209,6 @@ fn normal_impulse<F: FnMut(f64, f64) -> f64>(
 /// The pad in contact frame: Delassus blocks and free velocity.
 struct Frame {
     w_tt: Matrix2<f64>,
-    w_tt_inv: Matrix2<f64>,
     w_tn: Vector2<f64>,
     w_nn: f64,
     /// Free tangential velocity relative to the stick target.
@@ -179,21 +216,22 @@ struct Frame {
     v_n: f64,
 }
 
-/// **Stick**, decided directly: the tangential rows hold the pad at its
-/// target, so `p_t = W_tt⁻¹ (−c − W_tn pₙ)` is linear in `pₙ` and the
-/// normal row is a scalar equation in `pₙ` alone (slope the Schur
-/// complement `W_nn − W_ntᵀ W_tt⁻¹ W_tn > 0`). `Ok((pₙ, p_t))` when it
-/// holds inside the cone (`pₙ = 0`: no contact), `Err(pₙ)` when it leaves
-/// it (the stick normal impulse, where a slide starts).
-#[allow(clippy::type_complexity)]
-fn stick<F: FnMut(f64, f64) -> f64>(
+/// The contact impulse `(pₙ, p_t)` at a friction multiplier `σ ≥ 0`: the
+/// tangential rows read `v_t⁺ = −σ p_t` (the slip exactly opposite the
+/// friction; `σ = 0` holds the pad at its target), so
+/// `p_t = −(W_tt + σ I)⁻¹ (c_t + W_tn pₙ)` is linear in `pₙ` and the normal
+/// row is a scalar equation in `pₙ` alone, with slope the Schur complement
+/// `W_nn − W_tnᵀ (W_tt + σ I)⁻¹ W_tn > 0` (W is positive definite).
+fn at_multiplier<F: FnMut(f64, f64) -> f64>(
     f: &Frame,
     dt: f64,
     g: &Ground,
     normal: &mut Normal<F>,
-) -> Option<Result<(f64, Vector2<f64>), f64>> {
-    let k = -(f.w_tt_inv * f.v_t);
-    let kn = f.w_tt_inv * f.w_tn;
+    sigma: f64,
+) -> Option<(f64, Vector2<f64>)> {
+    let m = (f.w_tt + Matrix2::identity() * sigma).try_inverse()?;
+    let k = -(m * f.v_t);
+    let kn = m * f.w_tn;
     let p_n = normal_impulse(
         normal,
         g,
@@ -201,218 +239,119 @@ fn stick<F: FnMut(f64, f64) -> f64>(
         f.v_n + f.w_tn.dot(&k),
         f.w_nn - f.w_tn.dot(&kn),
     )?;
-    if p_n <= 0.0 {
-        return Some(Ok((0.0, Vector2::zeros())));
-    }
-    let p_t = k - kn * p_n;
-    let cap = g.friction_coefficient * p_n + dt * g.passive_n;
-    Some(if p_t.norm() <= cap {
-        Ok((p_n, p_t))
-    } else {
-        Err(p_n)
-    })
+    Some((p_n, k - kn * p_n))
 }
 
-/// **Slip** along a unit direction `s`: `p_t = −(μ pₙ + R dt) s`, the
-/// normal row scalar in `pₙ`; the direction is the root of
-/// `s × v_t(s) = 0` with `s · v_t ≥ 0` (the slip opposite the friction),
-/// found by scanning the circle and bisecting a sign change. The fallback
-/// when the alternation of normal and tangential rows does not settle
-/// (strong friction coupling near the stick-slip boundary).
-fn slip_scan<F: FnMut(f64, f64) -> f64>(
+/// **Coulomb friction**, decided in one scalar unknown. At `σ = 0` the pad
+/// sticks; that holds when the impulse lies in the cone
+/// `|p_t| ≤ cap = μ pₙ + dt R` (or there is no contact, `pₙ = 0`).
+/// Otherwise the pad slips, and the slip impulse is the root of
+/// `h(σ) = cap(σ) / |p_t(σ)| − 1` on `σ > 0` (the maximum-dissipation
+/// impulse: a trust-region problem on the disc, Moré and Sorensen's secular
+/// equation with the normal row eliminated). `h(0) < 0` (the stick impulse
+/// left the cone) and `h → +∞` as `σ` grows (`p_t → 0`), so a root exists;
+/// for an isotropic `W_tt` and no normal coupling `h` is linear in `σ`, so
+/// the secant from the last step's `σ` needs few steps. Returns
+/// `(pₙ, p_t, σ)`, `σ = 0` for a stuck or free pad and `∞` for a pad whose
+/// cone closes as it slides (it leaves the ground).
+fn coulomb<F: FnMut(f64, f64) -> f64>(
     f: &Frame,
     dt: f64,
     g: &Ground,
     normal: &mut Normal<F>,
-) -> Option<(f64, Vector2<f64>)> {
+) -> Option<(f64, Vector2<f64>, f64)> {
     let (mu, passive) = (g.friction_coefficient, dt * g.passive_n);
-    let mut at = |theta: f64| -> Option<(f64, f64, f64, Vector2<f64>)> {
-        let sd = Vector2::new(theta.cos(), theta.sin());
-        let p_n = normal_impulse(
-            normal,
-            g,
-            dt,
-            f.v_n - passive * f.w_tn.dot(&sd),
-            f.w_nn - mu * f.w_tn.dot(&sd),
-        )?;
-        let p_t = -sd * (mu * p_n + passive);
-        let v_t = f.v_t + f.w_tn * p_n + f.w_tt * p_t;
-        Some((sd.perp(&v_t), sd.dot(&v_t), p_n, p_t))
-    };
-    const SCAN: usize = 72;
-    let step = std::f64::consts::TAU / SCAN as f64;
-    let mut prev: Option<(f64, f64)> = None;
-    for i in 0..=SCAN {
-        let theta = i as f64 * step;
-        let Some((fv, along, _, _)) = at(theta) else {
-            prev = None;
-            continue;
-        };
-        if let Some((theta0, f0)) = prev {
-            if f0.signum() != fv.signum() && along >= 0.0 {
-                let (mut lo, mut hi, mut flo) = (theta0, theta, f0);
-                for _ in 0..80 {
-                    let mid = 0.5 * (lo + hi);
-                    let (fm, _, _, _) = at(mid)?;
-                    if fm.signum() == flo.signum() {
-                        lo = mid;
-                        flo = fm;
-                    } else {
-                        hi = mid;
-                    }
-                }
-                let (_, along, p_n, p_t) = at(0.5 * (lo + hi))?;
-                if along >= 0.0 {
-                    return Some((p_n, p_t));
-                }
+    let (p_n, p_t) = at_multiplier(f, dt, g, normal, 0.0)?;
+    if p_n <= 0.0 {
+        return Some((0.0, Vector2::zeros(), 0.0));
+    }
+    let cap = mu * p_n + passive;
+    if p_t.norm() <= cap {
+        return Some((p_n, p_t, 0.0));
+    }
+    let h0 = cap / p_t.norm() - 1.0;
+    // Failures inside the root are carried out by `failed`.
+    let failed = std::cell::Cell::new(false);
+    let mut hint = *g;
+    let h = |sigma: f64, hint: &mut Ground, normal: &mut Normal<F>| -> f64 {
+        match at_multiplier(f, dt, hint, normal, sigma) {
+            Some((p_n, p_t)) => {
+                hint.hint.normal_ns = p_n;
+                (mu * p_n + passive) / p_t.norm().max(1e-300) - 1.0
+            }
+            None => {
+                failed.set(true);
+                0.0
             }
         }
-        prev = Some((theta, fv));
-    }
-    None
-}
-
-/// **Slip** by alternating the normal row and the slip impulse on the
-/// cone (block Gauss–Seidel, the normal update relaxed when strong
-/// friction coupling makes it overshoot) to a relative tolerance of 1e-12;
-/// `None` if it does not settle.
-fn slide<F: FnMut(f64, f64) -> f64>(
-    f: &Frame,
-    dt: f64,
-    g: &Ground,
-    normal: &mut Normal<F>,
-    start_n: f64,
-) -> Option<(f64, Vector2<f64>)> {
-    // From the stick normal impulse, with its slip impulse on the cone.
-    let mut p_n = start_n;
-    let cap0 = g.friction_coefficient * p_n + dt * g.passive_n;
-    let mut p_t = slip_impulse(&f.w_tt, &(f.v_t + f.w_tn * p_n), cap0)?;
-    let (mut relax, mut last_change) = (1.0_f64, f64::INFINITY);
-    for _ in 0..MAX_SWEEPS {
-        let p_n_new = normal_impulse(normal, g, dt, f.v_n + f.w_tn.dot(&p_t), f.w_nn)?;
-        let residual = (p_n_new - p_n).abs();
-        let p_n_next = p_n + relax * (p_n_new - p_n);
-        let cap = g.friction_coefficient * p_n_next + dt * g.passive_n;
-        let c_t = f.v_t + f.w_tn * p_n_next;
-        let p_t_next = if cap <= 0.0 {
-            Vector2::zeros()
-        } else {
-            slip_impulse(&f.w_tt, &c_t, cap)?
-        };
-        let change = residual + (p_t_next - p_t).norm();
-        p_n = p_n_next;
-        p_t = p_t_next;
-        if change <= TOLERANCE * (p_n.abs() + p_t.norm()).max(1e-300) {
-            return Some((p_n, p_t));
-        }
-        if change > 0.9 * last_change {
-            relax = (relax * 0.5).max(1.0 / 64.0);
-        }
-        last_change = change;
-    }
-    None
-}
-
-/// The slip impulse: `p = −(W + σ I)⁻¹ c` on the cone `|p| = cap`, so that
-/// the end-of-step slip `v = c + W p = −σ p` is exactly opposite it (the
-/// maximum-dissipation impulse, a trust-region problem on the disc). `|p|`
-/// falls monotonically in `σ ≥ 0` from `|W⁻¹ c| > cap` (the stick impulse
-/// left the cone) to at most `cap` at `σ = |c|/cap`: a bracketed root.
-fn slip_impulse(w_tt: &Matrix2<f64>, c: &Vector2<f64>, cap: f64) -> Option<Vector2<f64>> {
-    // In the eigenbasis of W (λ₁, λ₂ > 0): |p(σ)|² = Σ cᵢ²/(λᵢ + σ)², so
-    // φ(σ) = 1/|p(σ)| − 1/cap is increasing and nearly linear in σ:
-    // Newton from σ = 0 converges monotonically (Moré and Sorensen's
-    // secular equation of the trust-region problem).
-    let (l, q) = eigen2(w_tt);
-    if l.min() <= 0.0 {
+    };
+    let start = if g.hint.sigma > 0.0 {
+        g.hint.sigma
+    } else {
+        f.w_tt.trace()
+    };
+    let sigma = secant(
+        |sigma| h(sigma, &mut hint, normal),
+        (0.0, h0),
+        f64::INFINITY,
+        start,
+        TOLERANCE,
+    );
+    if failed.get() {
         return None;
     }
-    let cq = q.transpose() * c;
-    let norm = |sigma: f64| -> (f64, f64) {
-        let (a, b) = (cq.x / (l.x + sigma), cq.y / (l.y + sigma));
-        let n2 = a * a + b * b;
-        // d|p|²/dσ = −2 Σ cᵢ²/(λᵢ + σ)³
-        let d = -2.0 * (a * a / (l.x + sigma) + b * b / (l.y + sigma));
-        (n2, d)
+    let Some(sigma) = sigma else {
+        // No slip fits the cone: it closes as the pad slides (the pad
+        // leaves the ground).
+        return Some((0.0, Vector2::zeros(), f64::INFINITY));
     };
-    let mut sigma = 0.0_f64;
-    for _ in 0..MAX_ROOT_ITERATIONS {
-        let (n2, d) = norm(sigma);
-        let n = n2.sqrt();
-        let phi = 1.0 / n - 1.0 / cap;
-        // dφ/dσ = −½ |p|⁻³ d|p|²/dσ
-        let dphi = -0.5 * d / (n2 * n);
-        let next = (sigma - phi / dphi).max(0.0);
-        if (next - sigma).abs() <= TOLERANCE * (sigma + l.max()) {
-            sigma = next;
-            let p = -(q * Vector2::new(cq.x / (l.x + sigma), cq.y / (l.y + sigma)));
-            // On the cone exactly (the root is to round-off).
-            return Some(p * (cap / p.norm()));
-        }
-        sigma = next;
-    }
-    None
+    let (p_n, p_t) = at_multiplier(f, dt, &hint, normal, sigma)?;
+    let cap = mu * p_n + passive;
+    let norm = p_t.norm();
+    // On the cone exactly (the root is to round-off).
+    let p_t = if norm > 0.0 { p_t * (cap / norm) } else { p_t };
+    Some((p_n, p_t, sigma))
 }
 
-/// Eigenvalues and eigenvectors (columns) of a symmetric 2×2 matrix, in
-/// closed form (a rotation by half the angle of its deviator).
-fn eigen2(m: &Matrix2<f64>) -> (Vector2<f64>, Matrix2<f64>) {
-    let (a, b, d) = (m[(0, 0)], 0.5 * (m[(0, 1)] + m[(1, 0)]), m[(1, 1)]);
-    let mean = 0.5 * (a + d);
-    let radius = (0.25 * (a - d) * (a - d) + b * b).sqrt();
-    let theta = 0.5 * (2.0 * b).atan2(a - d);
-    let (sn, cs) = theta.sin_cos();
-    (
-        Vector2::new(mean + radius, mean - radius),
-        Matrix2::new(cs, -sn, sn, cs),
-    )
-}
-
-/// The root of `f` between `a` and `b`, where `f` changes sign (Illinois
-/// regula falsi) to `|f| <= ftol`; an end where `f` vanishes is returned
-/// as it is.
-fn bracketed(mut f: impl FnMut(f64) -> f64, mut a: f64, mut b: f64, ftol: f64) -> Option<f64> {
-    let (mut fa, mut fb) = (f(a), f(b));
-    if fa == 0.0 {
-        return Some(a);
-    }
-    if fb == 0.0 || fa.signum() == fb.signum() {
-        return (fb == 0.0).then_some(b);
-    }
-    let width = (b - a).abs();
-    let mut side = 0;
+/// The root of an increasing `f` above `lo = (x, f(x) < 0)` and below
+/// `hi` (`f(hi) ≥ 0`; `∞` when unknown), by the secant from `start`,
+/// safeguarded: a step that leaves the bracket bisects it (or, with no
+/// upper end yet, quadruples the last point). Converged at `|f| ≤ ftol`
+/// or a bracket of relative width [`TOLERANCE`]; `None` when no root is
+/// found in [`MAX_ROOT_ITERATIONS`] (an unbounded `f` that stays negative).
+fn secant(
+    mut f: impl FnMut(f64) -> f64,
+    mut lo: (f64, f64),
+    mut hi: f64,
+    start: f64,
+    ftol: f64,
+) -> Option<f64> {
+    let mut prev = lo;
+    let mut x = start;
     for _ in 0..MAX_ROOT_ITERATIONS {
-        let c = (a * fb - b * fa) / (fb - fa);
-        let fc = f(c);
-        if fc.abs() <= ftol || (b - a).abs() <= TOLERANCE * width {
-            return Some(c);
+        let fx = f(x);
+        if fx.abs() <= ftol {
+            return Some(x);
         }
-        if fc.signum() == fb.signum() {
-            b = c;
-            fb = fc;
-            if side == 1 {
-                fa *= 0.5;
-            }
-            side = 1;
+        if fx < 0.0 {
+            lo = (x, fx);
         } else {
-            a = c;
-            fa = fc;
-            if side == -1 {
-                fb *= 0.5;
-            }
-            side = -1;
+            hi = x;
         }
+        if hi.is_finite() && hi - lo.0 <= TOLERANCE * hi.abs() {
+            return Some(0.5 * (lo.0 + hi));
+        }
+        let step = x - fx * (x - prev.0) / (fx - prev.1);
+        prev = (x, fx);
+        x = if step > lo.0 && step < hi {
+            step
+        } else if hi.is_finite() {
+            0.5 * (lo.0 + hi)
+        } else {
+            4.0 * lo.0.max(x)
+        };
     }
     None
-}
-
-/// The root in `[0, hi]` of an increasing `φ` with `φ(0) = −hi ≤ 0`;
-/// `0` when `hi ≤ 0`.
-fn root(phi: impl FnMut(f64) -> f64, hi: f64) -> Option<f64> {
-    if hi <= 0.0 {
-        return Some(0.0);
-    }
-    bracketed(phi, 0.0, hi, TOLERANCE * hi)
 }
 
 #[cfg(test)]
@@ -428,6 +367,7 @@ mod tests {
             anchor_m: anchor,
             friction_coefficient: mu,
             passive_n: 0.0,
+            hint: Hint::default(),
         }
     }
 
@@ -475,7 +415,7 @@ mod tests {
         let a = Matrix3::identity() * m + k * dt;
         let b = Vector3::new(2000.0, 900.0, -1000.0) * dt;
         let r = solve(&a, &b, dt, &g, HARD).unwrap();
-        assert!(r.slipping && r.vel.z.abs() < 1e-12);
+        assert!(r.slipping && r.vel.z.abs() < 1e-12, "{r:?}");
         let slip = Vector2::new(r.vel.x, r.vel.y);
         let cos = -r.tangential_n.dot(&slip) / (r.tangential_n.norm() * slip.norm());
         assert!((cos - 1.0).abs() < 1e-10, "{cos}");
