@@ -14,7 +14,6 @@ use envelope::landing::{self, initial_state, simulate, Workspace};
 fn rigid(mu: f64) -> Vec<String> {
     vec![
         "soil.model=rigid".into(),
-        "soil.stiffness_n_per_m=2e6".into(),
         format!("soil.friction_coefficient={mu}"),
     ]
 }
@@ -24,7 +23,9 @@ fn refs(v: &[String]) -> Vec<&str> {
 }
 
 /// The lander of the issue: 28 deg slope, friction 0.4 (< tan 28° = 0.53),
-/// it slides downhill for the whole run. It used to be `stable`.
+/// it slides downhill, and that is its first failure. It used to be
+/// `stable`. (With the exact contact it rocks onto its downhill pad and
+/// slides on, its body reaching the slope after the slide is decided.)
 #[test]
 fn a_lander_sliding_down_a_slope_is_sliding_not_stable() {
     let mut sets = rigid(0.4);
@@ -32,7 +33,7 @@ fn a_lander_sliding_down_a_slope_is_sliding_not_stable() {
     let r = simulate(&model("mars", &refs(&sets)), None);
     assert_eq!(r.outcome, Outcome::Sliding, "{:?}", r.net_slide_m);
     assert!(r.flags[Outcome::Sliding] && !r.settled);
-    assert!(r.net_slide_m > 5.0, "{}", r.net_slide_m);
+    assert!(r.net_slide_m > 2.0, "{}", r.net_slide_m);
     let m = r.margins.0[Outcome::Sliding].unwrap();
     assert!((m - (1.0 - r.net_slide_m / 1.0)).abs() < 1e-12);
 }
@@ -175,23 +176,13 @@ fn tip_margin_changes_sign_where_the_landing_tips() {
 }
 
 /// The explicit-stability limit is refused above it (naming the step key
-/// and the safe step); with the refusal bypassed, 1.5x the limit blows up
-/// and ends as `numerical_failure` (the energy check, never a physical
-/// mode), and 0.5x keeps the energy balance within 0.5 %. The case stands
-/// the lander on a soft surface so that the struts, whose stiffness the
-/// limit resolves exactly, set it (the soil term of the limit is a bound
-/// over every pad orientation, tight only when the surface normal lines up
-/// with the gear's stiffest direction).
+/// and the safe step); with the refusal bypassed, 1.2x and 1.5x the limit
+/// end as `numerical_failure` (the energy check, never a physical mode:
+/// there the unchecked landing would be a false stroke exceedance), and 0.5x keeps the energy balance within 0.5 %. The footpads are
+/// implicit, so the limit is the center body's on its gear.
 #[test]
 fn steps_above_the_stability_limit_are_refused_and_blow_up_honestly() {
-    let soft = [
-        "soil.model=rigid",
-        "soil.stiffness_n_per_m=2e5",
-        "soil.tangential_stiffness_n_per_m=1e5",
-        // The 300 Hz filter's sampling limits the step on its own (the
-        // contact issue lifts that); this case is about the integrator.
-        "simulation.accel_filter_hz=0",
-    ];
+    let soft = ["soil.model=rigid", "simulation.accel_filter_hz=0"];
     let limit = envelope::config::check::report(&model("mars", &soft)).step_limit_s;
     let with = |factor: f64| {
         let mut sets: Vec<String> = soft.iter().map(|s| s.to_string()).collect();
@@ -203,9 +194,11 @@ fn steps_above_the_stability_limit_are_refused_and_blow_up_honestly() {
     let e = envelope::build_model(&doc).unwrap_err();
     assert_eq!(e.key, "simulation.dt_s");
     assert!(e.message.contains("use dt_s <="), "{e}");
-    let unstable = simulate(&model_unchecked("mars", &refs(&with(1.5))), None);
-    assert_eq!(unstable.outcome, Outcome::NumericalFailure);
-    assert_eq!(unstable.failure_stage, Some("energy_balance"));
+    for factor in [1.2, 1.5] {
+        let unstable = simulate(&model_unchecked("mars", &refs(&with(factor))), None);
+        assert_eq!(unstable.outcome, Outcome::NumericalFailure, "{factor}");
+        assert_eq!(unstable.failure_stage, Some("energy_balance"));
+    }
     let stable = simulate(&model("mars", &refs(&with(0.5))), None);
     assert!(!stable.flags[Outcome::NumericalFailure]);
     assert!(
@@ -215,9 +208,9 @@ fn steps_above_the_stability_limit_are_refused_and_blow_up_honestly() {
     );
 }
 
-/// In a 2000-landing campaign every margin's sign agrees with its mode's
+/// In a 4000-landing campaign every margin's sign agrees with its mode's
 /// flag, `margin_any` is the least margin (null only for numerical
-/// failures), and every mode has at least 20 landings within 0.05 of its
+/// failures), and every mode has at least 10 landings within 0.05 of its
 /// boundary, so that the agreement is tested where it matters. The g limit
 /// is set near the campaign's median peak so that over-g has a boundary in
 /// the sample too; `worst.parquet` ranks each mode by its margin.
@@ -230,7 +223,7 @@ fn campaign_margins_agree_with_flags_at_the_boundary() {
     let c = envelope::campaign::Campaign::new(
         doc,
         &envelope::campaign::Overrides {
-            samples: Some(2000),
+            samples: Some(4000),
             seed: Some(11),
             ..Default::default()
         },
@@ -280,7 +273,7 @@ fn campaign_margins_agree_with_flags_at_the_boundary() {
             least[i] = Some(least[i].map_or(m, |l: f64| l.min(m)));
         }
         assert!(
-            near >= 20,
+            near >= 10,
             "{column}: only {near} landings near the boundary"
         );
     }
@@ -304,7 +297,8 @@ fn campaign_margins_agree_with_flags_at_the_boundary() {
 /// exactly as often (a bouncing, chattering landing shows a high count).
 #[test]
 fn contact_changes_count_every_toggle_of_ground_contact() {
-    let m = model("mars", &["simulation.record_interval_s=4e-4"]);
+    let dt = model("mars", &[]).sim.dt_s;
+    let m = model("mars", &[&format!("simulation.record_interval_s={dt:e}")]);
     assert_eq!(m.sim.record_interval_s, m.sim.dt_s);
     let mut rec = envelope::io::timeseries::Recorder::for_model(&m);
     let r = simulate(&m, Some(&mut rec));

@@ -38,6 +38,13 @@ pub fn strut_law(key: &str, raw: &RawStrut) -> ConfigResult<StrutLaw> {
         }
         Ok(out)
     };
+    if raw.friction_velocity_mps.is_some() {
+        return Err(ConfigError::new(
+            format!("{key}.friction_velocity_mps"),
+            "is no longer used: the strut friction is exact Coulomb (it holds any load up to \
+             friction_n at rest, decided within the step); remove the key",
+        ));
+    }
     let bottoming = match raw.bottoming_stiffness_n_per_m {
         Some(b) => positive(&format!("{key}.bottoming_stiffness_n_per_m"), b)?,
         None => 10.0 * k,
@@ -60,11 +67,11 @@ pub fn strut_law(key: &str, raw: &RawStrut) -> ConfigResult<StrutLaw> {
             &format!("{key}.cubic_damping_n_s3_per_m3"),
             raw.cubic_damping_n_s3_per_m3,
         )?,
-        friction_n: non_negative(&format!("{key}.friction_n"), raw.friction_n)?,
-        friction_velocity_mps: positive(
-            &format!("{key}.friction_velocity_mps"),
-            raw.friction_velocity_mps,
+        elastic_damping_n_s_per_m: non_negative(
+            &format!("{key}.elastic_damping_n_s_per_m"),
+            raw.elastic_damping_n_s_per_m,
         )?,
+        friction_n: non_negative(&format!("{key}.friction_n"), raw.friction_n)?,
     })
 }
 
@@ -78,28 +85,18 @@ pub fn pad_crush_law(key: &str, raw: &RawStrut) -> ConfigResult<StrutLaw> {
             "a footpad honeycomb crushes in compression only: remove tension_stages",
         ));
     }
-    if law.damping_n_s_per_m != 0.0 || law.cubic_damping_n_s3_per_m3 != 0.0 || law.friction_n != 0.0
+    if law.damping_n_s_per_m != 0.0
+        || law.cubic_damping_n_s3_per_m3 != 0.0
+        || law.elastic_damping_n_s_per_m != 0.0
+        || law.friction_n != 0.0
     {
         return Err(ConfigError::new(
             key,
             "a footpad honeycomb has no damping or friction load: remove damping_n_s_per_m, \
-             cubic_damping_n_s3_per_m3 and friction_n",
+             cubic_damping_n_s3_per_m3, elastic_damping_n_s_per_m and friction_n",
         ));
     }
     Ok(law)
-}
-
-/// Keep a strut's regularised friction stable at the step: below its
-/// regularisation speed the friction load acts as a damper `c = F/v_r` on
-/// the footpad (the body is much heavier), and an explicit step of a damper
-/// on a mass `m` overshoots (and chatters forever) once `c dt/m > 1`. The
-/// regularisation speed is therefore at least `F dt/m`: 10 mm/s for 100 N on
-/// a 2 kg pad at 0.2 ms. Faster stroking, where the friction is the constant
-/// load, is unchanged.
-pub fn stabilise_friction(law: &mut StrutLaw, pad_mass_kg: f64, dt_s: f64) {
-    law.friction_velocity_mps = law
-        .friction_velocity_mps
-        .max(law.friction_n * dt_s / pad_mass_kg);
 }
 
 /// `gear.kind` ⇒ whether the gear is a cantilever.

@@ -231,18 +231,16 @@ pub struct RawSoil {
     /// (default [`DEFAULT_SEATING_DEPTH_M`]).
     #[serde(default = "d_seating")]
     pub seating_depth_m: f64,
-    /// rigid: normal stiffness, N/m.
+    /// Retired (rigid ground is an exact constraint): refused with the fix.
     #[serde(default)]
     pub stiffness_n_per_m: Option<f64>,
-    /// rigid: normal damping, N·s/m (default: damping ratio 0.5 on the pad).
+    /// Retired (rigid ground is an exact constraint): refused with the fix.
     #[serde(default)]
     pub damping_n_s_per_m: Option<f64>,
-    /// Stick spring stiffness, N/m (default
-    /// [`DEFAULT_TANGENTIAL_STIFFNESS_N_PER_M`]).
-    #[serde(default = "d_tangential")]
-    pub tangential_stiffness_n_per_m: f64,
-    /// Stick spring damping, N·s/m (default: damping ratio 0.7 on each pad's
-    /// share of the lander mass).
+    /// Retired (friction sticks exactly, no stick spring): refused with the fix.
+    #[serde(default)]
+    pub tangential_stiffness_n_per_m: Option<f64>,
+    /// Retired (friction sticks exactly, no stick spring): refused with the fix.
     #[serde(default)]
     pub tangential_damping_n_s_per_m: Option<f64>,
 }
@@ -264,14 +262,6 @@ fn d_seating() -> f64 {
     DEFAULT_SEATING_DEPTH_M
 }
 
-/// Default `soil.tangential_stiffness_n_per_m`, N/m: the stick spring that
-/// holds a pad at its friction anchor (a regularisation of this tool, not a
-/// soil property).
-pub const DEFAULT_TANGENTIAL_STIFFNESS_N_PER_M: f64 = 1e6;
-fn d_tangential() -> f64 {
-    DEFAULT_TANGENTIAL_STIFFNESS_N_PER_M
-}
-
 /// `soil.model`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -281,7 +271,7 @@ pub enum SoilModel {
     PressureCutoff,
     /// Static bearing capacity plus a dynamic term, plastic.
     BearingCapacity,
-    /// Penalty spring and damper (a hard test surface).
+    /// A hard surface: exact unilateral contact (a test surface).
     Rigid,
 }
 
@@ -484,12 +474,15 @@ fn d_tip() -> f64 {
 fn d_record() -> f64 {
     1e-3
 }
-/// Default `simulation.max_energy_error_fraction`: 3 %, an order of
-/// magnitude above the residual of a converged landing (at most 0.6 % over
-/// the 8000 landings of `configs/mars.toml`), well below the residual of a
-/// landing whose step has gone unstable (tens to thousands of times the
-/// touchdown energy).
-pub const DEFAULT_MAX_ENERGY_ERROR_FRACTION: f64 = 0.03;
+/// Default `simulation.max_energy_error_fraction`: 0.5 %, the accuracy the
+/// engine claims (issue 14: the rigid-soil energy balance within 0.5 % at
+/// the shipped step). A converged landing stays well below it (median
+/// 0.04 %, 0.3 % of the dispersed `configs/mars.toml` landings above it);
+/// a landing above it is outside what the tool can sign. A step 1.2 times
+/// the body-on-gear stability limit keeps its residual below 1 % while its
+/// verdict is wrong (a stroke exceedance where the converged landing is
+/// stable), so a looser bound would let it through.
+pub const DEFAULT_MAX_ENERGY_ERROR_FRACTION: f64 = 0.005;
 fn d_energy() -> f64 {
     DEFAULT_MAX_ENERGY_ERROR_FRACTION
 }

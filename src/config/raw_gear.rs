@@ -84,6 +84,9 @@ pub struct RawStrutPatch {
     /// See [`RawStrut::cubic_damping_n_s3_per_m3`].
     #[serde(default)]
     pub cubic_damping_n_s3_per_m3: Option<f64>,
+    /// See [`RawStrut::elastic_damping_n_s_per_m`].
+    #[serde(default)]
+    pub elastic_damping_n_s_per_m: Option<f64>,
     /// See [`RawStrut::friction_n`].
     #[serde(default)]
     pub friction_n: Option<f64>,
@@ -107,9 +110,12 @@ impl RawStrutPatch {
             stroke_extension_m,
             damping_n_s_per_m,
             cubic_damping_n_s3_per_m3,
-            friction_n,
-            friction_velocity_mps
+            elastic_damping_n_s_per_m,
+            friction_n
         );
+        if self.friction_velocity_mps.is_some() {
+            s.friction_velocity_mps = self.friction_velocity_mps;
+        }
         if self.bottoming_stiffness_n_per_m.is_some() {
             s.bottoming_stiffness_n_per_m = self.bottoming_stiffness_n_per_m;
         }
@@ -191,18 +197,18 @@ pub struct RawStrut {
     /// Load ∝ stroke velocity³, N·s³/m³.
     #[serde(default)]
     pub cubic_damping_n_s3_per_m3: f64,
+    /// Structural damping of the strut's elastic deformation, N·s/m: acts
+    /// on the stroke rate while the strut deforms elastically (rising,
+    /// unloading, ringing), not while its honeycomb crushes.
+    #[serde(default)]
+    pub elastic_damping_n_s_per_m: f64,
     /// Constant friction load, N.
     #[serde(default)]
     pub friction_n: f64,
-    /// Regularisation speed of the friction load, m/s (raised to at least
-    /// `friction_n · dt_s / footpad.mass_kg`, which keeps it stable at the
-    /// step).
-    #[serde(default = "default_friction_velocity")]
-    pub friction_velocity_mps: f64,
-}
-
-fn default_friction_velocity() -> f64 {
-    1e-3
+    /// Retired (the friction is exact Coulomb, not regularised): refused
+    /// with the fix.
+    #[serde(default)]
+    pub friction_velocity_mps: Option<f64>,
 }
 
 /// One honeycomb stage.

@@ -231,7 +231,7 @@ impl Monitor {
 
     /// Book the work of this step's forces over the displacement since the
     /// previous evaluation (trapezoid rule).
-    pub fn book_work(&mut self, ws: &mut Workspace) {
+    pub fn book_work(&mut self, ws: &mut Workspace, dt: f64) {
         if let Some((f, p)) = self.thrust_prev {
             self.energy.thrust_j += 0.5 * (f + ws.thrust_force).dot(&(ws.thrust_point - p));
         }
@@ -243,25 +243,30 @@ impl Monitor {
             }
             let hist = &mut ws.history[i];
             if hist.valid {
-                let work = hist.strut_work(&l.kin.stroke_m, &l.loads);
+                let work = hist.strut_work(&l.kin.rate_mps, dt);
                 book_struts(&work, &mut self.energy, Some(&mut self.struts[i]));
-                let dd = l.penetration_m - hist.penetration_m;
-                self.energy.soil_j += 0.5 * (hist.normal_n + l.soil_normal_n) * dd;
+                // The ground's work over the last step, as the pad step
+                // applied it; the footpad honeycomb's share of the normal
+                // work (trapezoid on its stroke) is booked as crush.
                 let dc = l.crush_stroke_m - hist.crush_stroke_m;
-                self.energy.footpad_crush_j += 0.5 * (hist.normal_n + l.soil_normal_n) * dc;
-                let dx = l.surface_xy_m - hist.surface_xy_m;
-                self.energy.friction_j -= 0.5 * (hist.tangential_n + l.soil_tangential_n).dot(&dx);
+                let crush = 0.5 * (hist.normal_n + l.soil_normal_n) * dc;
+                self.energy.footpad_crush_j += crush;
+                self.energy.soil_j -= hist.ground_work_j.0 + crush;
+                self.energy.friction_j -= hist.ground_work_j.1;
+                for (st, w) in self.struts[i].iter_mut().zip(hist.friction_work_j) {
+                    self.energy.damping_j += w;
+                    st.energy_j += w;
+                }
             }
             *hist = super::state::LegHistory {
                 valid: true,
-                stroke_m: l.kin.stroke_m,
-                law_n: [l.loads[0].law_n, l.loads[1].law_n, l.loads[2].law_n],
-                rate_n: [l.loads[0].rate_n, l.loads[1].rate_n, l.loads[2].rate_n],
-                penetration_m: l.penetration_m,
+                rate_mps: l.kin.rate_mps,
+                law_n: l.applied_law_n,
+                rate_n: l.applied_rate_n,
                 crush_stroke_m: l.crush_stroke_m,
                 normal_n: l.soil_normal_n,
-                surface_xy_m: l.surface_xy_m,
-                tangential_n: l.soil_tangential_n,
+                ground_work_j: l.ground_work_j,
+                friction_work_j: l.friction_work_j,
             };
         }
     }

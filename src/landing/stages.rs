@@ -9,12 +9,14 @@
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use super::state::{
-    book_struts, mechanical_energy, omega_of, LandingState, Pad, Surface, Workspace,
+    book_struts, mechanical_energy, omega_of, LandingState, Pad, PadResponse, Surface, Workspace,
 };
-use crate::config::model::{Model, PadDynamics};
+use crate::config::model::{Model, PadDynamics, MAX_LEGS};
 use crate::landing::outcome::{Energy, StrutStats};
 use crate::physics::body::{composite, MassProps};
+use crate::physics::footpad::{self, Ground, Normal};
 use crate::physics::gear::{self, LegPoints};
+use crate::physics::soil::NormalLaw;
 use crate::physics::strut::StrutLoad;
 
 /// Stage 1: pad penetration ⇒ attached set and composite mass properties.
@@ -48,11 +50,13 @@ fn contact_transitions(
         let pad = s.pads[i];
         if pad.attached {
             let p = origin + rot * pad.rel_b;
-            let depth = -surface.height(&p) - pad.crush_stroke_m;
+            let v = s.vel + omega.cross(&(p - s.pos));
+            // Detach when the pad would pass the soil's floor within this
+            // step, so that a rigid ground meets it at the surface.
+            let depth = -surface.height(&(p + v * model.sim.dt_s)) - pad.crush_stroke_m;
             if depth > model.soil.floor_depth(&pad.contact) {
                 // Detach: the pad leaves the composite with the velocity of
                 // its body point; momentum is unchanged.
-                let v = s.vel + omega.cross(&(p - s.pos));
                 s.pads[i].attached = false;
                 s.pads[i].pos = p;
                 s.pads[i].vel = v;
@@ -69,22 +73,35 @@ fn contact_transitions(
             let relative = (pad.vel - s.vel - omega.cross(&(pad.pos - s.pos))).norm();
             let floor = model.soil.floor_depth(&pad.contact);
             let lifted = depth < floor - LIFT_GAP_M || relative < ATTACH_SPEED_MPS;
-            if unloaded && rate < 0.0 && depth < floor && lifted {
+            // Off the floor, not merely touching it unloaded: a pad resting
+            // or sliding on rigid ground with no load stays a free pad.
+            let off = depth < floor - OFF_FLOOR_M;
+            if unloaded && rate < 0.0 && off && lifted {
                 // Close the strut work trapezoid at the current strokes.
                 let leg = &model.lander.legs[i];
                 let at = |b: &Vector3<f64>| origin + rot * b;
+                let vel = |p: Vector3<f64>| s.vel + omega.cross(&(p - s.pos));
+                let (main, drag) = (
+                    at(&leg.main_upper_m),
+                    [at(&leg.drag_upper_m[0]), at(&leg.drag_upper_m[1])],
+                );
                 let points = LegPoints {
-                    main: at(&leg.main_upper_m),
-                    drag: [at(&leg.drag_upper_m[0]), at(&leg.drag_upper_m[1])],
+                    main,
+                    drag,
                     pad: pad.pos,
-                    main_v: Vector3::zeros(),
-                    drag_v: [Vector3::zeros(); 2],
-                    pad_v: Vector3::zeros(),
+                    main_v: vel(main),
+                    drag_v: [vel(drag[0]), vel(drag[1])],
+                    pad_v: pad.vel,
                 };
                 let kin = gear::kinematics(leg, &points);
                 let hist = &mut ws.history[i];
                 if hist.valid {
-                    let work = hist.strut_work(&kin.stroke_m, &[StrutLoad::default(); 3]);
+                    // The ground's and the strut friction's work over the
+                    // last step (see book_work).
+                    energy.soil_j -= hist.ground_work_j.0;
+                    energy.friction_j -= hist.ground_work_j.1;
+                    energy.damping_j += hist.friction_work_j.iter().sum::<f64>();
+                    let work = hist.strut_work(&kin.rate_mps, model.sim.dt_s);
                     book_struts(
                         &work,
                         energy,
@@ -121,6 +138,11 @@ fn contact_transitions(
 
 /// Relative speed below which an unloaded pad re-attaches to the body, m/s.
 pub const ATTACH_SPEED_MPS: f64 = 0.05;
+
+/// Height above the soil's floor below which an unloaded pad still touches
+/// it (and stays free rather than re-attaching), m: a tenth of a micron,
+/// far above round-off and far below any stroke.
+pub const OFF_FLOOR_M: f64 = 1e-7;
 
 /// Height above the crater floor at which an unloaded pad moving away has
 /// clearly lifted off and re-attaches whatever its vibration, m.
@@ -216,6 +238,7 @@ fn body_kinematics(model: &Model, s: &LandingState, ws: &mut Workspace) {
 
 /// Stage 3: leg points ⇒ strokes, rates, strut loads and leg forces.
 fn strut_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
+    let dt = model.sim.dt_s;
     for (i, leg) in model.lander.legs.iter().enumerate() {
         let Some(points) = ws.legs[i].points else {
             ws.legs[i].active = false;
@@ -224,54 +247,221 @@ fn strut_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
         let kin = gear::kinematics(leg, &points);
         let mut totals = [0.0; 3];
         let mut loads = [StrutLoad::default(); 3];
+        let mut slopes = [0.0; 3];
+        let mut rate_slopes = [0.0; 3];
         for j in 0..3 {
-            loads[j] =
-                leg.struts[j].load(&mut s.pads[i].struts[j], kin.stroke_m[j], kin.rate_mps[j]);
-            totals[j] = loads[j].total();
+            let (load, k, c) = leg.struts[j].load_slopes(
+                &mut s.pads[i].struts[j],
+                kin.stroke_m[j],
+                kin.rate_mps[j],
+            );
+            loads[j] = load;
+            slopes[j] = k * dt;
+            rate_slopes[j] = c;
+            totals[j] = load.total();
         }
         let scratch = &mut ws.legs[i];
         scratch.kin = kin;
         scratch.loads = loads;
+        scratch.slopes = slopes;
+        scratch.rate_slopes = rate_slopes;
+        scratch.gradients = gear::pad_gradients(leg, &kin);
+        scratch.body_force_dir = scratch.gradients.map(|g| -g);
+        scratch.body_moment_dir = gear::body_moments(leg, &kin, &points, &s.pos);
+        // The pad's step starts from the friction the struts held last
+        // step (see `forces`).
+        scratch.pad_known_friction = scratch.friction_impulse;
         scratch.forces = gear::forces(leg, &kin, &totals);
+        scratch.pad_force_base = scratch.forces.pad;
         scratch.active = true;
     }
 }
 
-/// Stage 4: pad points ⇒ soil normal and tangential forces on free pads.
-fn soil_loads(model: &Model, s: &mut LandingState, ws: &mut Workspace, surface: &Surface) {
+/// Stage 4: strut loads and slopes, pad points ⇒ each free pad's step
+/// (`physics::footpad`): its end-of-step velocity, the ground's normal and
+/// friction forces over the step, and the strut loads at the end of the
+/// step, which pad and body both receive.
+fn pad_steps(
+    model: &Model,
+    s: &mut LandingState,
+    ws: &mut Workspace,
+    surface: &Surface,
+    reuse: &[bool],
+) -> Result<(), &'static str> {
     let gravity = Vector3::new(0.0, 0.0, -model.gravity_mps2);
+    let (mp, dt) = (model.lander.pad_mass_kg, model.sim.dt_s);
     for i in 0..s.pads.len() {
-        let scratch = &mut ws.legs[i];
-        if !scratch.active {
+        if !ws.legs[i].active {
             continue;
         }
-        let pad = &mut s.pads[i];
+        if reuse[i] {
+            // Same inputs as its last pad step: the same step (the strut
+            // friction's warm start is kept).
+            let friction = ws.legs[i].friction_impulse;
+            ws.legs[i] = ws.pad_solved[i];
+            ws.legs[i].friction_impulse = friction;
+            continue;
+        }
+        let scratch = &mut ws.legs[i];
+        // The step works on a copy of the pad; `commit_pads` keeps it.
+        let mut copy = s.pads[i];
+        let pad = &mut copy;
         let depth = -surface.height(&pad.pos);
         let rate = -surface.n.dot(&pad.vel);
-        let (normal, depth) = match &model.lander.pad_crush {
-            None => (
-                model.soil.normal_force(&mut pad.contact, depth, rate),
-                depth,
-            ),
-            Some(law) => honeycomb_on_soil(model, law, pad, depth, rate),
-        };
-        scratch.crush_stroke_m = pad.crush_stroke_m;
         let xy = surface.xy(&pad.pos);
-        // In-plane velocity the pad reaches under its other forces.
-        let mp = model.lander.pad_mass_kg;
-        let h = model.sim.dt_s / mp;
-        let other = scratch.forces.pad + surface.n * normal + gravity * mp;
-        let v_xy = surface.xy(&(pad.vel + other * h));
-        let tangential =
-            model
-                .soil
-                .tangential_force(&mut pad.contact, xy, v_xy, normal, depth.max(0.0), h);
-        scratch.penetration_m = depth;
-        scratch.soil_normal_n = normal;
-        scratch.soil_tangential_n = tangential;
+        let mut ground = Ground {
+            n: surface.n,
+            t: [surface.t1, surface.t2],
+            depth_m: depth,
+            xy_m: xy,
+            anchor_m: pad.contact.anchored.then_some(pad.contact.anchor_m),
+            friction_coefficient: model.soil.friction_coefficient,
+            passive_n: model.soil.passive_resistance(depth.max(0.0)),
+            hint: scratch.pad_hint,
+        };
+        // The honeycomb in series with the soil is held over the step.
+        let crush_force = match &model.lander.pad_crush {
+            Some(law) => {
+                let (force, base) = honeycomb_on_soil(model, law, pad, depth, rate);
+                ground.passive_n = model.soil.passive_resistance(base.max(0.0));
+                Some(force)
+            }
+            None => None,
+        };
+        let leg = &model.lander.legs[i];
+        let rates = scratch.kin.rate_mps;
+        // The strut loads' slopes in the pad's stroke rate: tangents at the
+        // start, then secants to the end of the step until they agree, so
+        // that the applied load is the law's at the end of the step (a
+        // tangent extrapolated across a crush load or a stop would
+        // overshoot it at a pad's impact).
+        let mut law_slopes = scratch.slopes;
+        let mut rate_slopes = scratch.rate_slopes;
+        let mut step = None;
+        let mut pad_matrix = Matrix3::zeros();
+        for round in 0..RATE_ITERATIONS {
+            // A = m I + dt Σ κ g gᵀ, b = m v + dt (F_pad + m g) + dt Σ κ g gᵀ v.
+            let mut a = Matrix3::identity() * mp;
+            for j in 0..3 {
+                let g = scratch.gradients[j];
+                a += g * g.transpose() * (dt * (law_slopes[j] + rate_slopes[j]));
+            }
+            let mut pad_force = scratch.pad_force_base;
+            for j in 0..3 {
+                pad_force += scratch.gradients[j] * (scratch.pad_known_friction[j] / dt);
+            }
+            let b = a * pad.vel + (pad_force + gravity * mp) * dt;
+            pad_matrix = a;
+            let solved = match (crush_force, model.soil.normal) {
+                (Some(force), _) => footpad::solve(&a, &b, dt, &ground, Normal::Law(|_, _| force)),
+                (None, NormalLaw::Rigid) => footpad::solve(&a, &b, dt, &ground, HARD),
+                (None, _) => {
+                    let contact = pad.contact;
+                    let law = |d: f64, r: f64| model.soil.normal_force(&mut contact.clone(), d, r);
+                    footpad::solve(&a, &b, dt, &ground, Normal::Law(law))
+                }
+            }
+            .ok_or("footpad")?;
+            ground.hint = solved.hint;
+            let dv = solved.vel - pad.vel;
+            let mut change = 0.0_f64;
+            for j in 0..3 {
+                let strut = &leg.struts[j];
+                let dr = -scratch.gradients[j].dot(&dv);
+                let (law, rate) = if dr.abs() > 1e-9 {
+                    // The law at the stroke the pad's own motion reaches
+                    // (on a copy of its memory) and the viscous terms at
+                    // the end-of-step rate.
+                    let mut memory = pad.struts[j];
+                    let law = strut.law_load(&mut memory, scratch.kin.stroke_m[j] + dt * dr)
+                        - scratch.loads[j].law_n;
+                    let viscous = strut.rate_load(rates[j] + dr) - strut.rate_load(rates[j]);
+                    let elastic = strut.elastic_damping(scratch.slopes[j]);
+                    (law / dr, viscous / dr + elastic)
+                } else {
+                    (scratch.slopes[j], scratch.rate_slopes[j])
+                };
+                // At a kink of the law (a stage end, a stop) the secant
+                // can cycle between the two sides: past the second round
+                // each update is averaged with the last, which converges
+                // on the kink like a bisection.
+                let keep = if round >= 2 { 0.5 } else { 0.0 };
+                let (law, rate) = (
+                    keep * law_slopes[j] + (1.0 - keep) * law,
+                    keep * rate_slopes[j] + (1.0 - keep) * rate,
+                );
+                let next = law + rate;
+                let before = law_slopes[j] + rate_slopes[j];
+                change = change.max((next - before).abs() / next.abs().max(1.0));
+                law_slopes[j] = law;
+                rate_slopes[j] = rate;
+            }
+            step = Some(solved);
+            if change < 1e-9 {
+                break;
+            }
+        }
+        let step = step.ok_or("footpad")?;
+        let c = &mut pad.contact;
+        if step.normal_n > 0.0 {
+            if !c.anchored {
+                c.anchor_m = xy;
+                c.anchored = true;
+            }
+            if step.slipping {
+                c.slide_m += (step.end_xy_m - c.anchor_m).norm();
+                c.anchor_m = step.end_xy_m;
+            }
+            c.slipping = step.slipping;
+        } else {
+            c.anchored = false;
+            c.slipping = false;
+        }
+        // The strut loads at the end of the step: F⁺ = F − κ g·(v⁺ − v).
+        let dv = step.vel - pad.vel;
+        for j in 0..3 {
+            let dr = -scratch.gradients[j].dot(&dv);
+            scratch.applied_law_n[j] = scratch.loads[j].law_n + law_slopes[j] * dr;
+            scratch.applied_rate_n[j] = scratch.loads[j].rate_n + rate_slopes[j] * dr;
+            scratch.applied_slopes[j] = (law_slopes[j], rate_slopes[j]);
+            scratch.applied_n[j] = scratch.applied_law_n[j] + scratch.applied_rate_n[j];
+        }
+        scratch.forces = gear::forces(&model.lander.legs[i], &scratch.kin, &scratch.applied_n);
+        scratch.pad_start_vel = pad.vel;
+        scratch.ground_impulse =
+            (surface.n * step.normal_n + surface.world(&step.tangential_n)) * dt;
+        scratch.pad_matrix = pad_matrix;
+        scratch.pad_vel = step.vel;
+        scratch.pad_solved_vel = step.vel;
+        scratch.pad_w = step.delassus;
+        scratch.pad_delassus = Matrix3::zeros();
+        scratch.pad_response = if step.normal_n <= 0.0 {
+            PadResponse::Free
+        } else if step.slipping {
+            PadResponse::Sliding
+        } else {
+            PadResponse::Stuck
+        };
+        scratch.depth_m = depth;
+        scratch.hard_ground = crush_force.is_none() && model.soil.normal == NormalLaw::Rigid;
+        scratch.cone = (model.soil.friction_coefficient, ground.passive_n * dt);
+        scratch.crush_stroke_m = pad.crush_stroke_m;
+        scratch.penetration_m = depth - pad.crush_stroke_m;
+        scratch.soil_normal_n = step.normal_n;
+        scratch.soil_tangential_n = step.tangential_n;
         scratch.surface_xy_m = xy;
+        scratch.pad_next = copy;
+        scratch.pad_hint = step.hint;
+        ws.pad_solved[i] = *scratch;
     }
+    Ok(())
 }
+
+/// Most re-linearisations of the strut rate terms in one pad step.
+const RATE_ITERATIONS: usize = 40;
+
+/// The rigid ground's normal law: a constraint.
+const HARD: Normal<fn(f64, f64) -> f64> = Normal::Hard;
 
 /// The footpad honeycomb in series with the soil: the massless base between
 /// them carries the same force, `F_h(c) = F_soil(d − c, ḋ − ċ)`, with `d`
@@ -299,7 +489,16 @@ fn honeycomb_on_soil(
             .normal_force(&mut soil, depth - c, rate - (c - c_prev) / dt);
         (fh - fs, h, soil, fs)
     };
-    let c = if hi0 <= lo0 {
+    let c = if model.soil.normal == NormalLaw::Rigid {
+        // The base cannot enter rigid ground: the honeycomb takes the
+        // whole penetration.
+        let c = depth.max(lo0);
+        let mut h = pad.crush;
+        let force = law.law_load(&mut h, c).max(0.0);
+        pad.crush = h;
+        pad.crush_stroke_m = c;
+        return (force, depth - c);
+    } else if hi0 <= lo0 {
         // The base is off the soil even with the honeycomb unloaded.
         lo0
     } else {
@@ -317,30 +516,23 @@ fn honeycomb_on_soil(
         }
         0.5 * (lo + hi)
     };
-    let (_, h, soil, fs) = eval(c);
+    let (gap, h, soil, fs) = eval(c);
     pad.crush = h;
     pad.contact = soil;
     pad.crush_stroke_m = c;
-    (fs, depth - c)
+    // Where the soil's dynamic term switches on the root is a jump, and
+    // the series force is the honeycomb's (inside the soil's jump).
+    (fs + gap.min(0.0), depth - c)
 }
 
-/// Stage 5: forces ⇒ semi-implicit Euler update of body and free pads.
-pub(crate) fn integrate(
-    model: &Model,
-    s: &mut LandingState,
-    ws: &mut Workspace,
-    surface: &Surface,
-) {
+/// Stage 5: every load but the strut friction ⇒ the body's velocity and
+/// angular momentum at the end of the step (explicit).
+fn body_velocity(model: &Model, s: &LandingState, ws: &mut Workspace) {
     let dt = model.sim.dt_s;
     let g = Vector3::new(0.0, 0.0, -model.gravity_mps2);
-    let mp = model.lander.pad_mass_kg;
     let mut force = ws.thrust_force;
     let mut torque = (ws.thrust_point - s.pos).cross(&ws.thrust_force);
-    for i in 0..s.pads.len() {
-        let scratch = &ws.legs[i];
-        if !scratch.active {
-            continue;
-        }
+    for scratch in ws.legs.iter().filter(|l| l.active) {
         let (Some(points), f) = (scratch.points, scratch.forces) else {
             continue;
         };
@@ -348,22 +540,247 @@ pub(crate) fn integrate(
         torque += (points.main - s.pos).cross(&f.main)
             + (points.drag[0] - s.pos).cross(&f.drag[0])
             + (points.drag[1] - s.pos).cross(&f.drag[1]);
-        let soil = surface.n * scratch.soil_normal_n + surface.world(&scratch.soil_tangential_n);
-        let pad = &mut s.pads[i];
-        pad.vel += (f.pad + soil) * (dt / mp) + g * dt;
-        pad.pos += pad.vel * dt;
     }
     ws.body_force = force;
-    s.vel += force * (dt / s.props.mass_kg) + g * dt;
+    ws.body_vel = s.vel + force * (dt / s.props.mass_kg) + g * dt;
+    ws.body_h = s.h + torque * dt;
+}
+
+/// Stage 6: the strut friction, exact Coulomb: every strut with friction
+/// `F` either holds (its stroke rate at the end of the step is zero, with
+/// any friction load up to `F`) or slides at `F` against its stroke. The
+/// friction impulses `λ ∈ [−F dt, F dt]` act on the body (mass and world
+/// inertia) and on the pad (its Delassus matrix in its ground contact:
+/// none when it sticks); they are found by projected Gauss–Seidel over the
+/// struts, warm-started from the last step, until no stroke rate moves by
+/// more than [`FRICTION_RATE_TOLERANCE_MPS`] in a sweep. Its work (impulse times the mean stroke rate) is booked as
+/// damping with the next step's work. The pad step took the last step's friction as a
+/// known load, so that the ground carries it.
+fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result<(), &'static str> {
+    let dt = model.sim.dt_s;
+    let inv_mass = 1.0 / s.props.mass_kg;
+    let inv_inertia = ws.rot * s.props.inertia_inv * ws.rot.transpose();
+    let surface = ws.surface;
+    let n = surface.n;
+    let mut vel = ws.body_vel;
+    let mut omega = inv_inertia * ws.body_h;
+    let any = model
+        .lander
+        .legs
+        .iter()
+        .enumerate()
+        .any(|(i, leg)| ws.legs[i].active && leg.struts.iter().any(|s| s.friction_n > 0.0));
+    for l in ws.legs.iter_mut() {
+        if !l.active {
+            l.friction_impulse = [0.0; 3];
+            l.friction_work_j = [0.0; 3];
+        }
+    }
+    // Active set on the pads' ground contact: solve the struts with each
+    // pad stuck, sliding or free as its step left it, then release a stuck
+    // or sliding pad whose ground would have to pull, and hold a free or
+    // sliding one the friction would push into the ground; repeat until the
+    // set stands.
+    for _pass in 0..if any { CONTACT_PASSES } else { 0 } {
+        vel = ws.body_vel;
+        omega = inv_inertia * ws.body_h;
+        for (i, leg) in model.lander.legs.iter().enumerate() {
+            let l = &mut ws.legs[i];
+            if !l.active {
+                continue;
+            }
+            l.pad_delassus = l.pad_response.matrix(&l.pad_w, &surface, l.hard_ground);
+            l.pad_vel = l.pad_solved_vel;
+            for j in 0..3 {
+                let cap = leg.struts[j].friction_n * dt;
+                if cap <= 0.0 {
+                    l.friction_impulse[j] = 0.0;
+                    continue;
+                }
+                let gp = l.gradients[j];
+                let dv = l.pad_delassus * gp;
+                let (f, t) = l.body_impulse(j, 1.0, &dv, dt);
+                l.row_inverse_mass[j] = gp.dot(&dv)
+                    + l.body_force_dir[j].dot(&f) * inv_mass
+                    + l.body_moment_dir[j].dot(&(inv_inertia * t));
+                let lambda = l.friction_impulse[j].clamp(-cap, cap);
+                l.friction_impulse[j] = lambda;
+                // The body takes λ; the pad the change from what its step
+                // knew, and the body what the pad's struts answer to it.
+                let moved = dv * (lambda - l.pad_known_friction[j]);
+                let (f, t) = l.body_impulse(j, lambda, &moved, dt);
+                vel += f * inv_mass;
+                omega += inv_inertia * t;
+                l.pad_vel += moved;
+            }
+        }
+        let mut converged = false;
+        let mut last_sweep_change = 0.0;
+        for _ in 0..FRICTION_SWEEPS {
+            // The largest stroke-rate correction of the sweep, m/s.
+            let mut change = 0.0_f64;
+            for (i, leg) in model.lander.legs.iter().enumerate() {
+                let l = &mut ws.legs[i];
+                if !l.active {
+                    continue;
+                }
+                for j in 0..3 {
+                    let cap = leg.struts[j].friction_n * dt;
+                    if cap <= 0.0 {
+                        continue;
+                    }
+                    let (gf, gt, gp) = (l.body_force_dir[j], l.body_moment_dir[j], l.gradients[j]);
+                    let rate = -(gp.dot(&l.pad_vel) + gf.dot(&vel) + gt.dot(&omega));
+                    let old = l.friction_impulse[j];
+                    let new = (old + rate / l.row_inverse_mass[j]).clamp(-cap, cap);
+                    let d = new - old;
+                    if d != 0.0 {
+                        l.friction_impulse[j] = new;
+                        let dv = l.pad_delassus * gp * d;
+                        let (f, t) = l.body_impulse(j, d, &dv, dt);
+                        vel += f * inv_mass;
+                        omega += inv_inertia * t;
+                        l.pad_vel += dv;
+                    }
+                    change = change.max(d.abs() * l.row_inverse_mass[j]);
+                }
+            }
+            last_sweep_change = change;
+            if change <= FRICTION_RATE_TOLERANCE_MPS {
+                converged = true;
+                break;
+            }
+        }
+        // Indeterminate supports (four legs held) converge slowly along
+        // their redundant mode: what a held strut may creep bounds what is
+        // accepted.
+        if !converged && last_sweep_change > FRICTION_RATE_ACCEPTED_MPS {
+            return Err("strut_friction");
+        }
+        // Does the set stand?
+        let mut changed = false;
+        for l in ws.legs.iter_mut().filter(|l| l.active) {
+            let impulse = l.ground_impulse_with_friction();
+            let normal = n.dot(&impulse);
+            let next = match l.pad_response {
+                PadResponse::Stuck | PadResponse::Sliding if normal < 0.0 => PadResponse::Free,
+                PadResponse::Stuck if (impulse - n * normal).norm() > l.cone_impulse(normal) => {
+                    PadResponse::Sliding
+                }
+                PadResponse::Free | PadResponse::Sliding
+                    if l.depth_m - dt * n.dot(&l.pad_vel) > l.depth_m.max(0.0) + 1e-12
+                        && l.hard_ground =>
+                {
+                    PadResponse::Sliding
+                }
+                same => same,
+            };
+            if next != l.pad_response {
+                l.pad_response = next;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    // The friction's share of the strut loads, its work, and the body's
+    // end-of-step motion.
+    for (i, leg) in model.lander.legs.iter().enumerate() {
+        let l = &mut ws.legs[i];
+        if !l.active {
+            continue;
+        }
+        // The struts' implicit loads answer the pad's velocity change.
+        let dv = l.pad_vel - l.pad_solved_vel;
+        for k in 0..3 {
+            let dr = -l.gradients[k].dot(&dv);
+            l.applied_law_n[k] += l.applied_slopes[k].0 * dr;
+            l.applied_rate_n[k] += l.applied_slopes[k].1 * dr;
+            l.applied_n[k] = l.applied_law_n[k] + l.applied_rate_n[k];
+            ws.body_force +=
+                l.body_force_dir[k] * (l.applied_slopes[k].0 + l.applied_slopes[k].1) * dr;
+        }
+        l.friction_work_j = [0.0; 3];
+        for j in 0..3 {
+            let lambda = l.friction_impulse[j];
+            if lambda == 0.0 {
+                continue;
+            }
+            let (gf, gt, gp) = (l.body_force_dir[j], l.body_moment_dir[j], l.gradients[j]);
+            let rate = -(gp.dot(&l.pad_vel) + gf.dot(&vel) + gt.dot(&omega));
+            // Impulse times the mean stroke rate over the step (as the
+            // ground's work): a strut that locks books its stop.
+            l.friction_work_j[j] = lambda * 0.5 * (rate + l.kin.rate_mps[j]);
+            l.applied_n[j] += lambda / dt;
+            ws.body_force += gf * (lambda / dt);
+        }
+        l.forces = gear::forces(leg, &l.kin, &l.applied_n);
+        // The ground's impulse, with what it took of the friction's change
+        // from the known load (`A Δv = g Δλ + ΔP`), and its work: impulse
+        // times the pad's mean velocity over the step (the pad's kinetic-
+        // energy change is exactly the sum of its impulses times that
+        // velocity), which books a plastic impact's loss as the ground's.
+        let impulse = l.ground_impulse_with_friction();
+        let n = ws.surface.n;
+        let mean = (l.pad_vel + l.pad_start_vel) * 0.5;
+        let normal = n.dot(&impulse);
+        let tangential = impulse - n * normal;
+        l.ground_work_j = (normal * n.dot(&mean), tangential.dot(&mean));
+        if l.soil_normal_n > 0.0 {
+            l.soil_normal_n = normal.max(0.0) / dt;
+            l.soil_tangential_n = ws.surface.xy(&tangential) / dt;
+        }
+    }
+    ws.body_vel = vel;
+    // The angular momentum of the solved rate (impulses included).
+    ws.body_h = ws.rot * s.props.inertia * ws.rot.transpose() * omega;
+    Ok(())
+}
+
+/// Most projected Gauss–Seidel sweeps of the strut friction.
+const FRICTION_SWEEPS: usize = 500;
+
+/// The strut friction solve's tolerance on the stroke rates, m/s: a
+/// thousandth of the creep a held strut is allowed (1e-6 m/s).
+const FRICTION_RATE_TOLERANCE_MPS: f64 = 1e-9;
+
+/// The largest stroke-rate correction of a last sweep that is still
+/// accepted, m/s: the creep a held strut is allowed.
+const FRICTION_RATE_ACCEPTED_MPS: f64 = 1e-6;
+
+/// Most passes of the pads' contact set under the strut friction.
+const CONTACT_PASSES: usize = 6;
+
+/// Stage 7: the solved velocities ⇒ the positions (semi-implicit Euler).
+pub(crate) fn integrate(model: &Model, s: &mut LandingState, ws: &mut Workspace) {
+    let dt = model.sim.dt_s;
+    for i in 0..s.pads.len() {
+        let scratch = &ws.legs[i];
+        if !scratch.active {
+            continue;
+        }
+        let pad = &mut s.pads[i];
+        pad.vel = scratch.pad_vel;
+        pad.pos += pad.vel * dt;
+    }
+    s.vel = ws.body_vel;
     s.pos += s.vel * dt;
-    s.h += torque * dt;
+    s.h = ws.body_h;
     let omega = omega_of(s, &ws.rot);
     ws.alpha = (omega - ws.omega) / dt;
     if let Some(f) = &model.lander.flexible {
         integrate_modes(f, dt, s, ws);
     }
+    // The attitude turns at the angular velocity of the half-turned body
+    // (implicit midpoint on the attitude, one correction): with `h` held
+    // over the step, the rotational energy of a torque-free body drifts at
+    // second order in dt rather than first.
+    let half = UnitQuaternion::from_scaled_axis(omega * (0.5 * dt)) * s.q;
+    let r_half = half.to_rotation_matrix().into_inner();
+    let omega_half = omega_of(s, &r_half);
     s.q = UnitQuaternion::new_normalize(
-        (UnitQuaternion::from_scaled_axis(omega * dt) * s.q).into_inner(),
+        (UnitQuaternion::from_scaled_axis(omega_half * dt) * s.q).into_inner(),
     );
     s.t += dt;
 }
@@ -446,18 +863,80 @@ pub(crate) fn check_state(s: &LandingState) -> bool {
 }
 
 /// Stages 0 to 4: state ⇒ every force of this step (and the bookkeeping of
-/// contact transitions).
+/// contact transitions); the stage whose solve failed, if one did.
 pub(crate) fn forces(
     model: &Model,
     s: &mut LandingState,
     ws: &mut Workspace,
     energy: &mut Energy,
     strut_stats: Option<&mut [[StrutStats; 3]]>,
-) {
+) -> Result<(), &'static str> {
     let surface = ws.surface;
     body_frame(s, ws);
     contact_transitions(model, s, ws, &surface, energy, strut_stats);
     body_kinematics(model, s, ws);
     strut_loads(model, s, ws);
-    soil_loads(model, s, ws, &surface);
+    // The pads' steps take the strut friction as a known load and the
+    // friction solve then finds it; repeated with the found friction until
+    // the two agree, so that each pad sticks, slides or lifts under the
+    // friction its struts really carry.
+    // A leg whose friction agreed keeps its pad step in the next round.
+    let mut reuse = [false; MAX_LEGS];
+    let reuse = &mut reuse[..s.pads.len()];
+    for _ in 0..FRICTION_ITERATIONS {
+        pad_steps(model, s, ws, &surface, reuse)?;
+        body_velocity(model, s, ws);
+        friction_locks(model, s, ws)?;
+        let mut agree = true;
+        for ((l, leg), same) in ws
+            .legs
+            .iter_mut()
+            .zip(&model.lander.legs)
+            .zip(reuse.iter_mut())
+        {
+            *same = true;
+            for j in 0..3 {
+                let tolerance = FRICTION_AGREEMENT * leg.struts[j].friction_n * model.sim.dt_s;
+                if (l.friction_impulse[j] - l.pad_known_friction[j]).abs() > tolerance {
+                    *same = false;
+                }
+            }
+            agree &= *same;
+            if !*same {
+                l.pad_known_friction = l.friction_impulse;
+            }
+        }
+        if agree {
+            break;
+        }
+    }
+    commit_pads(model, s, ws);
+    Ok(())
+}
+
+/// Most rounds of the pads' steps and the strut friction solve in a step.
+const FRICTION_ITERATIONS: usize = 4;
+
+/// The friction impulses the pads' steps took agree with the solved ones
+/// within this fraction of `F dt`.
+const FRICTION_AGREEMENT: f64 = 1e-2;
+
+/// Keep what the pads' steps did to their memories (anchor, honeycomb),
+/// and commit the soil's crater memory at the depth each pad really
+/// reaches at the end of the step (its velocity after the strut friction);
+/// positions and velocities move in `integrate`.
+fn commit_pads(model: &Model, s: &mut LandingState, ws: &Workspace) {
+    let (n, dt) = (ws.surface.n, model.sim.dt_s);
+    for (pad, l) in s.pads.iter_mut().zip(&ws.legs) {
+        if !l.active {
+            continue;
+        }
+        *pad = l.pad_next;
+        if model.lander.pad_crush.is_none() {
+            let rate = -n.dot(&l.pad_vel);
+            model
+                .soil
+                .normal_force(&mut pad.contact, l.depth_m + dt * rate, rate);
+        }
+    }
 }

@@ -19,7 +19,7 @@ use crate::physics::soil::ContactState;
 use crate::physics::strut::{StrutLoad, StrutState};
 
 /// One footpad and its leg's plastic memory.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct Pad {
     /// Part of the composite body (off the surface, attached mode).
     pub attached: bool,
@@ -86,6 +86,153 @@ pub struct LegScratch {
     pub surface_xy_m: Vector2<f64>,
     /// Whether this leg's struts and soil were evaluated this step.
     pub active: bool,
+    /// Pad force per unit load of each strut ([`crate::physics::gear::pad_gradients`]).
+    pub gradients: [Vector3<f64>; 3],
+    /// Implicit slope of each strut load in its stroke rate over the step,
+    /// `κ = k_t dt + ∂F/∂ṡ`, N·s/m.
+    pub slopes: [f64; 3],
+    /// Each strut load's tangent slope in its stroke rate at the start of
+    /// the step, N·s/m.
+    pub rate_slopes: [f64; 3],
+    /// Strut loads at the end of the step, as applied to pad and body, N.
+    pub applied_n: [f64; 3],
+    /// Their path-dependent (law) part, N.
+    pub applied_law_n: [f64; 3],
+    /// Their viscous part, N.
+    pub applied_rate_n: [f64; 3],
+    /// Pad velocity at the end of the step (world), m/s.
+    pub pad_vel: Vector3<f64>,
+    /// The pad's velocity change per unit impulse in its ground contact
+    /// this step (world), 1/kg.
+    pub pad_delassus: Matrix3<f64>,
+    /// Force on the body per unit compressive load of each strut (world).
+    pub body_force_dir: [Vector3<f64>; 3],
+    /// Moment about the c.g. per unit compressive load of each strut (world).
+    pub body_moment_dir: [Vector3<f64>; 3],
+    /// Strut friction impulses of the step, N·s (compression positive).
+    pub friction_impulse: [f64; 3],
+    /// The friction impulses the pad's step took as known, N·s.
+    pub pad_known_friction: [f64; 3],
+    /// Inverse mass of each strut's friction row, 1/kg.
+    pub row_inverse_mass: [f64; 3],
+    /// Work of each strut's friction over the step (dissipated), J.
+    pub friction_work_j: [f64; 3],
+    /// The pad force of the strut loads without their friction, N.
+    pub pad_force_base: Vector3<f64>,
+    /// The pad as its step left it (memories to commit).
+    pub pad_next: Pad,
+    /// The pad solve's unknowns last step, where this step's roots start.
+    pub pad_hint: crate::physics::footpad::Hint,
+    /// Each strut load's slopes (law, viscous) in its stroke rate over the
+    /// step, as the pad's step linearised them, N·s/m.
+    pub applied_slopes: [(f64, f64); 3],
+    /// Pad velocity at the start of the step (world), m/s.
+    pub pad_start_vel: Vector3<f64>,
+    /// The ground's impulse on the pad over the step (world), N·s.
+    pub ground_impulse: Vector3<f64>,
+    /// The pad's step matrix `A` (world), kg.
+    pub pad_matrix: Matrix3<f64>,
+    /// Its inverse, the pad's Delassus matrix `W` (world), 1/kg.
+    pub pad_w: Matrix3<f64>,
+    /// The pad velocity its step solved for, before the strut friction, m/s.
+    pub pad_solved_vel: Vector3<f64>,
+    /// How the pad answers a strut friction impulse.
+    pub pad_response: PadResponse,
+    /// Penetration at the start of the step, m.
+    pub depth_m: f64,
+    /// Whether the ground is rigid (a constraint).
+    pub hard_ground: bool,
+    /// The friction cone: coefficient and passive impulse, N·s.
+    pub cone: (f64, f64),
+    /// Work of the ground's normal and friction forces on the pad over the
+    /// step (impulse times mean velocity; negative: dissipated), J.
+    pub ground_work_j: (f64, f64),
+}
+
+/// How a pad answers an impulse of its struts' friction within the step.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum PadResponse {
+    /// Off the ground: freely.
+    #[default]
+    Free,
+    /// Sliding: along the surface only.
+    Sliding,
+    /// Stuck: not at all (the ground takes it).
+    Stuck,
+}
+
+impl PadResponse {
+    /// The pad's velocity change per unit impulse given its Delassus
+    /// matrix `w` on the surface `s`: on rigid ground (`hard`) a sliding
+    /// pad keeps its normal velocity and a stuck one all of it; on soil the
+    /// normal is a force law, so the pad moves along it freely (a sliding
+    /// pad in every direction, a stuck one along the normal only).
+    pub(crate) fn matrix(self, w: &Matrix3<f64>, s: &Surface, hard: bool) -> Matrix3<f64> {
+        // `w` with the velocity along the columns of `c` held.
+        let held = |c: &[Vector3<f64>]| -> Matrix3<f64> {
+            let mut out = *w;
+            for (k, ck) in c.iter().enumerate() {
+                // Sequential projection (exact for the orthogonal axes here,
+                // since each step keeps the earlier ones held).
+                let _ = k;
+                let wc = out * ck;
+                let d = ck.dot(&wc);
+                if d > 0.0 {
+                    out -= wc * wc.transpose() / d;
+                }
+            }
+            out
+        };
+        match (self, hard) {
+            (PadResponse::Free, _) | (PadResponse::Sliding, false) => *w,
+            (PadResponse::Sliding, true) => held(&[s.n]),
+            (PadResponse::Stuck, true) => Matrix3::zeros(),
+            (PadResponse::Stuck, false) => held(&[s.t1, s.t2]),
+        }
+    }
+}
+
+impl LegScratch {
+    /// The ground's impulse on the pad over the step, with what it takes of
+    /// the strut friction's change from the load the pad's step knew
+    /// (`A Δv = g Δλ + ΔP`), N·s.
+    pub fn ground_impulse_with_friction(&self) -> Vector3<f64> {
+        let mut strut = Vector3::zeros();
+        for j in 0..3 {
+            strut += self.gradients[j] * (self.friction_impulse[j] - self.pad_known_friction[j]);
+        }
+        self.ground_impulse + self.pad_matrix * (self.pad_delassus * strut) - strut
+    }
+
+    /// The impulse (force, moment about the c.g.) the body receives when
+    /// strut `j` takes a friction impulse `amount` and the pad's velocity
+    /// changes by `dv` with it: the unit load itself, less the change of
+    /// the struts' implicit loads, `−κ_k dt g_k·dv`, which the body takes
+    /// as the pad does.
+    pub fn body_impulse(
+        &self,
+        j: usize,
+        amount: f64,
+        dv: &Vector3<f64>,
+        dt: f64,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let (mut f, mut t) = (
+            self.body_force_dir[j] * amount,
+            self.body_moment_dir[j] * amount,
+        );
+        for k in 0..3 {
+            let (law, rate) = self.applied_slopes[k];
+            let load = -(law + rate) * dt * self.gradients[k].dot(dv);
+            f += self.body_force_dir[k] * load;
+            t += self.body_moment_dir[k] * load;
+        }
+        (f, t)
+    }
+
+    /// The friction cone's impulse under a normal impulse `normal`, N·s.
+    pub fn cone_impulse(&self, normal: f64) -> f64 {
+        self.cone.0 * normal + self.cone.1
+    }
 }
 
 /// Bookkeeping carried from one step to the next, per leg: the previous
@@ -93,26 +240,25 @@ pub struct LegScratch {
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct LegHistory {
     pub valid: bool,
-    pub stroke_m: [f64; 3],
+    pub rate_mps: [f64; 3],
     pub law_n: [f64; 3],
     pub rate_n: [f64; 3],
-    pub penetration_m: f64,
     pub crush_stroke_m: f64,
     pub normal_n: f64,
-    pub surface_xy_m: Vector2<f64>,
-    pub tangential_n: Vector2<f64>,
+    pub ground_work_j: (f64, f64),
+    pub friction_work_j: [f64; 3],
 }
 
 impl LegHistory {
-    /// Trapezoid work `(law, rate)` of each strut from the stored strokes
-    /// and loads to `stroke` under `loads`, J.
-    pub fn strut_work(&self, stroke: &[f64; 3], loads: &[StrutLoad; 3]) -> [(f64, f64); 3] {
+    /// Work `(law, rate)` of each strut's applied loads over the last step,
+    /// J: the load times the mean of the stroke rates at the step's start
+    /// (stored) and end (`rate`), times the step. Every velocity is
+    /// updated by its step's impulse, so impulse times mean velocity is
+    /// exactly each point's kinetic-energy change, impacts included.
+    pub fn strut_work(&self, rate: &[f64; 3], dt: f64) -> [(f64, f64); 3] {
         std::array::from_fn(|j| {
-            let ds = stroke[j] - self.stroke_m[j];
-            (
-                0.5 * (self.law_n[j] + loads[j].law_n) * ds,
-                0.5 * (self.rate_n[j] + loads[j].rate_n) * ds,
-            )
+            let ds = 0.5 * (rate[j] + self.rate_mps[j]) * dt;
+            (self.law_n[j] * ds, self.rate_n[j] * ds)
         })
     }
 }
@@ -140,6 +286,9 @@ pub(crate) fn book_struts(
 pub struct Workspace {
     /// Per leg.
     pub legs: Vec<LegScratch>,
+    /// Each leg as its pad step left it (before the strut friction), so
+    /// that a later round of the step can reuse a leg whose friction agreed.
+    pub(crate) pad_solved: Vec<LegScratch>,
     pub(crate) history: Vec<LegHistory>,
     pub(crate) pad_points: Vec<Vector3<f64>>,
     /// Rotation body to world.
@@ -150,6 +299,10 @@ pub struct Workspace {
     pub origin: Vector3<f64>,
     /// Net non-gravity force on the composite, N.
     pub body_force: Vector3<f64>,
+    /// The composite's c.g. velocity at the end of the step, m/s.
+    pub body_vel: Vector3<f64>,
+    /// Its angular momentum at the end of the step, kg·m²/s.
+    pub body_h: Vector3<f64>,
     /// Angular acceleration of the last step, world, rad/s².
     pub alpha: Vector3<f64>,
     /// Modal accelerations of the last step.
@@ -167,6 +320,7 @@ impl Workspace {
         let n = model.lander.legs.len();
         Workspace {
             legs: vec![LegScratch::default(); n],
+            pad_solved: vec![LegScratch::default(); n],
             history: vec![LegHistory::default(); n],
             pad_points: vec![Vector3::zeros(); n],
             surface: Surface::new(model),
@@ -180,6 +334,8 @@ impl Workspace {
         let n = model.lander.legs.len();
         self.legs.clear();
         self.legs.resize(n, LegScratch::default());
+        self.pad_solved.clear();
+        self.pad_solved.resize(n, LegScratch::default());
         self.history.clear();
         self.history.resize(n, LegHistory::default());
         self.pad_points.clear();
