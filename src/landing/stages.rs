@@ -290,11 +290,11 @@ fn pad_steps(
 ) -> Result<(), &'static str> {
     let gravity = Vector3::new(0.0, 0.0, -model.gravity_mps2);
     let (mp, dt) = (model.lander.pad_mass_kg, model.sim.dt_s);
-    for i in 0..s.pads.len() {
+    for (i, &same) in reuse.iter().enumerate() {
         if !ws.legs[i].active {
             continue;
         }
-        if reuse[i] {
+        if same {
             // Same inputs as its last pad step: the same step (the strut
             // friction's warm start is kept).
             let friction = ws.legs[i].friction_impulse;
