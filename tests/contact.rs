@@ -211,3 +211,198 @@ fn halving_the_shipped_step_changes_nothing_that_matters() {
         );
     }
 }
+
+/// The reference for two pads striking a slope together while sliding
+/// obliquely: an impulse-level Coulomb solution for the rigid lander (legs
+/// locked, pads part of the body), mass `m` and world inertia `I` about its
+/// c.g., contact points `r_i` (from the c.g.) striking a plane of normal
+/// `n` plastically. The impulses `P_i` obey, with the contact velocities
+/// `u_i = u0_i + Σ_j W_ij P_j`, `W_ij = I/m − [r_i]× I⁻¹ [r_j]×`:
+/// `u_i·n = 0` where `P_i·n > 0` (else `u_i·n ≥ 0`, `P_i = 0`), and
+/// Coulomb: `|P_i,t| ≤ μ P_i·n`, with `P_i,t = −μ (P_i·n) u_i,t/|u_i,t|`
+/// where the point slips. Solved by Gauss–Seidel over the contacts, each
+/// contact exactly given the others (stick by a 3×3 solve, else the slip
+/// direction by a fine scan of the circle and bisection: a different
+/// algorithm from the engine's), to 1e-12. No regularisation anywhere.
+mod two_pad {
+    use nalgebra::{Matrix3, Vector2, Vector3};
+
+    pub struct Contact {
+        pub r: Vector3<f64>,
+    }
+
+    fn skew(r: &Vector3<f64>) -> Matrix3<f64> {
+        r.cross_matrix()
+    }
+
+    /// One contact's impulse given the velocity `c` it would have without
+    /// it.
+    fn single(
+        w: &Matrix3<f64>,
+        c: &Vector3<f64>,
+        n: &Vector3<f64>,
+        t: &[Vector3<f64>; 2],
+        mu: f64,
+    ) -> Vector3<f64> {
+        if n.dot(c) >= 0.0 {
+            return Vector3::zeros();
+        }
+        let stick = -(w.try_inverse().unwrap() * c);
+        let pn = n.dot(&stick);
+        if pn > 0.0 && (stick - n * pn).norm() <= mu * pn {
+            return stick;
+        }
+        // Slip along d(θ): P = pₙ (n − μ d), pₙ from the normal row, and
+        // the slip u_t must be along +d.
+        let at = |theta: f64| {
+            let d = t[0] * theta.cos() + t[1] * theta.sin();
+            let dir = n - d * mu;
+            let pn = -n.dot(c) / n.dot(&(w * dir));
+            let p = dir * pn;
+            let u = c + w * p;
+            let (ut, d2) = (
+                Vector2::new(t[0].dot(&u), t[1].dot(&u)),
+                Vector2::new(theta.cos(), theta.sin()),
+            );
+            (d2.perp(&ut), d2.dot(&ut), pn, p)
+        };
+        const SCAN: usize = 7200;
+        let step = std::f64::consts::TAU / SCAN as f64;
+        let mut roots = Vec::new();
+        for k in 0..SCAN {
+            let (a, b) = (k as f64 * step, (k + 1) as f64 * step);
+            let (fa, _, _, _) = at(a);
+            let (fb, _, _, _) = at(b);
+            if fa.signum() == fb.signum() {
+                continue;
+            }
+            let (mut lo, mut hi, mut flo) = (a, b, fa);
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                let (fm, _, _, _) = at(mid);
+                if fm.signum() == flo.signum() {
+                    lo = mid;
+                    flo = fm;
+                } else {
+                    hi = mid;
+                }
+            }
+            let (_, along, pn, p) = at(0.5 * (lo + hi));
+            if along > 0.0 && pn > 0.0 {
+                roots.push(p);
+            }
+        }
+        assert_eq!(roots.len(), 1, "slip roots: {roots:?}");
+        roots[0]
+    }
+
+    /// The contacts' impulses for a rigid body of mass `m`, world inverse
+    /// inertia `i_inv`, c.g. velocity `v` and angular velocity `omega`.
+    pub fn impulses(
+        m: f64,
+        i_inv: &Matrix3<f64>,
+        v: &Vector3<f64>,
+        omega: &Vector3<f64>,
+        contacts: &[Contact],
+        n: &Vector3<f64>,
+        t: &[Vector3<f64>; 2],
+        mu: f64,
+    ) -> Vec<Vector3<f64>> {
+        let w = |i: usize, j: usize| {
+            Matrix3::identity() / m - skew(&contacts[i].r) * i_inv * skew(&contacts[j].r)
+        };
+        let u0: Vec<Vector3<f64>> = contacts.iter().map(|c| v + omega.cross(&c.r)).collect();
+        let mut p = vec![Vector3::zeros(); contacts.len()];
+        for _ in 0..100_000 {
+            let mut change: f64 = 0.0;
+            for i in 0..contacts.len() {
+                let mut c = u0[i];
+                for j in 0..contacts.len() {
+                    if j != i {
+                        c += w(i, j) * p[j];
+                    }
+                }
+                let next = single(&w(i, i), &c, n, t, mu);
+                change = change.max((next - p[i]).norm());
+                p[i] = next;
+            }
+            if change < 1e-12 * p.iter().map(|x| x.norm()).sum::<f64>() {
+                return p;
+            }
+        }
+        panic!("the reference Gauss–Seidel did not converge");
+    }
+}
+
+/// Two pads striking a 25 deg slope together while the lander slides
+/// obliquely (friction 1.0, legs locked by a strut friction far above any
+/// load, level lander so that the two uphill pads touch first): the landing
+/// runs without a numerical failure, and the engine's pitch rate 5 ms after
+/// touchdown (the impact over) is the impulse-level Coulomb reference's
+/// post-impact pitch rate within 5 %.
+///
+/// Ignored: the engine does not yet pass it. With every strut locked by
+/// friction the staggered solve of the pads' steps and the strut friction
+/// does not converge on the impact step (`strut_friction` numerical failure
+/// at 5e-5 to 5e-4 s steps). Run it with `cargo test --release --test contact
+/// -- --ignored`.
+#[test]
+#[ignore = "the engine's staggered pad/strut-friction solve fails on locked legs (issue 14)"]
+fn two_pads_striking_a_slope_obliquely_match_the_impulse_level_reference() {
+    use nalgebra::Vector3;
+    let m = telescoping(&[
+        "terrain.slope_deg=25",
+        "soil.friction_coefficient=1.0",
+        "gear.leg.main_strut.friction_n=1.0e7",
+        "gear.leg.drag_strut.friction_n=1.0e7",
+        "touchdown.horizontal_velocity_mps=1.0",
+        "touchdown.velocity_azimuth_deg=45",
+    ]);
+    let r = simulate(&m, None);
+    assert_ne!(
+        r.outcome,
+        envelope::landing::outcome::Outcome::NumericalFailure,
+        "{:?}",
+        r.failure_stage
+    );
+    let s0 = initial_state(&m);
+    let rot = s0.q.to_rotation_matrix().into_inner();
+    let origin = s0.pos - rot * s0.props.cg_m;
+    let n = m.terrain.normal();
+    let t = [m.terrain.downhill(), n.cross(&m.terrain.downhill())];
+    let world: Vec<Vector3<f64>> = s0.pads.iter().map(|p| origin + rot * p.rel_b).collect();
+    let lowest = world.iter().map(|p| n.dot(p)).fold(f64::INFINITY, f64::min);
+    let contacts: Vec<two_pad::Contact> = world
+        .iter()
+        .filter(|p| n.dot(p) < lowest + 1e-9)
+        .map(|p| two_pad::Contact { r: p - s0.pos })
+        .collect();
+    assert_eq!(contacts.len(), 2, "two pads strike together");
+    let i_inv = rot * s0.props.inertia_inv * rot.transpose();
+    let omega0 = i_inv * s0.h;
+    let mass = s0.props.mass_kg;
+    let p = two_pad::impulses(mass, &i_inv, &s0.vel, &omega0, &contacts, &n, &t, 1.0);
+    // The reference is plastic and on the cone: no contact approaches.
+    let torque: Vector3<f64> = contacts.iter().zip(&p).map(|(c, p)| c.r.cross(p)).sum();
+    let (v1, w1) = (
+        s0.vel + p.iter().sum::<Vector3<f64>>() / mass,
+        omega0 + i_inv * torque,
+    );
+    for (c, p) in contacts.iter().zip(&p) {
+        let pn = n.dot(p);
+        assert!(n.dot(&(v1 + w1.cross(&c.r))) > -1e-9);
+        assert!((p - n * pn).norm() <= pn * (1.0 + 1e-9));
+    }
+    let pitch_ref = t[1].dot(&w1);
+    let mut pitch = 0.0;
+    drive(&m, 0.005, |_, s, _| {
+        let rot = s.q.to_rotation_matrix().into_inner();
+        pitch = t[1].dot(&(rot * (s.props.inertia_inv * (rot.transpose() * s.h))));
+    });
+    assert!(
+        (pitch - pitch_ref).abs() < 0.05 * pitch_ref.abs(),
+        "pitch rate {} deg/s, reference {} deg/s",
+        pitch.to_degrees(),
+        pitch_ref.to_degrees()
+    );
+}

@@ -452,6 +452,7 @@ fn pad_steps(
         scratch.surface_xy_m = xy;
         scratch.pad_next = copy;
         scratch.pad_hint = step.hint;
+        scratch.pad_soil_slope = step.normal_slope;
         ws.pad_solved[i] = *scratch;
     }
     Ok(())
@@ -589,7 +590,17 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
             if !l.active {
                 continue;
             }
-            l.pad_delassus = l.pad_response.matrix(&l.pad_w, &surface, l.hard_ground);
+            // The direction the sliding pad's ground impulse grows along.
+            let normal = n.dot(&l.ground_impulse);
+            let friction = l.ground_impulse - n * normal;
+            let slide = if friction.norm() > 0.0 {
+                n + friction.normalize() * l.cone.0
+            } else {
+                n
+            };
+            l.pad_delassus =
+                l.pad_response
+                    .matrix(&l.pad_w, &surface, l.hard_ground, &slide, l.pad_soil_slope);
             l.pad_vel = l.pad_solved_vel;
             for j in 0..3 {
                 let cap = leg.struts[j].friction_n * dt;

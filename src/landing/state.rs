@@ -123,6 +123,9 @@ pub struct LegScratch {
     pub pad_next: Pad,
     /// The pad solve's unknowns last step, where this step's roots start.
     pub pad_hint: crate::physics::footpad::Hint,
+    /// How the soil's normal impulse answers the pad's normal velocity
+    /// this step, N·s per m/s (zero on rigid ground).
+    pub pad_soil_slope: f64,
     /// Each strut load's slopes (law, viscous) in its stroke rate over the
     /// step, as the pad's step linearised them, N·s/m.
     pub applied_slopes: [(f64, f64); 3],
@@ -167,7 +170,26 @@ impl PadResponse {
     /// pad keeps its normal velocity and a stuck one all of it; on soil the
     /// normal is a force law, so the pad moves along it freely (a sliding
     /// pad in every direction, a stuck one along the normal only).
-    pub(crate) fn matrix(self, w: &Matrix3<f64>, s: &Surface, hard: bool) -> Matrix3<f64> {
+    ///
+    /// A sliding pad takes the change of its normal impulse `ΔPₙ` with its
+    /// friction, `ΔP = d ΔPₙ`, `d = n + μ f̂` (`f̂` the direction of its
+    /// friction), `Δv = W (q + d ΔPₙ)`: on rigid ground `nᵀ Δv = 0` gives
+    /// `Δv = (W − W d nᵀ W / nᵀ W d) q`; on soil, whose normal impulse
+    /// answers the normal velocity as `ΔPₙ = −κ nᵀ Δv` (`κ` the soil's
+    /// slope, [`PadStep::normal_slope`]), `Δv = (W − κ W d nᵀ W / (1 +
+    /// κ nᵀ W d)) q`, which tends to the rigid one as `κ` grows. A pad stuck
+    /// in soil is held in the plane and answers along the normal the same
+    /// way with `d = n`.
+    ///
+    /// [`PadStep::normal_slope`]: crate::physics::footpad::PadStep::normal_slope
+    pub(crate) fn matrix(
+        self,
+        w: &Matrix3<f64>,
+        s: &Surface,
+        hard: bool,
+        slide: &Vector3<f64>,
+        soil_slope: f64,
+    ) -> Matrix3<f64> {
         // `w` with the velocity along the columns of `c` held.
         let held = |c: &[Vector3<f64>]| -> Matrix3<f64> {
             let mut out = *w;
@@ -183,11 +205,41 @@ impl PadResponse {
             }
             out
         };
+        // `w` with the normal impulse answering along `d` with slope `κ`.
+        let soil = |d: &Vector3<f64>, kappa: f64| -> Matrix3<f64> {
+            let wd = w * d;
+            let den = 1.0 + kappa * s.n.dot(&wd);
+            if kappa > 0.0 && den > 0.0 {
+                w - wd * (s.n.transpose() * w) * (kappa / den)
+            } else {
+                *w
+            }
+        };
         match (self, hard) {
-            (PadResponse::Free, _) | (PadResponse::Sliding, false) => *w,
-            (PadResponse::Sliding, true) => held(&[s.n]),
+            (PadResponse::Free, _) => *w,
+            (PadResponse::Sliding, false) => soil(slide, soil_slope),
+            (PadResponse::Sliding, true) => {
+                let wd = w * slide;
+                let nw = s.n.transpose() * w;
+                let den = s.n.dot(&wd);
+                if den > 0.0 {
+                    w - wd * nw / den
+                } else {
+                    held(&[s.n])
+                }
+            }
             (PadResponse::Stuck, true) => Matrix3::zeros(),
-            (PadResponse::Stuck, false) => held(&[s.t1, s.t2]),
+            (PadResponse::Stuck, false) => {
+                let mut out = soil(&s.n, soil_slope);
+                for c in [s.t1, s.t2] {
+                    let wc = out * c;
+                    let d = c.dot(&wc);
+                    if d > 0.0 {
+                        out -= wc * (c.transpose() * out) / d;
+                    }
+                }
+                out
+            }
         }
     }
 }
@@ -523,4 +575,51 @@ pub(crate) fn mechanical_energy(
 pub fn yaw_pitch_roll(q: &UnitQuaternion<f64>) -> [f64; 3] {
     let (roll, pitch, yaw) = Rotation3::from(*q).euler_angles();
     [yaw, pitch, roll]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sliding pad's response to a strut impulse `q` is the pad's own
+    /// (`A Δv = q + ΔP`) with the ground's impulse change along
+    /// `d = n + μ f̂`: on rigid ground the normal velocity does not change;
+    /// on soil the normal impulse answers as `ΔPₙ = −κ nᵀ Δv`, and a very
+    /// stiff soil is the rigid ground. A stuck pad in soil keeps its plane
+    /// velocity and answers along the normal the same way.
+    #[test]
+    fn pad_responses_keep_the_contact_law_to_first_order() {
+        let (s, tilt) = (25f64.to_radians().sin(), 25f64.to_radians().cos());
+        let surface = Surface {
+            n: Vector3::new(s, 0.0, tilt),
+            t1: Vector3::new(tilt, 0.0, -s),
+            t2: Vector3::y(),
+        };
+        let a = Matrix3::new(9.0, 1.0, 2.0, 1.0, 7.0, 0.5, 2.0, 0.5, 11.0);
+        let w = a.try_inverse().unwrap();
+        let d = surface.n + (surface.t1 * 0.6 + surface.t2 * 0.8) * 0.9;
+        let q = Vector3::new(0.3, -1.2, 0.7);
+        let ground = |m: Matrix3<f64>| a * (m * q) - q;
+        let along = |p: Vector3<f64>| p.cross(&d).norm() / (p.norm() * d.norm());
+        // Rigid ground.
+        let m = PadResponse::Sliding.matrix(&w, &surface, true, &d, 0.0);
+        assert!(surface.n.dot(&(m * q)).abs() < 1e-12);
+        assert!(along(ground(m)) < 1e-12);
+        // Soil of slope κ.
+        let kappa = 40.0;
+        let m = PadResponse::Sliding.matrix(&w, &surface, false, &d, kappa);
+        let dp = ground(m);
+        assert!(along(dp) < 1e-12);
+        let dpn = dp.dot(&surface.n) / d.dot(&surface.n);
+        assert!((dpn + kappa * surface.n.dot(&(m * q))).abs() < 1e-12);
+        // A very stiff soil is rigid ground.
+        let stiff = PadResponse::Sliding.matrix(&w, &surface, false, &d, 1e12);
+        let rigid = PadResponse::Sliding.matrix(&w, &surface, true, &d, 0.0);
+        assert!((stiff - rigid).norm() < 1e-9);
+        // Stuck in soil: no plane motion, the normal on the soil's slope.
+        let m = PadResponse::Stuck.matrix(&w, &surface, false, &d, kappa);
+        let dv = m * q;
+        assert!(dv.dot(&surface.t1).abs() < 1e-12 && dv.dot(&surface.t2).abs() < 1e-12);
+        assert!((ground(m).dot(&surface.n) + kappa * surface.n.dot(&dv)).abs() < 1e-12);
+    }
 }

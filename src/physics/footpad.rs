@@ -108,6 +108,11 @@ pub struct PadStep {
     pub delassus: Matrix3<f64>,
     /// The solve's unknowns, to start the next one from.
     pub hint: Hint,
+    /// How the normal impulse answers the pad's end-of-step normal velocity
+    /// on a soil law, `−∂Pₙ/∂vₙ⁺ = dt (dt ∂N/∂d + ∂N/∂ṙ)` (by a central
+    /// difference of the law at the solution), N·s per m/s; zero on rigid
+    /// ground (a constraint) and off the ground.
+    pub normal_slope: f64,
 }
 
 /// Most root-finding iterations on a soil law.
@@ -154,6 +159,15 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
     let impulse = g.t[0] * p_t.x + g.t[1] * p_t.y + g.n * p_n;
     let vel = v_free + w * impulse;
     let v_t = Vector2::new(g.t[0].dot(&vel), g.t[1].dot(&vel));
+    let normal_slope = match &mut normal {
+        Normal::Law(law) if p_n > 0.0 => {
+            let vn = g.n.dot(&vel);
+            let h = 1e-6 * vn.abs().max(1e-3);
+            let at = |law: &mut F, v: f64| dt * law(g.depth_m - dt * v, -v);
+            ((at(law, vn - h) - at(law, vn + h)) / (2.0 * h)).max(0.0)
+        }
+        _ => 0.0,
+    };
     Some(PadStep {
         vel,
         normal_n: p_n / dt,
@@ -165,6 +179,7 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
             normal_ns: p_n,
             sigma: if sigma.is_finite() { sigma } else { 0.0 },
         },
+        normal_slope,
     })
 }
 
