@@ -296,33 +296,43 @@ mod two_pad {
         roots[0]
     }
 
-    /// The contacts' impulses for a rigid body of mass `m`, world inverse
-    /// inertia `i_inv`, c.g. velocity `v` and angular velocity `omega`.
-    pub fn impulses(
-        m: f64,
-        i_inv: &Matrix3<f64>,
-        v: &Vector3<f64>,
-        omega: &Vector3<f64>,
-        contacts: &[Contact],
-        n: &Vector3<f64>,
-        t: &[Vector3<f64>; 2],
-        mu: f64,
-    ) -> Vec<Vector3<f64>> {
+    /// A rigid body before the impact: mass, world inverse inertia, c.g.
+    /// velocity and angular velocity.
+    pub struct Rigid {
+        pub mass: f64,
+        pub i_inv: Matrix3<f64>,
+        pub v: Vector3<f64>,
+        pub omega: Vector3<f64>,
+    }
+
+    /// The plane struck: normal, in-plane axes, friction coefficient.
+    pub struct Plane {
+        pub n: Vector3<f64>,
+        pub t: [Vector3<f64>; 2],
+        pub mu: f64,
+    }
+
+    /// The contacts' impulses.
+    pub fn impulses(body: &Rigid, contacts: &[Contact], plane: &Plane) -> Vec<Vector3<f64>> {
         let w = |i: usize, j: usize| {
-            Matrix3::identity() / m - skew(&contacts[i].r) * i_inv * skew(&contacts[j].r)
+            Matrix3::identity() / body.mass
+                - skew(&contacts[i].r) * body.i_inv * skew(&contacts[j].r)
         };
-        let u0: Vec<Vector3<f64>> = contacts.iter().map(|c| v + omega.cross(&c.r)).collect();
+        let u0: Vec<Vector3<f64>> = contacts
+            .iter()
+            .map(|c| body.v + body.omega.cross(&c.r))
+            .collect();
         let mut p = vec![Vector3::zeros(); contacts.len()];
         for _ in 0..100_000 {
             let mut change: f64 = 0.0;
             for i in 0..contacts.len() {
                 let mut c = u0[i];
-                for j in 0..contacts.len() {
+                for (j, pj) in p.iter().enumerate() {
                     if j != i {
-                        c += w(i, j) * p[j];
+                        c += w(i, j) * pj;
                     }
                 }
-                let next = single(&w(i, i), &c, n, t, mu);
+                let next = single(&w(i, i), &c, &plane.n, &plane.t, plane.mu);
                 change = change.max((next - p[i]).norm());
                 p[i] = next;
             }
@@ -381,7 +391,16 @@ fn two_pads_striking_a_slope_obliquely_match_the_impulse_level_reference() {
     let i_inv = rot * s0.props.inertia_inv * rot.transpose();
     let omega0 = i_inv * s0.h;
     let mass = s0.props.mass_kg;
-    let p = two_pad::impulses(mass, &i_inv, &s0.vel, &omega0, &contacts, &n, &t, 1.0);
+    let p = two_pad::impulses(
+        &two_pad::Rigid {
+            mass,
+            i_inv,
+            v: s0.vel,
+            omega: omega0,
+        },
+        &contacts,
+        &two_pad::Plane { n, t, mu: 1.0 },
+    );
     // The reference is plastic and on the cone: no contact approaches.
     let torque: Vector3<f64> = contacts.iter().zip(&p).map(|(c, p)| c.r.cross(p)).sum();
     let (v1, w1) = (
