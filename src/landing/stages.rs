@@ -943,11 +943,15 @@ fn commit_pads(model: &Model, s: &mut LandingState, ws: &Workspace) {
             continue;
         }
         *pad = l.pad_next;
+        let rate = -n.dot(&l.pad_vel);
+        let depth = l.depth_m + dt * rate;
         if model.lander.pad_crush.is_none() {
-            let rate = -n.dot(&l.pad_vel);
-            model
-                .soil
-                .normal_force(&mut pad.contact, l.depth_m + dt * rate, rate);
+            model.soil.normal_force(&mut pad.contact, depth, rate);
         }
+        let end = ws.surface.xy(&(pad.pos + l.pad_vel * dt));
+        let base = depth - pad.crush_stroke_m;
+        model
+            .soil
+            .move_pad(&mut pad.contact, &mut pad.ground, end, base);
     }
 }

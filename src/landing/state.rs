@@ -15,7 +15,7 @@ use crate::landing::outcome::{Energy, StrutStats};
 use crate::physics::body::{composite, MassProps};
 use crate::physics::flexible::MAX_MODES;
 use crate::physics::gear::{LegForces, LegKinematics, LegPoints};
-use crate::physics::soil::ContactState;
+use crate::physics::soil::{ContactState, GroundRecord};
 use crate::physics::strut::{StrutLoad, StrutState};
 
 /// One footpad and its leg's plastic memory.
@@ -38,6 +38,8 @@ pub struct Pad {
     /// Footpad honeycomb stroke, m: the soil sees the pad's base this much
     /// above the pad's reference point.
     pub crush_stroke_m: f64,
+    /// The footprints the pad left in the ground.
+    pub ground: GroundRecord,
 }
 
 /// The state of one landing (small, `Clone`).
@@ -499,6 +501,7 @@ pub fn initial_state(model: &Model) -> LandingState {
                 pos: p,
                 vel: vel + omega.cross(&(p - pos)),
                 contact: ContactState::default(),
+                ground: GroundRecord::default(),
                 struts: [StrutState::default(); 3],
                 crush: StrutState::default(),
                 crush_stroke_m: 0.0,

@@ -331,9 +331,11 @@ fn coulomb<F: FnMut(f64, f64) -> f64>(
 /// The root of an increasing `f` above `lo = (x, f(x) < 0)` and below
 /// `hi` (`f(hi) ≥ 0`; `∞` when unknown), by the secant from `start`,
 /// safeguarded: a step that leaves the bracket bisects it (or, with no
-/// upper end yet, quadruples the last point). Converged at `|f| ≤ ftol`
-/// or a bracket of relative width [`TOLERANCE`]; `None` when no root is
-/// found in [`MAX_ROOT_ITERATIONS`] (an unbounded `f` that stays negative).
+/// upper end yet, quadruples the last point), and so does every third step
+/// if `|f|` has not halved meanwhile (a secant that ping-pongs about a kink
+/// of `f`). Converged at `|f| ≤ ftol` or a bracket of relative
+/// width [`TOLERANCE`]; `None` when no root is found in
+/// [`MAX_ROOT_ITERATIONS`] (an unbounded `f` that stays negative).
 fn secant(
     mut f: impl FnMut(f64) -> f64,
     mut lo: (f64, f64),
@@ -343,7 +345,8 @@ fn secant(
 ) -> Option<f64> {
     let mut prev = lo;
     let mut x = start;
-    for _ in 0..MAX_ROOT_ITERATIONS {
+    let mut checked = f64::INFINITY;
+    for i in 0..MAX_ROOT_ITERATIONS {
         let fx = f(x);
         if fx.abs() <= ftol {
             return Some(x);
@@ -358,7 +361,11 @@ fn secant(
         }
         let step = x - fx * (x - prev.0) / (fx - prev.1);
         prev = (x, fx);
-        x = if step > lo.0 && step < hi {
+        let stalled = i % 3 == 2 && hi.is_finite() && fx.abs() > 0.5 * checked;
+        if i % 3 == 2 {
+            checked = fx.abs();
+        }
+        x = if step > lo.0 && step < hi && !stalled {
             step
         } else if hi.is_finite() {
             0.5 * (lo.0 + hi)

@@ -8,8 +8,10 @@
 //!   linearly from zero to `cutoff_pressure_pa` at `cutoff_depth_m`, then
 //!   stays constant; normal force = pressure × pad area (the pad stays
 //!   parallel to the surface, so its projected area is its full area).
-//!   Penetration is plastic: the crater depth is remembered and unloading or
-//!   reloading below it follows a stiff elastic line.
+//!   Penetration is plastic: the crater depth is remembered; below it the
+//!   soil unloads along a stiff line and reloads on a stiffer curve, a
+//!   hysteresis loop that dissipates ([`Soil::normal_force`]). Footprints
+//!   stay in the ground where they were made ([`Soil::move_pad`]).
 //! * **Bearing capacity** (paper, first method; textbook forms): the static
 //!   ultimate bearing pressure of a circular footing at depth `D`
 //!   (Terzaghi's equation with Vesić's shape and Hansen's depth factors,
@@ -22,9 +24,10 @@
 //!   term `½ C_d ρ r²` acts while the pad penetrates. The surface term makes
 //!   the pressure jump at first contact; it is ramped in over
 //!   `seating_depth_m` (pad seating, an assumption of this tool). Crater
-//!   memory and unloading as for pressure–cutoff. The buried pad edge adds
-//!   lateral passive resistance `½ γ D² K_p B`, `K_p = tan²(45° + φ/2)`
-//!   (Rankine), to the sliding resistance. Optional cohesion `c` adds
+//!   memory and unloading as for pressure–cutoff. A buried pad moving
+//!   sideways ploughs: Rankine's passive pressure with cohesion on its
+//!   leading face, `B (½ γ D² K_p + 2 c √K_p D)`, `K_p = tan²(45° + φ/2)`
+//!   ([`Soil::passive_resistance`]), adds to the sliding resistance. Optional cohesion `c` adds
 //!   Vesić's `c N_c s_c d_c` (reduced to ⅔ c in local shear like `tan φ`),
 //!   since the Viking sites' soils had 0.2 to 10 kPa (Moore et al., 1987).
 //! * **Rigid**: a hard surface, no penetration and no memory (a unilateral
@@ -86,10 +89,26 @@ pub struct Soil {
 /// Memory of one pad's contact (per landing).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ContactState {
-    /// Deepest penetration so far (crater depth), m.
+    /// Deepest penetration so far in the footprint under the pad (crater
+    /// depth), m.
     pub crater_depth_m: f64,
     /// Static normal force on the loading curve at the crater depth, N.
     pub crater_force_n: f64,
+    /// Depth where the pad ended its last step, m.
+    pub last_depth_m: f64,
+    /// Static force there, N.
+    pub last_force_n: f64,
+    /// Centre of the footprint under the pad (surface coordinates), m, once
+    /// the pad has entered the soil.
+    pub footprint_xy_m: Option<Vector2<f64>>,
+    /// Whether the pad was moving into the soil (reloading) at its last
+    /// step, below the crater depth.
+    pub reloading: bool,
+    /// The reversal points of the open hysteresis branches (depth m,
+    /// force N), innermost last (Masing's return-point memory).
+    pub turns: [(f64, f64); TURNS],
+    /// How many of `turns` are open.
+    pub open_turns: usize,
     /// Stick anchor in surface coordinates, m.
     pub anchor_m: Vector2<f64>,
     /// Whether the anchor has been set since the pad last left the soil.
@@ -98,6 +117,56 @@ pub struct ContactState {
     pub slipping: bool,
     /// Distance the anchor has slid, m.
     pub slide_m: f64,
+}
+
+/// Most open reversal points of the reloading loop a contact remembers.
+pub const TURNS: usize = 8;
+
+/// A footprint a pad left in the ground: where it is and the crater it
+/// keeps (surface coordinates).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Footprint {
+    /// Centre, m.
+    pub xy_m: Vector2<f64>,
+    /// Crater depth below the undisturbed surface, m.
+    pub depth_m: f64,
+    /// Static force on the loading curve at that depth, N.
+    pub force_n: f64,
+}
+
+/// How many of the footprints a pad left the ground remembers (the most
+/// recent; a pad ploughing a trench leaves one per pad radius).
+pub const FOOTPRINTS: usize = 8;
+
+/// The footprints one pad left in the ground over a landing (the ground
+/// frame's record; fixed size, no allocation in the step).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct GroundRecord {
+    prints: [Footprint; FOOTPRINTS],
+    /// Footprints left in all (the record keeps the last [`FOOTPRINTS`]).
+    pub left: usize,
+}
+
+impl GroundRecord {
+    /// The footprints remembered, oldest first.
+    pub fn footprints(&self) -> impl Iterator<Item = &Footprint> {
+        let n = self.left.min(FOOTPRINTS);
+        (self.left - n..self.left).map(move |i| &self.prints[i % FOOTPRINTS])
+    }
+
+    fn push(&mut self, f: Footprint) {
+        self.prints[self.left % FOOTPRINTS] = f;
+        self.left += 1;
+    }
+
+    /// The most recent footprint whose centre is within `radius` of `xy`.
+    fn under(&self, xy: &Vector2<f64>, radius: f64) -> Option<Footprint> {
+        let n = self.left.min(FOOTPRINTS);
+        (self.left - n..self.left)
+            .rev()
+            .map(|i| self.prints[i % FOOTPRINTS])
+            .find(|f| (f.xy_m - xy).norm() <= radius)
+    }
 }
 
 /// Factors of the bearing-capacity law that depend on φ (and c) only.
@@ -186,20 +255,31 @@ impl Soil {
     }
 
     /// Normal force at penetration `d` and rate `r`, updating the crater
-    /// memory. Returns `(force, static part)`; the force is never negative.
+    /// memory (the caller evaluates trial depths on a copy and commits the
+    /// step's end on the pad's own memory). The force is never negative.
+    ///
+    /// Below the crater depth `d_c` (force `F_c`, floor `d_f = d_c − F_c/k_u`
+    /// with `k_u` = `unloading_stiffness_n_per_m`, the secant slope of a full
+    /// unload) the soil is elastic with hysteresis, Masing's rule on the
+    /// branch shape `φ(s) = 1 − (1 − s)²` (stiff at a reversal, twice the
+    /// secant slope, and flat where it meets its target):
+    ///
+    /// a branch from its reversal point `(d_s, F_s)` to its target
+    /// `(d_g, F_g)` is `F = F_s + (F_g − F_s) φ((d − d_s)/(d_g − d_s))`. The
+    /// target is the previous reversal (Masing's return-point memory): the
+    /// floor `(d_f, 0)` for the first unload from the crater point, the
+    /// crater point for a reload from the floor; past its target a branch
+    /// goes on along the one it interrupted, and past the crater point the
+    /// virgin curve takes over. Unloading runs below and reloading above
+    /// the chord between the same points, so every closed cycle dissipates;
+    /// a full one, crater point to the floor and back, dissipates
+    /// `F_c (d_c − d_f)/3 = F_c²/(3 k_u)`.
     pub fn normal_force(&self, st: &mut ContactState, d: f64, r: f64) -> f64 {
         match self.normal {
             // The constraint's force is the footpad step's impulse.
             NormalLaw::Rigid => 0.0,
             _ => {
-                let static_force = if d >= st.crater_depth_m {
-                    st.crater_depth_m = d;
-                    st.crater_force_n = self.loading_force(d);
-                    st.crater_force_n
-                } else {
-                    (st.crater_force_n - self.unloading_stiffness_n_per_m * (st.crater_depth_m - d))
-                        .max(0.0)
-                };
+                let static_force = self.static_force(st, d);
                 let dynamic = match self.normal {
                     NormalLaw::BearingCapacity {
                         density_kg_m3,
@@ -215,29 +295,163 @@ impl Soil {
         }
     }
 
-    /// Depth of the crater floor: where the unloading line reaches zero
-    /// force, m. A pad above it is off the soil.
+    /// The static force of the hysteresis law (see [`Soil::normal_force`])
+    /// at depth `d`, moving the memory there. Masing's rules: a reversal
+    /// opens a branch from its point towards the previous reversal (the
+    /// crater point or the floor for the outermost), and a branch that
+    /// reaches its target closes that inner loop and goes on along the
+    /// branch it interrupted.
+    fn static_force(&self, st: &mut ContactState, d: f64) -> f64 {
+        let (d_c, f_c) = (st.crater_depth_m, st.crater_force_n);
+        if d >= d_c {
+            let f = self.loading_force(d);
+            *st = ContactState {
+                crater_depth_m: d,
+                crater_force_n: f,
+                last_depth_m: d,
+                last_force_n: f,
+                reloading: true,
+                open_turns: 0,
+                ..*st
+            };
+            return f;
+        }
+        let floor = self.floor_depth(st);
+        if d <= floor {
+            st.open_turns = 0;
+            st.reloading = false;
+            st.last_depth_m = d;
+            st.last_force_n = 0.0;
+            return 0.0;
+        }
+        let down = d >= st.last_depth_m;
+        if down != st.reloading {
+            // A reversal (none from above the floor: the reload starts
+            // there).
+            if st.last_depth_m > floor {
+                if st.open_turns == TURNS {
+                    // Full: the innermost (smallest) loop is forgotten,
+                    // keeping the turns alternating.
+                    st.open_turns -= 2;
+                }
+                st.turns[st.open_turns] = (st.last_depth_m, st.last_force_n);
+                st.open_turns += 1;
+            }
+            st.reloading = down;
+        }
+        let bound = |down: bool| if down { (d_c, f_c) } else { (floor, 0.0) };
+        let (start, target) = loop {
+            let n = st.open_turns;
+            let start = if n > 0 { st.turns[n - 1] } else { bound(!down) };
+            let target = if n > 1 { st.turns[n - 2] } else { bound(down) };
+            let passed = if down { d >= target.0 } else { d <= target.0 };
+            if n > 1 && passed {
+                st.open_turns -= 2;
+                continue;
+            }
+            break (start, target);
+        };
+        let span = target.0 - start.0;
+        let s = if span != 0.0 {
+            ((d - start.0) / span).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let force = (start.1 + (target.1 - start.1) * (1.0 - (1.0 - s) * (1.0 - s))).max(0.0);
+        st.last_depth_m = d;
+        st.last_force_n = force;
+        force
+    }
+
+    /// Depth of the crater floor: where a full unload from the crater point
+    /// reaches zero force, `d_c − F_c/k_u`, m. A pad above it is off the
+    /// soil.
     pub fn floor_depth(&self, st: &ContactState) -> f64 {
         match self.normal {
             NormalLaw::Rigid => 0.0,
-            _ => {
-                if st.crater_force_n > 0.0 {
-                    st.crater_depth_m - st.crater_force_n / self.unloading_stiffness_n_per_m
-                } else {
-                    st.crater_depth_m
-                }
-            }
+            _ => st.crater_depth_m - st.crater_force_n / self.unloading_stiffness_n_per_m,
         }
     }
 
-    /// Lateral passive resistance of the buried pad edge at depth `d`, N.
+    /// The pad ends a step at `xy` (surface coordinates), depth `d`:
+    /// footprints stay in the ground. The first entry into the soil makes
+    /// the footprint under the pad; once the pad's centre is more than a
+    /// pad radius from it, the footprint is left in `record` with its
+    /// crater, and the pad meets the ground there: a footprint it left
+    /// before (it reloads on that crater's unloading line), or undisturbed
+    /// soil, on the virgin curve at the pad's depth (a buried pad ploughing
+    /// sideways cuts a trench at its depth; one that hopped lands on the
+    /// surface).
+    pub fn move_pad(
+        &self,
+        st: &mut ContactState,
+        record: &mut GroundRecord,
+        xy: Vector2<f64>,
+        d: f64,
+    ) {
+        if self.normal == NormalLaw::Rigid {
+            return;
+        }
+        let radius = 0.5 * self.pad_diameter_m;
+        if let Some(centre) = st.footprint_xy_m {
+            if (xy - centre).norm() <= radius {
+                return;
+            }
+            if st.crater_depth_m > 0.0 {
+                record.push(Footprint {
+                    xy_m: centre,
+                    depth_m: st.crater_depth_m,
+                    force_n: st.crater_force_n,
+                });
+            }
+        } else if d <= 0.0 && st.crater_depth_m <= 0.0 && record.left == 0 {
+            // Above undisturbed ground, nothing made yet.
+            return;
+        }
+        let (crater, force, centre) = match record.under(&xy, radius) {
+            Some(f) => (f.depth_m, f.force_n, Some(f.xy_m)),
+            None => {
+                let fresh = d.max(0.0);
+                (fresh, self.loading_force(fresh), (d > 0.0).then_some(xy))
+            }
+        };
+        // At the crater point, then unloaded from it to the pad's depth.
+        let mut fresh = ContactState {
+            crater_depth_m: crater,
+            crater_force_n: force,
+            last_depth_m: crater,
+            last_force_n: force,
+            reloading: true,
+            open_turns: 0,
+            footprint_xy_m: centre,
+            ..*st
+        };
+        if d < crater {
+            self.static_force(&mut fresh, d);
+        }
+        *st = fresh;
+    }
+
+    /// Ploughing: the passive resistance of the soil ahead of a buried pad
+    /// moving sideways at depth `d`, N. Rankine's passive pressure with
+    /// cohesion (Bell), `p(z) = γ z K_p + 2 c √K_p`, `K_p = tan²(45° + φ/2)`,
+    /// on the pad's leading face of width `B` over the buried depth:
+    /// `R = B (½ γ d² K_p + 2 c √K_p d)`. It adds to the Coulomb friction of
+    /// the base in the footpad's cone (`|P_t| ≤ μ Pₙ + R dt`), so a buried
+    /// pad holds or ploughs against it; its work is in the ground's
+    /// tangential work (`friction_energy_j`). Pressure–cutoff soil names no
+    /// strength parameters, so it has none.
     pub fn passive_resistance(&self, d: f64) -> f64 {
         match self.normal {
             NormalLaw::BearingCapacity {
                 unit_weight_n_m3: gamma,
+                cohesion_pa: c,
                 factors,
                 ..
-            } if d > 0.0 => 0.5 * gamma * d * d * factors.kp * self.pad_diameter_m,
+            } if d > 0.0 => {
+                let kp = factors.kp;
+                self.pad_diameter_m * (0.5 * gamma * d * d * kp + 2.0 * c * kp.sqrt() * d)
+            }
             _ => 0.0,
         }
     }
@@ -266,15 +480,89 @@ mod tests {
         let mut st = ContactState::default();
         assert!((soil.normal_force(&mut st, 0.025, 0.1) - 0.5e5 * a).abs() < 1e-9);
         assert!((soil.normal_force(&mut st, 0.08, 0.1) - 1e5 * a).abs() < 1e-9);
-        // Unload along the stiff line.
+        // Unload stiffly: twice the secant slope at the reversal.
         let f = soil.normal_force(&mut st, 0.08 - 1e-4, -0.1);
-        assert!((f - (1e5 * a - 1e3)).abs() < 1e-6);
+        let s = 1e-4 / (1e5 * a / 1e7);
+        assert!((f - 1e5 * a * (1.0 - s) * (1.0 - s)).abs() < 1e-6);
         // Fully unloaded above the floor, and the crater stays.
         assert_eq!(soil.normal_force(&mut st, 0.0, -0.1), 0.0);
         assert!((st.crater_depth_m - 0.08).abs() < 1e-15);
         assert!((soil.floor_depth(&st) - (0.08 - 1e5 * a / 1e7)).abs() < 1e-12);
         // Reload elastically back to the cutoff force at the crater depth.
         assert!((soil.normal_force(&mut st, 0.08, 0.1) - 1e5 * a).abs() < 1e-9);
+    }
+
+    /// A full unload-reload cycle below the crater dissipates the law's
+    /// loop, `F_c²/(3 k_u)` (trapezoid sum over small steps); small cycles
+    /// anywhere inside it dissipate too (never a gain); the reload starts
+    /// at twice the secant slope and meets the crater point.
+    #[test]
+    fn reloading_is_plastic_with_the_documented_loop() {
+        let soil = cutoff();
+        let k = soil.unloading_stiffness_n_per_m;
+        let cycle = |bottom: f64| -> (f64, f64, f64) {
+            let mut st = ContactState::default();
+            let f_c = soil.normal_force(&mut st, 0.06, 0.0);
+            let (mut work, mut d, mut f) = (0.0, 0.06, f_c);
+            let n = 20_000;
+            let path: Vec<f64> = (1..=n)
+                .map(|i| 0.06 - (0.06 - bottom) * i as f64 / n as f64)
+                .chain((1..=n).map(|i| bottom + (0.06 - bottom) * i as f64 / n as f64))
+                .collect();
+            for &x in &path {
+                let g = soil.normal_force(&mut st, x, 0.0);
+                // Work done on the soil by the pad.
+                work += 0.5 * (f + g) * (x - d);
+                d = x;
+                f = g;
+            }
+            (work, f_c, f)
+        };
+        // From the crater to well above the floor and back.
+        let (work, f_c, f_end) = cycle(0.0);
+        assert!((f_end - f_c).abs() < 1e-9 * f_c);
+        let loop_ = f_c * f_c / (3.0 * k);
+        assert!((work - loop_).abs() < 1e-3 * loop_, "{work} vs {loop_}");
+        // A partial unload and reload dissipates, less than the full loop.
+        let (work, _, _) = cycle(0.06 - 0.5 * f_c / k);
+        assert!(work > 0.0 && work < loop_, "{work}");
+        // Small cycles inside the loop, each dissipating.
+        let mut st = ContactState::default();
+        soil.normal_force(&mut st, 0.06, 0.0);
+        let floor = 0.06 - f_c / k;
+        for i in 0..200 {
+            let (a, b) = (
+                floor + (0.06 - floor) * (0.2 + 0.6 * ((i * 37) % 100) as f64 / 100.0),
+                floor + (0.06 - floor) * (0.1 + 0.3 * ((i * 53) % 100) as f64 / 100.0),
+            );
+            let (hi, lo) = (a.max(b), a.min(b));
+            let mut work = 0.0;
+            // To the cycle's top first (not counted), then down and back.
+            soil.normal_force(&mut st, hi, 0.0);
+            let mut x0 = hi;
+            let mut f0 = soil.normal_force(&mut st, x0, 0.0);
+            for &x in [lo, hi].iter() {
+                let n = 400;
+                for j in 1..=n {
+                    let y = x0 + (x - x0) * j as f64 / n as f64;
+                    let f1 = soil.normal_force(&mut st, y, 0.0);
+                    work += 0.5 * (f0 + f1) * (y - (x0 + (x - x0) * (j - 1) as f64 / n as f64));
+                    f0 = f1;
+                }
+                x0 = x;
+            }
+            assert!(
+                work > -1e-9 * f_c * (0.06 - floor),
+                "cycle {i}: work {work}"
+            );
+        }
+        // Stiff at the start of the reload: twice the unloading slope.
+        let mut st = ContactState::default();
+        soil.normal_force(&mut st, 0.06, 0.0);
+        soil.normal_force(&mut st, 0.0, 0.0);
+        let floor = soil.floor_depth(&st);
+        let f = soil.normal_force(&mut st.clone(), floor + 1e-8, 0.0);
+        assert!((f / 1e-8 - 2.0 * k).abs() < 1e-3 * k, "{}", f / 1e-8);
     }
 
     #[test]

@@ -1,0 +1,199 @@
+//! Soil that remembers and resists (issue: footprints, ploughing,
+//! plastic reloading): footprints stay in the ground, a buried pad ploughs
+//! against Rankine's passive pressure, reloading is a dissipating loop, and
+//! a pad dropped on plastic soil comes to rest.
+
+mod common;
+
+use envelope::landing::{initial_state, simulate, step, Workspace};
+use envelope::physics::footpad::{self, Ground, Hint, Normal};
+use envelope::physics::soil::{ContactState, GroundRecord, NormalLaw, Soil};
+use envelope::Model;
+use nalgebra::{Matrix3, Vector2, Vector3};
+
+fn mars(sets: &[&str]) -> Model {
+    let mut doc = envelope::config::Document::load(&common::config_path("mars")).unwrap();
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    doc.apply_sets(&sets).unwrap();
+    envelope::build_model(&doc).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn level(depth: f64, passive: f64, mu: f64) -> Ground {
+    Ground {
+        n: Vector3::z(),
+        t: [Vector3::x(), Vector3::y()],
+        depth_m: depth,
+        xy_m: Vector2::zeros(),
+        anchor_m: Some(Vector2::zeros()),
+        friction_coefficient: mu,
+        passive_n: passive,
+        hint: Hint::default(),
+    }
+}
+
+/// A pad buried 20 cm in the `mars` soil, pressed down and dragged sideways
+/// hard enough to plough: the ground's resistance is the base's Coulomb
+/// friction plus Rankine's passive pressure with cohesion on the leading
+/// face, `B (½ γ d² K_p + 2 c √K_p d)`, `K_p = tan²(45° + φ/2)`, within 2 %.
+#[test]
+fn a_buried_pad_dragged_sideways_ploughs_against_rankine_passive_pressure() {
+    let m = mars(&[]);
+    let soil = &m.soil;
+    let NormalLaw::BearingCapacity {
+        friction_angle_rad: phi,
+        unit_weight_n_m3: gamma,
+        cohesion_pa: c,
+        ..
+    } = soil.normal
+    else {
+        panic!("mars has bearing-capacity soil");
+    };
+    let (d, b) = (0.2, soil.pad_diameter_m);
+    let kp = (std::f64::consts::FRAC_PI_4 + 0.5 * phi).tan().powi(2);
+    let closed = b * (0.5 * gamma * d * d * kp + 2.0 * c * kp.sqrt() * d);
+    let passive = soil.passive_resistance(d);
+    assert!(
+        (passive - closed).abs() < 0.02 * closed,
+        "{passive} vs {closed}"
+    );
+    // The pad step: 50 kg pressed with 1 kN, pulled sideways with 40 kN.
+    let (mass, dt) = (50.0, 1e-3);
+    let mut crater = ContactState::default();
+    soil.normal_force(&mut crater, d, 0.0);
+    let a = Matrix3::identity() * mass;
+    let b_vec = Vector3::new(40e3, 0.0, -1e3) * dt;
+    let law = |depth: f64, rate: f64| soil.normal_force(&mut crater.clone(), depth, rate);
+    // A low base friction, so that the ploughing term is a good part of
+    // the resistance.
+    let mu = 0.05;
+    let ground = level(d, passive, mu);
+    let r = footpad::solve(&a, &b_vec, dt, &ground, Normal::Law(law)).unwrap();
+    assert!(r.slipping, "{r:?}");
+    let resistance = r.tangential_n.norm();
+    let expected = mu * r.normal_n + closed;
+    assert!(
+        (resistance - expected).abs() < 0.02 * expected,
+        "{resistance} vs {expected}"
+    );
+    // Ploughing is a third of the resistance here: the check above sees it.
+    assert!(closed > 0.3 * expected, "{closed} of {expected}");
+}
+
+/// Footprints stay where they were made: a pad that loads a crater, lifts
+/// and lands 0.5 m away meets undisturbed soil (the record keeps the first
+/// footprint), and back in its first footprint it reloads on that crater
+/// (no force above its floor, then stiffly to the crater depth, then the
+/// virgin curve).
+#[test]
+fn a_pad_that_moves_leaves_its_footprint_and_meets_fresh_soil() {
+    let soil = mars(&[]).soil;
+    let (mut st, mut record) = (ContactState::default(), GroundRecord::default());
+    let here = Vector2::zeros();
+    let f_c = soil.normal_force(&mut st, 0.04, 0.0);
+    soil.move_pad(&mut st, &mut record, here, 0.04);
+    // Lift off and land 0.5 m away.
+    soil.normal_force(&mut st, -0.01, 0.0);
+    soil.move_pad(&mut st, &mut record, here, -0.01);
+    let there = Vector2::new(0.5, 0.0);
+    soil.move_pad(&mut st, &mut record, there, -0.01);
+    let left: Vec<_> = record.footprints().copied().collect();
+    assert_eq!(left.len(), 1);
+    assert_eq!(left[0].xy_m, here);
+    assert_eq!(left[0].depth_m, 0.04);
+    // Fresh soil: the virgin curve from the surface.
+    let f = soil.normal_force(&mut st.clone(), 0.01, 0.0);
+    assert!((f - soil.loading_force(0.01)).abs() < 1e-9 * f);
+    // Back into the first footprint.
+    soil.move_pad(&mut st, &mut record, here, -0.01);
+    assert_eq!(st.crater_depth_m, 0.04);
+    assert_eq!(soil.normal_force(&mut st.clone(), 0.01, 0.0), 0.0);
+    let mut probe = st;
+    let floor = soil.floor_depth(&probe);
+    let near = soil.normal_force(&mut probe, floor + 1e-4, 0.0);
+    assert!(near > 1.5 * soil.unloading_stiffness_n_per_m * 1e-4 * 0.99);
+    assert!((soil.normal_force(&mut probe, 0.04, 0.0) - f_c).abs() < 1e-9 * f_c);
+    assert!(soil.normal_force(&mut probe, 0.05, 0.0) > f_c);
+}
+
+/// A lone pad (a third of the `mars` lander's mass, its weight on it)
+/// dropped at `v0`, by the engine's own pad step and soil memory; the
+/// crater's memory is committed at the end of each step. Returns the
+/// deepest penetration, the fastest rebound and the last speed.
+fn drop_pad(soil: &Soil, st: &mut ContactState, v0: f64, seconds: f64) -> (f64, f64, f64) {
+    let (mass, dt, g) = (200.0, 1e-4, 3.71);
+    let a = Matrix3::identity() * mass;
+    let (mut depth, mut v) = (st.last_depth_m.max(0.0), -v0);
+    let (mut deepest, mut rebound, mut last_speed): (f64, f64, f64) = (depth, 0.0, 0.0);
+    let mut hint = Hint::default();
+    for _ in 0..(seconds / dt) as usize {
+        let b = a * Vector3::new(0.0, 0.0, v) + Vector3::new(0.0, 0.0, -mass * g) * dt;
+        let mut ground = level(depth, 0.0, 0.0);
+        ground.anchor_m = None;
+        ground.hint = hint;
+        let law = |d: f64, r: f64| soil.normal_force(&mut st.clone(), d, r);
+        let r = footpad::solve(&a, &b, dt, &ground, Normal::Law(law))
+            .unwrap_or_else(|| panic!("pad step at depth {depth}, v {v}, {st:?}"));
+        hint = r.hint;
+        v = r.vel.z;
+        depth -= v * dt;
+        soil.normal_force(st, depth, -v);
+        deepest = deepest.max(depth);
+        rebound = rebound.max(v);
+        last_speed = v.abs();
+    }
+    (deepest, rebound, last_speed)
+}
+
+/// Dropped twice into its own footprint, the pad's second penetration
+/// (measured from the undisturbed surface) adds less than the first, since
+/// the crater reloads stiffly; on pressure–cutoff soil (50 kPa at 5 cm)
+/// it rebounds below 0.3 of its impact speed and comes to rest.
+#[test]
+fn a_pad_dropped_twice_adds_less_and_comes_to_rest() {
+    let soil = mars(&[]).soil;
+    let mut st = ContactState::default();
+    let (first, _, rest) = drop_pad(&soil, &mut st, 2.4, 2.0);
+    assert!(rest < 1e-3, "still moving at {rest} m/s");
+    let (second, _, _) = drop_pad(&soil, &mut st, 2.4, 2.0);
+    assert!(first > 0.0 && second > first);
+    assert!(second - first < first, "first {first} m, second {second} m");
+    let cutoff = mars(&[
+        "soil.model=pressure_cutoff",
+        "soil.cutoff_pressure_pa=5e4",
+        "soil.cutoff_depth_m=0.05",
+    ])
+    .soil;
+    let mut st = ContactState::default();
+    let (_, rebound, rest) = drop_pad(&cutoff, &mut st, 2.4, 2.0);
+    assert!(rebound < 0.3 * 2.4, "rebound {rebound} m/s");
+    assert!(rest < 1e-3, "still moving at {rest} m/s");
+}
+
+/// The `mars` lander sliding onto a 15 deg slope of cohesionless soil: its
+/// pads dig in and plough (buried and sliding), leave footprints behind,
+/// and the energy balance holds within 0.5 % with ploughing and the
+/// reloading loop active.
+#[test]
+fn ploughing_and_reloading_keep_the_energy_balance() {
+    let m = mars(&[
+        "touchdown.horizontal_velocity_mps=2",
+        "terrain.slope_deg=15",
+        "soil.cohesion_pa=0",
+    ]);
+    let r = simulate(&m, None);
+    assert!(
+        r.energy_error_fraction < 0.005,
+        "{}",
+        r.energy_error_fraction
+    );
+    assert!(r
+        .pads
+        .iter()
+        .any(|p| p.max_penetration_m > 0.05 && p.slide_path_m > 0.1));
+    let mut s = initial_state(&m);
+    let mut ws = Workspace::for_model(&m);
+    for _ in 0..(1.0 / m.sim.dt_s) as usize {
+        step(&m, &mut s, &mut ws);
+    }
+    assert!(s.pads.iter().any(|p| p.ground.left > 0));
+}
