@@ -28,6 +28,7 @@ fn level(depth: f64, passive: f64, mu: f64) -> Ground {
         friction_coefficient: mu,
         passive_n: passive,
         hint: Hint::default(),
+        kink_depth_m: None,
     }
 }
 
@@ -130,6 +131,7 @@ fn drop_pad(soil: &Soil, st: &mut ContactState, v0: f64, seconds: f64) -> (f64, 
         let mut ground = level(depth, 0.0, 0.0);
         ground.anchor_m = None;
         ground.hint = hint;
+        ground.kink_depth_m = Some(st.last_depth_m);
         let law = |d: f64, r: f64| soil.normal_force(&mut st.clone(), d, r);
         let r = footpad::solve(&a, &b, dt, &ground, Normal::Law(law))
             .unwrap_or_else(|| panic!("pad step at depth {depth}, v {v}, {st:?}"));

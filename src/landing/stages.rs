@@ -318,6 +318,8 @@ fn pad_steps(
             friction_coefficient: model.soil.friction_coefficient,
             passive_n: model.soil.passive_resistance(depth.max(0.0)),
             hint: scratch.pad_hint,
+            kink_depth_m: (model.soil.normal != NormalLaw::Rigid)
+                .then_some(pad.contact.last_depth_m),
         };
         // The honeycomb in series with the soil is held over the step.
         let crush_force = match &model.lander.pad_crush {
@@ -357,7 +359,7 @@ fn pad_steps(
                 (None, NormalLaw::Rigid) => footpad::solve(&a, &b, dt, &ground, HARD),
                 (None, _) => {
                     let contact = pad.contact;
-                    let law = |d: f64, r: f64| model.soil.normal_force(&mut contact.clone(), d, r);
+                    let law = |d: f64, r: f64| model.soil.normal_force_at(&contact, d, r);
                     footpad::solve(&a, &b, dt, &ground, Normal::Law(law))
                 }
             }

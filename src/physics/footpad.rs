@@ -72,6 +72,11 @@ pub struct Ground {
     /// Where the roots start (the last solve's, or zero): the answer does
     /// not depend on it beyond the solve's tolerance.
     pub hint: Hint,
+    /// A depth at which the soil law changes branch (a reversal of its
+    /// hysteresis: the depth where the pad starts the step), m: the normal
+    /// root is bracketed there first, so that it is sought on one smooth
+    /// branch.
+    pub kink_depth_m: Option<f64>,
 }
 
 /// The last solve's unknowns, where the next solve's roots start.
@@ -205,18 +210,29 @@ fn normal_impulse<F: FnMut(f64, f64) -> f64>(
             if hi <= 0.0 {
                 return Some(0.0);
             }
-            let start = if g.hint.normal_ns > 0.0 && g.hint.normal_ns < hi {
+            let mut phi = |p: f64| p - dt * law(g.depth_m - dt * vn(p), -vn(p));
+            let (mut lo, mut top) = ((0.0, -hi), hi);
+            if let Some(kink) = g.kink_depth_m {
+                // The impulse that ends the step at the kink's depth.
+                let p = ((g.depth_m - kink) / dt - alpha) / beta;
+                if p > 0.0 && p < hi {
+                    let f = phi(p);
+                    if f.abs() <= TOLERANCE * hi {
+                        return Some(p);
+                    }
+                    if f < 0.0 {
+                        lo = (p, f);
+                    } else {
+                        top = p;
+                    }
+                }
+            }
+            let start = if g.hint.normal_ns > lo.0 && g.hint.normal_ns < top {
                 g.hint.normal_ns
             } else {
-                hi
+                0.5 * (lo.0 + top)
             };
-            secant(
-                |p| p - dt * law(g.depth_m - dt * vn(p), -vn(p)),
-                (0.0, -hi),
-                hi,
-                start,
-                TOLERANCE * hi,
-            )
+            secant(phi, lo, top, start, TOLERANCE * hi)
         }
     }
 }
@@ -390,6 +406,7 @@ mod tests {
             friction_coefficient: mu,
             passive_n: 0.0,
             hint: Hint::default(),
+            kink_depth_m: None,
         }
     }
 

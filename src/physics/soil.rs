@@ -279,19 +279,33 @@ impl Soil {
             // The constraint's force is the footpad step's impulse.
             NormalLaw::Rigid => 0.0,
             _ => {
-                let static_force = self.static_force(st, d);
-                let dynamic = match self.normal {
-                    NormalLaw::BearingCapacity {
-                        density_kg_m3,
-                        drag_coefficient,
-                        ..
-                    } if d > 0.0 && r > 0.0 && d >= st.crater_depth_m - 1e-12 => {
-                        0.5 * drag_coefficient * density_kg_m3 * r * r * self.pad_area_m2()
-                    }
-                    _ => 0.0,
-                };
-                static_force + dynamic
+                // The dynamic term sees the crater before this depth.
+                let dynamic = self.dynamic_force(st, d, r);
+                self.static_force(st, d) + dynamic
             }
+        }
+    }
+
+    /// [`Soil::normal_force`] at a trial depth, without moving the memory.
+    pub fn normal_force_at(&self, st: &ContactState, d: f64, r: f64) -> f64 {
+        match self.normal {
+            NormalLaw::Rigid => 0.0,
+            _ => self.static_force_at(st, d) + self.dynamic_force(st, d, r),
+        }
+    }
+
+    /// The dynamic term `½ C_d ρ r² A` while the pad penetrates virgin
+    /// soil, N.
+    fn dynamic_force(&self, st: &ContactState, d: f64, r: f64) -> f64 {
+        match self.normal {
+            NormalLaw::BearingCapacity {
+                density_kg_m3,
+                drag_coefficient,
+                ..
+            } if d > 0.0 && r > 0.0 && d >= st.crater_depth_m - 1e-12 => {
+                0.5 * drag_coefficient * density_kg_m3 * r * r * self.pad_area_m2()
+            }
+            _ => 0.0,
         }
     }
 
@@ -302,7 +316,7 @@ impl Soil {
     /// reaches its target closes that inner loop and goes on along the
     /// branch it interrupted.
     fn static_force(&self, st: &mut ContactState, d: f64) -> f64 {
-        let (d_c, f_c) = (st.crater_depth_m, st.crater_force_n);
+        let d_c = st.crater_depth_m;
         if d >= d_c {
             let f = self.loading_force(d);
             *st = ContactState {
@@ -339,14 +353,82 @@ impl Soil {
             }
             st.reloading = down;
         }
-        let bound = |down: bool| if down { (d_c, f_c) } else { (floor, 0.0) };
+        let (force, open) = self.branch(st, st.open_turns, None, d, down, floor);
+        st.open_turns = open;
+        st.last_depth_m = d;
+        st.last_force_n = force;
+        force
+    }
+
+    /// The static force at `d` without moving the memory (a trial depth
+    /// of the footpad's step), N.
+    pub fn static_force_at(&self, st: &ContactState, d: f64) -> f64 {
+        if d >= st.crater_depth_m {
+            return self.loading_force(d);
+        }
+        let floor = self.floor_depth(st);
+        if d <= floor {
+            return 0.0;
+        }
+        let down = d >= st.last_depth_m;
+        let (mut open, mut extra) = (st.open_turns, None);
+        if down != st.reloading && st.last_depth_m > floor {
+            if open == TURNS {
+                open -= 2;
+            }
+            extra = Some((st.last_depth_m, st.last_force_n));
+        }
+        self.branch(st, open, extra, d, down, floor).0
+    }
+
+    /// The hysteresis branch through `d` given the open turns (`open` of
+    /// `st.turns`, then `extra` if a reversal is pending): the force and
+    /// how many of `st.turns` stay open.
+    fn branch(
+        &self,
+        st: &ContactState,
+        mut open: usize,
+        mut extra: Option<(f64, f64)>,
+        d: f64,
+        down: bool,
+        floor: f64,
+    ) -> (f64, usize) {
+        let bound = |down: bool| {
+            if down {
+                (st.crater_depth_m, st.crater_force_n)
+            } else {
+                (floor, 0.0)
+            }
+        };
+        let turn = |i: usize, open: usize, extra: Option<(f64, f64)>| -> (f64, f64) {
+            // The i-th turn from the innermost (0 = innermost).
+            match extra {
+                Some(e) if i == 0 => e,
+                Some(_) => st.turns[open - i],
+                None => st.turns[open - 1 - i],
+            }
+        };
         let (start, target) = loop {
-            let n = st.open_turns;
-            let start = if n > 0 { st.turns[n - 1] } else { bound(!down) };
-            let target = if n > 1 { st.turns[n - 2] } else { bound(down) };
+            let n = open + usize::from(extra.is_some());
+            let start = if n > 0 {
+                turn(0, open, extra)
+            } else {
+                bound(!down)
+            };
+            let target = if n > 1 {
+                turn(1, open, extra)
+            } else {
+                bound(down)
+            };
             let passed = if down { d >= target.0 } else { d <= target.0 };
             if n > 1 && passed {
-                st.open_turns -= 2;
+                // Two turns close: the extra one (if any) and one stored,
+                // or two stored.
+                if extra.take().is_some() {
+                    open -= 1;
+                } else {
+                    open -= 2;
+                }
                 continue;
             }
             break (start, target);
@@ -358,9 +440,7 @@ impl Soil {
             1.0
         };
         let force = (start.1 + (target.1 - start.1) * (1.0 - (1.0 - s) * (1.0 - s))).max(0.0);
-        st.last_depth_m = d;
-        st.last_force_n = force;
-        force
+        (force, open)
     }
 
     /// Depth of the crater floor: where a full unload from the crater point
@@ -545,7 +625,10 @@ mod tests {
                 let n = 400;
                 for j in 1..=n {
                     let y = x0 + (x - x0) * j as f64 / n as f64;
+                    // The trial evaluation agrees with the committing one.
+                    let trial = soil.normal_force_at(&st, y, 0.0);
                     let f1 = soil.normal_force(&mut st, y, 0.0);
+                    assert_eq!(trial, f1);
                     work += 0.5 * (f0 + f1) * (y - (x0 + (x - x0) * (j - 1) as f64 / n as f64));
                     f0 = f1;
                 }
