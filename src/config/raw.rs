@@ -207,8 +207,9 @@ pub struct RawSoil {
     /// pressure_cutoff: depth of the cutoff, m.
     #[serde(default)]
     pub cutoff_depth_m: Option<f64>,
-    /// Plastic soils: unloading slope, N/m (default 5 × the loading
-    /// slope: the cutoff secant, or the secant at the seating depth).
+    /// Plastic soils: secant slope of a full unload below the crater, N/m
+    /// (default 5 × the loading slope: the cutoff secant, or the secant at
+    /// the seating depth); the hysteresis branches start at twice it.
     #[serde(default)]
     pub unloading_stiffness_n_per_m: Option<f64>,
     /// bearing_capacity: internal friction angle, deg.
