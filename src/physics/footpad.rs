@@ -120,7 +120,8 @@ pub struct PadStep {
     pub normal_slope: f64,
 }
 
-/// Most root-finding iterations on a soil law.
+/// Most iterations of a root (a soil law's normal impulse, a slip's
+/// friction multiplier).
 const MAX_ROOT_ITERATIONS: usize = 100;
 
 /// Relative tolerance of the impulses.
