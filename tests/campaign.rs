@@ -444,7 +444,7 @@ criterion = "stroke_exceedance"
     // Both kinds of rows are in boundary.parquet after a campaign-style write.
     envelope::envelope::boundary::write_replacing(
         &dir.path().join("boundary.parquet"),
-        "sweep",
+        &["sweep", "adaptive"],
         &sweep,
         &[],
     )

@@ -24,8 +24,16 @@ pub fn print_boundaries(points: &[envelope::envelope::boundary::Point]) -> anyho
         .filter(|(f, _)| *f)
         .map(|(_, s)| *s)
         .collect::<String>();
+        let band = if p.method == "adaptive" {
+            format!(
+                " (P = {}, band {:.4} to {:.4})",
+                p.level, p.y_safe, p.y_fail
+            )
+        } else {
+            String::new()
+        };
         outln!(
-            "    {}{} = {:<8} critical {} = {:.4}{flags}",
+            "    {}{} = {:<8} critical {} = {:.4}{band}{flags}",
             series,
             p.x,
             p.x_value,

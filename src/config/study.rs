@@ -291,6 +291,23 @@ pub struct RawBoundary {
     /// Fixed values of other keys, `"key.path" = value`.
     #[serde(default)]
     pub set: BTreeMap<String, toml::Value>,
+    /// `"sweep"` (default: bisection per x value) or `"adaptive"` (a
+    /// classifier-guided design over the square, `envelope::adaptive`).
+    #[serde(default)]
+    pub method: Option<String>,
+    /// Adaptive: most landings of the design (default 200).
+    #[serde(default)]
+    pub budget: Option<u64>,
+    /// Adaptive: landings of the space-filling start (default 16).
+    #[serde(default)]
+    pub initial_landings: Option<u64>,
+    /// Adaptive: landings per round (default 4).
+    #[serde(default)]
+    pub batch: Option<u64>,
+    /// Adaptive: failure-probability levels of the contour (default
+    /// `[0.5]`).
+    #[serde(default)]
+    pub levels: Option<Vec<f64>>,
 }
 
 /// `[requirements]`: what a campaign must show, checked at its end; a

@@ -9,6 +9,11 @@
 //! A scan point above the first failure that is safe again flags the curve
 //! `non_monotonic`; `fails_at_min` and `safe_at_max` flag ends that never
 //! bracket.
+//!
+//! `method = "adaptive"` instead lands over the whole square of x (from the
+//! smallest to the largest x value) and y where a classifier of failure is
+//! least sure ([`super::adaptive`]), and reports the contour at each x value
+//! with its uncertainty band.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -42,6 +47,8 @@ pub struct Sweep {
     pub scan_points: usize,
     /// Failure criterion.
     pub criterion: Criterion,
+    /// Bisection per x value, or the adaptive design.
+    pub method: Method,
     /// The config with `set` applied, and the x, y (and series) keys
     /// resolved to their numbers.
     builder: CaseBuilder,
@@ -50,12 +57,33 @@ pub struct Sweep {
     pub fixed: Vec<(String, f64)>,
 }
 
+/// How a `[[boundary]]` finds its curve.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Method {
+    /// Scan and bisection per x value.
+    Sweep,
+    /// The classifier-guided design: its start, budget, batch and levels
+    /// (the tolerance is the sweep's).
+    Adaptive {
+        /// Landings of the space-filling start.
+        initial: usize,
+        /// Most landings per design (per series value).
+        budget: usize,
+        /// Landings per round.
+        batch: usize,
+        /// Failure-probability levels.
+        levels: Vec<f64>,
+    },
+}
+
 /// One point of a boundary curve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Point {
-    /// `sweep` (direct bisection) or `monte_carlo` (from an envelope).
+    /// `sweep` (direct bisection), `adaptive` (classifier-guided design)
+    /// or `monte_carlo` (from an envelope).
     pub method: &'static str,
-    /// Failure-probability level of a Monte Carlo boundary (NaN: sweep).
+    /// Failure-probability level of a Monte Carlo or adaptive boundary
+    /// (NaN: sweep).
     pub level: f64,
     /// Sweep or envelope name.
     pub boundary: String,
@@ -69,11 +97,13 @@ pub struct Point {
     pub x_value: f64,
     /// Y key.
     pub y: String,
-    /// Critical y: midpoint of the final bracket (NaN if never failing).
+    /// Critical y: midpoint of the final bracket (NaN if never failing);
+    /// adaptive: the contour's first crossing from below.
     pub y_critical: f64,
-    /// Highest y found safe below the first failure.
+    /// Highest y found safe below the first failure (adaptive: the bottom
+    /// of the contour's band).
     pub y_safe: f64,
-    /// Lowest y found failing.
+    /// Lowest y found failing (adaptive: the top of the band).
     pub y_fail: f64,
     /// Bottom of the failing band: the lowest failing y found (sweeps; a
     /// Monte Carlo boundary repeats `y_fail`).
@@ -81,7 +111,9 @@ pub struct Point {
     /// Top of the band: the highest safe y found, above `y_lowest_fail`
     /// where the outcome is not monotonic (NaN: none safe).
     pub y_highest_safe: f64,
-    /// Landings simulated.
+    /// Landings simulated. An adaptive design's landings are counted on
+    /// the rows of its first level, each landing on its nearest x value, so
+    /// that the column sums to the landings run.
     pub landings: u64,
     /// A safe scan point above the first failure.
     pub non_monotonic: bool,
@@ -160,6 +192,17 @@ fn sweep(doc: &Document, path: &str, b: &RawBoundary) -> ConfigResult<Sweep> {
         }
     };
     let criterion = Criterion::parse(b.criterion.as_deref(), path)?;
+    let method = method(b, path)?;
+    if matches!(method, Method::Adaptive { .. }) {
+        let (lo, hi) = min_max(&x.1);
+        if hi <= lo {
+            return Err(ConfigError::new(
+                format!("{path}.x_values"),
+                "an adaptive boundary needs at least two different x values: \
+                 their smallest and largest bound the square it lands in",
+            ));
+        }
+    }
     let name = b
         .name
         .clone()
@@ -192,11 +235,86 @@ fn sweep(doc: &Document, path: &str, b: &RawBoundary) -> ConfigResult<Sweep> {
         tolerance,
         scan_points,
         criterion,
+        method,
         builder,
         fixed: held,
     };
     sweep.check_corners(path)?;
     Ok(sweep)
+}
+
+fn min_max(v: &[f64]) -> (f64, f64) {
+    v.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(*x), b.max(*x))
+        })
+}
+
+/// `method` and the keys that belong to it: each key of the other method
+/// is refused by name.
+fn method(b: &RawBoundary, path: &str) -> ConfigResult<Method> {
+    let count = |v: Option<u64>, key: &str, default: u64, least: u64| match v {
+        None => Ok(default as usize),
+        Some(n) if n >= least && n <= 100_000 => Ok(n as usize),
+        Some(_) => Err(ConfigError::new(
+            format!("{path}.{key}"),
+            format!("expected an integer from {least} to 100000"),
+        )),
+    };
+    match b.method.as_deref().unwrap_or("sweep") {
+        "sweep" => {
+            for (set, key) in [
+                (b.budget.is_some(), "budget"),
+                (b.initial_landings.is_some(), "initial_landings"),
+                (b.batch.is_some(), "batch"),
+                (b.levels.is_some(), "levels"),
+            ] {
+                if set {
+                    return Err(ConfigError::new(
+                        format!("{path}.{key}"),
+                        "belongs to method = \"adaptive\"; a sweep bisects each x value \
+                         (remove the key, or set method = \"adaptive\")",
+                    ));
+                }
+            }
+            Ok(Method::Sweep)
+        }
+        "adaptive" => {
+            if b.scan_points.is_some() {
+                return Err(ConfigError::new(
+                    format!("{path}.scan_points"),
+                    "belongs to method = \"sweep\"; an adaptive boundary starts from \
+                     initial_landings space-filling landings instead",
+                ));
+            }
+            let initial = count(b.initial_landings, "initial_landings", 16, 4)?;
+            let budget = count(b.budget, "budget", 200, 1)?;
+            if budget < initial {
+                return Err(ConfigError::new(
+                    format!("{path}.budget"),
+                    format!("{budget} landings cannot hold the {initial} initial_landings"),
+                ));
+            }
+            let batch = count(b.batch, "batch", 4, 1)?;
+            let levels = b.levels.clone().unwrap_or_else(|| vec![0.5]);
+            if levels.is_empty() || levels.iter().any(|l| !(*l > 0.0 && *l < 1.0)) {
+                return Err(ConfigError::new(
+                    format!("{path}.levels"),
+                    "expected failure probabilities strictly between 0 and 1, e.g. [0.5]",
+                ));
+            }
+            Ok(Method::Adaptive {
+                initial,
+                budget,
+                batch,
+                levels,
+            })
+        }
+        other => Err(ConfigError::new(
+            format!("{path}.method"),
+            format!("unknown method {other:?}: expected \"sweep\" or \"adaptive\""),
+        )),
+    }
 }
 
 impl Sweep {
@@ -243,6 +361,10 @@ impl Sweep {
     /// bisection of one scan interval, `(n − 1)` intervals down to the
     /// tolerance, i.e. `⌈log2(1 / ((n − 1) tol))⌉` halvings.
     pub fn landings(&self) -> u64 {
+        let curves = self.series.as_ref().map_or(1, |s| s.1.len()) as u64;
+        if let Method::Adaptive { budget, .. } = &self.method {
+            return curves * *budget as u64;
+        }
         let points = self.x.1.len() * self.series.as_ref().map_or(1, |s| s.1.len());
         let interval = 1.0 / (self.scan_points.max(2) - 1) as f64;
         let halvings = (interval / self.tolerance).log2().ceil().max(0.0) as u64;
@@ -285,12 +407,89 @@ impl Sweep {
         })
     }
 
+    /// The adaptive design of one curve (series value), each round's
+    /// landings in parallel; its rows per level and x value.
+    fn adaptive(&self, series: Option<f64>) -> crate::Result<Vec<Point>> {
+        let Method::Adaptive {
+            initial,
+            budget,
+            batch,
+            levels,
+        } = &self.method
+        else {
+            unreachable!("adaptive() of a sweep");
+        };
+        let (x0, x1) = min_max(&self.x.1);
+        let (y0, y1) = (self.y.1, self.y.2);
+        let xs: Vec<f64> = self.x.1.iter().map(|x| (x - x0) / (x1 - x0)).collect();
+        let settings = super::adaptive::Settings {
+            initial: *initial,
+            budget: *budget,
+            batch: *batch,
+            tolerance: self.tolerance,
+            levels: levels.clone(),
+            seed: 0,
+        };
+        let found = super::adaptive::run(&settings, &xs, |pts| {
+            pts.par_iter()
+                .map(|z| {
+                    let model = self.model(x0 + z[0] * (x1 - x0), y0 + z[1] * (y1 - y0), series)?;
+                    Ok(self.fails(&simulate(&model, None)))
+                })
+                .collect()
+        })?;
+        // Each landing counted on its nearest column.
+        let mut per_column = vec![0u64; xs.len()];
+        for l in &found.design {
+            let j = l.column.unwrap_or_else(|| {
+                (0..xs.len())
+                    .min_by(|a, b| (xs[*a] - l.z[0]).abs().total_cmp(&(xs[*b] - l.z[0]).abs()))
+                    .unwrap_or(0)
+            });
+            per_column[j] += 1;
+        }
+        let y = |v: f64| y0 + v * (y1 - y0);
+        let mut out = Vec::new();
+        for (k, (level, crossings)) in found.contours.iter().enumerate() {
+            for (j, c) in crossings.iter().enumerate() {
+                out.push(Point {
+                    method: "adaptive",
+                    level: *level,
+                    boundary: self.name.clone(),
+                    series: self.series.as_ref().map_or(String::new(), |s| s.0.clone()),
+                    series_value: series.unwrap_or(f64::NAN),
+                    x: self.x.0.clone(),
+                    x_value: self.x.1[j],
+                    y: self.y.0.clone(),
+                    y_critical: y(c.critical),
+                    y_safe: y(c.lower),
+                    y_fail: y(c.upper),
+                    y_lowest_fail: y(c.upper),
+                    y_highest_safe: y(c.lower),
+                    landings: if k == 0 { per_column[j] } else { 0 },
+                    non_monotonic: c.non_monotonic,
+                    fails_at_min: c.fails_at_min,
+                    safe_at_max: c.safe_at_max,
+                    criterion: self.criterion.name(),
+                });
+            }
+        }
+        Ok(out)
+    }
+
     /// Every point of the sweep, in parallel.
     pub fn run(&self) -> crate::Result<Vec<Point>> {
         let series: Vec<Option<f64>> = match &self.series {
             Some((_, v)) => v.iter().map(|s| Some(*s)).collect(),
             None => vec![None],
         };
+        if matches!(self.method, Method::Adaptive { .. }) {
+            let mut out = Vec::new();
+            for s in series {
+                out.extend(self.adaptive(s)?);
+            }
+            return Ok(out);
+        }
         let jobs: Vec<(Option<f64>, f64)> = series
             .iter()
             .flat_map(|s| self.x.1.iter().map(move |x| (*s, *x)))
@@ -493,6 +692,7 @@ pub fn read(path: &Path) -> crate::Result<Vec<Point>> {
         for i in 0..b.num_rows() {
             let method = match method.value(i) {
                 "monte_carlo" => "monte_carlo",
+                "adaptive" => "adaptive",
                 _ => "sweep",
             };
             let criterion = Criterion::from_name(criterion.value(i))
@@ -529,18 +729,19 @@ pub fn read(path: &Path) -> crate::Result<Vec<Point>> {
     Ok(out)
 }
 
-/// Write `boundary.parquet` with `points` replacing the rows of their
-/// method, keeping the other method's rows already in the file.
+/// Write `boundary.parquet` with `points` replacing the rows of the
+/// `methods` that wrote them, keeping the other methods' rows already in
+/// the file.
 pub fn write_replacing(
     path: &Path,
-    method: &str,
+    methods: &[&str],
     points: &[Point],
     metadata: &[(String, String)],
 ) -> crate::Result<()> {
     let mut all: Vec<Point> = if path.exists() {
         read(path)?
             .into_iter()
-            .filter(|p| p.method != method)
+            .filter(|p| !methods.contains(&p.method))
             .collect()
     } else {
         Vec::new()
@@ -565,13 +766,31 @@ pub fn caption(s: &Sweep) -> String {
             )
         })
         .collect();
-    let mut text = format!(
-        "Direct sweep ({}): critical {} against {}, bisected to {} of its range",
-        s.criterion.name(),
+    let (y, x) = (
         crate::io::plot::lower_first(&crate::io::plot::label(&s.y.0)),
         crate::io::plot::lower_first(&crate::io::plot::label(&s.x.0)),
-        s.tolerance
     );
+    let mut text = match &s.method {
+        Method::Sweep => format!(
+            "Direct sweep ({}): critical {y} against {x}, bisected to {} of its range",
+            s.criterion.name(),
+            s.tolerance
+        ),
+        Method::Adaptive { budget, levels, .. } => format!(
+            "Adaptive boundary ({}): the contour of P(fail) = {} in {y} against {x}, from at \
+             most {budget} landings placed where a local logistic classifier was least sure; \
+             thin lines bound its band (where the classifier cannot tell the side at 95 %, \
+             narrowed by the landings on each x value), the design stopping when every band \
+             is under {} of the y range",
+            s.criterion.name(),
+            levels
+                .iter()
+                .map(|l| l.to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            s.tolerance
+        ),
+    };
     if !held.is_empty() {
         text.push_str(&format!(
             "; every other dispersed input held at its configured value: {}",
@@ -609,7 +828,7 @@ pub fn run_all(
     crate::io::fs::create_dir_all(dir)?;
     let path = dir.join("boundary.parquet");
     let meta = crate::io::parquet::metadata(&doc.to_toml(), &[]);
-    write_replacing(&path, "sweep", &points, &meta)?;
+    write_replacing(&path, &["sweep", "adaptive"], &points, &meta)?;
     crate::io::fault::point("sweeps");
     let mut files = vec![path];
     files.extend(plot_boundaries(doc, dir, &points)?);
@@ -650,6 +869,39 @@ fn plot_boundaries(
             // Safe to the top of the range: drawn there (the curve's lower
             // bound), not left out.
             let y = curve(|p| p.safe_at_max, |p| p.y_safe);
+            let adaptive = of.iter().any(|p| p.method == "adaptive");
+            let levels: Vec<f64> = {
+                let mut l: Vec<f64> = of.iter().map(|p| p.level).collect();
+                l.dedup_by(|a, b| a == b || (a.is_nan() && b.is_nan()));
+                l
+            };
+            if adaptive {
+                // One curve and its band per level.
+                for level in levels {
+                    let at: Vec<_> = of.iter().filter(|p| p.level == level).collect();
+                    let xs: Vec<f64> = at.iter().map(|p| p.x_value).collect();
+                    let name = format!("{label}, P(fail) = {level}");
+                    let line = |f: fn(&Point) -> f64| at.iter().map(|p| f(p)).collect::<Vec<_>>();
+                    data.push((
+                        name.clone(),
+                        xs.clone(),
+                        line(|p| {
+                            if p.safe_at_max {
+                                p.y_safe
+                            } else {
+                                p.y_critical
+                            }
+                        }),
+                    ));
+                    data.push((
+                        format!("{name}: band bottom"),
+                        xs.clone(),
+                        line(|p| p.y_safe),
+                    ));
+                    data.push((format!("{name}: band top"), xs, line(|p| p.y_fail)));
+                }
+                continue;
+            }
             data.push((label.clone(), x.clone(), y));
             // Where the verdict is not monotonic, the top of the band in
             // which it flips (the highest safe value found).

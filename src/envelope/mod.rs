@@ -4,6 +4,7 @@
 //! and by `envelope aggregate DIR`), plus the overall P(safe) with its
 //! one-sided 95 % lower bound.
 
+pub mod adaptive;
 pub mod boundary;
 pub mod definition;
 pub mod derived;
@@ -413,7 +414,7 @@ pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> crate::Result<Aggreg
     if !monte_carlo.is_empty() {
         boundary::write_replacing(
             &dir.join("boundary.parquet"),
-            "monte_carlo",
+            &["monte_carlo"],
             &monte_carlo,
             &meta,
         )?;
@@ -543,7 +544,11 @@ pub fn plot(
         let curve: Vec<(f64, f64)> = boundary
             .iter()
             .filter(|p| {
-                p.x == x && p.y == y && p.criterion == rows[0].criterion && p.y_critical.is_finite()
+                p.method == "sweep"
+                    && p.x == x
+                    && p.y == y
+                    && p.criterion == rows[0].criterion
+                    && p.y_critical.is_finite()
             })
             .filter(|p| {
                 p.series_value.is_nan()
@@ -560,6 +565,34 @@ pub fn plot(
             .filter(|p| p.boundary == **env && (p.level - 0.5).abs() < 1e-9)
             .map(|p| (p.x_value, p.y_critical, p.y_safe, p.y_fail))
             .collect();
+        // The adaptive contour at P = 50 % on the same inputs and
+        // criterion, with its band (the first curve of its series).
+        let adaptive: Vec<(f64, f64, f64, f64)> = boundary
+            .iter()
+            .filter(|p| {
+                p.method == "adaptive"
+                    && p.x == x
+                    && p.y == y
+                    && p.criterion == rows[0].criterion
+                    && (p.level - 0.5).abs() < 1e-9
+            })
+            .filter(|p| {
+                p.series_value.is_nan()
+                    || Some(p.series_value)
+                        == boundary
+                            .iter()
+                            .find(|q| q.method == "adaptive" && q.x == x)
+                            .map(|q| q.series_value)
+            })
+            .map(|p| {
+                let y = if p.safe_at_max {
+                    p.y_safe
+                } else {
+                    p.y_critical
+                };
+                (p.x_value, y, p.y_safe, p.y_fail)
+            })
+            .collect();
         let title = format!("{name}: P({}) — {env}", rows[0].criterion);
         files.extend(crate::io::plot::heat_map(
             &dir.join(format!("envelope_{}", crate::io::plot::slug(env))),
@@ -568,6 +601,7 @@ pub fn plot(
             &cells,
             &curve,
             &monte_carlo,
+            &adaptive,
         )?);
     }
     crate::io::fault::point("plots");

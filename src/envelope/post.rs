@@ -70,7 +70,7 @@ pub fn finish(
         if path.exists() {
             boundary::read(&path)?
                 .into_iter()
-                .filter(|p| p.method == "sweep")
+                .filter(|p| p.method != "monte_carlo")
                 .collect()
         } else {
             Vec::new()

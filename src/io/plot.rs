@@ -528,6 +528,7 @@ pub fn heat_map(
     cells: &[(f64, f64, f64, f64, f64, u64)],
     curve: &[(f64, f64)],
     monte_carlo: &[(f64, f64, f64, f64)],
+    adaptive: &[(f64, f64, f64, f64)],
 ) -> crate::Result<Vec<PathBuf>> {
     fn draw_map<DB: DrawingBackend>(
         root: DrawingArea<DB, Shift>,
@@ -536,6 +537,7 @@ pub fn heat_map(
         cells: &[(f64, f64, f64, f64, f64, u64)],
         curve: &[(f64, f64)],
         monte_carlo: &[(f64, f64, f64, f64)],
+        adaptive: &[(f64, f64, f64, f64)],
     ) -> crate::Result<()>
     where
         DB::ErrorType: 'static,
@@ -561,6 +563,9 @@ pub fn heat_map(
         }
         if !monte_carlo.is_empty() {
             said.push("blue: P = 50 % ± 95 %");
+        }
+        if !adaptive.is_empty() {
+            said.push("green: adaptive P = 50 % and band");
         }
         let caption = if said.is_empty() {
             title.to_string()
@@ -604,23 +609,25 @@ pub fn heat_map(
                 .map_err(e)?;
         }
         let finite = |v: f64| v.is_finite();
-        let blue = COLORS[0];
-        for (k, width) in [(1usize, 3u32), (2, 1), (3, 1)] {
-            let line: Vec<(f64, f64)> = monte_carlo
-                .iter()
-                .map(|p| (p.0, [p.1, p.2, p.3][k - 1]))
-                .filter(|p| finite(p.1))
-                .collect();
-            chart
-                .draw_series(LineSeries::new(
-                    line.iter().copied(),
-                    blue.stroke_width(width),
-                ))
-                .map_err(e)?;
-            if k == 1 {
+        let green = RGBColor(0, 140, 60);
+        for (points, colour) in [(monte_carlo, COLORS[0]), (adaptive, green)] {
+            for (k, width) in [(1usize, 3u32), (2, 1), (3, 1)] {
+                let line: Vec<(f64, f64)> = points
+                    .iter()
+                    .map(|p| (p.0, [p.1, p.2, p.3][k - 1]))
+                    .filter(|p| finite(p.1))
+                    .collect();
                 chart
-                    .draw_series(line.iter().map(|p| Circle::new(*p, 3, blue.filled())))
+                    .draw_series(LineSeries::new(
+                        line.iter().copied(),
+                        colour.stroke_width(width),
+                    ))
                     .map_err(e)?;
+                if k == 1 {
+                    chart
+                        .draw_series(line.iter().map(|p| Circle::new(*p, 3, colour.filled())))
+                        .map_err(e)?;
+                }
             }
         }
         root.present().map_err(e)?;
@@ -629,7 +636,7 @@ pub fn heat_map(
     svg_and_png!(
         stem,
         (1000, 650),
-        draw_map(title, labels, cells, curve, monte_carlo)
+        draw_map(title, labels, cells, curve, monte_carlo, adaptive)
     )
 }
 
