@@ -237,3 +237,67 @@ fn a_campaign_writes_and_draws_the_adaptive_contour() {
         .expect("the boundary's own figure");
     assert!(std::fs::metadata(own.path()).unwrap().len() > 0);
 }
+
+/// With the vertical velocity dispersed, `v ~ N(0.6, 0.15)` m/s truncated
+/// to 0.1-1.1 m/s, each
+/// landing is a draw: failure falls as `v` rises (the planar critical
+/// horizontal velocity grows linearly with it), so `P(fail | θ, u) = P(v <
+/// v*(θ, u))` and the contour of level `L` is the planar critical velocity
+/// at `v`'s `L` quantile. The adaptive contours at 0.5 and 0.1 lie near
+/// those, in order, and the design is the same on 1 and 2 threads.
+#[test]
+fn dispersed_others_give_the_contours_of_the_failure_probability() {
+    let (std, budget) = (0.15, 160);
+    let (mut doc, y_max) = adaptive_doc(
+        0.02,
+        &format!("budget = {budget}\nbatch = 8\nothers = \"dispersed\"\nlevels = [0.5, 0.1]"),
+    );
+    doc.table["terrain"].as_table_mut().unwrap().remove("rocks");
+    let extra: toml::Table = format!(
+        "[dispersions.\"touchdown.vertical_velocity_mps\"]\n\
+         distribution = \"truncated_normal\"\nmean = {VV}\nstd = {std}\nmin = 0.1\nmax = 1.1\n"
+    )
+    .parse()
+    .unwrap();
+    doc.table
+        .insert("dispersions".into(), extra["dispersions"].clone());
+    let points = run(&doc, 2);
+    let model = envelope::build_model(&doc).unwrap();
+    let landings: u64 = points.iter().map(|p| p.landings).sum();
+    assert_eq!(landings, budget);
+    for level in [0.5, 0.1] {
+        let v = envelope::campaign::dispersion::Dispersion::parse(
+            "touchdown.vertical_velocity_mps",
+            &doc.table["dispersions"]["touchdown.vertical_velocity_mps"],
+        )
+        .unwrap()
+        .quantile(level);
+        let at: Vec<&Point> = points.iter().filter(|p| p.level == level).collect();
+        let d = at
+            .iter()
+            .map(|p| {
+                let truth = common::planar_critical_velocity(&model, p.x_value, v);
+                println!(
+                    "P = {level}, slope {:>4}: adaptive {:.3} band {:.3}..{:.3}, planar at v = {v:.3}: {truth:.3}",
+                    p.x_value, p.y_critical, p.y_safe, p.y_fail
+                );
+                (p.y_critical - truth).abs() / y_max
+            })
+            .sum::<f64>()
+            / at.len() as f64;
+        println!("P = {level}: mean distance {d:.4} of the range");
+        assert!(d < 0.05, "P = {level}: mean distance {d}");
+    }
+    let lower = points.iter().filter(|p| p.level == 0.1);
+    let upper = points.iter().filter(|p| p.level == 0.5);
+    let ordered = lower
+        .zip(upper)
+        .filter(|(a, b)| a.y_critical < b.y_critical)
+        .count();
+    assert!(
+        ordered >= 4,
+        "P = 0.1 below P = 0.5 at {ordered} of 5 slopes"
+    );
+    let one = run(&doc, 1);
+    assert_eq!(format!("{one:?}"), format!("{points:?}"));
+}

@@ -308,6 +308,11 @@ pub struct RawBoundary {
     /// `[0.5]`).
     #[serde(default)]
     pub levels: Option<Vec<f64>>,
+    /// Adaptive: `"fixed"` (default: every other input at its configured
+    /// value) or `"dispersed"` (each landing draws the campaign's other
+    /// dispersions, rocks and craters, as campaign case `i` would).
+    #[serde(default)]
+    pub others: Option<String>,
 }
 
 /// `[requirements]`: what a campaign must show, checked at its end; a

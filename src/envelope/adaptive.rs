@@ -7,9 +7,16 @@
 //! **The classifier: local logistic regression.** At a point `q` the log-odds
 //! of failure are fitted as a plane, `logit P(fail | z) = a + bᵀ(z − q)/h`,
 //! to the landings weighted by a Gaussian kernel
-//! `w_i = exp(−|z_i − q|² / 2h²)`. The bandwidth `h` is the distance from
-//! `q` to its [`NEIGHBOURS`]-th nearest landing, so the fit is as local as
-//! the design is dense, and the slope `b` is in log-odds per bandwidth. A
+//! `w_i = exp(−|z_i − q|² / 2h²)`. The bandwidth `h` is the radius of the
+//! smallest circle around `q` that holds a landing of each outcome and at
+//! least `k` landings, so the fit is as local as the design is dense and
+//! always sees both sides; the slope `b` is in log-odds per bandwidth.
+//! With every other input fixed the outcome is a deterministic function of
+//! the two, and `k` = [`NEIGHBOURS`]. With the others dispersed each landing
+//! is a Bernoulli draw of `P(fail | x, y)`, and the kernel must average
+//! many: `k = max(NEIGHBOURS, ⌈n^{2/3}⌉)` of the `n` landings, the k-nearest
+//! rule's rate for a smooth probability in two dimensions (the kernel's
+//! variance and bias balance at `k ∝ n^{4/(4+d)}`, `d = 2`). A
 //! Gaussian prior, `a ~ N(0, TAU_A²)` and `b ~ N(0, TAU_B² I)`, keeps the
 //! fit finite where the neighbourhood is perfectly separated (a
 //! deterministic boundary, every other input fixed). The maximum a
@@ -22,7 +29,10 @@
 //! `a = logit L` for the level `L` (0.5: as likely to fail as not), on a scan
 //! of [`SCAN`] points in `y` with linear interpolation. **Its band** is the
 //! interval around that crossing in which `|a − logit L| < 1.96 s`: where the
-//! classifier cannot tell the side at 95 %.
+//! classifier cannot tell the side at 95 %. With the others fixed the
+//! boundary is certainly between the highest safe and the lowest failing
+//! landing on the column when those are monotonic, and the band is narrowed
+//! to that bracket (with dispersed others a bracket means nothing).
 //!
 //! **Where to land next**: at the crossing of the column whose band is widest
 //! (`batch` columns per round, widest first). The crossing is where
@@ -30,7 +40,10 @@
 //! (Echard, Gayton and Lemaire 2011) restricted to the columns the contour is
 //! reported at; the widest band breaks the tie. A new landing there either
 //! pulls the contour or narrows its band, like a bisection step that also
-//! informs the neighbouring columns.
+//! informs the neighbouring columns. With the others fixed the landing is
+//! kept an eighth of the band from its ends, and a column whose last two
+//! landings fell on one side is bisected, so that every landing narrows the
+//! band (the safeguard of regula falsi).
 //!
 //! **The start** is a space-filling design of `initial` Owen-scrambled Sobol
 //! points. **The stop**: every column's band narrower than `tolerance` of the
@@ -40,6 +53,7 @@
 //! the same on any number of threads (a round's batch runs in parallel).
 
 use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
 
 /// Landings whose distance sets the kernel bandwidth.
 pub const NEIGHBOURS: usize = 3;
@@ -74,10 +88,10 @@ pub struct Fit {
 }
 
 /// The local logistic fit of `design` at `q` (module doc).
-pub fn fit(design: &[Landed], q: [f64; 2]) -> Fit {
+pub fn fit(design: &[Landed], q: [f64; 2], neighbours: usize) -> Fit {
     let d2 = |l: &Landed| (l.z[0] - q[0]).powi(2) + (l.z[1] - q[1]).powi(2);
     // The smallest circle around q holding a landing of each outcome and
-    // at least NEIGHBOURS landings.
+    // at least `neighbours` landings.
     let nearest = |failed: bool| {
         design
             .iter()
@@ -86,7 +100,7 @@ pub fn fit(design: &[Landed], q: [f64; 2]) -> Fit {
             .fold(f64::INFINITY, f64::min)
     };
     let mut dist: Vec<f64> = design.iter().map(d2).collect();
-    let k = NEIGHBOURS.min(dist.len()).max(1);
+    let k = neighbours.min(dist.len()).max(1);
     let kth = if dist.is_empty() {
         1.0
     } else {
@@ -197,6 +211,18 @@ struct Bracket {
     fail: Option<f64>,
     monotonic: bool,
     same_side: bool,
+    count: u64,
+}
+
+/// The base-2 radical inverse of `i`: 1/2, 1/4, 3/4, 1/8, ...
+fn van_der_corput(mut i: u64) -> f64 {
+    let (mut v, mut f) = (0.0, 0.5);
+    while i > 0 {
+        v += f * (i & 1) as f64;
+        i >>= 1;
+        f *= 0.5;
+    }
+    v
 }
 
 fn bracket(design: &[Landed], column: usize) -> Bracket {
@@ -217,6 +243,7 @@ fn bracket(design: &[Landed], column: usize) -> Bracket {
         fail: fail.is_finite().then_some(fail),
         monotonic: safe < fail,
         same_side,
+        count: on.len() as u64,
     }
 }
 
@@ -224,13 +251,18 @@ fn bracket(design: &[Landed], column: usize) -> Bracket {
 /// the classifier's crossing and band (module doc), the band narrowed to
 /// the bracket of the column's own landings where they are monotonic (the
 /// boundary is certainly between its highest safe and lowest failing one).
-pub fn contour(design: &[Landed], xs: &[f64], level: f64) -> Vec<Crossing> {
+pub fn contour(design: &[Landed], xs: &[f64], level: f64, noisy: bool) -> Vec<Crossing> {
     let target = (level / (1.0 - level)).ln();
-    xs.iter()
+    let k = if noisy {
+        NEIGHBOURS.max((design.len() as f64).powf(2.0 / 3.0).ceil() as usize)
+    } else {
+        NEIGHBOURS
+    };
+    xs.par_iter()
         .enumerate()
         .map(|(i, &x)| {
             let ys: Vec<f64> = (0..SCAN).map(|k| k as f64 / (SCAN - 1) as f64).collect();
-            let fits: Vec<Fit> = ys.iter().map(|&y| fit(design, [x, y])).collect();
+            let fits: Vec<Fit> = ys.iter().map(|&y| fit(design, [x, y], k)).collect();
             let above: Vec<bool> = fits.iter().map(|f| f.logit > target).collect();
             let sure = |f: &Fit| (f.logit - target).abs() >= 1.96 * f.se;
             let crossings = above.windows(2).filter(|w| w[0] != w[1]).count();
@@ -259,7 +291,7 @@ pub fn contour(design: &[Landed], xs: &[f64], level: f64) -> Vec<Crossing> {
             let mut fails_at_min = first == Some(0);
             let mut safe_at_max = first.is_none();
             let b = bracket(design, i);
-            if b.monotonic {
+            if b.monotonic && !noisy {
                 let (lo, hi) = (b.safe.unwrap_or(0.0), b.fail.unwrap_or(1.0));
                 lower = lower.max(lo);
                 upper = upper.min(hi);
@@ -291,6 +323,12 @@ pub fn contour(design: &[Landed], xs: &[f64], level: f64) -> Vec<Crossing> {
                 1.0
             } else if fails_at_min {
                 0.0
+            } else if noisy {
+                // Spread over the band (the column's van der Corput
+                // sequence): repeated landings at one point tell its
+                // probability but not the slope that turns a probability
+                // error into a distance.
+                lower + van_der_corput(b.count + 1) * w
             } else if b.same_side || !critical.is_finite() {
                 0.5 * (lower + upper)
             } else {
@@ -301,7 +339,9 @@ pub fn contour(design: &[Landed], xs: &[f64], level: f64) -> Vec<Crossing> {
                 critical,
                 lower,
                 upper,
-                non_monotonic: crossings > 1 || (first == Some(0) && crossings > 0) || !b.monotonic,
+                non_monotonic: crossings > 1
+                    || (first == Some(0) && crossings > 0)
+                    || (!b.monotonic && !noisy),
                 fails_at_min,
                 safe_at_max,
                 probe,
@@ -329,6 +369,8 @@ pub struct Settings {
     pub levels: Vec<f64>,
     /// Scrambling seed of the start.
     pub seed: u64,
+    /// The other inputs are dispersed: outcomes are draws of a probability.
+    pub noisy: bool,
 }
 
 /// What the design found.
@@ -371,7 +413,7 @@ pub fn run(
         let contours: Vec<(f64, Vec<Crossing>)> = s
             .levels
             .iter()
-            .map(|&l| (l, contour(&design, xs, l)))
+            .map(|&l| (l, contour(&design, xs, l, s.noisy)))
             .collect();
         // Per column, its widest band over the levels.
         let mut wide: Vec<(f64, Probe)> = Vec::new();
@@ -452,6 +494,7 @@ mod tests {
                 tolerance,
                 levels: vec![0.5],
                 seed: 7,
+                noisy: false,
             };
             let found = run(&s, &xs, |pts| Ok(pts.iter().map(|z| fails(*z)).collect())).unwrap();
             let c = &found.contours[0].1;
@@ -475,6 +518,60 @@ mod tests {
             assert!(found.converged, "{:?}", c);
             assert!(d <= tolerance, "mean distance {d}");
             assert!(3 * found.design.len() <= n * n);
+        }
+    }
+
+    /// With the other inputs dispersed the outcome is a draw of
+    /// `P(fail | x, y) = Φ((y − g(x))/σ)`: the contours at 0.5 and 0.1 lie on
+    /// `g` and `g − 1.2816 σ` within a few hundredths of the range, and
+    /// their bands hold them at most columns.
+    #[test]
+    fn noisy_outcomes_give_the_contours_of_their_probability() {
+        use rand::{RngExt as _, SeedableRng};
+        let g = |x: f64| 0.35 + 0.3 * x;
+        let sigma = 0.08;
+        let xs: Vec<f64> = (0..6).map(|k| k as f64 / 5.0).collect();
+        let s = Settings {
+            initial: 32,
+            budget: 400,
+            batch: 8,
+            tolerance: 0.02,
+            levels: vec![0.5, 0.1],
+            seed: 3,
+            noisy: true,
+        };
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(11);
+        let found = run(&s, &xs, |pts| {
+            Ok(pts
+                .iter()
+                .map(|z| {
+                    let p = crate::campaign::dispersion::normal_cdf((z[1] - g(z[0])) / sigma);
+                    rng.random::<f64>() < p
+                })
+                .collect())
+        })
+        .unwrap();
+        for (level, c) in &found.contours {
+            let shift = crate::campaign::dispersion::normal_quantile(*level) * sigma;
+            let truth = |x: f64| g(x) + shift;
+            let d = c
+                .iter()
+                .map(|c| (c.critical - truth(c.x)).abs())
+                .sum::<f64>()
+                / c.len() as f64;
+            let covered = c
+                .iter()
+                .filter(|c| c.lower <= truth(c.x) && truth(c.x) <= c.upper)
+                .count();
+            let widest = c.iter().map(|c| c.width()).fold(0.0, f64::max);
+            println!(
+                "level {level}: {} landings, mean distance {d:.4}, widest band {widest:.3}, \
+                 band covers {covered}/{}",
+                found.design.len(),
+                c.len()
+            );
+            assert!(d < 0.04, "level {level}: mean distance {d}");
+            assert!(covered * 3 >= c.len() * 2, "level {level}: {covered}");
         }
     }
 }

@@ -52,6 +52,10 @@ pub struct Sweep {
     /// The config with `set` applied, and the x, y (and series) keys
     /// resolved to their numbers.
     builder: CaseBuilder,
+    /// The config with `set` applied.
+    doc: Document,
+    /// The x, y (and series) keys.
+    keys: Vec<String>,
     /// The campaign's other dispersed keys and the configured values the
     /// sweep holds them at (its fixed conditions).
     pub fixed: Vec<(String, f64)>,
@@ -73,7 +77,68 @@ pub enum Method {
         batch: usize,
         /// Failure-probability levels.
         levels: Vec<f64>,
+        /// Each landing draws the other dispersed inputs.
+        dispersed: bool,
     },
+}
+
+/// The other dispersed inputs of an adaptive design's landings: design
+/// landing `i` takes campaign case `i`'s values of them (and its rocks and
+/// craters), with the design's two inputs (and series) set on top.
+struct Others {
+    campaign: crate::campaign::Campaign,
+    builder: CaseBuilder,
+    /// The design's own keys (x, y and the series).
+    own: usize,
+}
+
+impl Others {
+    fn new(doc: &Document, keys: &[String], budget: usize, path: &str) -> ConfigResult<Others> {
+        let mut doc = doc.clone();
+        if let Some(t) = doc
+            .table
+            .get_mut("dispersions")
+            .and_then(|v| v.as_table_mut())
+        {
+            for k in keys {
+                t.remove(k);
+            }
+        }
+        let ov = crate::campaign::Overrides {
+            samples: Some(budget as u64),
+            fixed_sets: true,
+            ..Default::default()
+        };
+        let campaign = crate::campaign::Campaign::new(doc.clone(), &ov)?;
+        if campaign.cases < budget as u64 {
+            return Err(ConfigError::new(
+                format!("{path}.others"),
+                format!(
+                    "the campaign's sampler gives {} cases, fewer than the budget of {budget}: \
+                     use sampler \"random\", \"lhs\" or \"sobol\"",
+                    campaign.cases
+                ),
+            ));
+        }
+        let mut all = keys.to_vec();
+        all.extend(campaign.spec.dims.iter().map(|d| d.key.clone()));
+        let builder = CaseBuilder::new(&doc, &all)?;
+        Ok(Others {
+            campaign,
+            builder,
+            own: keys.len(),
+        })
+    }
+
+    /// The model of design landing `id` with the design's keys `set`.
+    fn model(&self, id: u64, set: &[(usize, f64)]) -> ConfigResult<crate::Model> {
+        let mut all = set.to_vec();
+        let inputs = self.campaign.case_inputs(id);
+        all.extend(inputs.iter().enumerate().map(|(j, v)| (self.own + j, *v)));
+        let mut model = self.builder.model_with(&all)?;
+        model.place_features(self.campaign.spec.seed, id);
+        Ok(model)
+    }
 }
 
 /// One point of a boundary curve.
@@ -237,9 +302,20 @@ fn sweep(doc: &Document, path: &str, b: &RawBoundary) -> ConfigResult<Sweep> {
         criterion,
         method,
         builder,
+        doc: fixed,
+        keys,
         fixed: held,
     };
     sweep.check_corners(path)?;
+    if let Method::Adaptive {
+        dispersed: true,
+        budget,
+        ..
+    } = &sweep.method
+    {
+        Others::new(&sweep.doc, &sweep.keys, *budget, path)
+            .map_err(|e| ConfigError::new(path, format!("`{}`: {}", e.key, e.message)))?;
+    }
     Ok(sweep)
 }
 
@@ -268,6 +344,7 @@ fn method(b: &RawBoundary, path: &str) -> ConfigResult<Method> {
                 (b.initial_landings.is_some(), "initial_landings"),
                 (b.batch.is_some(), "batch"),
                 (b.levels.is_some(), "levels"),
+                (b.others.is_some(), "others"),
             ] {
                 if set {
                     return Err(ConfigError::new(
@@ -296,6 +373,16 @@ fn method(b: &RawBoundary, path: &str) -> ConfigResult<Method> {
                 ));
             }
             let batch = count(b.batch, "batch", 4, 1)?;
+            let dispersed = match b.others.as_deref().unwrap_or("fixed") {
+                "fixed" => false,
+                "dispersed" => true,
+                other => {
+                    return Err(ConfigError::new(
+                        format!("{path}.others"),
+                        format!("unknown {other:?}: expected \"fixed\" or \"dispersed\""),
+                    ))
+                }
+            };
             let levels = b.levels.clone().unwrap_or_else(|| vec![0.5]);
             if levels.is_empty() || levels.iter().any(|l| !(*l > 0.0 && *l < 1.0)) {
                 return Err(ConfigError::new(
@@ -308,6 +395,7 @@ fn method(b: &RawBoundary, path: &str) -> ConfigResult<Method> {
                 budget,
                 batch,
                 levels,
+                dispersed,
             })
         }
         other => Err(ConfigError::new(
@@ -415,6 +503,7 @@ impl Sweep {
             budget,
             batch,
             levels,
+            dispersed,
         } = &self.method
         else {
             unreachable!("adaptive() of a sweep");
@@ -429,11 +518,30 @@ impl Sweep {
             tolerance: self.tolerance,
             levels: levels.clone(),
             seed: 0,
+            noisy: *dispersed,
         };
+        let others = if *dispersed {
+            Some(Others::new(&self.doc, &self.keys, *budget, &self.name)?)
+        } else {
+            None
+        };
+        // Design landing `i` is campaign case `i` for the other inputs.
+        let mut landed = 0u64;
         let found = super::adaptive::run(&settings, &xs, |pts| {
+            let first = landed;
+            landed += pts.len() as u64;
             pts.par_iter()
-                .map(|z| {
-                    let model = self.model(x0 + z[0] * (x1 - x0), y0 + z[1] * (y1 - y0), series)?;
+                .enumerate()
+                .map(|(k, z)| {
+                    let (xv, yv) = (x0 + z[0] * (x1 - x0), y0 + z[1] * (y1 - y0));
+                    let model = match &others {
+                        None => self.model(xv, yv, series)?,
+                        Some(o) => {
+                            let mut set = vec![(0, xv), (1, yv)];
+                            set.extend(series.map(|s| (2, s)));
+                            o.model(first + k as u64, &set)?
+                        }
+                    };
                     Ok(self.fails(&simulate(&model, None)))
                 })
                 .collect()
@@ -791,7 +899,19 @@ pub fn caption(s: &Sweep) -> String {
             s.tolerance
         ),
     };
-    if !held.is_empty() {
+    let dispersed = matches!(
+        s.method,
+        Method::Adaptive {
+            dispersed: true,
+            ..
+        }
+    );
+    if dispersed {
+        text.push_str(
+            "; every other dispersed input (and the rocks and craters) drawn per landing as \
+             the campaign's case of the same index",
+        );
+    } else if !held.is_empty() {
         text.push_str(&format!(
             "; every other dispersed input held at its configured value: {}",
             held.join(", ")
