@@ -114,6 +114,8 @@ if [ -n "$(squeue -h -j "$array,$merge" 2>/dev/null)" ]; then
 fi
 test -s "$work/out/runs.parquet"
 test -s "$work/out/envelope.parquet"
+# The merge job ran the [[boundary]] tables too.
+test -s "$work/out/boundary.parquet"
 python3 - "$work/out/runs.parquet" "$work/single/runs.parquet" <<'EOF'
 import sys
 
@@ -127,3 +129,20 @@ assert merged.schema.equals(single.schema, check_metadata=False)
 assert merged.to_pandas().equals(single.to_pandas()), "merged Slurm rows differ from the single-machine run"
 print(f"slurm ok: {merged.num_rows} rows from a 4-task array equal the single-machine run")
 EOF
+
+# A subset-simulation campaign: one job (levels are barriers), its
+# reliability table written on the cluster.
+subset_sets=(--set campaign.method=subset --set campaign.subset.samples_per_level=100
+  --set campaign.subset.max_levels=2 --set simulation.max_time_s=1.5)
+"$bin" slurm --config configs/mars.toml "${subset_sets[@]}" --tasks 1 --cpus-per-task 1 \
+  --time 00:10:00 --out "$work/subset" --submit | tee "$work/subset.txt"
+subset=$(sed -n 's/^subset job: //p' "$work/subset.txt")
+for _ in $(seq 300); do
+  if [ -z "$(squeue -h -j "$subset" 2>/dev/null)" ]; then
+    break
+  fi
+  sleep 1
+done
+test -s "$work/subset/reliability.parquet"
+test -s "$work/subset/runs.parquet"
+echo "slurm ok: a subset-simulation campaign ran as one job"

@@ -121,7 +121,13 @@ fn slurm_writes_an_array_and_a_dependent_merge() {
         ),
         (
             &merge,
-            vec!["merge --out", "shard_4_of_4", "aggregate", "afterok"],
+            vec![
+                "merge --out",
+                "shard_4_of_4",
+                "aggregate",
+                "afterok",
+                "boundary --config",
+            ],
         ),
     ] {
         for n in needles {
@@ -157,4 +163,44 @@ fn slurm_writes_an_array_and_a_dependent_merge() {
         assert_eq!(o.status.code(), Some(2));
         assert!(String::from_utf8_lossy(&o.stderr).contains(needle));
     }
+}
+
+/// A subset-simulation campaign is one job: `--tasks 2` is refused with
+/// the reason, `--tasks 1` writes `subset.sbatch` (valid bash) and no array.
+#[test]
+fn slurm_runs_a_subset_campaign_as_one_job() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("subset");
+    let run = |tasks: &str| {
+        envelope()
+            .args(["slurm", "--config"])
+            .arg(common::config_path("mars"))
+            .args(SETS)
+            .args(["--set", "campaign.method=subset", "--tasks", tasks])
+            .args(["--cpus-per-task", "4", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap()
+    };
+    let o = run("2");
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--tasks 2") && err.contains("barrier"),
+        "{err}"
+    );
+    let o = run("1");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let job = std::fs::read_to_string(out.join("slurm/subset.sbatch")).unwrap();
+    for n in ["#SBATCH --cpus-per-task=4", "--threads", "config.toml"] {
+        assert!(job.contains(n), "{n} in\n{job}");
+    }
+    assert!(!job.contains("--shard"), "{job}");
+    assert!(!out.join("slurm/array.sbatch").exists());
+    let ok = Command::new("bash")
+        .arg("-n")
+        .arg(out.join("slurm/subset.sbatch"))
+        .status()
+        .unwrap();
+    assert!(ok.success());
 }

@@ -17,7 +17,18 @@ pub fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let plots = envelope::envelope::plot(dir, &name, &agg, &[])?;
+    // Sweeps and adaptive boundaries already in the folder (a Slurm merge
+    // job runs them first) are drawn on the heat maps.
+    let path = dir.join("boundary.parquet");
+    let boundaries: Vec<_> = if path.exists() {
+        envelope::envelope::boundary::read(&path)?
+            .into_iter()
+            .filter(|p| p.method != "monte_carlo")
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let plots = envelope::envelope::plot(dir, &name, &agg, &boundaries)?;
     outln!(
         "{}: {} envelope rows from {} landings",
         dir.display(),
@@ -35,10 +46,18 @@ pub fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
         "  wrote {}",
         envelope::envelope::summary::write(dir, &summary)?.display()
     );
-    let figures: Vec<String> = plots
+    let mut figures: Vec<String> = plots
         .iter()
         .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
         .collect();
+    // The boundaries' own figures, when they ran in this folder.
+    for e in std::fs::read_dir(dir)?.flatten() {
+        let n = e.file_name().to_string_lossy().into_owned();
+        if n.starts_with("boundary_") && n.ends_with(".svg") {
+            figures.push(n);
+        }
+    }
+    figures.sort();
     for f in envelope::envelope::post::page(dir, &summary, &agg, &figures)? {
         outln!("  wrote {}", f.display());
     }

@@ -47,9 +47,18 @@ pub fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i
             .insert("name".into(), toml::Value::String(doc.stem.clone()));
     }
     // The whole campaign is validated before anything is written.
-    let campaign =
-        envelope::envelope::validate::study(&doc, &envelope::campaign::Overrides::default())?
-            .campaign;
+    let study =
+        envelope::envelope::validate::study(&doc, &envelope::campaign::Overrides::default())?;
+    let campaign = study.campaign;
+    let subset = campaign.subset.is_some();
+    if subset && s.tasks != 1 {
+        anyhow::bail!(
+            "--tasks {}: a subset-simulation campaign is one job (--tasks 1): each level is a \
+             barrier and its chains learn their proposal in order, so a level cannot be split \
+             into array tasks; give it more --cpus-per-task instead",
+            s.tasks
+        );
+    }
     check_slurm_args(&s, campaign.cases)?;
     let out = c
         .out
@@ -63,6 +72,7 @@ pub fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i
         partition: s.partition,
         time: s.time,
         cpus_per_task: s.cpus_per_task,
+        boundaries: !study.sweeps.is_empty(),
     };
     let dir = plan.dir();
     if c.dry_run {
@@ -77,6 +87,9 @@ pub fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i
     }
     envelope::io::fs::create_dir_all(&dir.join("logs"))?;
     envelope::io::fs::write(&plan.config(), doc.to_toml())?;
+    if subset {
+        return subset_job(&plan, &campaign, s.submit);
+    }
     let array = dir.join("array.sbatch");
     let merge = dir.join("merge.sbatch");
     envelope::io::fs::write(&array, plan.array_script())?;
@@ -130,5 +143,44 @@ pub fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i
         "a failed task K reruns alone with: sbatch --array=K {}",
         array.display()
     );
+    Ok(0)
+}
+
+/// A subset-simulation campaign's one job: write, and submit or say how.
+fn subset_job(
+    plan: &envelope::cluster::slurm::Plan,
+    campaign: &envelope::campaign::Campaign,
+    submit: bool,
+) -> anyhow::Result<i32> {
+    let job = plan.dir().join("subset.sbatch");
+    envelope::io::fs::write(&job, plan.subset_script())?;
+    outln!(
+        "{}: subset simulation, {} landings per level, one job of {} CPUs (levels are barriers)",
+        plan.name,
+        campaign.cases,
+        plan.cpus_per_task
+    );
+    outln!("  wrote {}", plan.config().display());
+    outln!("        {}", job.display());
+    if !submit {
+        outln!("submit with:");
+        outln!("  sbatch {}", job.display());
+        return Ok(0);
+    }
+    let o = std::process::Command::new("sbatch")
+        .arg("--parsable")
+        .arg(&job)
+        .output()
+        .map_err(|e| anyhow::anyhow!("cannot run sbatch ({e}): is Slurm installed here?"))?;
+    if !o.status.success() {
+        anyhow::bail!(
+            "sbatch {} failed: {}",
+            job.display(),
+            String::from_utf8_lossy(&o.stderr).trim()
+        );
+    }
+    let id = String::from_utf8_lossy(&o.stdout).trim().to_string();
+    outln!("subset job: {}", id.split(';').next().unwrap_or(""));
+    outln!("logs in {}", plan.dir().join("logs").display());
     Ok(0)
 }

@@ -9,7 +9,15 @@
 //!   skipping a finished one, so a rerun of a failed task redoes that shard
 //!   only) and `OUT/slurm/merge.sbatch` (`envelope merge`, then `envelope
 //!   aggregate` for the envelope tables), with the resolved config beside
-//!   them in `OUT/slurm/config.toml`.
+//!   them in `OUT/slurm/config.toml`. When the config has `[[boundary]]`
+//!   tables the merge job runs them (`envelope boundary`, on its CPUs)
+//!   before the envelope tables, so that the plots draw them.
+//! * A subset-simulation campaign is one job, `OUT/slurm/subset.sbatch`:
+//!   each level is a barrier (its threshold and seeds come from the whole
+//!   level before), and within a level the adaptive proposal learns its
+//!   scale from the chains in order, so a level cannot be split into
+//!   independent array tasks without changing the estimate. The job runs
+//!   the levels in turn, each level's landings across its CPUs.
 
 use std::path::{Path, PathBuf};
 
@@ -76,6 +84,8 @@ pub struct Plan {
     pub time: Option<String>,
     /// CPUs per task (the threads of each shard).
     pub cpus_per_task: u32,
+    /// The config has `[[boundary]]` tables (run by the merge job).
+    pub boundaries: bool,
 }
 
 /// Check a Slurm time limit: `HH:MM:SS` or `D-HH:MM:SS`.
@@ -182,6 +192,25 @@ exec {bin} --config {config} --shard slurm --quiet --out "$shard" "${{resume[@]}
         s
     }
 
+    /// A subset-simulation campaign's one job (module doc).
+    pub fn subset_script(&self) -> String {
+        let mut s = self.header(&format!("envelope-{}", self.name), "subset.out");
+        s += &format!(
+            r#"# Campaign {name}: subset simulation, one job. Each level is a barrier
+# (its threshold and seeds come from the whole level before) and its chains
+# learn their proposal in order, so the levels run in turn here, each
+# level's landings across this job's CPUs.
+set -euo pipefail
+exec {bin} --config {config} --quiet --out {out} --threads "${{SLURM_CPUS_PER_TASK:-1}}"
+"#,
+            name = self.name,
+            bin = q(&self.binary),
+            config = q(&self.config()),
+            out = q(&self.out),
+        );
+        s
+    }
+
     /// The merge job: after every array task succeeded.
     pub fn merge_script(&self) -> String {
         let mut s = self.header(&format!("envelope-{}-merge", self.name), "merge.out");
@@ -193,8 +222,19 @@ exec {bin} --config {config} --shard slurm --quiet --out "$shard" "${{resume[@]}
 set -euo pipefail
 {bin} merge --out {out} \
   {shards}
-{bin} aggregate {out} --config {config}
+{boundary}{bin} aggregate {out} --config {config}
 "#,
+            boundary = if self.boundaries {
+                format!(
+                    "# The [[boundary]] sweeps and adaptive designs, on this job's CPUs.\n\
+                     {} boundary --config {} --out {} --threads \"${{SLURM_CPUS_PER_TASK:-1}}\"\n",
+                    q(&self.binary),
+                    q(&self.config()),
+                    q(&self.out)
+                )
+            } else {
+                String::new()
+            },
             name = self.name,
             n = self.tasks,
             out = q(&self.out),

@@ -1000,7 +1000,10 @@ fn plot_boundaries(
                 for level in levels {
                     let at: Vec<_> = of.iter().filter(|p| p.level == level).collect();
                     let xs: Vec<f64> = at.iter().map(|p| p.x_value).collect();
-                    let name = format!("{label}, P(fail) = {level}");
+                    let name = match pts[0].series.is_empty() {
+                        true => format!("P(fail) = {level}"),
+                        false => format!("{label}, P = {level}"),
+                    };
                     let line = |f: fn(&Point) -> f64| at.iter().map(|p| f(p)).collect::<Vec<_>>();
                     data.push((
                         name.clone(),
@@ -1013,12 +1016,8 @@ fn plot_boundaries(
                             }
                         }),
                     ));
-                    data.push((
-                        format!("{name}: band bottom"),
-                        xs.clone(),
-                        line(|p| p.y_safe),
-                    ));
-                    data.push((format!("{name}: band top"), xs, line(|p| p.y_fail)));
+                    data.push((format!("{name}: band from"), xs.clone(), line(|p| p.y_safe)));
+                    data.push((format!("{name}: band to"), xs, line(|p| p.y_fail)));
                 }
                 continue;
             }
