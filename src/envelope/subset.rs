@@ -441,17 +441,18 @@ mod tests {
     /// of the CoV measured across seeds.
     ///
     /// Measured with adaptive conditional sampling (`cargo test --release
-    /// --lib subset -- --nocapture`, 400 seeds): β = 3 bias +2 %, CoV 0.220
-    /// reported and 0.229 measured, coverage 0.945; β = 4 bias +4 %, CoV
-    /// 0.293 vs 0.351, coverage 0.89; the paraboloid bias +2 %, CoV 0.255 vs
-    /// 0.306, coverage 0.895. The independent-level CoV still falls short
-    /// by 15-20 % where there are four or five levels (the correlation
-    /// between levels it neglects), so coverage misses the issue's 0.90 by
-    /// about a point there: those cases are held to 0.85 and the shortfall
-    /// is reported (issue 19).
-    /// Seeds per calibration (the issue asks at least 200; the coverage of
-    /// 400 has a standard error of 1.5 %).
-    const SEEDS: u64 = 400;
+    /// --lib subset -- --nocapture`, 1000 seeds): β = 3 bias +1.5 %, CoV
+    /// 0.220 reported and 0.228 measured, coverage 0.938; β = 4 bias +3.6 %,
+    /// CoV 0.293 vs 0.334, coverage 0.917; the paraboloid bias +1.7 %, CoV
+    /// 0.255 vs 0.315, coverage 0.886. The independent-level CoV falls
+    /// short by 12-19 % where there are four or five levels (the
+    /// correlation between levels it neglects), so the paraboloid's coverage
+    /// misses the issue's 0.90 by about a point: it is held to 0.85 and the
+    /// shortfall is reported (issue 19). With 400 seeds β = 4 gave 0.89:
+    /// the coverage of 400 seeds has a standard error of 1.5 %, of 1000
+    /// seeds 0.9 %.
+    /// Seeds per calibration (the issue asks at least 200).
+    const SEEDS: u64 = 1000;
 
     fn calibrated(
         name: &str,
@@ -512,7 +513,7 @@ mod tests {
     #[test]
     fn linear_limit_states() {
         let phi = Normal::new(0.0, 1.0).unwrap();
-        for (beta, coverage) in [(3.0, 0.90), (4.0, 0.85)] {
+        for (beta, coverage) in [(3.0, 0.90), (4.0, 0.90)] {
             let d = 10;
             let truth = phi.cdf(-beta);
             calibrated(
