@@ -331,7 +331,7 @@ fn subset_campaign(
             }
         );
     }
-    outln!("  the rows are not an independent sample: no envelopes, P(safe) or sensitivities are written");
+    outln!("  the rows are not an independent sample: no envelopes, P(safe), sensitivities or report.html are written (reliability.parquet holds the estimates)");
     for f in &r.files {
         outln!("  wrote {}", f.display());
     }

@@ -541,20 +541,9 @@ pub fn plot(
             .map(|r| (r.x_lo, r.x_hi, r.y_lo, r.y_hi, r.p_failure(), r.n))
             .collect();
         let (x, y) = (rows[0].x.as_str(), rows[0].y.as_str());
-        let curve: Vec<(f64, f64)> = boundary
-            .iter()
-            .filter(|p| {
-                p.method == "sweep"
-                    && p.x == x
-                    && p.y == y
-                    && p.criterion == rows[0].criterion
-                    && p.y_critical.is_finite()
-            })
-            .filter(|p| {
-                p.series_value.is_nan()
-                    || Some(p.series_value)
-                        == boundary.iter().find(|q| q.x == x).map(|q| q.series_value)
-            })
+        let criterion = rows[0].criterion;
+        let curve: Vec<(f64, f64)> = drawn(boundary, "sweep", (x, y), criterion)
+            .filter(|p| p.y_critical.is_finite())
             .map(|p| (p.x_value, p.y_critical))
             .collect();
         // The Monte Carlo boundary of this envelope at P = 50 %, with its
@@ -567,23 +556,8 @@ pub fn plot(
             .collect();
         // The adaptive contour at P = 50 % on the same inputs and
         // criterion, with its band (the first curve of its series).
-        let adaptive: Vec<(f64, f64, f64, f64)> = boundary
-            .iter()
-            .filter(|p| {
-                p.method == "adaptive"
-                    && p.x == x
-                    && p.y == y
-                    && p.criterion == rows[0].criterion
-                    && (p.level - 0.5).abs() < 1e-9
-            })
-            .filter(|p| {
-                p.series_value.is_nan()
-                    || Some(p.series_value)
-                        == boundary
-                            .iter()
-                            .find(|q| q.method == "adaptive" && q.x == x)
-                            .map(|q| q.series_value)
-            })
+        let adaptive: Vec<(f64, f64, f64, f64)> = drawn(boundary, "adaptive", (x, y), criterion)
+            .filter(|p| (p.level - 0.5).abs() < 1e-9)
             .map(|p| {
                 let y = if p.safe_at_max {
                     p.y_safe
@@ -623,6 +597,24 @@ pub fn plot(
         &panels,
     )?);
     Ok(files)
+}
+
+/// The rows of `method` over the inputs `(x, y)` with `criterion` that a
+/// heat map draws: those without series, or of the method's first series
+/// value on those inputs.
+fn drawn<'a>(
+    boundary: &'a [boundary::Point],
+    method: &'a str,
+    (x, y): (&'a str, &'a str),
+    criterion: &'a str,
+) -> impl Iterator<Item = &'a boundary::Point> {
+    let on = move |p: &&boundary::Point| p.method == method && p.x == x && p.y == y;
+    let first = boundary.iter().find(on).map(|p| p.series_value);
+    boundary
+        .iter()
+        .filter(on)
+        .filter(move |p| p.criterion == criterion)
+        .filter(move |p| p.series_value.is_nan() || Some(p.series_value) == first)
 }
 
 /// What `aggregate` computed.
