@@ -156,6 +156,22 @@ fn subset_rows_are_identical_for_any_thread_count() {
     );
     let (_, rel) = common::read_parquet(&da.path().join("reliability.parquet"));
     assert_eq!(rel[0].num_rows(), 2);
+    // report.html shows each mode's estimate (its exact value in
+    // data-value), the margin tails figure inline, and says what it leaves
+    // out; converged modes have no bound.
+    let page = std::fs::read_to_string(da.path().join("report.html")).unwrap();
+    for m in &a.modes {
+        let needle = format!(
+            "id=\"p-{}\" data-value=\"{:e}\"",
+            m.mode.name(),
+            m.estimate.probability
+        );
+        assert!(page.contains(&needle), "{needle} not in report.html");
+        assert_eq!(m.estimate.converged, m.estimate.bound().is_nan());
+    }
+    assert!(page.contains("<svg") && page.contains("no envelopes"));
+    assert!(!page.contains("<script"));
+    assert!(da.path().join("reliability_tail.svg").exists());
     for f in rel[0].schema().fields() {
         if f.data_type() == &arrow::datatypes::DataType::Float64 {
             assert!(

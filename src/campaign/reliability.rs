@@ -22,7 +22,7 @@
 //! rows are not an independent sample (the conditional levels crowd the
 //! failure region), so a subset campaign writes no envelopes, P(safe) or
 //! sensitivities: `reliability.parquet` holds the estimates, one row per
-//! mode. Runs are deterministic (chains seeded from (seed, mode, level,
+//! mode, and `report.html` shows them ([`crate::envelope::report_subset`]). Runs are deterministic (chains seeded from (seed, mode, level,
 //! chain)); a subset campaign is one job: no `--shard` and no `--resume`.
 
 use std::path::PathBuf;
@@ -280,12 +280,42 @@ pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
     write_runs(c, plan, &runs, &all)?;
     let reliability = opts.out.join("reliability.parquet");
     write_reliability(c, &reliability, &modes)?;
+    let wall_time_s = start.elapsed().as_secs_f64();
+    let raw = c.doc.raw()?;
+    let box_description = raw.campaign.box_description.clone().unwrap_or_else(|| {
+        format!(
+            "the box of its [dispersions] ({} dispersed inputs)",
+            dims.len()
+        )
+    });
+    let page = crate::envelope::report_subset::Run {
+        name: &c.name(),
+        seed: c.spec.seed,
+        per_level: (n, plan.settings.p0),
+        landings: all.len() as u64,
+        wall_time_s,
+        box_description,
+        dispersions: dims,
+    };
+    let rows: Vec<crate::envelope::report_subset::ModeRow> = modes
+        .iter()
+        .map(|m| crate::envelope::report_subset::ModeRow {
+            mode: m.mode.name(),
+            estimate: &m.estimate,
+            landings: m.landings,
+            numerical_failures: m.numerical_failures,
+        })
+        .collect();
+    let mut files = vec![runs, reliability];
+    files.extend(crate::envelope::report_subset::write(
+        &opts.out, &page, &rows,
+    )?);
     Ok(Report {
         landings: all.len() as u64,
         modes,
-        wall_time_s: start.elapsed().as_secs_f64(),
+        wall_time_s,
         threads,
-        files: vec![runs, reliability],
+        files,
     })
 }
 
@@ -376,6 +406,10 @@ fn write_reliability(
         Field::new("landings", DataType::UInt64, false),
         Field::new("numerical_failures", DataType::UInt64, false),
         Field::new("converged", DataType::Boolean, false),
+        unit_field(
+            "p_failure_bound",
+            "1 (probability; not converged: P(fail) is at most this, NaN when converged)",
+        ),
     ]));
     let f = |get: fn(&ModeEstimate) -> f64| -> ArrayRef {
         Arc::new(Float64Array::from_iter_values(modes.iter().map(get)))
@@ -408,6 +442,7 @@ fn write_reliability(
         Arc::new(BooleanArray::from_iter(
             modes.iter().map(|m| Some(m.estimate.converged)),
         )),
+        f(|m| m.estimate.bound()),
     ];
     let meta = crate::io::parquet::metadata(&c.doc.to_toml(), &[("method", "subset".into())]);
     crate::io::parquet::write_table(path, schema, cols, &meta)

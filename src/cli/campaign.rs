@@ -320,9 +320,13 @@ fn subset_campaign(
             e.levels.len(),
             m.landings,
             if e.converged {
-                ""
+                String::new()
             } else {
-                " (not converged: max_levels reached, an upper bound)"
+                format!(
+                    " (not converged: max_levels reached; P({}) is at most {:.3e}, the probability of the last level's threshold)",
+                    m.mode.name(),
+                    e.bound()
+                )
             },
             if m.numerical_failures > 0 {
                 format!(", {} numerical failures counted as failed", m.numerical_failures)
@@ -331,7 +335,7 @@ fn subset_campaign(
             }
         );
     }
-    outln!("  the rows are not an independent sample: no envelopes, P(safe), sensitivities or report.html are written (reliability.parquet holds the estimates)");
+    outln!("  the rows are not an independent sample: no envelopes, P(safe) or sensitivities are written (report.html and reliability.parquet give the estimates)");
     for f in &r.files {
         outln!("  wrote {}", f.display());
     }

@@ -12,6 +12,7 @@ pub mod interval;
 pub mod monte_carlo;
 pub mod post;
 pub mod report;
+pub mod report_subset;
 pub mod requirements;
 pub mod runs;
 pub mod sensitivity;

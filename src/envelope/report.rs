@@ -32,7 +32,7 @@ pub struct RunInfo<'a> {
     pub manifest: &'a serde_json::Value,
 }
 
-fn esc(s: &str) -> String {
+pub(crate) fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
@@ -57,7 +57,7 @@ fn pct(p: f64) -> String {
 }
 
 /// A figure file's SVG, inline (the XML declaration dropped).
-fn inline_svg(path: &Path) -> Option<String> {
+pub(crate) fn inline_svg(path: &Path) -> Option<String> {
     let text = std::fs::read_to_string(path).ok()?;
     let start = text.find("<svg")?;
     Some(text[start..].to_string())
@@ -320,7 +320,7 @@ pub fn write(
     Ok(path)
 }
 
-const CSS: &str = "body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}\
+pub(crate) const CSS: &str = "body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}\
 h1{font-size:1.6em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em}\
 table{border-collapse:collapse;margin:.5em 0 1em}td,th{padding:.2em .6em;border-bottom:1px solid #eee;text-align:left}\
 td.num{text-align:right;font-variant-numeric:tabular-nums}.big{font-size:1.3em}.run{color:#555}\

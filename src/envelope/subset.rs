@@ -107,6 +107,18 @@ pub struct Estimate {
 }
 
 impl Estimate {
+    /// Without convergence, the bound P(fail) cannot exceed: the
+    /// probability of a margin at or below the last positive threshold,
+    /// `Π p_i` over every level but the one ended at 0 (NaN when converged:
+    /// the estimate stands).
+    pub fn bound(&self) -> f64 {
+        if self.converged {
+            return f64::NAN;
+        }
+        let n = self.levels.len().saturating_sub(1);
+        self.levels[..n].iter().map(|l| l.probability).product()
+    }
+
     /// All limit-state evaluations.
     pub fn evaluations(&self) -> usize {
         self.levels.iter().map(|l| l.evaluations).sum()
@@ -589,5 +601,24 @@ mod tests {
             .unwrap()
             .install(|| estimate(3, 7, &s, g));
         assert_eq!(many, one);
+    }
+
+    /// Stopped short of the failure level, the estimate says so and bounds
+    /// P(fail) by the probability of its last positive threshold: `p0^m`
+    /// after `m` conditional levels, above the true `Φ(−4.5)`.
+    #[test]
+    fn an_unconverged_estimate_is_bounded_by_its_last_threshold() {
+        let g = |u: &[f64]| 4.5 - u[0];
+        let s = Settings {
+            max_levels: 2,
+            ..Settings::default()
+        };
+        let e = estimate(2, 3, &s, g);
+        assert!(!e.converged);
+        let truth = 3.398e-6;
+        assert!((e.bound() - s.p0 * s.p0).abs() < 1e-12, "{}", e.bound());
+        assert!(e.bound() > truth && e.probability <= e.bound());
+        let done = estimate(2, 3, &Settings::default(), g);
+        assert!(done.converged && done.bound().is_nan());
     }
 }
