@@ -161,9 +161,14 @@ pub fn write(dir: &Path, run: &Run, modes: &[ModeRow]) -> crate::Result<Vec<Path
     for d in run.dispersions {
         let _ = write!(
             h,
-            "<tr><td><code>{}</code></td><td>{}</td></tr>",
+            "<tr><td><code>{}</code></td><td>{}{}</td></tr>",
             esc(&d.key),
-            esc(&d.distribution.to_string())
+            esc(&d.distribution.to_string()),
+            if d.relative {
+                " × configured value"
+            } else {
+                ""
+            }
         );
     }
     h.push_str("</table></section><section><h2>Tables</h2><ul>");
