@@ -202,19 +202,7 @@ pub fn write(
         pct(summary.p_safe_lower_95),
         esc(&summary.p_safe_box)
     );
-    for d in run.dispersions {
-        let _ = write!(
-            h,
-            "<tr><td><code>{}</code></td><td>{}{}</td></tr>",
-            esc(&d.key),
-            esc(&d.distribution.to_string()),
-            if d.relative {
-                " × configured value"
-            } else {
-                ""
-            }
-        );
-    }
+    dispersion_rows(&mut h, run.dispersions);
     h.push_str("</table></section>");
     h.push_str("<section><h2>Outcomes and margins</h2><table class=\"share\"><tr><th>outcome</th><th>landings</th><th>share</th><th></th></tr>");
     for (k, v) in &summary.outcomes {
@@ -328,6 +316,23 @@ table.tornado{width:100%;table-layout:fixed}table.tornado td:first-child{width:4
 td.bar div{height:.9em}div.pos{background:#d62728}div.neg{background:#1f77b4}\
 table.share{min-width:60%}td.sharebar{width:45%}td.sharebar div{height:.9em}\
 figure{margin:1em 0}figure svg{max-width:100%;height:auto}figcaption{color:#555;font-size:.9em}";
+
+/// One table row per dispersed key: the key and its distribution.
+pub(crate) fn dispersion_rows(h: &mut String, dispersions: &[Dispersion]) {
+    for d in dispersions {
+        let _ = write!(
+            h,
+            "<tr><td><code>{}</code></td><td>{}{}</td></tr>",
+            esc(&d.key),
+            esc(&d.distribution.to_string()),
+            if d.relative {
+                " × configured value"
+            } else {
+                ""
+            }
+        );
+    }
+}
 
 /// One row of a share table: name, count, percentage and a bar.
 fn share_row(h: &mut String, name: &str, count: u64, landings: u64, colour: &str) {

@@ -9,7 +9,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::report::{esc, inline_svg, CSS};
+use super::report::{dispersion_rows, esc, inline_svg, CSS};
 use super::subset::Estimate;
 use crate::campaign::dispersion::Dispersion;
 
@@ -158,19 +158,7 @@ pub fn write(dir: &Path, run: &Run, modes: &[ModeRow]) -> crate::Result<Vec<Path
         );
     }
     h.push_str("<section><h2>Dispersions</h2><table><tr><th>key</th><th>distribution</th></tr>");
-    for d in run.dispersions {
-        let _ = write!(
-            h,
-            "<tr><td><code>{}</code></td><td>{}{}</td></tr>",
-            esc(&d.key),
-            esc(&d.distribution.to_string()),
-            if d.relative {
-                " × configured value"
-            } else {
-                ""
-            }
-        );
-    }
+    dispersion_rows(&mut h, run.dispersions);
     h.push_str("</table></section><section><h2>Tables</h2><ul>");
     for t in ["runs.parquet", "reliability.parquet"] {
         let _ = write!(h, "<li><a href=\"{t}\">{t}</a></li>");
