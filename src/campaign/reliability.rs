@@ -397,7 +397,7 @@ fn write_reliability(
         unit_field("p_failure", "1 (probability)"),
         unit_field(
             "cov",
-            "1 (coefficient of variation, chain correlation included)",
+            "1 (coefficient of variation, chain and sibling-chain correlation included)",
         ),
         unit_field("p_failure_lower_95", "1 (probability)"),
         unit_field("p_failure_upper_95", "1 (probability)"),

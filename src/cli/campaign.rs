@@ -310,7 +310,7 @@ fn subset_campaign(
     for m in &r.modes {
         let e = &m.estimate;
         outln!(
-            "  P({}) = {:.3e}, CoV {:.2} (chain correlation included, levels taken as independent: a lower bound), \
+            "  P({}) = {:.3e}, CoV {:.2} (chain and sibling-chain correlation included, levels taken as independent: a lower bound), \
              95 % interval [{:.3e}, {:.3e}], {} levels, {} landings{}{}",
             m.mode.name(),
             e.probability,

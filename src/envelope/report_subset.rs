@@ -140,8 +140,9 @@ pub fn write(dir: &Path, run: &Run, modes: &[ModeRow]) -> crate::Result<Vec<Path
         );
     }
     h.push_str(
-        "</table><p>The coefficient of variation counts each level's chain correlation but \
-         takes the levels as independent, so it is a lower bound; the interval is lognormal. \
+        "</table><p>The coefficient of variation counts the correlation along each level's \
+         chains and between chains seeded from one chain of the level before, but takes the \
+         levels as independent, so it is a lower bound; the interval is lognormal. \
          A landing with no margin (a numerical failure) counts as failed.</p></section>",
     );
     if let Some(svg) = files

@@ -18,14 +18,20 @@
 //!
 //! Coefficient of variation: level 0 is a plain Monte Carlo fraction,
 //! `δ_0² = (1 − P_0)/(P_0 N)`. A conditional level's states are correlated
-//! along their chains: `δ_j² = (1 − P_j)/(P_j N) (1 + γ_j)`, with
-//! `γ_j = 2 Σ_{k=1}^{N_s−1} (1 − k/N_s) ρ_j(k)` and `ρ_j(k)` the
-//! correlation of the failure indicators `k` steps apart within a chain.
-//! The levels are taken as independent, `δ² = Σ δ_j²` (Au and Beck's
-//! approximation; it neglects the correlation between levels, so it is a
-//! lower bound: right for `Φ(−3)`, 15-20 % low for `Φ(−4)` and a
-//! paraboloid with adaptive conditional sampling, about 30 % low with the
-//! modified Metropolis rule; see the tests). The 95 % interval is lognormal:
+//! along their chains, and chains whose seeds came from one chain of the
+//! level before (siblings) are correlated with each other. Au and Beck's
+//! `δ_j² = (1 − P_j)/(P_j N) (1 + γ_j)`, `γ_j = 2 Σ_{k=1}^{N_s−1} (1 −
+//! k/N_s) ρ_j(k)` with `ρ_j(k)` the correlation of the failure indicators
+//! `k` steps apart within a chain, holds the first and takes the chains as
+//! independent. Here `δ_j²` is instead the cluster-robust variance of
+//! `P_j` over families of siblings (their indicator sums taken as
+//! independent, [`clustered_variance`]), which holds both; `γ_j` is still
+//! reported. The levels are taken as independent, `δ² = Σ δ_j²`: this
+//! neglects the correlation between levels, so it is still a lower bound,
+//! right for `Φ(−3)`, about 10 % low for `Φ(−4)` and 15 % low for a
+//! paraboloid with adaptive conditional sampling (Au and Beck's `γ` alone
+//! was 12-19 % low there), and about 20 % low with the modified Metropolis
+//! rule; see the tests. The 95 % interval is lognormal:
 //! `P exp(±1.96 √ln(1 + δ²))`.
 //!
 //! Every random number comes from a ChaCha8 stream named by (seed, level,
@@ -136,6 +142,30 @@ type Point = (Vec<f64>, f64);
 
 /// The chain-correlation factor of indicators `I = g ≤ b` over `chains`
 /// (each in step order), with `p` their mean.
+/// The variance of a level's estimate `p` (the fraction of its points at
+/// or below `b`), clustered by family: chains whose seeds came from one
+/// chain of the level before start from correlated states, so the
+/// indicator sums of whole families, not of single points or chains, are
+/// taken as independent (the cluster-robust variance,
+/// `F/(F − 1) Σ_f (S_f − n_f p)² / N²` over the `F` families). It holds the
+/// within-chain correlation of `γ` and the correlation between sibling
+/// chains that `γ` leaves out.
+fn clustered_variance(chains: &[Vec<Point>], family: &[usize], b: f64, p: f64) -> f64 {
+    let mut sums: std::collections::BTreeMap<usize, (f64, f64)> = Default::default();
+    for (c, f) in chains.iter().zip(family) {
+        let e = sums.entry(*f).or_default();
+        e.0 += c.iter().filter(|x| x.1 <= b).count() as f64;
+        e.1 += c.len() as f64;
+    }
+    let n: f64 = sums.values().map(|v| v.1).sum();
+    let f = sums.len() as f64;
+    if f < 2.0 || n == 0.0 {
+        return p * (1.0 - p) / n.max(1.0);
+    }
+    let ss: f64 = sums.values().map(|(s, m)| (s - m * p).powi(2)).sum();
+    f / (f - 1.0) * ss / (n * n)
+}
+
 fn gamma(chains: &[Vec<Point>], b: f64, p: f64) -> f64 {
     let ns = chains.first().map_or(0, |c| c.len());
     let var = p * (1.0 - p);
@@ -212,6 +242,9 @@ pub fn estimate_from(
         })
         .collect();
     let mut chains: Vec<Vec<Point>> = Vec::new();
+    // Each chain's family: the chain of the level before its seed came
+    // from (at level 1, the level-0 point itself).
+    let mut family: Vec<usize> = Vec::new();
     let mut levels = Vec::new();
     let mut probability = 1.0;
     let mut cov2 = 0.0;
@@ -233,7 +266,11 @@ pub fn estimate_from(
             gamma(&chains, b, p)
         };
         if p > 0.0 {
-            cov2 += (1.0 - p) / (p * points.len() as f64) * (1.0 + gam);
+            cov2 += if level == 0 {
+                (1.0 - p) / (p * points.len() as f64)
+            } else {
+                clustered_variance(&chains, &family, b, p) / (p * p)
+            };
         }
         probability *= p;
         levels.push(Level {
@@ -265,6 +302,17 @@ pub fn estimate_from(
             .iter()
             .map(|i| points[*i].clone())
             .collect();
+        // A point's chain: its index at level 0, else its chain's.
+        let mut parents: Vec<usize> = order[..seeds_per_level]
+            .iter()
+            .map(|i| if level == 0 { *i } else { i / steps })
+            .collect();
+        if s.proposal == Proposal::AdaptiveConditional {
+            // The same permutation as the seeds' shuffle (it depends on
+            // the length and the stream only).
+            parents.shuffle(&mut rng(seed, level + 1, SHUFFLE_STREAM));
+        }
+        family = parents;
         chains = match s.proposal {
             Proposal::ModifiedMetropolis => seeds
                 .into_par_iter()
@@ -453,16 +501,14 @@ mod tests {
     /// of the CoV measured across seeds.
     ///
     /// Measured with adaptive conditional sampling (`cargo test --release
-    /// --lib subset -- --nocapture`, 1000 seeds): β = 3 bias +1.5 %, CoV
-    /// 0.220 reported and 0.228 measured, coverage 0.938; β = 4 bias +3.6 %,
-    /// CoV 0.293 vs 0.334, coverage 0.917; the paraboloid bias +1.7 %, CoV
-    /// 0.255 vs 0.315, coverage 0.886. The independent-level CoV falls
-    /// short by 12-19 % where there are four or five levels (the
-    /// correlation between levels it neglects), so the paraboloid's coverage
-    /// misses the issue's 0.90 by about a point: it is held to 0.85 and the
-    /// shortfall is reported (issue 19). With 400 seeds β = 4 gave 0.89:
-    /// the coverage of 400 seeds has a standard error of 1.5 %, of 1000
-    /// seeds 0.9 %.
+    /// --lib subset -- --nocapture`, 1000 seeds), with the CoV clustered by
+    /// sibling chains: β = 3 bias +1.5 %, CoV 0.225 reported and 0.228
+    /// measured, coverage 0.943; β = 4 bias +3.6 %, CoV 0.305 vs 0.334,
+    /// coverage 0.923; the paraboloid bias +1.7 %, CoV 0.269 vs 0.315,
+    /// coverage 0.904 (2000 seeds: 0.938, 0.925, 0.914). With Au and Beck's
+    /// `γ` alone (chains independent) the CoV was 0.220, 0.293, 0.255 and
+    /// the paraboloid's coverage 0.886, short of the issue's 0.90. The
+    /// coverage of 1000 seeds has a standard error of 0.9 %.
     /// Seeds per calibration (the issue asks at least 200).
     const SEEDS: u64 = 1000;
 
@@ -563,7 +609,7 @@ mod tests {
                     w * f(i as f64 * h)
                 })
                 .sum::<f64>();
-        calibrated("paraboloid", 4, truth, Some(0.85), |u| {
+        calibrated("paraboloid", 4, truth, Some(0.90), |u| {
             beta - u[0] + kappa * u[1..].iter().map(|x| x * x).sum::<f64>()
         });
     }
@@ -573,9 +619,9 @@ mod tests {
     /// pulls every candidate toward the origin (`ξ = ρ u + σ ε` has
     /// `E|ξ|² < |u|²` out here), so its chains hardly move and the
     /// estimate is biased high (+64 % over 200 seeds): this domain takes
-    /// the modified Metropolis proposal, whose bias is 1 % here; its
-    /// independent-level CoV is about 30 % low (0.311 against 0.456
-    /// measured), so only the bias is held.
+    /// the modified Metropolis proposal, whose bias is 2 % here; its
+    /// clustered CoV is about 20 % low (0.344 against 0.439 measured over
+    /// 1000 seeds, coverage 0.87), so only the bias is held.
     #[test]
     fn spherical_limit_state_with_modified_metropolis() {
         let r2 = 23.5;
