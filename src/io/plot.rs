@@ -556,7 +556,20 @@ pub fn heat_map(
         let (root, bar) = root.split_horizontally(root.dim_in_pixel().0 as i32 - 110);
         colour_bar(&bar, top).map_err(e)?;
         let (x0, x1) = bounds(cells.iter().flat_map(|c| [&c.0, &c.1]));
-        let (y0, y1) = bounds(cells.iter().flat_map(|c| [&c.2, &c.3]));
+        // The y range holds the cells and every curve drawn over them, so
+        // that a boundary above the envelope's bins shows, not clipped.
+        let (y0, y1) = bounds(
+            cells
+                .iter()
+                .flat_map(|c| [&c.2, &c.3])
+                .chain(curve.iter().map(|p| &p.1))
+                .chain(
+                    monte_carlo
+                        .iter()
+                        .chain(adaptive)
+                        .flat_map(|p| [&p.1, &p.2, &p.3]),
+                ),
+        );
         let mut said = Vec::new();
         if !curve.is_empty() {
             said.push("black: sweep");
@@ -572,8 +585,10 @@ pub fn heat_map(
         } else {
             format!("{title} ({})", said.join("; "))
         };
+        // A long title in a smaller font, so that it fits the width.
+        let size = if caption.chars().count() > 90 { 13 } else { 17 };
         let mut chart = ChartBuilder::on(&root)
-            .caption(caption, ("sans-serif", 17))
+            .caption(caption, ("sans-serif", size))
             .margin(12)
             .x_label_area_size(45)
             .y_label_area_size(70)
