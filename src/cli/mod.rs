@@ -151,7 +151,7 @@ enum Command {
         #[arg(long, value_name = "ID", requires = "from")]
         sample: Option<u64>,
     },
-    /// Run just the [[boundary]] sweeps: boundary.parquet.
+    /// Run just the [[boundary]] sweeps and adaptive designs: boundary.parquet.
     Boundary {
         /// Worker threads (default: all cores).
         #[arg(long)]
