@@ -111,7 +111,7 @@ pub fn fit(design: &[Landed], q: [f64; 2], neighbours: usize) -> Fit {
         .sqrt()
         .max(H_MIN);
     // Features and weights, dropping landings with no weight.
-    let mut rows: Vec<(Vector3<f64>, f64, f64)> = design
+    let rows: Vec<(Vector3<f64>, f64, f64)> = design
         .iter()
         .filter_map(|l| {
             let w = (-0.5 * d2(l) / (h * h)).exp();
@@ -121,7 +121,6 @@ pub fn fit(design: &[Landed], q: [f64; 2], neighbours: usize) -> Fit {
             })
         })
         .collect();
-    rows.shrink_to_fit();
     let prior = Vector3::new(TAU_A.powi(-2), TAU_B.powi(-2), TAU_B.powi(-2));
     let objective = |b: &Vector3<f64>| -> f64 {
         let mut f = 0.5 * b.component_mul(b).dot(&prior);
