@@ -6,15 +6,27 @@
 //! threshold `b_j` is the `p0`-quantile of `g` (midway between the
 //! `p0 N`-th and the next value), and the `p0 N` points below it seed as
 //! many Markov chains of `1/p0` states each, conditional on `g ≤ b_j`. The
-//! chains propose by adaptive conditional sampling (Papaioannou et al.
-//! 2015, the default: [`adaptive_chains`]) or by Au and Beck's modified
-//! Metropolis rule (every coordinate proposes `ξ_i = u_i + σ ε` and keeps
-//! it with probability `min(1, φ(ξ_i)/φ(u_i))`); either way the whole
-//! candidate is taken only if `g(ξ) ≤ b_j`, else the chain repeats its
-//! state. When the quantile falls below zero, the last level's failure
+//! chains propose by adaptive conditional sampling (after Papaioannou et
+//! al. 2015, the default: [`conditional_chain`]) or by Au and Beck's
+//! modified Metropolis rule (every coordinate proposes `ξ_i = u_i + σ ε`
+//! and keeps it with probability `min(1, φ(ξ_i)/φ(u_i))`); either way the
+//! whole candidate is taken only if `g(ξ) ≤ b_j`, else the chain repeats
+//! its state. When the quantile falls below zero, the last level's failure
 //! fraction closes the estimate `P = Π_j P_j`. Conditional sampling pulls
 //! candidates toward the origin, so a failure domain all around it (a
 //! sphere) takes the modified Metropolis proposal (see the tests).
+//!
+//! **One proposal scale a level.** Papaioannou et al. adapt the scale λ
+//! of the conditional proposal within a level, after each tenth of its
+//! chains; that makes a level's chains a sequence, and a level could not be
+//! split across machines without changing the estimate. Here λ is held
+//! over a level and adapted between levels from the acceptance of the
+//! level before ([`SCALE_GAIN`]), so the chains of a level are independent
+//! given its plan ([`LevelPlan`]): any subset of them runs anywhere and
+//! gives the same states. Measured against the within-level adaptation
+//! (1000 seeds): the CoV of `Φ(−3)` 0.242 against 0.225, `Φ(−4)` 0.327
+//! against 0.305, the paraboloid 0.294 against 0.269; coverage 0.941,
+//! 0.932 and 0.901 against 0.943, 0.923 and 0.904.
 //!
 //! Coefficient of variation: level 0 is a plain Monte Carlo fraction,
 //! `δ_0² = (1 − P_0)/(P_0 N)`. A conditional level's states are correlated
@@ -37,10 +49,9 @@
 //! Every random number comes from a ChaCha8 stream named by (seed, level,
 //! chain), and the chains of one level run in parallel with their results
 //! kept in chain order, so the estimate depends on the seed only, not on
-//! the thread count.
+//! the thread count or on how a level's chains were split.
 
 use rand::rngs::ChaCha8Rng;
-use rand::seq::SliceRandom;
 use rand::{RngExt as _, SeedableRng};
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
@@ -138,7 +149,7 @@ fn rng(seed: u64, level: usize, chain: usize) -> ChaCha8Rng {
 }
 
 /// One point and its limit-state value.
-type Point = (Vec<f64>, f64);
+pub type Point = (Vec<f64>, f64);
 
 /// The chain-correlation factor of indicators `I = g ≤ b` over `chains`
 /// (each in step order), with `p` their mean.
@@ -214,222 +225,285 @@ pub fn estimate(dim: usize, seed: u64, s: &Settings, g: impl Fn(&[f64]) -> f64 +
 /// As [`estimate`], with the level-0 points given (`level0(k)`, standard
 /// normal and independent: e.g. a stratified sampler's points mapped
 /// through `Φ⁻¹`) and the limit state told where each evaluation stands.
-/// (Long: the level loop, with the threshold, the chains and the
-/// bookkeeping of each level in turn.)
+/// The levels run in turn through a [`Subset`], each level's points or
+/// chains in parallel (results in order).
 pub fn estimate_from(
     seed: u64,
     s: &Settings,
     level0: impl Fn(usize) -> Vec<f64> + Sync,
     g: impl Fn(&[f64], Key) -> f64 + Sync,
 ) -> Estimate {
-    let n = s.samples_per_level.max(10);
-    let seeds_per_level = ((s.p0 * n as f64).round() as usize).max(1);
-    let steps = n / seeds_per_level;
-    // Level 0: independent points.
-    let mut points: Vec<Point> = (0..n)
+    let mut sub = Subset::new(seed, s);
+    let points: Vec<Vec<Point>> = (0..sub.level0_points())
         .into_par_iter()
         .map(|k| {
             let u = level0(k);
-            let v = g(
-                &u,
-                Key {
-                    level: 0,
-                    chain: k,
-                    step: 0,
-                },
-            );
-            (u, v)
+            let key = Key {
+                level: 0,
+                chain: k,
+                step: 0,
+            };
+            let v = g(&u, key);
+            vec![(u, v)]
         })
         .collect();
-    let mut chains: Vec<Vec<Point>> = Vec::new();
-    // Each chain's family: the chain of the level before its seed came
-    // from (at level 1, the level-0 point itself).
-    let mut family: Vec<usize> = Vec::new();
-    let mut levels = Vec::new();
-    let mut probability = 1.0;
-    let mut cov2 = 0.0;
-    let mut evaluations = n;
-    let mut level = 0;
-    // The adaptive proposal's scale λ, carried from level to level.
-    let mut scale = INITIAL_SCALE;
+    let mut next = sub.close(points, 0);
     loop {
+        match next {
+            Next::Done(e) => return e,
+            Next::Level(plan) => {
+                let run: Vec<(Vec<Point>, usize)> = (0..plan.chains())
+                    .into_par_iter()
+                    .map(|chain| {
+                        plan.run_chain(chain, |u, step| {
+                            let level = plan.level;
+                            g(u, Key { level, chain, step })
+                        })
+                    })
+                    .collect();
+                let accepted = run.iter().map(|r| r.1).sum();
+                next = sub.close(run.into_iter().map(|r| r.0).collect(), accepted);
+            }
+        }
+    }
+}
+
+/// What comes after a level: the next level's chains, or the estimate.
+#[derive(Debug, Clone)]
+pub enum Next {
+    /// Run these chains, then [`Subset::close`] the level with them.
+    Level(LevelPlan),
+    /// The estimate is closed.
+    Done(Estimate),
+}
+
+/// A conditional level's chains: where each starts, the threshold they are
+/// held below and how they propose. Chain `c` depends on the plan and
+/// `c` only, so a level's chains may run in any order, on any machine,
+/// and give the same states.
+#[derive(Debug, Clone)]
+pub struct LevelPlan {
+    /// The level (1, 2, ...).
+    pub level: usize,
+    /// The threshold the chains stay at or below.
+    pub threshold: f64,
+    /// Each chain's seed, in `g` order (ties by index).
+    seeds: Vec<Point>,
+    /// States per chain, the seed included.
+    steps: usize,
+    /// The proposal's spreads.
+    spread: Spread,
+    /// The estimate's seed.
+    seed: u64,
+}
+
+/// A level's proposal spread.
+#[derive(Debug, Clone)]
+enum Spread {
+    /// Modified Metropolis, one spread for every coordinate.
+    Metropolis(f64),
+    /// Adaptive conditional sampling, `σ_i` per coordinate.
+    Conditional(Vec<f64>),
+}
+
+impl LevelPlan {
+    /// Chains of the level.
+    pub fn chains(&self) -> usize {
+        self.seeds.len()
+    }
+
+    /// Chain `c`'s states (its seed first) and how many candidates it
+    /// took, with `g(u, step)` evaluated at each candidate the chain
+    /// proposes (a modified-Metropolis candidate that moved no
+    /// coordinate is not evaluated).
+    pub fn run_chain(&self, c: usize, g: impl FnMut(&[f64], usize) -> f64) -> (Vec<Point>, usize) {
+        let r = rng(self.seed, self.level, c);
+        let start = self.seeds[c].clone();
+        match &self.spread {
+            Spread::Metropolis(sigma) => chain(start, self.steps, self.threshold, *sigma, r, g),
+            Spread::Conditional(sigma) => {
+                conditional_chain(start, self.steps, self.threshold, sigma, r, g)
+            }
+        }
+    }
+}
+
+/// Subset simulation one level at a time: [`Subset::close`] takes a
+/// level's states and says what to run next. [`estimate_from`] drives it
+/// in one process; a sharded campaign runs each level's points or chains
+/// on many and closes the level from all of them
+/// ([`crate::campaign::reliability`]).
+#[derive(Debug, Clone)]
+pub struct Subset {
+    seed: u64,
+    settings: Settings,
+    /// Points per level.
+    n: usize,
+    /// Chains per conditional level, `p0 N`.
+    seeds_per_level: usize,
+    /// The level being run (0 until level 0 closes).
+    level: usize,
+    /// Each current chain's family: the chain of the level before its
+    /// seed came from (at level 1, the level-0 point itself).
+    family: Vec<usize>,
+    levels: Vec<Level>,
+    probability: f64,
+    cov2: f64,
+    /// Evaluations of the level being run.
+    evaluations: usize,
+    /// The adaptive proposal's scale λ, carried from level to level.
+    scale: f64,
+}
+
+impl Subset {
+    /// Before level 0.
+    pub fn new(seed: u64, s: &Settings) -> Subset {
+        let n = s.samples_per_level.max(10);
+        Subset {
+            seed,
+            settings: *s,
+            n,
+            seeds_per_level: ((s.p0 * n as f64).round() as usize).max(1),
+            level: 0,
+            family: Vec::new(),
+            levels: Vec::new(),
+            probability: 1.0,
+            cov2: 0.0,
+            evaluations: n,
+            scale: INITIAL_SCALE,
+        }
+    }
+
+    /// Level 0's independent points.
+    pub fn level0_points(&self) -> usize {
+        self.n
+    }
+
+    /// Close the running level with its states (level 0: one state per
+    /// point, in point order; a conditional level: each chain's states
+    /// in chain order, as [`LevelPlan::run_chain`] gave them) and the
+    /// candidates its chains took: the estimate, or the next level.
+    /// (Long: the threshold, the level's variance and the next level's
+    /// seeds and spreads, in turn.)
+    pub fn close(&mut self, chains: Vec<Vec<Point>>, accepted: usize) -> Next {
+        let s = &self.settings;
+        let points: Vec<&Point> = chains.iter().flatten().collect();
         let mut values: Vec<f64> = points.iter().map(|p| p.1).collect();
         values.sort_by(f64::total_cmp);
-        let quantile = 0.5 * (values[seeds_per_level - 1] + values[seeds_per_level]);
-        let last = quantile <= 0.0 || level == s.max_levels;
+        let m = self.seeds_per_level;
+        let quantile = 0.5 * (values[m - 1] + values[m]);
+        let last = quantile <= 0.0 || self.level == s.max_levels;
         let b = if last { 0.0 } else { quantile };
         let hits = points.iter().filter(|p| p.1 <= b).count();
         let p = hits as f64 / points.len() as f64;
-        let gam = if level == 0 {
-            0.0
-        } else {
+        let conditional = self.level > 0;
+        let gam = if conditional {
             gamma(&chains, b, p)
+        } else {
+            0.0
         };
         if p > 0.0 {
-            cov2 += if level == 0 {
-                (1.0 - p) / (p * points.len() as f64)
+            self.cov2 += if conditional {
+                clustered_variance(&chains, &self.family, b, p) / (p * p)
             } else {
-                clustered_variance(&chains, &family, b, p) / (p * p)
+                (1.0 - p) / (p * points.len() as f64)
             };
         }
-        probability *= p;
-        levels.push(Level {
+        self.probability *= p;
+        self.levels.push(Level {
             threshold: b,
             probability: p,
             gamma: gam,
-            evaluations,
+            evaluations: self.evaluations,
         });
         if last {
-            let converged = quantile <= 0.0;
-            let cov = if probability > 0.0 {
+            let cov2 = self.cov2;
+            let cov = if self.probability > 0.0 {
                 cov2.sqrt()
             } else {
                 f64::NAN
             };
             let spread = 1.96 * (1.0 + cov2).ln().sqrt();
-            return Estimate {
-                probability,
+            return Next::Done(Estimate {
+                probability: self.probability,
                 cov,
-                interval_95: (probability * (-spread).exp(), probability * spread.exp()),
-                levels,
-                converged,
-            };
+                interval_95: (
+                    self.probability * (-spread).exp(),
+                    self.probability * spread.exp(),
+                ),
+                levels: self.levels.clone(),
+                converged: quantile <= 0.0,
+            });
         }
-        // Seeds: the points below the threshold, in g order (ties by index).
+        let steps = self.n / m;
+        if conditional {
+            // One scale a level, adapted from the level before:
+            // λ ← λ exp(3 (â − 0.44)).
+            let proposed = chains.len() * (steps - 1);
+            let rate = accepted as f64 / proposed.max(1) as f64;
+            self.scale *= (SCALE_GAIN * (rate - TARGET_ACCEPTANCE)).exp();
+        }
+        // Seeds: the points below the threshold, in g order (ties by
+        // index); a seed's family is the chain it was a state of.
+        let per_chain = chains.first().map_or(1, |c| c.len().max(1));
         let mut order: Vec<usize> = (0..points.len()).collect();
         order.sort_by(|a, c| points[*a].1.total_cmp(&points[*c].1).then(a.cmp(c)));
-        let seeds: Vec<Point> = order[..seeds_per_level]
-            .iter()
-            .map(|i| points[*i].clone())
-            .collect();
-        // A point's chain: its index at level 0, else its chain's.
-        let mut parents: Vec<usize> = order[..seeds_per_level]
-            .iter()
-            .map(|i| if level == 0 { *i } else { i / steps })
-            .collect();
-        if s.proposal == Proposal::AdaptiveConditional {
-            // The same permutation as the seeds' shuffle (it depends on
-            // the length and the stream only).
-            parents.shuffle(&mut rng(seed, level + 1, SHUFFLE_STREAM));
-        }
-        family = parents;
-        chains = match s.proposal {
-            Proposal::ModifiedMetropolis => seeds
-                .into_par_iter()
-                .enumerate()
-                .map(|(c, start)| {
-                    let at = |step| Key {
-                        level: level + 1,
-                        chain: c,
-                        step,
-                    };
-                    chain(
-                        start,
-                        steps,
-                        b,
-                        s.proposal_std,
-                        rng(seed, level + 1, c),
-                        |u, k| g(u, at(k)),
-                    )
-                })
-                .collect(),
+        let seeds: Vec<Point> = order[..m].iter().map(|i| points[*i].clone()).collect();
+        self.family = order[..m].iter().map(|i| i / per_chain).collect();
+        let spread = match s.proposal {
+            Proposal::ModifiedMetropolis => Spread::Metropolis(s.proposal_std),
             Proposal::AdaptiveConditional => {
-                adaptive_chains(seeds, steps, b, &mut scale, seed, level + 1, &g)
+                let dim = seeds.first().map_or(0, |p| p.0.len());
+                Spread::Conditional(
+                    (0..dim)
+                        .map(|i| {
+                            let mean = seeds.iter().map(|p| p.0[i]).sum::<f64>() / m as f64;
+                            let var = seeds.iter().map(|p| (p.0[i] - mean).powi(2)).sum::<f64>()
+                                / (m.max(2) - 1) as f64;
+                            self.scale * var.sqrt()
+                        })
+                        .collect(),
+                )
             }
         };
-        evaluations = chains.len() * (steps - 1);
-        points = chains.iter().flatten().cloned().collect();
-        level += 1;
-    }
-}
-
-/// Adaptive conditional sampling (Papaioannou, Betz, Zwirglmaier and Straub
-/// 2015, "MCMC algorithms for Subset Simulation", Prob. Eng. Mech. 41): the
-/// candidate `ξ_i = ρ_i u_i + σ_i ε_i` with `ρ_i = √(1 − σ_i²)` leaves the
-/// standard normal invariant, so it needs no per-coordinate acceptance;
-/// the whole candidate is taken if `g(ξ) ≤ b`. The spreads are
-/// `σ_i = min(1, λ ŝ_i)`, `ŝ_i` the seeds' standard deviation in
-/// coordinate `i`. The chains run in groups of a tenth of them; after each
-/// group `λ ← λ exp((â − 0.44)/√k)`, `â` the group's acceptance rate and
-/// `k` the group's number, toward the acceptance 0.44 at which such chains
-/// decorrelate fastest. Groups run in order and the chains of a group in
-/// parallel (results in chain order), so the estimate depends on the seed
-/// only.
-fn adaptive_chains(
-    mut seeds: Vec<Point>,
-    steps: usize,
-    b: f64,
-    scale: &mut f64,
-    seed: u64,
-    level: usize,
-    g: &(impl Fn(&[f64], Key) -> f64 + Sync),
-) -> Vec<Vec<Point>> {
-    // Shuffle the seeds (they come sorted by g): a group's scale depends on
-    // the groups before it, and in g order the most extreme seeds would
-    // all run with the first, unadapted scale, a bias toward them.
-    seeds.shuffle(&mut rng(seed, level, SHUFFLE_STREAM));
-    let n = seeds.len();
-    let dim = seeds.first().map_or(0, |p| p.0.len());
-    let spread: Vec<f64> = (0..dim)
-        .map(|i| {
-            let mean = seeds.iter().map(|p| p.0[i]).sum::<f64>() / n as f64;
-            let var =
-                seeds.iter().map(|p| (p.0[i] - mean).powi(2)).sum::<f64>() / (n.max(2) - 1) as f64;
-            var.sqrt()
+        self.level += 1;
+        self.evaluations = m * (steps - 1);
+        Next::Level(LevelPlan {
+            level: self.level,
+            threshold: b,
+            seeds,
+            steps,
+            spread,
+            seed: self.seed,
         })
-        .collect();
-    let group = (n / 10).max(1);
-    let mut chains = Vec::with_capacity(n);
-    let mut start = 0;
-    let mut k = 1.0_f64;
-    while start < n {
-        let end = (start + group).min(n);
-        let sigma: Vec<f64> = spread.iter().map(|s| (*scale * s).min(1.0)).collect();
-        let run: Vec<(Vec<Point>, usize)> = seeds[start..end]
-            .par_iter()
-            .enumerate()
-            .map(|(c, p)| {
-                let chain = start + c;
-                conditional_chain(
-                    p.clone(),
-                    steps,
-                    b,
-                    &sigma,
-                    rng(seed, level, chain),
-                    |u, step| g(u, Key { level, chain, step }),
-                )
-            })
-            .collect();
-        let accepted: usize = run.iter().map(|r| r.1).sum();
-        let proposed = (end - start) * (steps - 1);
-        let rate = accepted as f64 / proposed.max(1) as f64;
-        *scale *= ((rate - TARGET_ACCEPTANCE) / k.sqrt()).exp();
-        k += 1.0;
-        chains.extend(run.into_iter().map(|r| r.0));
-        start = end;
     }
-    chains
 }
 
-/// The random stream (per level) that shuffles the seeds: past any chain's.
-const SHUFFLE_STREAM: usize = (1 << 40) - 1;
+/// The first proposal scale λ of adaptive conditional sampling (level 1).
+/// Papaioannou et al. start at 0.6 and adapt within the level; adapted
+/// once a level, 0.6 left level 1's chains at an acceptance of 0.77 (steps
+/// too short: the paraboloid's coverage fell to 0.82). 0.8 and the gain
+/// [`SCALE_GAIN`] were chosen from a scan of (0.6, 0.7, 0.8, 1.0) x (1, 2,
+/// 3, 4) over the calibration cases (see the tests).
+const INITIAL_SCALE: f64 = 0.8;
 
-/// The first proposal scale λ of adaptive conditional sampling
-/// (Papaioannou et al. 2015).
-const INITIAL_SCALE: f64 = 0.6;
+/// The gain of the once-a-level scale update `λ ← λ exp(k (â − 0.44))`.
+const SCALE_GAIN: f64 = 3.0;
 
 /// The acceptance rate adaptive conditional sampling steers toward.
 const TARGET_ACCEPTANCE: f64 = 0.44;
 
 /// A conditional-sampling chain of `steps` states from `start`, and how
-/// many candidates it took.
+/// many candidates it took: the candidate `ξ_i = ρ_i u_i + σ_i ε_i` with
+/// `ρ_i = √(1 − σ_i²)` leaves the standard normal invariant, so it needs
+/// no per-coordinate acceptance; it is taken if `g(ξ) ≤ b`.
 fn conditional_chain(
     start: Point,
     steps: usize,
     b: f64,
     sigma: &[f64],
     mut r: ChaCha8Rng,
-    g: impl Fn(&[f64], usize) -> f64,
+    mut g: impl FnMut(&[f64], usize) -> f64,
 ) -> (Vec<Point>, usize) {
     let mut states = Vec::with_capacity(steps);
     let mut current = start;
@@ -441,6 +515,7 @@ fn conditional_chain(
             .iter()
             .zip(sigma)
             .map(|(u, s)| {
+                let s = s.min(1.0);
                 let eps: f64 = r.sample(StandardNormal);
                 (1.0 - s * s).sqrt() * u + s * eps
             })
@@ -456,17 +531,18 @@ fn conditional_chain(
 }
 
 /// A modified-Metropolis chain of `steps` states from `start` (included),
-/// conditional on `g ≤ b`.
+/// conditional on `g ≤ b`, and how many candidates it took.
 fn chain(
     start: Point,
     steps: usize,
     b: f64,
     sigma: f64,
     mut r: ChaCha8Rng,
-    g: impl Fn(&[f64], usize) -> f64,
-) -> Vec<Point> {
+    mut g: impl FnMut(&[f64], usize) -> f64,
+) -> (Vec<Point>, usize) {
     let mut states = Vec::with_capacity(steps);
     let mut current = start;
+    let mut accepted = 0;
     states.push(current.clone());
     for step in 1..steps {
         let mut candidate = current.0.clone();
@@ -483,11 +559,12 @@ fn chain(
             let v = g(&candidate, step);
             if v <= b {
                 current = (candidate, v);
+                accepted += 1;
             }
         }
         states.push(current.clone());
     }
-    states
+    (states, accepted)
 }
 
 #[cfg(test)]
@@ -500,15 +577,15 @@ mod tests {
     /// interval in `least` to 99 % of them and the reported CoV within 30 %
     /// of the CoV measured across seeds.
     ///
-    /// Measured with adaptive conditional sampling (`cargo test --release
-    /// --lib subset -- --nocapture`, 1000 seeds), with the CoV clustered by
-    /// sibling chains: β = 3 bias +1.5 %, CoV 0.225 reported and 0.228
-    /// measured, coverage 0.943; β = 4 bias +3.6 %, CoV 0.305 vs 0.334,
-    /// coverage 0.923; the paraboloid bias +1.7 %, CoV 0.269 vs 0.315,
-    /// coverage 0.904 (2000 seeds: 0.938, 0.925, 0.914). With Au and Beck's
-    /// `γ` alone (chains independent) the CoV was 0.220, 0.293, 0.255 and
-    /// the paraboloid's coverage 0.886, short of the issue's 0.90. The
-    /// coverage of 1000 seeds has a standard error of 0.9 %.
+    /// Measured with adaptive conditional sampling, one scale a level
+    /// (`cargo test --release --lib subset -- --nocapture`, 1000 seeds),
+    /// with the CoV clustered by sibling chains: β = 3 bias +1.5 %, CoV
+    /// 0.242 reported and 0.244 measured, coverage 0.941; β = 4 bias +5.2 %,
+    /// CoV 0.327 vs 0.350, coverage 0.932; the paraboloid bias +2.8 %, CoV
+    /// 0.294 vs 0.373, coverage 0.901 (2000 seeds: 0.944, 0.934, 0.906).
+    /// The within-level adaptation this replaced (module doc) gave 0.943,
+    /// 0.923 and 0.904. The coverage of 1000 seeds has a standard error of
+    /// 0.9 %.
     /// Seeds per calibration (the issue asks at least 200).
     const SEEDS: u64 = 1000;
 
