@@ -230,3 +230,92 @@ fn a_subset_dry_run_says_what_it_would_run() {
         "{text}"
     );
 }
+
+/// The levels run as shards (`--level J --shard K/N`, another split at
+/// each level, every task of a closed level finding nothing to run) and
+/// closed by a run without `--shard` give the rows and the estimates of
+/// one job; a level whose levels below are not all on disk is refused,
+/// naming the level to run first.
+#[test]
+fn subset_levels_split_across_shards_give_the_rows_of_one_job() {
+    let doc = cheap(&[
+        "campaign.method=subset",
+        "campaign.subset.samples_per_level=200",
+        "campaign.subset.modes=[\"any_failure\", \"stroke_exceedance\"]",
+    ]);
+    let (one, d1) = subset_run(doc.clone(), 2);
+    let c = Campaign::new(doc, &Overrides::default()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let opts = |shard: Option<(u64, u64)>| RunOptions {
+        out: dir.path().to_path_buf(),
+        threads: 1,
+        quiet: true,
+        shard,
+        ..Default::default()
+    };
+    let early = reliability::run_level(&c, &opts(Some((0, 2))), 1)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        early.contains("level 0 of any_failure") && early.contains("--level 0"),
+        "{early}"
+    );
+    let levels = one
+        .modes
+        .iter()
+        .map(|m| m.estimate.levels.len())
+        .max()
+        .unwrap();
+    assert!(levels >= 2, "the case needs a conditional level");
+    let splits = [3, 2, 4, 1];
+    for level in 0..=8 {
+        let n = splits[level % splits.len()];
+        for k in 0..n {
+            let r = reliability::run_level(&c, &opts(Some((k, n))), level).unwrap();
+            // A mode closed below this level has nothing to run.
+            let open = one
+                .modes
+                .iter()
+                .filter(|m| m.estimate.levels.len() > level)
+                .count();
+            assert_eq!(r.modes.len(), open, "level {level}");
+        }
+    }
+    let closed = reliability::run(&c, &opts(None)).unwrap();
+    for (x, y) in one.modes.iter().zip(&closed.modes) {
+        assert_eq!(x.estimate, y.estimate);
+        assert_eq!(x.landings, y.landings);
+    }
+    let (_, ra) = common::read_parquet(&d1.path().join("runs.parquet"));
+    let (_, rb) = common::read_parquet(&dir.path().join("runs.parquet"));
+    assert_eq!(common::rows_digest(&ra), common::rows_digest(&rb));
+    // The closing run landed nothing: each level holds its shards' files
+    // only (a one-job level would be shard_1_of_1).
+    let level0 = dir.path().join("levels/any_failure/level_0");
+    let mut names: Vec<String> = std::fs::read_dir(&level0)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "shard_1_of_3.parquet",
+            "shard_2_of_3.parquet",
+            "shard_3_of_3.parquet"
+        ]
+    );
+    // Another seed's run in the folder does not reuse these levels.
+    let other = Campaign::new(
+        cheap(&["campaign.method=subset", "campaign.seed=6"]),
+        &Overrides::default(),
+    )
+    .unwrap();
+    let refused = reliability::run(&other, &opts(None))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        refused.contains("another config or seed") && refused.contains("--force"),
+        "{refused}"
+    );
+}

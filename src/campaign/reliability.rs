@@ -25,19 +25,21 @@
 //! mode, and `report.html` shows them ([`crate::envelope::report_subset`]). Runs are deterministic (chains seeded from (seed, mode, level,
 //! chain)); a subset campaign is one job: no `--shard` and no `--resume`.
 
-use std::path::PathBuf;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 use arrow::array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt64Array};
-use arrow::datatypes::{DataType, Field, Schema};
+use arrow::datatypes::{DataType, Field, Schema, SchemaRef};
 use arrow::record_batch::RecordBatch;
 
 use super::dispersion::{normal_cdf, normal_quantile};
 use super::{rows, Campaign, Row, RunOptions};
 use crate::config::error::{ConfigError, ConfigResult};
 use crate::config::study::{RawSubset, SubsetProposal};
-use crate::envelope::subset::{self, Estimate, Key, Proposal, Settings};
+use crate::envelope::subset::{Estimate, Key, LevelPlan, Next, Point, Proposal, Settings, Subset};
 use crate::landing::outcome::Outcome;
+use rayon::prelude::*;
 
 /// A mode the subset simulation estimates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -194,8 +196,37 @@ pub struct Report {
     pub files: Vec<PathBuf>,
 }
 
-/// A landing of a level: where it stands, its coordinates and its row.
-type Record = (Key, Vec<f64>, Row);
+/// A landing of a level: where it stands, its coordinates, its limit
+/// state and its row.
+type Record = (Key, Vec<f64>, f64, Row);
+
+/// A level's evaluations, as its files hold them or as they just ran:
+/// (chain, step) ⇒ (coordinates, limit state).
+type Evaluations = HashMap<(usize, usize), (Vec<f64>, f64)>;
+
+/// What a level asks to be run: level 0's independent points, or a
+/// conditional level's chains.
+enum Work<'a> {
+    Points(usize),
+    Chains(&'a LevelPlan),
+}
+
+impl Work<'_> {
+    fn level(&self) -> usize {
+        match self {
+            Work::Points(_) => 0,
+            Work::Chains(p) => p.level,
+        }
+    }
+
+    /// Points (level 0) or chains: the units a shard takes a share of.
+    fn items(&self) -> usize {
+        match self {
+            Work::Points(n) => *n,
+            Work::Chains(p) => p.chains(),
+        }
+    }
+}
 
 /// The limit state of `mode` for a landing's row (`−∞` without margins).
 fn limit_state(mode: Mode, row: &Row) -> f64 {
@@ -212,72 +243,448 @@ fn limit_state(mode: Mode, row: &Row) -> f64 {
     }
 }
 
-/// Run the subset campaign into `opts.out`.
-pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
-    let plan = c
-        .subset
+/// Where one mode's levels live: `OUT/levels/<mode>/level_<j>/`.
+fn level_dir(out: &Path, mode: Mode, level: usize) -> PathBuf {
+    out.join("levels")
+        .join(mode.name())
+        .join(format!("level_{level}"))
+}
+
+/// A level's shard file: `shard_<K>_of_<N>.parquet` (1-based K).
+fn shard_file(dir: &Path, (k, n): (u64, u64)) -> PathBuf {
+    dir.join(format!("shard_{}_of_{n}.parquet", k + 1))
+}
+
+/// Shard `(k, n)`'s share of `items`: a contiguous range.
+fn share(items: usize, (k, n): (u64, u64)) -> std::ops::Range<usize> {
+    let at = |k: u64| (items as u128 * k as u128 / n as u128) as usize;
+    at(k)..at(k + 1)
+}
+
+/// One mode's subset simulation over the campaign's landings.
+struct ModeRun<'a> {
+    c: &'a Campaign,
+    plan: &'a Plan,
+    /// The mode's index in the plan (its `sample_id` bits and stream).
+    index: usize,
+    mode: Mode,
+}
+
+impl ModeRun<'_> {
+    fn seed(&self) -> u64 {
+        self.c.spec.seed ^ ((self.index as u64 + 1) << 32)
+    }
+
+    /// Level 0's point `k`: the campaign's sampler, `u = Φ⁻¹(v)`.
+    fn level0(&self, k: usize) -> Vec<f64> {
+        let dims = &self.c.spec.dims;
+        let mut v = vec![0.5; dims.len()];
+        let n = self.plan.settings.samples_per_level as u64;
+        self.c.sampler.units(k as u64, n, self.c.spec.seed, &mut v);
+        v.iter().map(|p| normal_quantile(*p)).collect()
+    }
+
+    /// Land the items `range` of a level (in parallel), in key order.
+    fn evaluate(&self, work: &Work, range: std::ops::Range<usize>) -> Vec<Record> {
+        let records: Mutex<Vec<Record>> = Mutex::new(Vec::new());
+        let g = |u: &[f64], key: Key| -> f64 {
+            let inputs: Vec<f64> = self
+                .c
+                .spec
+                .dims
+                .iter()
+                .zip(u)
+                .enumerate()
+                .map(|(j, (d, x))| self.c.scaled(j, d.quantile(normal_cdf(*x))))
+                .collect();
+            let mut ws = crate::landing::Workspace::default();
+            let row = self
+                .c
+                .run_inputs(sample_id(self.index, key), inputs, &mut ws);
+            let v = limit_state(self.mode, &row);
+            records
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .push((key, u.to_vec(), v, row));
+            v
+        };
+        match work {
+            Work::Points(_) => range.into_par_iter().for_each(|k| {
+                let key = Key {
+                    level: 0,
+                    chain: k,
+                    step: 0,
+                };
+                g(&self.level0(k), key);
+            }),
+            Work::Chains(p) => range.into_par_iter().for_each(|chain| {
+                p.run_chain(chain, |u, step| {
+                    let level = p.level;
+                    g(u, Key { level, chain, step })
+                });
+            }),
+        }
+        let mut recs = records.into_inner().unwrap_or_else(|e| e.into_inner());
+        recs.sort_by_key(|r| r.0);
+        recs
+    }
+
+    /// A level's states from its evaluations: the chains rerun their
+    /// proposals (cheap, no landing) and read each candidate's limit state
+    /// from `evals`, which must hold exactly the candidates proposed, at
+    /// exactly their coordinates: files of another campaign, or a missing
+    /// or extra landing, are refused.
+    fn replay(&self, work: &Work, evals: &Evaluations) -> Result<(Vec<Vec<Point>>, usize), String> {
+        let mut used = 0;
+        let mut bad: Option<String> = None;
+        let mut look = |chain: usize, step: usize, u: &[f64]| -> f64 {
+            used += 1;
+            match evals.get(&(chain, step)) {
+                Some((su, g)) if su.as_slice() == u => *g,
+                found => {
+                    bad.get_or_insert_with(|| {
+                        format!(
+                            "chain {chain} step {step} is {}",
+                            if found.is_some() {
+                                "at other coordinates than this campaign proposes"
+                            } else {
+                                "missing"
+                            }
+                        )
+                    });
+                    f64::INFINITY
+                }
+            }
+        };
+        let (chains, accepted) = match work {
+            Work::Points(n) => {
+                let chains = (0..*n)
+                    .map(|k| {
+                        let u = self.level0(k);
+                        let g = look(k, 0, &u);
+                        vec![(u, g)]
+                    })
+                    .collect();
+                (chains, 0)
+            }
+            Work::Chains(p) => {
+                let mut accepted = 0;
+                let chains = (0..p.chains())
+                    .map(|chain| {
+                        let (states, a) = p.run_chain(chain, |u, step| look(chain, step, u));
+                        accepted += a;
+                        states
+                    })
+                    .collect();
+                (chains, accepted)
+            }
+        };
+        if let Some(b) = bad {
+            return Err(b);
+        }
+        if used != evals.len() {
+            return Err(format!("{} landings on disk, {used} proposed", evals.len()));
+        }
+        Ok((chains, accepted))
+    }
+
+    /// Walk the levels from 0: a level whose shards are all on disk is
+    /// replayed from them; the first that is not, or level `target`
+    /// whatever is on disk, is run by `missing` (`Ok(None)` stops the walk
+    /// there). Returns the estimate when the walk closed it.
+    fn walk(
+        &self,
+        out: &Path,
+        target: Option<usize>,
+        mut missing: impl FnMut(&Work, &Path) -> crate::Result<Option<Vec<Record>>>,
+        mut level_done: impl FnMut(usize, Vec<PathBuf>),
+    ) -> crate::Result<Option<Estimate>> {
+        let mut sub = Subset::new(self.seed(), &self.plan.settings);
+        let mut plan: Option<LevelPlan> = None;
+        loop {
+            let work = match &plan {
+                None => Work::Points(sub.level0_points()),
+                Some(p) => Work::Chains(p),
+            };
+            let dir = level_dir(out, self.mode, work.level());
+            let found = if target == Some(work.level()) {
+                None
+            } else {
+                stored(self.c, &dir)?
+            };
+            let (files, evals) = match found {
+                Some(found) => found,
+                None => match missing(&work, &dir)? {
+                    None => return Ok(None),
+                    Some(records) => {
+                        let file = shard_file(&dir, (0, 1));
+                        write_level(self.c, self.plan, &file, self.index, &records)?;
+                        let evals = records
+                            .into_iter()
+                            .map(|r| ((r.0.chain, r.0.step), (r.1, r.2)))
+                            .collect();
+                        (vec![file], evals)
+                    }
+                },
+            };
+            let (chains, accepted) = self.replay(&work, &evals).map_err(|e| {
+                crate::err!(
+                    "{}: {e}: these files are not this campaign's level {} (another config, seed \
+                     or version): rerun without --shard with --force to replace {}",
+                    dir.display(),
+                    work.level(),
+                    out.join("levels").display()
+                )
+            })?;
+            level_done(work.level(), files);
+            match sub.close(chains, accepted) {
+                Next::Done(e) => return Ok(Some(e)),
+                Next::Level(p) => plan = Some(p),
+            }
+        }
+    }
+}
+
+/// A level's complete set of shard files in `dir` (the smallest `N` with
+/// every `K` of `N` present), in `K` order, and their evaluations; `None`
+/// when no set is complete. A file of another config or seed is refused.
+fn stored(c: &Campaign, dir: &Path) -> crate::Result<Option<(Vec<PathBuf>, Evaluations)>> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(None);
+    };
+    let mut sets: std::collections::BTreeMap<u64, Vec<u64>> = Default::default();
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let parsed = name
+            .strip_prefix("shard_")
+            .and_then(|s| s.strip_suffix(".parquet"))
+            .and_then(|s| s.split_once("_of_"))
+            .and_then(|(k, n)| Some((k.parse::<u64>().ok()?, n.parse::<u64>().ok()?)));
+        if let Some((k, n)) = parsed.filter(|(k, n)| (1..=*n).contains(k)) {
+            sets.entry(n).or_default().push(k - 1);
+        }
+    }
+    let Some(n) = sets
+        .iter()
+        .find(|(n, ks)| {
+            let mut ks = (*ks).clone();
+            ks.sort_unstable();
+            ks.dedup();
+            ks.len() as u64 == **n
+        })
+        .map(|(n, _)| *n)
+    else {
+        return Ok(None);
+    };
+    let files: Vec<PathBuf> = (0..n).map(|k| shard_file(dir, (k, n))).collect();
+    let mut evals = Evaluations::new();
+    let config = c.doc.to_toml();
+    let seed = c.spec.seed.to_string();
+    for f in &files {
+        let builder = crate::io::parquet::reader(f)?;
+        let meta = |key: &str| -> Option<String> {
+            builder
+                .metadata()
+                .file_metadata()
+                .key_value_metadata()
+                .and_then(|kv| kv.iter().find(|e| e.key == key))
+                .and_then(|e| e.value.clone())
+        };
+        if meta("envelope.config").as_deref() != Some(config.as_str())
+            || meta("envelope.seed").as_deref() != Some(seed.as_str())
+        {
+            crate::bail!(
+                "{} is from another config or seed: rerun without --shard with --force to replace \
+                 its folder's levels, or use another --out",
+                f.display()
+            );
+        }
+        for b in crate::io::parquet::read_all(f)? {
+            let name = f.to_string_lossy();
+            let chain = crate::io::parquet::column::<UInt64Array>(&b, "chain", &name)?;
+            let step = crate::io::parquet::column::<UInt64Array>(&b, "step", &name)?;
+            let g = crate::io::parquet::column::<Float64Array>(&b, "limit_state", &name)?;
+            let us = c
+                .spec
+                .dims
+                .iter()
+                .map(|d| {
+                    crate::io::parquet::column::<Float64Array>(&b, &format!("u.{}", d.key), &name)
+                })
+                .collect::<crate::Result<Vec<_>>>()?;
+            for i in 0..b.num_rows() {
+                let u = us.iter().map(|a| a.value(i)).collect();
+                let key = (chain.value(i) as usize, step.value(i) as usize);
+                evals.insert(key, (u, g.value(i)));
+            }
+        }
+    }
+    Ok(Some((files, evals)))
+}
+
+fn pool(threads: usize) -> crate::Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| crate::err!("cannot start the worker threads: {e}"))
+}
+
+fn plan_of(c: &Campaign) -> crate::Result<&Plan> {
+    c.subset
         .as_ref()
-        .ok_or_else(|| crate::err!("campaign.method is not subset"))?;
-    if opts.shard.is_some() || opts.resume {
+        .ok_or_else(|| crate::err!("campaign.method is not subset"))
+}
+
+/// What one shard of one level ran.
+#[derive(Debug, Clone)]
+pub struct LevelReport {
+    /// The level run.
+    pub level: usize,
+    /// The modes with landings at this level (the others were closed
+    /// below it).
+    pub modes: Vec<Mode>,
+    /// Landings this shard ran.
+    pub landings: u64,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+/// `--level J --shard K/N`: shard K of level J of every mode still open
+/// there, into `OUT/levels/<mode>/level_J/shard_K_of_N.parquet`. Levels
+/// below J must be complete on disk (every shard of some split); their
+/// files are replayed, not rerun. After the last level, a run without
+/// `--shard` closes the estimates from the files.
+pub fn run_level(c: &Campaign, opts: &RunOptions, level: usize) -> crate::Result<LevelReport> {
+    let plan = plan_of(c)?;
+    let Some(shard) = opts.shard else {
         crate::bail!(
-            "a subset campaign is one job (each level waits for the one before): run it without \
-             --shard and --resume"
+            "--level {level} runs one shard of a level: give --shard K/N too (or run without \
+             --level to run every level in this job)"
+        );
+    };
+    if level > plan.settings.max_levels {
+        crate::bail!(
+            "--level {level}: campaign.subset.max_levels is {}, so the levels are 0 to {}",
+            plan.settings.max_levels,
+            plan.settings.max_levels
+        );
+    }
+    if opts.force {
+        crate::bail!(
+            "--force with --shard would remove the other shards' levels: rerun the whole \
+             campaign without --shard with --force, or use another --out"
+        );
+    }
+    let pool = pool(opts.threads)?;
+    let mut report = LevelReport {
+        level,
+        modes: Vec::new(),
+        landings: 0,
+        files: Vec::new(),
+    };
+    for (index, mode) in plan.modes.iter().enumerate() {
+        let run = ModeRun {
+            c,
+            plan,
+            index,
+            mode: *mode,
+        };
+        let before = report.files.len();
+        let closed = run.walk(
+            &opts.out,
+            Some(level),
+            |work, dir| {
+                if work.level() < level {
+                    crate::bail!(
+                        "level {} of {} is not complete in {}: run every --shard K/N of \
+                         --level {} first",
+                        work.level(),
+                        mode.name(),
+                        dir.display(),
+                        work.level()
+                    );
+                }
+                let records = pool.install(|| run.evaluate(work, share(work.items(), shard)));
+                let file = shard_file(dir, shard);
+                write_level(c, plan, &file, index, &records)?;
+                report.landings += records.len() as u64;
+                report.files.push(file);
+                Ok(None)
+            },
+            |_, _| {},
+        )?;
+        if closed.is_none() && report.files.len() > before {
+            report.modes.push(*mode);
+        }
+    }
+    Ok(report)
+}
+
+/// Run the subset campaign into `opts.out`: every level of every mode,
+/// reusing the levels complete on disk (the shards of `--level` runs, or
+/// an earlier run), then `runs.parquet` (every level's rows in (mode,
+/// level, chain, step) order), `reliability.parquet` and `report.html`.
+/// (Long: the walk per mode, then the three outputs.)
+pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
+    let plan = plan_of(c)?;
+    if opts.shard.is_some() {
+        crate::bail!(
+            "a subset campaign's shards run one level at a time (each level waits for the one \
+             before): give --level J with --shard K/N for J = 0, 1, ... in turn, then run \
+             without --shard to close the estimates (envelope slurm writes these jobs)"
         );
     }
     crate::io::fs::create_dir_all(&opts.out)?;
     let _lock = super::folder::FolderLock::acquire(&opts.out)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.threads)
-        .build()
-        .map_err(|e| crate::err!("cannot start the worker threads: {e}"))?;
+    if opts.force {
+        let levels = opts.out.join("levels");
+        if levels.exists() {
+            std::fs::remove_dir_all(&levels)
+                .map_err(|e| crate::err!("cannot remove {}: {e}", levels.display()))?;
+        }
+    }
+    let pool = pool(opts.threads)?;
     let threads = pool.current_num_threads();
     let start = std::time::Instant::now();
     let dims = &c.spec.dims;
     let n = plan.settings.samples_per_level as u64;
-    let mut all: Vec<(usize, Record)> = Vec::new();
+    let mut files_per_mode: Vec<Vec<PathBuf>> = Vec::new();
     let mut modes = Vec::new();
-    for (mi, mode) in plan.modes.iter().enumerate() {
-        let records: Mutex<Vec<Record>> = Mutex::new(Vec::new());
-        let level0 = |k: usize| -> Vec<f64> {
-            let mut v = vec![0.5; dims.len()];
-            c.sampler.units(k as u64, n, c.spec.seed, &mut v);
-            v.iter().map(|p| normal_quantile(*p)).collect()
+    for (index, mode) in plan.modes.iter().enumerate() {
+        let run = ModeRun {
+            c,
+            plan,
+            index,
+            mode: *mode,
         };
-        let g = |u: &[f64], key: Key| -> f64 {
-            let inputs: Vec<f64> = dims
-                .iter()
-                .zip(u)
-                .enumerate()
-                .map(|(j, (d, x))| c.scaled(j, d.quantile(normal_cdf(*x))))
-                .collect();
-            let id = sample_id(mi, key);
-            let mut ws = crate::landing::Workspace::default();
-            let row = c.run_inputs(id, inputs, &mut ws);
-            let v = limit_state(*mode, &row);
-            records
-                .lock()
-                .unwrap_or_else(|e| e.into_inner())
-                .push((key, u.to_vec(), row));
-            v
-        };
-        let seed = c.spec.seed ^ ((mi as u64 + 1) << 32);
-        let estimate = pool.install(|| subset::estimate_from(seed, &plan.settings, level0, g));
-        let mut recs = records.into_inner().unwrap_or_else(|e| e.into_inner());
-        recs.sort_by_key(|r| r.0);
-        let numerical = recs
-            .iter()
-            .filter(|r| limit_state(*mode, &r.2) == f64::NEG_INFINITY)
-            .count() as u64;
+        let mut files = Vec::new();
+        let estimate = run
+            .walk(
+                &opts.out,
+                None,
+                |work, _| Ok(Some(pool.install(|| run.evaluate(work, 0..work.items())))),
+                |_, f| files.extend(f),
+            )?
+            .ok_or_else(|| crate::err!("the subset walk stopped short"))?;
+        let (mut landings, mut numerical) = (0, 0);
+        for f in &files {
+            for b in crate::io::parquet::read_all(f)? {
+                let g =
+                    crate::io::parquet::column::<Float64Array>(&b, "limit_state", "a level file")?;
+                landings += b.num_rows() as u64;
+                numerical += g.iter().filter(|v| *v == Some(f64::NEG_INFINITY)).count() as u64;
+            }
+        }
         modes.push(ModeEstimate {
             mode: *mode,
             estimate,
-            landings: recs.len() as u64,
+            landings,
             numerical_failures: numerical,
         });
-        all.extend(recs.into_iter().map(|r| (mi, r)));
+        files_per_mode.push(files);
     }
     let runs = opts.out.join("runs.parquet");
-    write_runs(c, plan, &runs, &all)?;
+    let landings = join_levels(c, &runs, &files_per_mode)?;
     let reliability = opts.out.join("reliability.parquet");
     write_reliability(c, &reliability, &modes)?;
     let wall_time_s = start.elapsed().as_secs_f64();
@@ -292,7 +699,7 @@ pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
         name: &c.name(),
         seed: c.spec.seed,
         per_level: (n, plan.settings.p0),
-        landings: all.len() as u64,
+        landings,
         wall_time_s,
         box_description,
         dispersions: dims,
@@ -311,7 +718,7 @@ pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
         &opts.out, &page, &rows,
     )?);
     Ok(Report {
-        landings: all.len() as u64,
+        landings,
         modes,
         wall_time_s,
         threads,
@@ -319,27 +726,33 @@ pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
     })
 }
 
-/// `runs.parquet`: the campaign's row layout plus the subset columns.
-fn write_runs(
-    c: &Campaign,
-    plan: &Plan,
-    path: &std::path::Path,
-    all: &[(usize, Record)],
-) -> crate::Result<()> {
-    let layout = c.layout();
-    let base = rows::schema(&c.spec.dims, &layout);
+/// The schema of a level file and of a subset campaign's `runs.parquet`:
+/// the campaign's row layout plus the subset columns.
+fn subset_schema(c: &Campaign) -> (SchemaRef, SchemaRef) {
+    let base = rows::schema(&c.spec.dims, &c.layout());
     let mut fields: Vec<Field> = base.fields().iter().map(|f| f.as_ref().clone()).collect();
     fields.push(Field::new("subset_mode", DataType::Utf8, false));
     for k in ["level", "chain", "step"] {
         fields.push(Field::new(k, DataType::UInt64, false));
     }
+    fields.push(unit_field(
+        "limit_state",
+        "1 (the subset mode's margin, g; -inf: no margin, counted as failed)",
+    ));
     for d in &c.spec.dims {
         fields.push(unit_field(
             &format!("u.{}", d.key),
             "1 (standard-normal coordinate of the key)",
         ));
     }
-    let schema = Arc::new(Schema::new(fields));
+    (base, Arc::new(Schema::new(fields)))
+}
+
+fn subset_writer(
+    c: &Campaign,
+    path: &Path,
+    schema: SchemaRef,
+) -> crate::Result<crate::io::parquet::Writer> {
     let meta = crate::io::parquet::metadata(
         &c.doc.to_toml(),
         &[
@@ -347,36 +760,65 @@ fn write_runs(
             ("seed", c.spec.seed.to_string()),
         ],
     );
-    let mut w = crate::io::parquet::Writer::create(
-        path,
-        schema.clone(),
-        &meta,
-        &["outcome", "failure_stage"],
-    )?;
-    for chunk in all.chunks(4096) {
-        let rows: Vec<Row> = chunk.iter().map(|(_, r)| r.2.clone()).collect();
+    crate::io::parquet::Writer::create(path, schema, &meta, &["outcome", "failure_stage"])
+}
+
+/// One level shard's rows (mode `index`), atomically.
+fn write_level(
+    c: &Campaign,
+    plan: &Plan,
+    path: &Path,
+    index: usize,
+    records: &[Record],
+) -> crate::Result<()> {
+    crate::io::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))?;
+    let layout = c.layout();
+    let (base, schema) = subset_schema(c);
+    let mut w = subset_writer(c, path, schema.clone())?;
+    for chunk in records.chunks(4096) {
+        let rows: Vec<Row> = chunk.iter().map(|r| r.3.clone()).collect();
         let b = rows::batch(&base, &rows, &layout)?;
         let mut cols: Vec<ArrayRef> = b.columns().to_vec();
         cols.push(Arc::new(StringArray::from_iter_values(
-            chunk.iter().map(|(m, _)| plan.modes[*m].name()),
+            chunk.iter().map(|_| plan.modes[index].name()),
         )));
-        cols.push(Arc::new(UInt64Array::from_iter_values(
-            chunk.iter().map(|(_, r)| r.0.level as u64),
-        )));
-        cols.push(Arc::new(UInt64Array::from_iter_values(
-            chunk.iter().map(|(_, r)| r.0.chain as u64),
-        )));
-        cols.push(Arc::new(UInt64Array::from_iter_values(
-            chunk.iter().map(|(_, r)| r.0.step as u64),
+        let key = |f: fn(&Key) -> usize| -> ArrayRef {
+            Arc::new(UInt64Array::from_iter_values(
+                chunk.iter().map(|r| f(&r.0) as u64),
+            ))
+        };
+        cols.push(key(|k| k.level));
+        cols.push(key(|k| k.chain));
+        cols.push(key(|k| k.step));
+        cols.push(Arc::new(Float64Array::from_iter_values(
+            chunk.iter().map(|r| r.2),
         )));
         for j in 0..c.spec.dims.len() {
             cols.push(Arc::new(Float64Array::from_iter_values(
-                chunk.iter().map(|(_, r)| r.1[j]),
+                chunk.iter().map(|r| r.1[j]),
             )));
         }
         w.write(&RecordBatch::try_new(schema.clone(), cols)?)?;
     }
     w.finish()
+}
+
+/// `runs.parquet`: the level files' rows, mode by mode and level by level
+/// (each level's shards in order); the rows it holds.
+fn join_levels(c: &Campaign, path: &Path, files: &[Vec<PathBuf>]) -> crate::Result<u64> {
+    let (_, schema) = subset_schema(c);
+    let mut w = subset_writer(c, path, schema.clone())?;
+    let mut rows = 0;
+    for f in files.iter().flatten() {
+        for b in crate::io::parquet::read_all(f)? {
+            rows += b.num_rows() as u64;
+            let b = RecordBatch::try_new(schema.clone(), b.columns().to_vec())
+                .map_err(|e| crate::err!("{}: {e}", f.display()))?;
+            w.write(&b)?;
+        }
+    }
+    w.finish()?;
+    Ok(rows)
 }
 
 fn unit_field(name: &str, unit: &str) -> Field {

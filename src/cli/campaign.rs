@@ -39,7 +39,16 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
         stop: Some(Arc::clone(&stop)),
     };
     if campaign.subset.is_some() {
+        if let Some(level) = a.level {
+            return subset_level(&campaign, &opts, level);
+        }
         return subset_campaign(&campaign, &opts);
+    }
+    if a.level.is_some() {
+        anyhow::bail!(
+            "--level runs one level of a subset simulation: the config's campaign.method is \
+             not \"subset\" (a Monte Carlo campaign's shards need --shard K/N only)"
+        );
     }
     let s = envelope::campaign::run(&campaign, &opts)?;
     if s.interrupted {
@@ -291,6 +300,36 @@ fn summarize(sum: &envelope::envelope::summary::Summary) -> anyhow::Result<()> {
 
 /// Worst landings per mode printed in the summary.
 const SUMMARY_WORST: usize = 3;
+
+/// `--level J --shard K/N` of a subset campaign: one shard of one level.
+fn subset_level(
+    campaign: &envelope::campaign::Campaign,
+    opts: &envelope::campaign::RunOptions,
+    level: usize,
+) -> anyhow::Result<i32> {
+    let r = envelope::campaign::reliability::run_level(campaign, opts, level)?;
+    let (k, n) = opts.shard.unwrap_or((0, 1));
+    if r.modes.is_empty() {
+        outln!(
+            "{}: subset level {level}, shard {}/{n}: nothing to run (every mode's estimate closed below level {level})",
+            campaign.name(),
+            k + 1
+        );
+    } else {
+        let names: Vec<&str> = r.modes.iter().map(|m| m.name()).collect();
+        outln!(
+            "{}: subset level {level}, shard {}/{n}: {} landings of {}",
+            campaign.name(),
+            k + 1,
+            r.landings,
+            names.join(", ")
+        );
+    }
+    for f in &r.files {
+        outln!("  wrote {}", f.display());
+    }
+    Ok(0)
+}
 
 /// `method = "subset"`: the estimates per mode (`reliability.parquet`) and
 /// every landing (`runs.parquet`); no envelopes (the rows are not an

@@ -74,6 +74,11 @@ struct CampaignArgs {
     /// from SLURM_CPUS_PER_TASK.
     #[arg(long, value_name = "K/N|slurm")]
     shard: Option<String>,
+    /// Subset simulation: run level J (0 first) of the shard --shard
+    /// gives, after every shard of the levels below; a run without
+    /// --shard then closes the estimates from the levels on disk.
+    #[arg(long, value_name = "J", requires = "shard")]
+    level: Option<usize>,
     /// Continue an interrupted run in the output folder.
     #[arg(long, conflicts_with = "force")]
     resume: bool,
