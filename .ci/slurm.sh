@@ -130,19 +130,36 @@ assert merged.to_pandas().equals(single.to_pandas()), "merged Slurm rows differ 
 print(f"slurm ok: {merged.num_rows} rows from a 4-task array equal the single-machine run")
 EOF
 
-# A subset-simulation campaign: one job (levels are barriers), its
-# reliability table written on the cluster.
+# A subset-simulation campaign: each level a 2-task array after the level
+# before, then the estimates job; its rows and estimates equal a
+# single-machine run's.
 subset_sets=(--set campaign.method=subset --set campaign.subset.samples_per_level=100
-  --set campaign.subset.max_levels=2 --set simulation.max_time_s=1.5)
-"$bin" slurm --config configs/mars.toml "${subset_sets[@]}" --tasks 1 --cpus-per-task 1 \
+  --set campaign.subset.max_levels=2 --set simulation.max_time_s=1.5
+  --set 'campaign.subset.modes=["any_failure", "tip_over"]')
+"$bin" slurm --config configs/mars.toml "${subset_sets[@]}" --tasks 2 --cpus-per-task 1 \
   --time 00:10:00 --out "$work/subset" --submit | tee "$work/subset.txt"
+levels=$(sed -n 's/^level jobs: //p' "$work/subset.txt")
 subset=$(sed -n 's/^subset job: //p' "$work/subset.txt")
-for _ in $(seq 300); do
-  if [ -z "$(squeue -h -j "$subset" 2>/dev/null)" ]; then
+"$bin" --config configs/mars.toml "${subset_sets[@]}" --quiet --out "$work/subset-single" >/dev/null
+for _ in $(seq 600); do
+  if [ -z "$(squeue -h -j "$levels,$subset" 2>/dev/null)" ]; then
     break
   fi
   sleep 1
 done
 test -s "$work/subset/reliability.parquet"
-test -s "$work/subset/runs.parquet"
-echo "slurm ok: a subset-simulation campaign ran as one job"
+test -s "$work/subset/levels/any_failure/level_0/shard_2_of_2.parquet"
+# tip_over takes a conditional level here (any_failure closes at level 0).
+test -s "$work/subset/levels/tip_over/level_1/shard_2_of_2.parquet"
+python3 - "$work/subset" "$work/subset-single" <<'EOF'
+import sys
+
+import pyarrow.parquet as pq
+
+cluster, single = (sys.argv[1], sys.argv[2])
+for table in ["runs.parquet", "reliability.parquet"]:
+    a = pq.read_table(f"{cluster}/{table}").to_pandas()
+    b = pq.read_table(f"{single}/{table}").to_pandas()
+    assert a.equals(b), f"{table}: the level arrays differ from the single-machine run"
+print(f"slurm ok: a subset campaign's levels as 2-task arrays give the single-machine rows and estimates")
+EOF

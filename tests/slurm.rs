@@ -165,42 +165,54 @@ fn slurm_writes_an_array_and_a_dependent_merge() {
     }
 }
 
-/// A subset-simulation campaign is one job: `--tasks 2` is refused with
-/// the reason, `--tasks 1` writes `subset.sbatch` (valid bash) and no array.
+/// A subset-simulation campaign's levels are array steps: `--tasks 2`
+/// writes `level.sbatch` (an array of two `--level J --shard slurm` tasks,
+/// the level its argument) and `subset.sbatch` (the estimates, no shard),
+/// both valid bash, and says how to chain levels 0 to `max_levels`.
 #[test]
-fn slurm_runs_a_subset_campaign_as_one_job() {
+fn slurm_runs_a_subset_campaign_level_by_level() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("subset");
-    let run = |tasks: &str| {
-        envelope()
-            .args(["slurm", "--config"])
-            .arg(common::config_path("mars"))
-            .args(SETS)
-            .args(["--set", "campaign.method=subset", "--tasks", tasks])
-            .args(["--cpus-per-task", "4", "--out"])
-            .arg(&out)
-            .output()
-            .unwrap()
-    };
-    let o = run("2");
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains("--tasks 2") && err.contains("barrier"),
-        "{err}"
-    );
-    let o = run("1");
+    let o = envelope()
+        .args(["slurm", "--config"])
+        .arg(common::config_path("mars"))
+        .args(SETS)
+        .args(["--set", "campaign.method=subset"])
+        .args(["--set", "campaign.subset.max_levels=3", "--tasks", "2"])
+        .args(["--cpus-per-task", "4", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        said.contains("levels 0 to 3") && said.contains("seq 1 3"),
+        "{said}"
+    );
+    let level = std::fs::read_to_string(out.join("slurm/level.sbatch")).unwrap();
+    for n in [
+        "#SBATCH --array=1-2",
+        "#SBATCH --cpus-per-task=4",
+        "--level \"$level\" --shard slurm",
+        "config.toml",
+    ] {
+        assert!(level.contains(n), "{n} in\n{level}");
+    }
     let job = std::fs::read_to_string(out.join("slurm/subset.sbatch")).unwrap();
     for n in ["#SBATCH --cpus-per-task=4", "--threads", "config.toml"] {
         assert!(job.contains(n), "{n} in\n{job}");
     }
-    assert!(!job.contains("--shard"), "{job}");
+    assert!(
+        !job.contains("--shard") && !job.contains("--array"),
+        "{job}"
+    );
     assert!(!out.join("slurm/array.sbatch").exists());
-    let ok = Command::new("bash")
-        .arg("-n")
-        .arg(out.join("slurm/subset.sbatch"))
-        .status()
-        .unwrap();
-    assert!(ok.success());
+    for script in ["level.sbatch", "subset.sbatch"] {
+        let ok = Command::new("bash")
+            .arg("-n")
+            .arg(out.join("slurm").join(script))
+            .status()
+            .unwrap();
+        assert!(ok.success(), "{script}");
+    }
 }

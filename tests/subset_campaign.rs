@@ -282,6 +282,11 @@ fn subset_levels_split_across_shards_give_the_rows_of_one_job() {
         }
     }
     let closed = reliability::run(&c, &opts(None)).unwrap();
+    assert_eq!(one.landed, one.landings);
+    assert_eq!(
+        closed.landed, 0,
+        "the closing run replays, it lands nothing"
+    );
     for (x, y) in one.modes.iter().zip(&closed.modes) {
         assert_eq!(x.estimate, y.estimate);
         assert_eq!(x.landings, y.landings);

@@ -23,7 +23,17 @@
 //! failure region), so a subset campaign writes no envelopes, P(safe) or
 //! sensitivities: `reliability.parquet` holds the estimates, one row per
 //! mode, and `report.html` shows them ([`crate::envelope::report_subset`]). Runs are deterministic (chains seeded from (seed, mode, level,
-//! chain)); a subset campaign is one job: no `--shard` and no `--resume`.
+//! chain)).
+//!
+//! **Levels on disk, and shards.** Each level of each mode is written to
+//! `OUT/levels/<mode>/level_J/shard_K_of_N.parquet` (the rows above plus
+//! `limit_state`). [`run_level`] runs shard K of level J (a contiguous
+//! share of its points or chains), after every shard of the levels below;
+//! [`run`] walks the levels from 0, replays each one complete on disk
+//! (its chains rerun their proposals, no landing, and every candidate must
+//! be on disk at exactly the coordinates proposed), runs the others in
+//! this process, and joins all levels into `runs.parquet`. The rows and
+//! estimates are the same for any split (`tests/subset_campaign.rs`).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -188,6 +198,9 @@ pub struct Report {
     pub modes: Vec<ModeEstimate>,
     /// Landings over all modes.
     pub landings: u64,
+    /// Landings this run ran (the others were replayed from the levels on
+    /// disk).
+    pub landed: u64,
     /// Wall time, s.
     pub wall_time_s: f64,
     /// Threads used.
@@ -650,6 +663,7 @@ pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
     let n = plan.settings.samples_per_level as u64;
     let mut files_per_mode: Vec<Vec<PathBuf>> = Vec::new();
     let mut modes = Vec::new();
+    let mut landed = 0;
     for (index, mode) in plan.modes.iter().enumerate() {
         let run = ModeRun {
             c,
@@ -662,7 +676,11 @@ pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
             .walk(
                 &opts.out,
                 None,
-                |work, _| Ok(Some(pool.install(|| run.evaluate(work, 0..work.items())))),
+                |work, _| {
+                    let records = pool.install(|| run.evaluate(work, 0..work.items()));
+                    landed += records.len() as u64;
+                    Ok(Some(records))
+                },
                 |_, f| files.extend(f),
             )?
             .ok_or_else(|| crate::err!("the subset walk stopped short"))?;
@@ -719,6 +737,7 @@ pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
     )?);
     Ok(Report {
         landings,
+        landed,
         modes,
         wall_time_s,
         threads,

@@ -340,9 +340,12 @@ fn subset_campaign(
 ) -> anyhow::Result<i32> {
     let r = envelope::campaign::reliability::run(campaign, opts)?;
     outln!(
-        "{}: subset simulation, {} landings in {:.1} s on {} threads",
+        "{}: subset simulation, {} landings ({} run now, {} replayed from {}) in {:.1} s on {} threads",
         campaign.name(),
         r.landings,
+        r.landed,
+        r.landings - r.landed,
+        opts.out.join("levels").display(),
         r.wall_time_s,
         r.threads
     );

@@ -50,15 +50,7 @@ pub fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i
     let study =
         envelope::envelope::validate::study(&doc, &envelope::campaign::Overrides::default())?;
     let campaign = study.campaign;
-    let subset = campaign.subset.is_some();
-    if subset && s.tasks != 1 {
-        anyhow::bail!(
-            "--tasks {}: a subset-simulation campaign is one job (--tasks 1): each level is a \
-             barrier and its chains learn their proposal in order, so a level cannot be split \
-             into array tasks; give it more --cpus-per-task instead",
-            s.tasks
-        );
-    }
+    let subset = campaign.subset.as_ref().map(|p| p.settings.max_levels);
     check_slurm_args(&s, campaign.cases)?;
     let out = c
         .out
@@ -87,8 +79,8 @@ pub fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i
     }
     envelope::io::fs::create_dir_all(&dir.join("logs"))?;
     envelope::io::fs::write(&plan.config(), doc.to_toml())?;
-    if subset {
-        return subset_job(&plan, &campaign, s.submit);
+    if let Some(max_levels) = subset {
+        return subset_jobs(&plan, max_levels, s.submit);
     }
     let array = dir.join("array.sbatch");
     let merge = dir.join("merge.sbatch");
@@ -115,26 +107,12 @@ pub fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i
         );
         return Ok(0);
     }
-    let sbatch = |args: &[&str]| -> anyhow::Result<String> {
-        let o = std::process::Command::new("sbatch")
-            .args(args)
-            .output()
-            .map_err(|e| anyhow::anyhow!("cannot run sbatch ({e}): is Slurm installed here?"))?;
-        if !o.status.success() {
-            anyhow::bail!(
-                "sbatch {} failed: {}",
-                args.join(" "),
-                String::from_utf8_lossy(&o.stderr).trim()
-            );
-        }
-        let id = String::from_utf8_lossy(&o.stdout).trim().to_string();
-        Ok(id.split(';').next().unwrap_or("").to_string())
-    };
-    let array_str = array.to_string_lossy();
-    let merge_str = merge.to_string_lossy();
-    let array_id = sbatch(&["--parsable", &array_str])?;
-    let dep = format!("--dependency=afterok:{array_id}");
-    let merge_id = sbatch(&["--parsable", &dep, &merge_str])?;
+    let array_id = sbatch(&["--parsable".into(), array.to_string_lossy().into_owned()])?;
+    let merge_id = sbatch(&[
+        "--parsable".into(),
+        format!("--dependency=afterok:{array_id}"),
+        merge.to_string_lossy().into_owned(),
+    ])?;
     outln!("array job: {array_id}");
     outln!("merge job: {merge_id}");
     outln!("watch with: squeue -j {array_id},{merge_id}");
@@ -146,41 +124,80 @@ pub fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i
     Ok(0)
 }
 
-/// A subset-simulation campaign's one job: write, and submit or say how.
-fn subset_job(
+/// A subset-simulation campaign's jobs (one array per level, then the
+/// estimates): write, and submit or say how.
+fn subset_jobs(
     plan: &envelope::cluster::slurm::Plan,
-    campaign: &envelope::campaign::Campaign,
+    max_levels: usize,
     submit: bool,
 ) -> anyhow::Result<i32> {
+    let level = plan.dir().join("level.sbatch");
     let job = plan.dir().join("subset.sbatch");
+    envelope::io::fs::write(&level, plan.level_script())?;
     envelope::io::fs::write(&job, plan.subset_script())?;
     outln!(
-        "{}: subset simulation, {} landings per level, one job of {} CPUs (levels are barriers)",
+        "{}: subset simulation, levels 0 to {max_levels} each an array of {} tasks ({} CPUs each), then the estimates",
         plan.name,
-        campaign.cases,
+        plan.tasks,
         plan.cpus_per_task
     );
     outln!("  wrote {}", plan.config().display());
+    outln!("        {}", level.display());
     outln!("        {}", job.display());
     if !submit {
-        outln!("submit with:");
-        outln!("  sbatch {}", job.display());
+        outln!("submit with (each level after the one before):");
+        outln!("  jid=$(sbatch --parsable {} 0)", level.display());
+        outln!(
+            "  for j in $(seq 1 {max_levels}); do jid=$(sbatch --parsable --dependency=afterok:${{jid%%;*}} {} $j); done",
+            level.display()
+        );
+        outln!(
+            "  sbatch --dependency=afterok:${{jid%%;*}} {}",
+            job.display()
+        );
         return Ok(0);
     }
+    let mut ids = Vec::new();
+    let level_str = level.to_string_lossy().into_owned();
+    for j in 0..=max_levels {
+        let mut args = vec!["--parsable".to_string()];
+        if let Some(prev) = ids.last() {
+            args.push(format!("--dependency=afterok:{prev}"));
+        }
+        args.push(level_str.clone());
+        args.push(j.to_string());
+        ids.push(sbatch(&args)?);
+    }
+    let last = ids.last().cloned().unwrap_or_default();
+    let id = sbatch(&[
+        "--parsable".to_string(),
+        format!("--dependency=afterok:{last}"),
+        job.to_string_lossy().into_owned(),
+    ])?;
+    outln!("level jobs: {}", ids.join(","));
+    outln!("subset job: {id}");
+    outln!("watch with: squeue -j {},{id}", ids.join(","));
+    outln!("logs in {}", plan.dir().join("logs").display());
+    outln!(
+        "a failed task K of level J reruns alone with: sbatch --array=K {} J",
+        level.display()
+    );
+    Ok(0)
+}
+
+/// Run `sbatch`, returning the job id (`--parsable`).
+fn sbatch(args: &[String]) -> anyhow::Result<String> {
     let o = std::process::Command::new("sbatch")
-        .arg("--parsable")
-        .arg(&job)
+        .args(args)
         .output()
         .map_err(|e| anyhow::anyhow!("cannot run sbatch ({e}): is Slurm installed here?"))?;
     if !o.status.success() {
         anyhow::bail!(
             "sbatch {} failed: {}",
-            job.display(),
+            args.join(" "),
             String::from_utf8_lossy(&o.stderr).trim()
         );
     }
     let id = String::from_utf8_lossy(&o.stdout).trim().to_string();
-    outln!("subset job: {}", id.split(';').next().unwrap_or(""));
-    outln!("logs in {}", plan.dir().join("logs").display());
-    Ok(0)
+    Ok(id.split(';').next().unwrap_or("").to_string())
 }

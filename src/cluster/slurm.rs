@@ -12,12 +12,18 @@
 //!   them in `OUT/slurm/config.toml`. When the config has `[[boundary]]`
 //!   tables the merge job runs them (`envelope boundary`, on its CPUs)
 //!   before the envelope tables, so that the plots draw them.
-//! * A subset-simulation campaign is one job, `OUT/slurm/subset.sbatch`:
-//!   each level is a barrier (its threshold and seeds come from the whole
-//!   level before), and within a level the adaptive proposal learns its
-//!   scale from the chains in order, so a level cannot be split into
-//!   independent array tasks without changing the estimate. The job runs
-//!   the levels in turn, each level's landings across its CPUs.
+//! * A subset-simulation campaign runs its levels as array steps. Each
+//!   level is a barrier (its threshold and seeds come from the whole level
+//!   before); within a level the points (level 0) or the chains are
+//!   independent given the level's plan, so `OUT/slurm/level.sbatch J`
+//!   is an array of `N` tasks, each `--level J --shard K/N`, writing
+//!   `OUT/levels/<mode>/level_J/shard_K_of_N.parquet`. The arrays of levels
+//!   0 to `max_levels` are submitted in a chain (`afterok` on the one
+//!   before; a level past every mode's last finds nothing to run and ends
+//!   at once), then `OUT/slurm/subset.sbatch`, which replays the levels
+//!   from their files and writes `runs.parquet`, `reliability.parquet` and
+//!   `report.html`. A failed task K of level J reruns alone with `sbatch
+//!   --array=K level.sbatch J` (its file is rewritten, the same rows).
 
 use std::path::{Path, PathBuf};
 
@@ -192,14 +198,46 @@ exec {bin} --config {config} --shard slurm --quiet --out "$shard" "${{resume[@]}
         s
     }
 
-    /// A subset-simulation campaign's one job (module doc).
+    /// A subset-simulation level's array (module doc): the level is the
+    /// script's argument.
+    pub fn level_script(&self) -> String {
+        let n = self.tasks;
+        let mut s = self.header(
+            &format!("envelope-{}-level", self.name),
+            &format!("level_job_%A_task_%a_of_{n}.out"),
+        );
+        s.insert_str(
+            s.find("#SBATCH --cpus").unwrap_or(0),
+            &format!("#SBATCH --array=1-{n}\n"),
+        );
+        s += &format!(
+            r#"# Campaign {name}: subset simulation, shard K of {n} of level J (the
+# script's argument), after every shard of the levels below, into
+# {levels}/<mode>/level_J/shard_K_of_{n}.parquet.
+# A task that failed reruns alone with
+#   sbatch --array=K {script} J
+set -euo pipefail
+level="${{1:?give the level: sbatch {script} J}}"
+exec {bin} --config {config} --quiet --out {out} --level "$level" --shard slurm
+"#,
+            name = self.name,
+            levels = q(&self.out.join("levels")),
+            script = q(&self.dir().join("level.sbatch")),
+            bin = q(&self.binary),
+            config = q(&self.config()),
+            out = q(&self.out),
+        );
+        s
+    }
+
+    /// A subset-simulation campaign's closing job (module doc).
     pub fn subset_script(&self) -> String {
         let mut s = self.header(&format!("envelope-{}", self.name), "subset.out");
         s += &format!(
-            r#"# Campaign {name}: subset simulation, one job. Each level is a barrier
-# (its threshold and seeds come from the whole level before) and its chains
-# learn their proposal in order, so the levels run in turn here, each
-# level's landings across this job's CPUs.
+            r#"# Campaign {name}: subset simulation, the estimates. Submitted after the
+# last level's array (afterok): replays every level from its files (a
+# level not on disk runs here, on this job's CPUs), then writes
+# runs.parquet, reliability.parquet and report.html.
 set -euo pipefail
 exec {bin} --config {config} --quiet --out {out} --threads "${{SLURM_CPUS_PER_TASK:-1}}"
 "#,
