@@ -64,7 +64,7 @@ fn subset_run(doc: Document, threads: usize) -> (reliability::Report, tempfile::
 
 /// Subset simulation agrees with plain Monte Carlo over 5,000 landings
 /// within their combined 95 % uncertainty (measured: Monte Carlo 6.72 %,
-/// subset 7.66 % with a CoV of 0.14 from 950 landings).
+/// subset 7.42 % with a CoV of 0.145 from 950 landings).
 #[test]
 fn subset_agrees_with_plain_monte_carlo_on_a_cheap_case() {
     let mc_dir = tempfile::tempdir().unwrap();
