@@ -495,14 +495,7 @@ fn stored(c: &Campaign, dir: &Path) -> crate::Result<Option<(Vec<PathBuf>, Evalu
     let seed = c.spec.seed.to_string();
     for f in &files {
         let builder = crate::io::parquet::reader(f)?;
-        let meta = |key: &str| -> Option<String> {
-            builder
-                .metadata()
-                .file_metadata()
-                .key_value_metadata()
-                .and_then(|kv| kv.iter().find(|e| e.key == key))
-                .and_then(|e| e.value.clone())
-        };
+        let meta = |key: &str| crate::io::parquet::footer_value(&builder, key);
         if meta("envelope.config").as_deref() != Some(config.as_str())
             || meta("envelope.seed").as_deref() != Some(seed.as_str())
         {

@@ -26,14 +26,7 @@ pub struct Replay {
 pub fn replay(dir: &Path, sample_id: u64) -> crate::Result<Replay> {
     let path = dir.join("runs.parquet");
     let builder = crate::io::parquet::reader(&path)?;
-    let meta = |key: &str| -> Option<String> {
-        builder
-            .metadata()
-            .file_metadata()
-            .key_value_metadata()
-            .and_then(|kv| kv.iter().find(|e| e.key == key))
-            .and_then(|e| e.value.clone())
-    };
+    let meta = |key: &str| crate::io::parquet::footer_value(&builder, key);
     let text = meta("envelope.config")
         .ok_or_else(|| crate::err!("{}: no embedded config", path.display()))?;
     let seed = meta("envelope.seed").and_then(|v| v.parse::<u64>().ok());

@@ -160,16 +160,22 @@ impl Plan {
         s
     }
 
+    /// The header of an array of `tasks` tasks.
+    fn array_header(&self, job: &str, log: &str) -> String {
+        let mut s = self.header(job, log);
+        s.insert_str(
+            s.find("#SBATCH --cpus").unwrap_or(0),
+            &format!("#SBATCH --array=1-{}\n", self.tasks),
+        );
+        s
+    }
+
     /// The job-array script: one shard per task.
     pub fn array_script(&self) -> String {
         let n = self.tasks;
-        let mut s = self.header(
+        let mut s = self.array_header(
             &format!("envelope-{}", self.name),
             &format!("shard_%a_of_{n}.out"),
-        );
-        s.insert_str(
-            s.find("#SBATCH --cpus").unwrap_or(0),
-            &format!("#SBATCH --array=1-{n}\n"),
         );
         s += &format!(
             r#"# Campaign {name}: shard K of {n} per array task, into {shards}/shard_K_of_{n}.
@@ -202,13 +208,9 @@ exec {bin} --config {config} --shard slurm --quiet --out "$shard" "${{resume[@]}
     /// script's argument.
     pub fn level_script(&self) -> String {
         let n = self.tasks;
-        let mut s = self.header(
+        let mut s = self.array_header(
             &format!("envelope-{}-level", self.name),
             &format!("level_job_%A_task_%a_of_{n}.out"),
-        );
-        s.insert_str(
-            s.find("#SBATCH --cpus").unwrap_or(0),
-            &format!("#SBATCH --array=1-{n}\n"),
         );
         s += &format!(
             r#"# Campaign {name}: subset simulation, shard K of {n} of level J (the

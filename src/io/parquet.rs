@@ -146,6 +146,16 @@ pub fn reader(path: &Path) -> crate::Result<ParquetRecordBatchReaderBuilder<File
         .map_err(|e| crate::err!("cannot read {} as Parquet: {e}", path.display()))
 }
 
+/// The value of key-value metadata `key` in an opened file's footer.
+pub fn footer_value(builder: &ParquetRecordBatchReaderBuilder<File>, key: &str) -> Option<String> {
+    builder
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .and_then(|kv| kv.iter().find(|e| e.key == key))
+        .and_then(|e| e.value.clone())
+}
+
 /// Every batch of a Parquet file (errors name the file).
 pub fn read_all(path: &Path) -> crate::Result<Vec<RecordBatch>> {
     let named = |e: &dyn std::fmt::Display| crate::err!("cannot read {}: {e}", path.display());
