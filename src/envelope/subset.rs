@@ -40,10 +40,9 @@
 //! independent, [`clustered_variance`]), which holds both; `γ_j` is still
 //! reported. The levels are taken as independent, `δ² = Σ δ_j²`: this
 //! neglects the correlation between levels, so it is still a lower bound,
-//! right for `Φ(−3)`, about 10 % low for `Φ(−4)` and 15 % low for a
-//! paraboloid with adaptive conditional sampling (Au and Beck's `γ` alone
-//! was 12-19 % low there), and about 20 % low with the modified Metropolis
-//! rule; see the tests. The 95 % interval is lognormal:
+//! right for `Φ(−3)`, about 7 % low for `Φ(−4)` and 21 % low for a
+//! paraboloid with adaptive conditional sampling, and about 20 % low with
+//! the modified Metropolis rule; see the tests. The 95 % interval is lognormal:
 //! `P exp(±1.96 √ln(1 + δ²))`.
 //!
 //! Every random number comes from a ChaCha8 stream named by (seed, level,
