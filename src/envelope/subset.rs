@@ -7,7 +7,7 @@
 //! `p0 N`-th and the next value), and the `p0 N` points below it seed as
 //! many Markov chains of `1/p0` states each, conditional on `g ≤ b_j`. The
 //! chains propose by adaptive conditional sampling (after Papaioannou et
-//! al. 2015, the default: [`conditional_chain`]) or by Au and Beck's
+//! al. 2015, the default: [`conditional`]) or by Au and Beck's
 //! modified Metropolis rule (every coordinate proposes `ξ_i = u_i + σ ε`
 //! and keeps it with probability `min(1, φ(ξ_i)/φ(u_i))`); either way the
 //! whole candidate is taken only if `g(ξ) ≤ b_j`, else the chain repeats
@@ -318,10 +318,13 @@ impl LevelPlan {
     pub fn run_chain(&self, c: usize, g: impl FnMut(&[f64], usize) -> f64) -> (Vec<Point>, usize) {
         let r = rng(self.seed, self.level, c);
         let start = self.seeds[c].clone();
+        let (steps, b) = (self.steps, self.threshold);
         match &self.spread {
-            Spread::Metropolis(sigma) => chain(start, self.steps, self.threshold, *sigma, r, g),
+            Spread::Metropolis(sigma) => {
+                chain(start, steps, b, r, |u, r| metropolis(u, *sigma, r), g)
+            }
             Spread::Conditional(sigma) => {
-                conditional_chain(start, self.steps, self.threshold, sigma, r, g)
+                chain(start, steps, b, r, |u, r| conditional(u, sigma, r), g)
             }
         }
     }
@@ -459,7 +462,7 @@ impl Subset {
                             let mean = seeds.iter().map(|p| p.0[i]).sum::<f64>() / m as f64;
                             let var = seeds.iter().map(|p| (p.0[i] - mean).powi(2)).sum::<f64>()
                                 / (m.max(2) - 1) as f64;
-                            self.scale * var.sqrt()
+                            (self.scale * var.sqrt()).min(1.0)
                         })
                         .collect(),
                 )
@@ -492,51 +495,16 @@ const SCALE_GAIN: f64 = 3.0;
 /// The acceptance rate adaptive conditional sampling steers toward.
 const TARGET_ACCEPTANCE: f64 = 0.44;
 
-/// A conditional-sampling chain of `steps` states from `start`, and how
-/// many candidates it took: the candidate `ξ_i = ρ_i u_i + σ_i ε_i` with
-/// `ρ_i = √(1 − σ_i²)` leaves the standard normal invariant, so it needs
-/// no per-coordinate acceptance; it is taken if `g(ξ) ≤ b`.
-fn conditional_chain(
-    start: Point,
-    steps: usize,
-    b: f64,
-    sigma: &[f64],
-    mut r: ChaCha8Rng,
-    mut g: impl FnMut(&[f64], usize) -> f64,
-) -> (Vec<Point>, usize) {
-    let mut states = Vec::with_capacity(steps);
-    let mut current = start;
-    let mut accepted = 0;
-    states.push(current.clone());
-    for step in 1..steps {
-        let candidate: Vec<f64> = current
-            .0
-            .iter()
-            .zip(sigma)
-            .map(|(u, s)| {
-                let s = s.min(1.0);
-                let eps: f64 = r.sample(StandardNormal);
-                (1.0 - s * s).sqrt() * u + s * eps
-            })
-            .collect();
-        let v = g(&candidate, step);
-        if v <= b {
-            current = (candidate, v);
-            accepted += 1;
-        }
-        states.push(current.clone());
-    }
-    (states, accepted)
-}
-
-/// A modified-Metropolis chain of `steps` states from `start` (included),
-/// conditional on `g ≤ b`, and how many candidates it took.
+/// A chain of `steps` states from `start` (included), conditional on
+/// `g ≤ b`, and how many candidates it took: `propose` draws a candidate
+/// from the current point (`None`: it moved no coordinate and is not
+/// evaluated), taken if `g(ξ) ≤ b`.
 fn chain(
     start: Point,
     steps: usize,
     b: f64,
-    sigma: f64,
     mut r: ChaCha8Rng,
+    mut propose: impl FnMut(&[f64], &mut ChaCha8Rng) -> Option<Vec<f64>>,
     mut g: impl FnMut(&[f64], usize) -> f64,
 ) -> (Vec<Point>, usize) {
     let mut states = Vec::with_capacity(steps);
@@ -544,17 +512,7 @@ fn chain(
     let mut accepted = 0;
     states.push(current.clone());
     for step in 1..steps {
-        let mut candidate = current.0.clone();
-        for x in candidate.iter_mut() {
-            let eps: f64 = r.sample(StandardNormal);
-            let xi = *x + sigma * eps;
-            // φ(ξ)/φ(x) = exp((x² − ξ²)/2).
-            let ratio = (0.5 * (*x * *x - xi * xi)).exp();
-            if r.random::<f64>() < ratio {
-                *x = xi;
-            }
-        }
-        if candidate != current.0 {
+        if let Some(candidate) = propose(&current.0, &mut r) {
             let v = g(&candidate, step);
             if v <= b {
                 current = (candidate, v);
@@ -564,6 +522,37 @@ fn chain(
         states.push(current.clone());
     }
     (states, accepted)
+}
+
+/// Conditional sampling's candidate: `ξ_i = ρ_i u_i + σ_i ε_i` with
+/// `ρ_i = √(1 − σ_i²)` leaves the standard normal invariant, so it needs
+/// no per-coordinate acceptance.
+fn conditional(u: &[f64], sigma: &[f64], r: &mut ChaCha8Rng) -> Option<Vec<f64>> {
+    Some(
+        u.iter()
+            .zip(sigma)
+            .map(|(u, s)| {
+                let eps: f64 = r.sample(StandardNormal);
+                (1.0 - s * s).sqrt() * u + s * eps
+            })
+            .collect(),
+    )
+}
+
+/// The modified Metropolis candidate: each coordinate proposes
+/// `ξ_i = u_i + σ ε` and keeps it with probability `min(1, φ(ξ_i)/φ(u_i))`.
+fn metropolis(u: &[f64], sigma: f64, r: &mut ChaCha8Rng) -> Option<Vec<f64>> {
+    let mut candidate = u.to_vec();
+    for x in candidate.iter_mut() {
+        let eps: f64 = r.sample(StandardNormal);
+        let xi = *x + sigma * eps;
+        // φ(ξ)/φ(x) = exp((x² − ξ²)/2).
+        let ratio = (0.5 * (*x * *x - xi * xi)).exp();
+        if r.random::<f64>() < ratio {
+            *x = xi;
+        }
+    }
+    (candidate != u).then_some(candidate)
 }
 
 #[cfg(test)]
