@@ -93,6 +93,20 @@ for _ in $(seq 60); do
 done
 sinfo
 
+# sbatch --wait polls slowly: poll squeue until the jobs $1 (ids, comma
+# separated) have left it, for at most $2 s.
+wait_jobs() {
+  for _ in $(seq "$2"); do
+    if [ -z "$(squeue -h -j "$1" 2>/dev/null)" ]; then
+      return 0
+    fi
+    sleep 1
+  done
+  echo "jobs $1 still queued after $2 s" >&2
+  squeue >&2
+  return 1
+}
+
 # The campaign, small: as a 4-task array plus merge, and on one machine.
 sets=(--set campaign.samples=240 --set campaign.chunk_size=20 --set simulation.max_time_s=2.5)
 "$bin" slurm --config configs/mars.toml "${sets[@]}" --tasks 4 --cpus-per-task 1 \
@@ -100,18 +114,7 @@ sets=(--set campaign.samples=240 --set campaign.chunk_size=20 --set simulation.m
 array=$(sed -n 's/^array job: //p' "$work/submit.txt")
 merge=$(sed -n 's/^merge job: //p' "$work/submit.txt")
 "$bin" --config configs/mars.toml "${sets[@]}" --quiet --out "$work/single" >/dev/null
-# sbatch --wait polls slowly: poll squeue until both jobs have left it.
-for _ in $(seq 300); do
-  if [ -z "$(squeue -h -j "$array,$merge" 2>/dev/null)" ]; then
-    break
-  fi
-  sleep 1
-done
-if [ -n "$(squeue -h -j "$array,$merge" 2>/dev/null)" ]; then
-  echo "jobs still queued after 300 s" >&2
-  squeue >&2
-  exit 1
-fi
+wait_jobs "$array,$merge" 300
 test -s "$work/out/runs.parquet"
 test -s "$work/out/envelope.parquet"
 # The merge job ran the [[boundary]] tables too.
@@ -141,12 +144,7 @@ subset_sets=(--set campaign.method=subset --set campaign.subset.samples_per_leve
 levels=$(sed -n 's/^level jobs: //p' "$work/subset.txt")
 subset=$(sed -n 's/^subset job: //p' "$work/subset.txt")
 "$bin" --config configs/mars.toml "${subset_sets[@]}" --quiet --out "$work/subset-single" >/dev/null
-for _ in $(seq 600); do
-  if [ -z "$(squeue -h -j "$levels,$subset" 2>/dev/null)" ]; then
-    break
-  fi
-  sleep 1
-done
+wait_jobs "$levels,$subset" 600
 test -s "$work/subset/reliability.parquet"
 test -s "$work/subset/levels/any_failure/level_0/shard_2_of_2.parquet"
 # tip_over takes a conditional level here (any_failure closes at level 0).
