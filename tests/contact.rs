@@ -351,18 +351,15 @@ mod two_pad {
 /// touchdown (the impact over) is the impulse-level Coulomb reference's
 /// post-impact pitch rate within 5 %.
 ///
-/// Ignored: the engine does not yet pass it. With every strut locked by
-/// friction the staggered solve of the pads' steps and the strut friction
-/// goes wrong on the impact step: the stuck pads' Delassus is zero, the
-/// twelve locked struts bind the body to the ground through a redundant
-/// set, and the contact set's passes end on impulses that give the body
-/// energy (kinetic 2.0 kJ to 39 kJ in one step, soil work −34 kJ): an
-/// `energy_balance` numerical failure at 5e-4 s (session 6 recorded a
-/// `strut_friction` failure here; the changes since moved it). A joint solve of the
-/// pads' contact with the strut friction is the fix (issue 14). Run it
-/// with `cargo test --release --test contact -- --ignored`.
+/// The support is statically indeterminate once both pads hold (two
+/// locked tripods: one internal force moves nothing), and the anchored
+/// pads' rows disagree by round-off with the body's rigid geometry; the
+/// friction solve chooses the least-friction internal force and the
+/// held rows' least-squares solution (`landing::internal_forces`). Before
+/// it, the impact's internal force stayed in the warm start, the pads
+/// left their cones at a hundredth of the impact's normal load, and the
+/// landing failed as `energy_balance` or `strut_friction`.
 #[test]
-#[ignore = "the staggered pad/strut-friction solve gives the body energy on locked legs (issue 14)"]
 fn two_pads_striking_a_slope_obliquely_match_the_impulse_level_reference() {
     use nalgebra::Vector3;
     let m = telescoping(&[

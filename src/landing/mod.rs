@@ -22,6 +22,7 @@
 //! the step allocates: per-leg scratch lives in [`Workspace`], sized once
 //! and reusable across landings ([`Workspace::reset`]).
 
+mod internal_forces;
 pub mod monitor;
 pub mod outcome;
 pub mod stages;

@@ -619,7 +619,11 @@ fn body_velocity(model: &Model, s: &LandingState, ws: &mut Workspace) {
 /// inertia) and on the pad (its Delassus matrix in its ground contact:
 /// none when it sticks); they are found by projected Gauss–Seidel over the
 /// struts, warm-started from the last step, until no stroke rate moves by
-/// more than [`FRICTION_RATE_TOLERANCE_MPS`] in a sweep. Its work (impulse times the mean stroke rate) is booked as
+/// more than [`FRICTION_RATE_TOLERANCE_MPS`] in a sweep; sweeps that have
+/// not converged are helped by a direct solve of the held rows every
+/// [`DIRECT_SOLVE_EVERY`] sweeps, and an indeterminate support takes its
+/// least-ground-impulse solution ([`super::internal_forces`]). A pad the
+/// contact set releases gives back its step's ground impulse. Its work (impulse times the mean stroke rate) is booked as
 /// damping with the next step's work. The pad step took the last step's friction as a
 /// known load, so that the ground carries it.
 fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result<(), &'static str> {
@@ -645,7 +649,7 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
     // or sliding pad whose ground would have to pull, and hold a free or
     // sliding one the friction would push into the ground; repeat until the
     // set stands.
-    for _pass in 0..if any { CONTACT_PASSES } else { 0 } {
+    for pass in 0..if any { CONTACT_PASSES } else { 0 } {
         vel = ws.body_vel;
         omega = inv_inertia * ws.body_h;
         for (i, leg) in model.lander.legs.iter().enumerate() {
@@ -666,6 +670,16 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                 l.pad_response
                     .matrix(&l.pad_w, &l.ground, l.hard_ground, &slide, l.pad_soil_slope);
             l.pad_vel = l.pad_solved_vel;
+            if l.pad_response == PadResponse::Free {
+                // A pad the set released gives back its step's ground
+                // impulse: it moves as a free pad, and the body takes what
+                // its struts answer to that.
+                let release = -(l.pad_w * l.ground_impulse);
+                let (f, t) = l.body_impulse(0, 0.0, &release, dt);
+                vel += f * inv_mass;
+                omega += inv_inertia * t;
+                l.pad_vel += release;
+            }
             for j in 0..3 {
                 let cap = leg.struts[j].friction_n * dt;
                 if cap <= 0.0 {
@@ -691,7 +705,17 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
         }
         let mut converged = false;
         let mut last_sweep_change = 0.0;
-        for _ in 0..FRICTION_SWEEPS {
+        for sweep in 0..FRICTION_SWEEPS {
+            if sweep > 0 && sweep % DIRECT_SOLVE_EVERY == 0 {
+                let _ = super::internal_forces::solve_held(
+                    model,
+                    ws,
+                    inv_mass,
+                    &inv_inertia,
+                    &mut vel,
+                    &mut omega,
+                );
+            }
             // The largest stroke-rate correction of the sweep, m/s.
             let mut change = 0.0_f64;
             for (i, leg) in model.lander.legs.iter().enumerate() {
@@ -726,13 +750,30 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                 break;
             }
         }
+        super::internal_forces::relax(model, ws, inv_mass, &inv_inertia, &mut vel, &mut omega);
         // Indeterminate supports (four legs held) converge slowly along
         // their redundant mode: what a held strut may creep bounds what is
         // accepted.
         if !converged && last_sweep_change > FRICTION_RATE_ACCEPTED_MPS {
-            return Err("strut_friction");
+            // What no impulse can reach is left: accepted while it is a
+            // round-off's disagreement of the held rows.
+            let left = super::internal_forces::solve_held(
+                model,
+                ws,
+                inv_mass,
+                &inv_inertia,
+                &mut vel,
+                &mut omega,
+            );
+            if left > FRICTION_INCONSISTENCY_ACCEPTED_MPS {
+                return Err("strut_friction");
+            }
         }
-        // Does the set stand?
+        // Does the set stand? (After the last pass the set solved for is
+        // kept: a change now would leave no pass to solve it.)
+        if pass + 1 == CONTACT_PASSES {
+            break;
+        }
         let mut changed = false;
         for l in ws.legs.iter_mut().filter(|l| l.active) {
             let impulse = l.ground_impulse_with_friction();
@@ -817,6 +858,11 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
 /// Most projected Gauss–Seidel sweeps of the strut friction.
 const FRICTION_SWEEPS: usize = 500;
 
+/// Sweeps between direct solves of the held rows
+/// ([`super::internal_forces::solve_held`]) while the sweeps have not
+/// converged.
+const DIRECT_SOLVE_EVERY: usize = 25;
+
 /// The strut friction solve's tolerance on the stroke rates, m/s: a
 /// thousandth of the creep a held strut is allowed (1e-6 m/s).
 const FRICTION_RATE_TOLERANCE_MPS: f64 = 1e-9;
@@ -824,6 +870,12 @@ const FRICTION_RATE_TOLERANCE_MPS: f64 = 1e-9;
 /// The largest stroke-rate correction of a last sweep that is still
 /// accepted, m/s: the creep a held strut is allowed.
 const FRICTION_RATE_ACCEPTED_MPS: f64 = 1e-6;
+
+/// The largest held stroke rate the held rows' least-squares solution may
+/// leave, m/s: their inconsistency, which comes from the anchored pads'
+/// position targets on locked legs (a drift of 5e-8 m over a 5e-4 s step
+/// at this bound), never from a strut the friction fails to hold.
+const FRICTION_INCONSISTENCY_ACCEPTED_MPS: f64 = 1e-4;
 
 /// Most passes of the pads' contact set under the strut friction.
 const CONTACT_PASSES: usize = 6;

@@ -256,6 +256,9 @@ impl LegScratch {
     /// the strut friction's change from the load the pad's step knew
     /// (`A Δv = g Δλ + ΔP`), N·s.
     pub fn ground_impulse_with_friction(&self) -> Vector3<f64> {
+        if self.pad_response == PadResponse::Free {
+            return Vector3::zeros();
+        }
         let mut strut = Vector3::zeros();
         for j in 0..3 {
             strut += self.gradients[j] * (self.friction_impulse[j] - self.pad_known_friction[j]);

@@ -41,12 +41,20 @@
 //!
 //! The strut Coulomb friction acting on the pad is solved one level up
 //! (`landing::stages::friction_locks`): a strut holds any load below its
-//! friction force with no creep, or slides at it. Tests holding the engine
-//! to this: this module's (plastic hard contact, stick and slip opposite
-//! the slip with an anisotropic `W`, the soil law met at the end of the
-//! step) and `tests/contact.rs` (a friction strut under load does not
-//! creep, a stuck pad does not scrub, a dropped lander does not rebound
-//! or chatter, step halving on every shipped config).
+//! friction force with no creep, or slides at it. Where the held struts
+//! and held pads make the support statically indeterminate (two or more
+//! pads on locked legs), the friction solve takes the least-ground-impulse
+//! solution and solves the held rows at once (`landing::internal_forces`).
+//! Tests holding the engine to this: this module's (plastic hard contact,
+//! stick and slip opposite the slip with an anisotropic `W`, the soil law
+//! met at the end of the step) and `tests/contact.rs` (a friction strut
+//! under load does not creep, a stuck pad does not scrub, a dropped lander
+//! does not rebound or chatter, step halving on every shipped config, and
+//! two pads striking a 25° slope together while sliding obliquely, held to
+//! an impulse-level Coulomb reference for the rigid lander with its legs
+//! locked: Gauss–Seidel over the two contacts, each solved exactly, no
+//! regularisation; the engine's pitch rate 5 ms after the impact is within
+//! 5 % of the reference's post-impact rate).
 //!
 //! [`gear`]: crate::physics::gear
 
