@@ -359,8 +359,20 @@ mod two_pad {
 /// it, the impact's internal force stayed in the warm start, the pads
 /// left their cones at a hundredth of the impact's normal load, and the
 /// landing failed as `energy_balance` or `strut_friction`.
+///
+/// Held at the lander's step and at half of it. At a quarter of it
+/// (1.25e-4 s) the staggered contact set still cycles between a sliding
+/// and a released pad on the impact step and lets the pads into the
+/// ground: the joint solve of pad contact and strut friction is still to
+/// come (issue 14).
 #[test]
 fn two_pads_striking_a_slope_obliquely_match_the_impulse_level_reference() {
+    for dt in ["5e-4", "2.5e-4"] {
+        two_pads_at(&format!("simulation.dt_s={dt}"));
+    }
+}
+
+fn two_pads_at(step: &str) {
     use nalgebra::Vector3;
     let m = telescoping(&[
         "terrain.slope_deg=25",
@@ -369,12 +381,13 @@ fn two_pads_striking_a_slope_obliquely_match_the_impulse_level_reference() {
         "gear.leg.drag_strut.friction_n=1.0e7",
         "touchdown.horizontal_velocity_mps=1.0",
         "touchdown.velocity_azimuth_deg=45",
+        step,
     ]);
     let r = simulate(&m, None);
     assert_ne!(
         r.outcome,
         envelope::landing::outcome::Outcome::NumericalFailure,
-        "{:?}",
+        "{step}: {:?}",
         r.failure_stage
     );
     let s0 = initial_state(&m);
@@ -422,7 +435,7 @@ fn two_pads_striking_a_slope_obliquely_match_the_impulse_level_reference() {
     });
     assert!(
         (pitch - pitch_ref).abs() < 0.05 * pitch_ref.abs(),
-        "pitch rate {} deg/s, reference {} deg/s",
+        "{step}: pitch rate {} deg/s, reference {} deg/s",
         pitch.to_degrees(),
         pitch_ref.to_degrees()
     );
