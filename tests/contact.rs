@@ -354,7 +354,7 @@ mod two_pad {
 /// The support is statically indeterminate once both pads hold (two
 /// locked tripods: one internal force moves nothing), and the anchored
 /// pads' rows disagree by round-off with the body's rigid geometry; the
-/// friction solve chooses the least-friction internal force and the
+/// friction solve chooses the least-ground-impulse internal forces and the
 /// held rows' least-squares solution (`landing::internal_forces`). Before
 /// it, the impact's internal force stayed in the warm start, the pads
 /// left their cones at a hundredth of the impact's normal load, and the
@@ -362,9 +362,10 @@ mod two_pad {
 ///
 /// Held at the lander's step and at half of it. At a quarter of it
 /// (1.25e-4 s) the staggered contact set still cycles between a sliding
-/// and a released pad on the impact step and lets the pads into the
-/// ground: the joint solve of pad contact and strut friction is still to
-/// come (issue 14).
+/// and a released pad on the impact step, and the landing ends as a
+/// `contact_set` numerical failure (a pad left passing into rigid ground):
+/// the joint solve of pad contact and strut friction is still to come
+/// (issue 14).
 #[test]
 fn two_pads_striking_a_slope_obliquely_match_the_impulse_level_reference() {
     for dt in ["5e-4", "2.5e-4"] {
@@ -439,4 +440,34 @@ fn two_pads_at(step: &str) {
         pitch.to_degrees(),
         pitch_ref.to_degrees()
     );
+}
+
+/// Pads sliding on rocks stay on them. On rigid ground (a rock, rigid
+/// soil) no pad may end a step passing into it by more than
+/// 10 µm, or the landing is a `contact_set` numerical failure: a free pad
+/// that the strut friction pushes into a rock is held at its surface by
+/// the ground's normal impulse. Before that impulse, 20 of the first 200
+/// landings of a 2000-landing `configs/mars.toml` campaign sank a sliding
+/// pad into a rock,
+/// 0.26 mm a step at the median and up to 3 mm.
+#[test]
+fn pads_sliding_on_rocks_do_not_sink_into_them() {
+    use envelope::campaign::{Campaign, Overrides};
+    let doc = Document::load(&common::config_path("mars")).unwrap();
+    let c = Campaign::new(
+        doc,
+        &Overrides {
+            samples: Some(2000),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut on_rocks = 0;
+    for i in 0..200 {
+        let (model, _) = c.case_model(i);
+        let r = simulate(&model.unwrap(), None);
+        assert_ne!(r.failure_stage, Some("contact_set"), "case {i}");
+        on_rocks += usize::from(r.rocks_met > 0);
+    }
+    assert!(on_rocks > 20, "{on_rocks} landings met rocks");
 }

@@ -294,8 +294,11 @@ fn run(lander: &str, case: &Case) -> LandingResult {
 
 fn describe(r: &LandingResult) -> String {
     format!(
-        "{} (margins {:?}, max stroke fraction {:.3})",
+        "{}{} (margins {:?}, max stroke fraction {:.3})",
         r.outcome.name(),
+        r.failure_stage
+            .map(|s| format!(" at {s}"))
+            .unwrap_or_default(),
         r.margins.0 .0,
         r.max_stroke_fraction
     )

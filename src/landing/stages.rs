@@ -680,6 +680,26 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                 omega += inv_inertia * t;
                 l.pad_vel += release;
             }
+            l.engage_impulse = Vector3::zeros();
+            if l.pad_response == PadResponse::Sliding && l.hard_ground {
+                // A free pad the set holds on rigid ground (its friction
+                // would push it in): its step's velocity may pass into the
+                // ground, and the ground's normal impulse brings it to the
+                // surface, `d⁺ ≤ max(d, 0)`; the sliding response holds it
+                // there.
+                let n = l.ground.n;
+                let short = l.depth_m.min(0.0) / dt - n.dot(&l.pad_vel);
+                let wnn = n.dot(&(l.pad_w * n));
+                if short > 0.0 && wnn > 0.0 {
+                    let impulse = n * (short / wnn);
+                    let dv = l.pad_w * impulse;
+                    let (f, t) = l.body_impulse(0, 0.0, &dv, dt);
+                    vel += f * inv_mass;
+                    omega += inv_inertia * t;
+                    l.pad_vel += dv;
+                    l.engage_impulse = impulse;
+                }
+            }
             for j in 0..3 {
                 let cap = leg.struts[j].friction_n * dt;
                 if cap <= 0.0 {
@@ -877,6 +897,13 @@ const FRICTION_RATE_ACCEPTED_MPS: f64 = 1e-6;
 /// at this bound), never from a strut the friction fails to hold.
 const FRICTION_INCONSISTENCY_ACCEPTED_MPS: f64 = 1e-4;
 
+/// How far past rigid ground a pad may end a step, m. The footpad step
+/// keeps it at the surface exactly; the strut friction's linearised
+/// sliding response lets a sliding pad drift a few micrometres (3.4 µm in
+/// the two-pad impact test); a pad released into the ground by a contact
+/// set that did not stand goes a tenth of a millimetre and more.
+const RIGID_PENETRATION_M: f64 = 1e-5;
+
 /// Most passes of the pads' contact set under the strut friction.
 const CONTACT_PASSES: usize = 6;
 
@@ -1036,6 +1063,15 @@ pub(crate) fn forces(
         }
         if agree {
             break;
+        }
+    }
+    // A pad on rigid ground that the contact set leaves passing into it
+    // (a set that did not stand) is a failed solve, not a landing.
+    let dt = model.sim.dt_s;
+    for l in ws.legs.iter().filter(|l| l.active && l.hard_ground) {
+        let end = l.depth_m - dt * l.ground.n.dot(&l.pad_vel);
+        if end > l.depth_m.max(0.0) + RIGID_PENETRATION_M {
+            return Err("contact_set");
         }
     }
     commit_pads(model, s, ws);

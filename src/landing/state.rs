@@ -140,6 +140,9 @@ pub struct LegScratch {
     pub pad_start_vel: Vector3<f64>,
     /// The ground's impulse on the pad over the step (world), N·s.
     pub ground_impulse: Vector3<f64>,
+    /// The normal impulse that brings a free pad the contact set holds on
+    /// rigid ground to the surface (world), N·s.
+    pub engage_impulse: Vector3<f64>,
     /// The pad's step matrix `A` (world), kg.
     pub pad_matrix: Matrix3<f64>,
     /// Its inverse, the pad's Delassus matrix `W` (world), 1/kg.
@@ -263,7 +266,8 @@ impl LegScratch {
         for j in 0..3 {
             strut += self.gradients[j] * (self.friction_impulse[j] - self.pad_known_friction[j]);
         }
-        self.ground_impulse + self.pad_matrix * (self.pad_delassus * strut) - strut
+        self.ground_impulse + self.engage_impulse + self.pad_matrix * (self.pad_delassus * strut)
+            - strut
     }
 
     /// The impulse (force, moment about the c.g.) the body receives when

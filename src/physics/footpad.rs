@@ -303,7 +303,11 @@ fn coulomb<F: FnMut(f64, f64) -> f64>(
 ) -> Option<(f64, Vector2<f64>, f64)> {
     let (mu, passive) = (g.friction_coefficient, dt * g.passive_n);
     let (p_n, p_t) = at_multiplier(f, dt, g, normal, 0.0)?;
-    if p_n <= 0.0 {
+    // No normal impulse under the stick impulse: the pad is off the
+    // ground only if it is so without friction too. (With `W_tn ≠ 0` the
+    // stick impulse can lift a pad whose free velocity passes into the
+    // ground; that pad slips, and the root below finds how.)
+    if p_n <= 0.0 && normal_impulse(normal, g, dt, f.v_n, f.w_nn)? <= 0.0 {
         return Some((0.0, Vector2::zeros(), 0.0));
     }
     let cap = mu * p_n + passive;
@@ -442,6 +446,27 @@ mod tests {
         // 1 mm up: lands exactly on the surface at the end of the step.
         let r = solve(&a, &(a * v), dt, &level(-0.001, None, 0.0), HARD).unwrap();
         assert!((-0.001 - dt * r.vel.z).abs() < 1e-15);
+    }
+
+    /// A pad whose stick impulse would lift it (struts coupling its
+    /// sliding and normal motion, `W_tn ≠ 0`) while its free velocity
+    /// passes into rigid ground is not free: it slips on the cone and ends
+    /// the step on the surface. (The solve once returned it free, and it
+    /// went into the rock it slid on.)
+    #[test]
+    fn a_pad_lifted_by_its_stick_impulse_slips_and_stays_on_the_ground() {
+        let (dt, mu) = (1e-3, 0.5);
+        let a = Matrix3::new(12.0, 0.0, 10.0, 0.0, 2.0, 0.0, 10.0, 0.0, 12.0);
+        let v = Vector3::new(1.0, 0.0, -0.1);
+        let w = a.try_inverse().unwrap();
+        // The stick impulse alone would lift it: v_n − W_nt v_t / W_tt > 0.
+        assert!(v.z - w[(2, 0)] * v.x / w[(0, 0)] > 0.0);
+        let r = solve(&a, &(a * v), dt, &level(0.0, None, mu), HARD).unwrap();
+        assert!(r.normal_n > 0.0, "{r:?}");
+        assert!(r.vel.z.abs() < 1e-12, "{}", r.vel);
+        assert!(r.slipping);
+        assert!((r.tangential_n.norm() - mu * r.normal_n).abs() < 1e-9 * r.normal_n);
+        assert!(r.tangential_n.x * r.vel.x < 0.0);
     }
 
     /// Friction sticks while the cone holds the pad and slips on the cone,
