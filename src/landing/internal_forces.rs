@@ -167,10 +167,7 @@ pub(crate) fn solve_held(
     let mut rate = SVector::<f64, ROWS>::zeros();
     for r in (0..rows.used).filter(|&r| rows.held[r]) {
         let (i, j) = (r / 3, r % 3);
-        let l = &ws.legs[i];
-        rate[r] = -(l.gradients[j].dot(&l.pad_vel)
-            + l.body_force_dir[j].dot(vel)
-            + l.body_moment_dir[j].dot(omega));
+        rate[r] = ws.legs[i].stroke_rate(j, vel, omega);
     }
     if rate.norm() == 0.0 {
         return 0.0;
@@ -193,10 +190,7 @@ pub(crate) fn solve_held(
             // Clipped: the strut slides at its friction load.
             continue;
         }
-        let rate = l.gradients[j].dot(&l.pad_vel)
-            + l.body_force_dir[j].dot(vel)
-            + l.body_moment_dir[j].dot(omega);
-        residual = residual.max(rate.abs());
+        residual = residual.max(l.stroke_rate(j, vel, omega).abs());
     }
     residual
 }

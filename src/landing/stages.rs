@@ -748,14 +748,13 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                     if cap <= 0.0 {
                         continue;
                     }
-                    let (gf, gt, gp) = (l.body_force_dir[j], l.body_moment_dir[j], l.gradients[j]);
-                    let rate = -(gp.dot(&l.pad_vel) + gf.dot(&vel) + gt.dot(&omega));
+                    let rate = l.stroke_rate(j, &vel, &omega);
                     let old = l.friction_impulse[j];
                     let new = (old + rate / l.row_inverse_mass[j]).clamp(-cap, cap);
                     let d = new - old;
                     if d != 0.0 {
                         l.friction_impulse[j] = new;
-                        let dv = l.pad_delassus * gp * d;
+                        let dv = l.pad_delassus * l.gradients[j] * d;
                         let (f, t) = l.body_impulse(j, d, &dv, dt);
                         vel += f * inv_mass;
                         omega += inv_inertia * t;
@@ -844,13 +843,12 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
             if lambda == 0.0 {
                 continue;
             }
-            let (gf, gt, gp) = (l.body_force_dir[j], l.body_moment_dir[j], l.gradients[j]);
-            let rate = -(gp.dot(&l.pad_vel) + gf.dot(&vel) + gt.dot(&omega));
+            let rate = l.stroke_rate(j, &vel, &omega);
             // Impulse times the mean stroke rate over the step (as the
             // ground's work): a strut that locks books its stop.
             l.friction_work_j[j] = lambda * 0.5 * (rate + l.kin.rate_mps[j]);
             l.applied_n[j] += lambda / dt;
-            ws.body_force += gf * (lambda / dt);
+            ws.body_force += l.body_force_dir[j] * (lambda / dt);
         }
         l.forces = gear::forces(leg, &l.kin, &l.applied_n);
         // The ground's impulse, with what it took of the friction's change

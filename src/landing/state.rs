@@ -295,6 +295,14 @@ impl LegScratch {
         (f, t)
     }
 
+    /// Strut `j`'s stroke rate at the end of the step with the pad at its
+    /// solved velocity and the body at `(vel, omega)`, m/s.
+    pub fn stroke_rate(&self, j: usize, vel: &Vector3<f64>, omega: &Vector3<f64>) -> f64 {
+        -(self.gradients[j].dot(&self.pad_vel)
+            + self.body_force_dir[j].dot(vel)
+            + self.body_moment_dir[j].dot(omega))
+    }
+
     /// The friction cone's impulse under a normal impulse `normal`, N·s.
     pub fn cone_impulse(&self, normal: f64) -> f64 {
         self.cone.0 * normal + self.cone.1
