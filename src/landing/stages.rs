@@ -862,7 +862,8 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
         let normal = n.dot(&impulse);
         let tangential = impulse - n * normal;
         l.ground_work_j = (normal * n.dot(&mean), tangential.dot(&mean));
-        if l.soil_normal_n > 0.0 {
+        // (A pad the set engaged on rigid ground carries its impulse too.)
+        if l.soil_normal_n > 0.0 || l.engage_impulse != Vector3::zeros() {
             l.soil_normal_n = normal.max(0.0) / dt;
             l.soil_tangential_n = l.ground.xy(&tangential) / dt;
         }
