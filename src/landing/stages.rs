@@ -893,7 +893,11 @@ const FRICTION_RATE_ACCEPTED_MPS: f64 = 1e-6;
 /// The largest held stroke rate the held rows' least-squares solution may
 /// leave, m/s: their inconsistency, which comes from the anchored pads'
 /// position targets on locked legs (a drift of 5e-8 m over a 5e-4 s step
-/// at this bound), never from a strut the friction fails to hold.
+/// at this bound), never from a strut the friction fails to hold (the
+/// least squares has taken out every rate an impulse can reach). Looser
+/// than the 1e-6 m/s a converged sweep is held to, because it bounds a
+/// different thing: the two-pad impact test leaves up to 3.4e-5 m/s on
+/// 11 steps.
 const FRICTION_INCONSISTENCY_ACCEPTED_MPS: f64 = 1e-4;
 
 /// How far past rigid ground a pad may end a step, m. The footpad step
