@@ -623,7 +623,9 @@ fn body_velocity(model: &Model, s: &LandingState, ws: &mut Workspace) {
 /// not converged are helped by a direct solve of the held rows every
 /// [`DIRECT_SOLVE_EVERY`] sweeps, and an indeterminate support takes its
 /// least-ground-impulse solution ([`super::internal_forces`]). A pad the
-/// contact set releases gives back its step's ground impulse. Its work (impulse times the mean stroke rate) is booked as
+/// contact set releases gives back its step's ground impulse; a free pad
+/// it holds on rigid ground takes the normal impulse that brings it to the
+/// surface. Its work (impulse times the mean stroke rate) is booked as
 /// damping with the next step's work. The pad step took the last step's friction as a
 /// known load, so that the ground carries it.
 fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result<(), &'static str> {
