@@ -115,11 +115,8 @@ impl Rows {
             rows.body_moves[c] = (dvel, dom);
             for r in (0..used).filter(|&r| rows.held[r]) {
                 let (k, m) = (r / 3, r % 3);
-                let lk = &ws.legs[k];
                 let pad = if k == i { dv } else { Vector3::zeros() };
-                rows.g[(r, c)] = -(lk.gradients[m].dot(&pad)
-                    + lk.body_force_dir[m].dot(&dvel)
-                    + lk.body_moment_dir[m].dot(&dom));
+                rows.g[(r, c)] = ws.legs[k].stroke_rate_at(m, &pad, &dvel, &dom);
             }
         }
         rows

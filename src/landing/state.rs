@@ -298,7 +298,19 @@ impl LegScratch {
     /// Strut `j`'s stroke rate at the end of the step with the pad at its
     /// solved velocity and the body at `(vel, omega)`, m/s.
     pub fn stroke_rate(&self, j: usize, vel: &Vector3<f64>, omega: &Vector3<f64>) -> f64 {
-        -(self.gradients[j].dot(&self.pad_vel)
+        self.stroke_rate_at(j, &self.pad_vel, vel, omega)
+    }
+
+    /// Strut `j`'s stroke rate with the pad at `pad` and the body at
+    /// `(vel, omega)` (or their changes: it is linear), m/s.
+    pub fn stroke_rate_at(
+        &self,
+        j: usize,
+        pad: &Vector3<f64>,
+        vel: &Vector3<f64>,
+        omega: &Vector3<f64>,
+    ) -> f64 {
+        -(self.gradients[j].dot(pad)
             + self.body_force_dir[j].dot(vel)
             + self.body_moment_dir[j].dot(omega))
     }
