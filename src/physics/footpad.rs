@@ -58,6 +58,8 @@
 //!
 //! [`gear`]: crate::physics::gear
 
+use std::cell::Cell;
+
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 /// The ground under one pad over one step.
@@ -163,6 +165,7 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
     let w_nn = wc[(2, 2)];
     let target_t = g.anchor_m.map_or(Vector2::zeros(), |a| (a - g.xy_m) / dt);
     let f = Frame {
+        kinks: Default::default(),
         w_tt,
         w_tn,
         w_nn,
@@ -204,8 +207,8 @@ fn normal_impulse<F: FnMut(f64, f64) -> f64>(
     normal: &mut Normal<F>,
     g: &Ground,
     dt: f64,
-    alpha: f64,
-    beta: f64,
+    (alpha, beta): (f64, f64),
+    kinks: &KinkLaw,
 ) -> Option<f64> {
     if beta <= 0.0 {
         return None;
@@ -220,13 +223,20 @@ fn normal_impulse<F: FnMut(f64, f64) -> f64>(
             if hi <= 0.0 {
                 return Some(0.0);
             }
-            let mut phi = |p: f64| p - dt * law(g.depth_m - dt * vn(p), -vn(p));
             let (mut lo, mut top) = ((0.0, -hi), hi);
-            for kink in g.kink_depths_m.into_iter().flatten() {
+            for (kink, known) in g.kink_depths_m.into_iter().zip(kinks) {
+                let Some(kink) = kink else { continue };
                 // The impulse that ends the step at the kink's depth.
                 let p = ((g.depth_m - kink) / dt - alpha) / beta;
                 if p > lo.0 && p < top {
-                    let f = phi(p);
+                    // The law there is the same for every `α`, `β` of
+                    // this step: taken once.
+                    let at_kink = known.get().unwrap_or_else(|| {
+                        let v = dt * law(kink, (kink - g.depth_m) / dt);
+                        known.set(Some(v));
+                        v
+                    });
+                    let f = p - at_kink;
                     if f.abs() <= TOLERANCE * hi {
                         return Some(p);
                     }
@@ -242,13 +252,19 @@ fn normal_impulse<F: FnMut(f64, f64) -> f64>(
             } else {
                 0.5 * (lo.0 + top)
             };
+            let phi = |p: f64| p - dt * law(g.depth_m - dt * vn(p), -vn(p));
             secant(phi, lo, top, start, TOLERANCE * hi)
         }
     }
 }
 
+/// `dt N` at each of [`Ground::kink_depths_m`] (reached at the rate that
+/// gets there over the step), once taken.
+type KinkLaw = [Cell<Option<f64>>; 2];
+
 /// The pad in contact frame: Delassus blocks and free velocity.
 struct Frame {
+    kinks: KinkLaw,
     w_tt: Matrix2<f64>,
     w_tn: Vector2<f64>,
     w_nn: f64,
@@ -273,13 +289,8 @@ fn at_multiplier<F: FnMut(f64, f64) -> f64>(
     let m = (f.w_tt + Matrix2::identity() * sigma).try_inverse()?;
     let k = -(m * f.v_t);
     let kn = m * f.w_tn;
-    let p_n = normal_impulse(
-        normal,
-        g,
-        dt,
-        f.v_n + f.w_tn.dot(&k),
-        f.w_nn - f.w_tn.dot(&kn),
-    )?;
+    let row = (f.v_n + f.w_tn.dot(&k), f.w_nn - f.w_tn.dot(&kn));
+    let p_n = normal_impulse(normal, g, dt, row, &f.kinks)?;
     Some((p_n, k - kn * p_n))
 }
 
@@ -307,7 +318,7 @@ fn coulomb<F: FnMut(f64, f64) -> f64>(
     // ground only if it is so without friction too. (With `W_tn ≠ 0` the
     // stick impulse can lift a pad whose free velocity passes into the
     // ground; that pad slips, and the root below finds how.)
-    if p_n <= 0.0 && normal_impulse(normal, g, dt, f.v_n, f.w_nn)? <= 0.0 {
+    if p_n <= 0.0 && normal_impulse(normal, g, dt, (f.v_n, f.w_nn), &f.kinks)? <= 0.0 {
         return Some((0.0, Vector2::zeros(), 0.0));
     }
     let cap = mu * p_n + passive;
@@ -316,12 +327,16 @@ fn coulomb<F: FnMut(f64, f64) -> f64>(
     }
     let h0 = cap / p_t.norm() - 1.0;
     // Failures inside the root are carried out by `failed`.
-    let failed = std::cell::Cell::new(false);
+    let failed = Cell::new(false);
     let mut hint = *g;
-    let h = |sigma: f64, hint: &mut Ground, normal: &mut Normal<F>| -> f64 {
+    // The last impulse taken, `(σ, pₙ, p_t)`: the root is usually the
+    // last point the secant took.
+    let mut last = None;
+    let mut h = |sigma: f64, hint: &mut Ground, normal: &mut Normal<F>| -> f64 {
         match at_multiplier(f, dt, hint, normal, sigma) {
             Some((p_n, p_t)) => {
                 hint.hint.normal_ns = p_n;
+                last = Some((sigma, p_n, p_t));
                 (mu * p_n + passive) / p_t.norm().max(1e-300) - 1.0
             }
             None => {
@@ -350,7 +365,10 @@ fn coulomb<F: FnMut(f64, f64) -> f64>(
         // leaves the ground).
         return Some((0.0, Vector2::zeros(), f64::INFINITY));
     };
-    let (p_n, p_t) = at_multiplier(f, dt, &hint, normal, sigma)?;
+    let (p_n, p_t) = match last {
+        Some((at, p_n, p_t)) if at == sigma => (p_n, p_t),
+        _ => at_multiplier(f, dt, &hint, normal, sigma)?,
+    };
     let cap = mu * p_n + passive;
     let norm = p_t.norm();
     // On the cone exactly (the root is to round-off).
