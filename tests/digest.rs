@@ -10,7 +10,7 @@ use envelope::campaign::{Campaign, Overrides};
 use envelope::config::Document;
 
 /// Digest of the rows at the commit that last changed the physics.
-const DIGEST: u64 = 0xfac7_f795_07fb_18c8;
+const DIGEST: u64 = 0x4867_5ba1_bf70_e8bb;
 
 #[test]
 fn default_campaign_rows_are_pinned() {

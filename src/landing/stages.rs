@@ -454,7 +454,22 @@ fn pad_steps(
                 );
                 let next = law + rate;
                 let before = law_slopes[j] + rate_slopes[j];
-                change = change.max((next - before).abs() / next.abs().max(1.0));
+                // The secants difference loads at strokes and rates that
+                // differ by `dt dr` and `dr`, each rounded to `ε` of its
+                // size: the law's and the viscous secant carry
+                // `ε (|F| + κ |s| / dt + κ_v |ṡ|) / |dr|`. A change below that
+                // is round-off, not a kink (without this floor a strut at
+                // rest ran all the rounds on noise).
+                let load = &scratch.loads[j];
+                let noise = 4.0
+                    * f64::EPSILON
+                    * (load.law_n.abs()
+                        + load.rate_n.abs()
+                        + law_slopes[j].abs() * scratch.kin.stroke_m[j].abs() / dt
+                        + rate_slopes[j].abs() * rates[j].abs())
+                    / dr.abs().max(1e-9);
+                let beyond_noise = ((next - before).abs() - noise).max(0.0);
+                change = change.max(beyond_noise / next.abs().max(1.0));
                 law_slopes[j] = law;
                 rate_slopes[j] = rate;
             }
