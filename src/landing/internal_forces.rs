@@ -42,9 +42,9 @@
 //! impulse-level reference, and the four-legged drop that comes to rest
 //! with no contact change after each pad's first.
 
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{SMatrix, SVector, Vector3};
 
-use super::state::{PadResponse, Workspace};
+use super::state::{BodyMotion, PadResponse, Workspace};
 use crate::config::model::{Model, MAX_LEGS};
 
 /// Friction rows: three struts a leg.
@@ -83,7 +83,7 @@ struct Rows {
 }
 
 impl Rows {
-    fn of(model: &Model, ws: &Workspace, inv_mass: f64, inv_inertia: &Matrix3<f64>) -> Rows {
+    fn of(model: &Model, ws: &Workspace, body: &BodyMotion) -> Rows {
         let dt = model.sim.dt_s;
         let used = 3 * model.lander.legs.len();
         let mut rows = Rows {
@@ -110,7 +110,7 @@ impl Rows {
             let l = &ws.legs[i];
             let dv = l.pad_delassus * l.gradients[j];
             let (f, t) = l.body_impulse(j, 1.0, &dv, dt);
-            let (dvel, dom) = (f * inv_mass, inv_inertia * t);
+            let (dvel, dom) = (f * body.inv_mass, body.inv_inertia * t);
             rows.pad_moves[c] = dv;
             rows.body_moves[c] = (dvel, dom);
             for r in (0..used).filter(|&r| rows.held[r]) {
@@ -123,20 +123,14 @@ impl Rows {
     }
 
     /// Add `delta` to the held rows' impulses, with the motion it gives.
-    fn apply(
-        &self,
-        ws: &mut Workspace,
-        delta: &SVector<f64, ROWS>,
-        vel: &mut Vector3<f64>,
-        omega: &mut Vector3<f64>,
-    ) {
+    fn apply(&self, ws: &mut Workspace, delta: &SVector<f64, ROWS>, body: &mut BodyMotion) {
         for r in (0..self.used).filter(|&r| self.held[r]) {
             let (i, j) = (r / 3, r % 3);
             let d = delta[r];
             ws.legs[i].friction_impulse[j] += d;
             ws.legs[i].pad_vel += self.pad_moves[r] * d;
-            *vel += self.body_moves[r].0 * d;
-            *omega += self.body_moves[r].1 * d;
+            body.vel += self.body_moves[r].0 * d;
+            body.omega += self.body_moves[r].1 * d;
         }
     }
 }
@@ -152,19 +146,12 @@ impl Rows {
 /// rows are inconsistent there, as when two anchored pads on locked legs
 /// disagree with the body's rigid geometry by a round-off's drift), and
 /// what clipping a cap moved; a clipped strut slides and is not counted.
-pub(crate) fn solve_held(
-    model: &Model,
-    ws: &mut Workspace,
-    inv_mass: f64,
-    inv_inertia: &Matrix3<f64>,
-    vel: &mut Vector3<f64>,
-    omega: &mut Vector3<f64>,
-) -> f64 {
-    let rows = Rows::of(model, ws, inv_mass, inv_inertia);
+pub(crate) fn solve_held(model: &Model, ws: &mut Workspace, body: &mut BodyMotion) -> f64 {
+    let rows = Rows::of(model, ws, body);
     let mut rate = SVector::<f64, ROWS>::zeros();
     for r in (0..rows.used).filter(|&r| rows.held[r]) {
         let (i, j) = (r / 3, r % 3);
-        rate[r] = ws.legs[i].stroke_rate(j, vel, omega);
+        rate[r] = ws.legs[i].stroke_rate(j, &body.vel, &body.omega);
     }
     if rate.norm() == 0.0 {
         return 0.0;
@@ -178,7 +165,7 @@ pub(crate) fn solve_held(
         let lambda = ws.legs[r / 3].friction_impulse[r % 3];
         delta[r] = (lambda + delta[r]).clamp(-rows.caps[r], rows.caps[r]) - lambda;
     }
-    rows.apply(ws, &delta, vel, omega);
+    rows.apply(ws, &delta, body);
     let mut residual: f64 = 0.0;
     for r in (0..rows.used).filter(|&r| rows.held[r]) {
         let (i, j) = (r / 3, r % 3);
@@ -187,23 +174,16 @@ pub(crate) fn solve_held(
             // Clipped: the strut slides at its friction load.
             continue;
         }
-        residual = residual.max(l.stroke_rate(j, vel, omega).abs());
+        residual = residual.max(l.stroke_rate(j, &body.vel, &body.omega).abs());
     }
     residual
 }
 
 /// Move the friction impulses along the internal modes to the solution
 /// whose held pads' ground impulses are least, when a held pad's ground impulse is
-/// outside its cone. `vel` and `omega` are the body's solved motion (they
-/// take the round-off of the move). Returns whether the impulses moved.
-pub(crate) fn relax(
-    model: &Model,
-    ws: &mut Workspace,
-    inv_mass: f64,
-    inv_inertia: &Matrix3<f64>,
-    vel: &mut Vector3<f64>,
-    omega: &mut Vector3<f64>,
-) -> bool {
+/// outside its cone. `body` is the body's solved motion (it takes the
+/// round-off of the move). Returns whether the impulses moved.
+pub(crate) fn relax(model: &Model, ws: &mut Workspace, body: &mut BodyMotion) -> bool {
     let legs = model.lander.legs.len();
     let held_pad = |ws: &Workspace, i: usize| {
         ws.legs[i].active && ws.legs[i].pad_response == PadResponse::Stuck
@@ -211,7 +191,7 @@ pub(crate) fn relax(
     if !(0..legs).any(|i| held_pad(ws, i) && outside_cone(&ws.legs[i])) {
         return false;
     }
-    let rows = Rows::of(model, ws, inv_mass, inv_inertia);
+    let rows = Rows::of(model, ws, body);
     // How the held pads' ground impulses answer each row.
     let mut b = Square::zeros();
     let mut r0 = SVector::<f64, ROWS>::zeros();
@@ -275,6 +255,6 @@ pub(crate) fn relax(
     if delta.norm() == 0.0 {
         return false;
     }
-    rows.apply(ws, &delta, vel, omega);
+    rows.apply(ws, &delta, body);
     true
 }

@@ -9,7 +9,8 @@
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use super::state::{
-    book_struts, mechanical_energy, omega_of, LandingState, Pad, PadResponse, Surface, Workspace,
+    book_struts, mechanical_energy, omega_of, BodyMotion, LandingState, Pad, PadResponse, Surface,
+    Workspace,
 };
 use crate::config::model::{Model, PadDynamics, MAX_LEGS};
 use crate::landing::outcome::{Energy, StrutStats};
@@ -645,10 +646,13 @@ fn body_velocity(model: &Model, s: &LandingState, ws: &mut Workspace) {
 /// known load, so that the ground carries it.
 fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result<(), &'static str> {
     let dt = model.sim.dt_s;
-    let inv_mass = 1.0 / s.props.mass_kg;
     let inv_inertia = ws.rot * s.props.inertia_inv * ws.rot.transpose();
-    let mut vel = ws.body_vel;
-    let mut omega = inv_inertia * ws.body_h;
+    let mut body = BodyMotion {
+        inv_mass: 1.0 / s.props.mass_kg,
+        inv_inertia,
+        vel: ws.body_vel,
+        omega: inv_inertia * ws.body_h,
+    };
     let any = model
         .lander
         .legs
@@ -667,8 +671,8 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
     // sliding one the friction would push into the ground; repeat until the
     // set stands.
     for pass in 0..if any { CONTACT_PASSES } else { 0 } {
-        vel = ws.body_vel;
-        omega = inv_inertia * ws.body_h;
+        body.vel = ws.body_vel;
+        body.omega = inv_inertia * ws.body_h;
         for (i, leg) in model.lander.legs.iter().enumerate() {
             let l = &mut ws.legs[i];
             if !l.active {
@@ -692,9 +696,7 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                 // impulse: it moves as a free pad, and the body takes what
                 // its struts answer to that.
                 let release = -(l.pad_w * l.ground_impulse);
-                let (f, t) = l.body_impulse(0, 0.0, &release, dt);
-                vel += f * inv_mass;
-                omega += inv_inertia * t;
+                body.take(l.body_impulse(0, 0.0, &release, dt));
                 l.pad_vel += release;
             }
             l.engage_impulse = Vector3::zeros();
@@ -710,9 +712,7 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                 if short > 0.0 && wnn > 0.0 {
                     let impulse = n * (short / wnn);
                     let dv = l.pad_w * impulse;
-                    let (f, t) = l.body_impulse(0, 0.0, &dv, dt);
-                    vel += f * inv_mass;
-                    omega += inv_inertia * t;
+                    body.take(l.body_impulse(0, 0.0, &dv, dt));
                     l.pad_vel += dv;
                     l.engage_impulse = impulse;
                 }
@@ -727,16 +727,14 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                 let dv = l.pad_delassus * gp;
                 let (f, t) = l.body_impulse(j, 1.0, &dv, dt);
                 l.row_inverse_mass[j] = gp.dot(&dv)
-                    + l.body_force_dir[j].dot(&f) * inv_mass
+                    + l.body_force_dir[j].dot(&f) * body.inv_mass
                     + l.body_moment_dir[j].dot(&(inv_inertia * t));
                 let lambda = l.friction_impulse[j].clamp(-cap, cap);
                 l.friction_impulse[j] = lambda;
                 // The body takes λ; the pad the change from what its step
                 // knew, and the body what the pad's struts answer to it.
                 let moved = dv * (lambda - l.pad_known_friction[j]);
-                let (f, t) = l.body_impulse(j, lambda, &moved, dt);
-                vel += f * inv_mass;
-                omega += inv_inertia * t;
+                body.take(l.body_impulse(j, lambda, &moved, dt));
                 l.pad_vel += moved;
             }
         }
@@ -744,14 +742,7 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
         let mut last_sweep_change = 0.0;
         for sweep in 0..FRICTION_SWEEPS {
             if sweep > 0 && sweep % DIRECT_SOLVE_EVERY == 0 {
-                let _ = super::internal_forces::solve_held(
-                    model,
-                    ws,
-                    inv_mass,
-                    &inv_inertia,
-                    &mut vel,
-                    &mut omega,
-                );
+                let _ = super::internal_forces::solve_held(model, ws, &mut body);
             }
             // The largest stroke-rate correction of the sweep, m/s.
             let mut change = 0.0_f64;
@@ -765,16 +756,14 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                     if cap <= 0.0 {
                         continue;
                     }
-                    let rate = l.stroke_rate(j, &vel, &omega);
+                    let rate = l.stroke_rate(j, &body.vel, &body.omega);
                     let old = l.friction_impulse[j];
                     let new = (old + rate / l.row_inverse_mass[j]).clamp(-cap, cap);
                     let d = new - old;
                     if d != 0.0 {
                         l.friction_impulse[j] = new;
                         let dv = l.pad_delassus * l.gradients[j] * d;
-                        let (f, t) = l.body_impulse(j, d, &dv, dt);
-                        vel += f * inv_mass;
-                        omega += inv_inertia * t;
+                        body.take(l.body_impulse(j, d, &dv, dt));
                         l.pad_vel += dv;
                     }
                     change = change.max(d.abs() * l.row_inverse_mass[j]);
@@ -786,21 +775,14 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                 break;
             }
         }
-        super::internal_forces::relax(model, ws, inv_mass, &inv_inertia, &mut vel, &mut omega);
+        super::internal_forces::relax(model, ws, &mut body);
         // Indeterminate supports (four legs held) converge slowly along
         // their redundant mode: what a held strut may creep bounds what is
         // accepted.
         if !converged && last_sweep_change > FRICTION_RATE_ACCEPTED_MPS {
             // What no impulse can reach is left: accepted while it is a
             // round-off's disagreement of the held rows.
-            let left = super::internal_forces::solve_held(
-                model,
-                ws,
-                inv_mass,
-                &inv_inertia,
-                &mut vel,
-                &mut omega,
-            );
+            let left = super::internal_forces::solve_held(model, ws, &mut body);
             if left > FRICTION_INCONSISTENCY_ACCEPTED_MPS {
                 return Err("strut_friction");
             }
@@ -860,7 +842,7 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
             if lambda == 0.0 {
                 continue;
             }
-            let rate = l.stroke_rate(j, &vel, &omega);
+            let rate = l.stroke_rate(j, &body.vel, &body.omega);
             // Impulse times the mean stroke rate over the step (as the
             // ground's work): a strut that locks books its stop.
             l.friction_work_j[j] = lambda * 0.5 * (rate + l.kin.rate_mps[j]);
@@ -885,9 +867,9 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
             l.soil_tangential_n = l.ground.xy(&tangential) / dt;
         }
     }
-    ws.body_vel = vel;
+    ws.body_vel = body.vel;
     // The angular momentum of the solved rate (impulses included).
-    ws.body_h = ws.rot * s.props.inertia * ws.rot.transpose() * omega;
+    ws.body_h = ws.rot * s.props.inertia * ws.rot.transpose() * body.omega;
     Ok(())
 }
 

@@ -162,6 +162,30 @@ pub struct LegScratch {
     pub ground_work_j: (f64, f64),
 }
 
+/// The center body's motion as the strut friction solve moves it within
+/// the step: velocity and angular velocity (world), with the inverse mass
+/// and world inverse inertia it takes impulses through.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BodyMotion {
+    /// 1/kg.
+    pub inv_mass: f64,
+    /// World inverse inertia about the c.g., 1/(kg·m²).
+    pub inv_inertia: Matrix3<f64>,
+    /// Velocity of the c.g., m/s.
+    pub vel: Vector3<f64>,
+    /// Angular velocity, rad/s.
+    pub omega: Vector3<f64>,
+}
+
+impl BodyMotion {
+    /// Take an impulse: force `f` (N·s) and moment `t` about the c.g.
+    /// (N·m·s), as [`LegScratch::body_impulse`] gives them.
+    pub fn take(&mut self, (f, t): (Vector3<f64>, Vector3<f64>)) {
+        self.vel += f * self.inv_mass;
+        self.omega += self.inv_inertia * t;
+    }
+}
+
 /// How a pad answers an impulse of its struts' friction within the step.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum PadResponse {
