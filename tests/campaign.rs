@@ -17,15 +17,7 @@ fn small_campaign(extra: &[&str]) -> Campaign {
     ];
     sets.extend(extra.iter().map(|s| s.to_string()));
     doc.apply_sets(&sets).unwrap();
-    Campaign::new(
-        doc,
-        &Overrides {
-            samples: Some(20),
-            seed: Some(5),
-            ..Default::default()
-        },
-    )
-    .unwrap()
+    common::campaign(doc, 20, Some(5))
 }
 
 use common::read_parquet as read;

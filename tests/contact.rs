@@ -452,16 +452,8 @@ fn two_pads_at(step: &str) {
 /// 0.26 mm a step at the median and up to 3 mm.
 #[test]
 fn pads_sliding_on_rocks_do_not_sink_into_them() {
-    use envelope::campaign::{Campaign, Overrides};
     let doc = Document::load(&common::config_path("mars")).unwrap();
-    let c = Campaign::new(
-        doc,
-        &Overrides {
-            samples: Some(2000),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let c = common::campaign(doc, 2000, None);
     let mut on_rocks = 0;
     for i in 0..200 {
         let (model, _) = c.case_model(i);

@@ -6,7 +6,6 @@
 
 mod common;
 
-use envelope::campaign::{Campaign, Overrides};
 use envelope::config::Document;
 
 /// Digest of the rows at the commit that last changed the physics.
@@ -15,15 +14,7 @@ const DIGEST: u64 = 0x4867_5ba1_bf70_e8bb;
 #[test]
 fn default_campaign_rows_are_pinned() {
     let doc = Document::load(&common::config_path("mars")).unwrap();
-    let c = Campaign::new(
-        doc,
-        &Overrides {
-            samples: Some(2000),
-            seed: None,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let c = common::campaign(doc, 2000, None);
     let dir = tempfile::tempdir().unwrap();
     let (_, batches) = common::run_campaign(&c, dir.path(), 2);
     let rows: usize = batches.iter().map(|b| b.num_rows()).sum();

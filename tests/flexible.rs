@@ -6,7 +6,6 @@
 mod common;
 
 use common::model;
-use envelope::campaign::{Campaign, Overrides};
 use envelope::config::Document;
 use envelope::io::timeseries::Recorder;
 use envelope::landing::outcome::LandingResult;
@@ -174,15 +173,7 @@ fn campaign_rows_are_deterministic_with_modes_on() {
         "campaign.chunk_size=5".to_string(),
     ])
     .unwrap();
-    let c = Campaign::new(
-        doc,
-        &Overrides {
-            samples: Some(12),
-            seed: Some(3),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let c = common::campaign(doc, 12, Some(3));
     let dir = tempfile::tempdir().unwrap();
     let run = |threads: usize| {
         common::run_campaign(&c, &dir.path().join(format!("t{threads}")), threads).1

@@ -149,21 +149,13 @@ fn a_pad_on_a_rock_edge_slides_off() {
 /// on two, and some pads meet rocks.
 #[test]
 fn sampled_rocks_keep_campaign_rows_identical() {
-    use envelope::campaign::{Campaign, Overrides};
     let mut doc = envelope::config::Document::load(&common::config_path("mars")).unwrap();
     doc.apply_sets(&[
         "terrain.rocks.abundance=0.2".to_string(),
         "simulation.max_time_s=2.5".to_string(),
     ])
     .unwrap();
-    let c = Campaign::new(
-        doc,
-        &Overrides {
-            samples: Some(24),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let c = common::campaign(doc, 24, None);
     let dir = tempfile::tempdir().unwrap();
     let (_, one) = common::run_campaign(&c, &dir.path().join("one"), 1);
     let (_, two) = common::run_campaign(&c, &dir.path().join("two"), 2);

@@ -220,15 +220,7 @@ fn campaign_margins_agree_with_flags_at_the_boundary() {
     let mut doc = envelope::config::Document::load(&common::config_path("mars")).unwrap();
     doc.apply_sets(&["limits.max_normal_accel_g=3.0".to_string()])
         .unwrap();
-    let c = envelope::campaign::Campaign::new(
-        doc,
-        &envelope::campaign::Overrides {
-            samples: Some(4000),
-            seed: Some(11),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let c = common::campaign(doc, 4000, Some(11));
     let dir = tempfile::tempdir().unwrap();
     let (_, batches) = common::run_campaign(&c, dir.path(), 2);
     let float = |name: &str| -> Vec<Option<f64>> {

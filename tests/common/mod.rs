@@ -90,6 +90,20 @@ pub fn planar_critical_velocity(m: &Model, theta_deg: f64, vv: f64) -> f64 {
     (need + vv * (d * theta.cos() - h * theta.sin())) / (h * theta.cos() + d * theta.sin())
 }
 
+/// The campaign of `doc` with `samples` landings and, if given, `seed`
+/// (as `--samples` and `--seed` set them).
+pub fn campaign(doc: Document, samples: u64, seed: Option<u64>) -> envelope::campaign::Campaign {
+    envelope::campaign::Campaign::new(
+        doc,
+        &envelope::campaign::Overrides {
+            samples: Some(samples),
+            seed,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
 /// Run a campaign on `threads` threads into `out`; returns the row groups
 /// and batches of its `runs.parquet`.
 pub fn run_campaign(
