@@ -166,8 +166,15 @@ fn a_loaded_stuck_pad_does_not_scrub() {
 /// same outcome, the largest main-strut stroke and the peak normal
 /// acceleration within 1 %. (The settle time, which the issue also asks
 /// within 1 %, follows the small elastic hops of the lander after its
-/// impact and moves by up to 10 %: not yet met, reported in the closing
-/// note; held here within 15 %.)
+/// impact and moves by up to 10 %: not yet met; held here within 15 %.
+/// The hops converge at first order in the step: on `viking` (1, 0.5,
+/// 0.25, 0.125 ms) the first lift-off speed is 0.365, 0.373, 0.376,
+/// 0.378 m/s and the third hop's restitution 0.46, 0.57, 0.61, 0.62, so
+/// the settle time moves 1.001, 1.072, 1.125, 1.166 s. The pad's
+/// backward-Euler step and the staggered body update lose an `O(dt)` share
+/// of each hop's energy; the balance books it (as soil, friction and
+/// damping work), so the residual stays small while the hops differ.
+/// Meeting 1 % needs a contact phase accurate to second order.)
 #[test]
 fn halving_the_shipped_step_changes_nothing_that_matters() {
     for name in common::LANDERS {
@@ -368,7 +375,14 @@ mod two_pad {
 /// one step exceeds the struts' friction caps `F dt` (1250 N s), so the
 /// legs slide at their friction load on that step, and the held rows'
 /// solve then leaves 22 m/s on a held strut. The joint solve of pad
-/// contact and strut friction is still to come (issue 14).
+/// contact and strut friction is still to come (issue 14). Tried and not
+/// landed (branch `wip/touch-contact-row`): a touch row that sticks within
+/// the cone, with the held rows' solve on an active set of the caps,
+/// takes the quarter step to 67.2 deg/s (the reference 68.8), but the
+/// trajectory at 2.5e-4 s then reaches two pads sliding at a few newtons
+/// where the sweeps diverge (`μ = 1`, the sliding response not
+/// symmetric): the touch rows and the sliding pads belong in the direct
+/// solve.
 #[test]
 fn two_pads_striking_a_slope_obliquely_match_the_impulse_level_reference() {
     for dt in ["5e-4", "2.5e-4"] {
