@@ -367,25 +367,19 @@ mod two_pad {
 /// left their cones at a hundredth of the impact's normal load, and the
 /// landing failed as `energy_balance` or `strut_friction`.
 ///
-/// Held at the lander's step and at half of it. At a quarter of it
-/// (1.25e-4 s) the staggered solve still fails on the impact step as a
-/// `strut_friction` numerical failure (the contact set no longer cycles
-/// since a free pad touches rigid ground within the friction sweeps,
-/// [`a_free_pad_pushed_onto_a_rock_touches_it`]): the impact's impulse in
-/// one step exceeds the struts' friction caps `F dt` (1250 N s), so the
-/// legs slide at their friction load on that step, and the held rows'
-/// solve then leaves 22 m/s on a held strut. The joint solve of pad
-/// contact and strut friction is still to come (issue 14). Tried and not
-/// landed (branch `wip/touch-contact-row`): a touch row that sticks within
-/// the cone, with the held rows' solve on an active set of the caps,
-/// takes the quarter step to 67.2 deg/s (the reference 68.8), but the
-/// trajectory at 2.5e-4 s then reaches two pads sliding at a few newtons
-/// where the sweeps diverge (`μ = 1`, the sliding response not
-/// symmetric): the touch rows and the sliding pads belong in the direct
-/// solve.
+/// Held at the lander's step, at half and at a quarter of it. At the
+/// quarter step (1.25e-4 s) the impact's impulse in one step exceeds the
+/// struts' friction caps `F dt` (1250 N s), one pad strikes before its
+/// step finds the ground and touches it within the friction sweeps, and
+/// the rigid impact is shared between steps: this failed as
+/// `strut_friction` while the touch row's friction could only slip
+/// opposite the pad's slip at the start of the sweeps and the held rows'
+/// direct solve knew only the struts (it left 22 m/s on a held strut).
+/// The touch rows now stick within the cone or slide on it, and are solved
+/// with the held struts at once (`landing::internal_forces::solve_held`).
 #[test]
 fn two_pads_striking_a_slope_obliquely_match_the_impulse_level_reference() {
-    for dt in ["5e-4", "2.5e-4"] {
+    for dt in ["5e-4", "2.5e-4", "1.25e-4"] {
         two_pads_at(&format!("simulation.dt_s={dt}"));
     }
 }

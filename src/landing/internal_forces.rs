@@ -31,12 +31,19 @@
 //! solution was unique.
 //!
 //! [`solve_held`] solves the held rows at once, `G δλ = −ṡ`, by the
-//! least-norm least-squares solution: Gauss–Seidel converges slowly where
-//! a light pad sits between the heavy body and its struts, and not at all
-//! where the rows are inconsistent (two anchored pads on locked legs whose
-//! anchors disagree with the body's rigid geometry by a drift of round-off
-//! size). What the least squares leaves is that inconsistency, and the
-//! friction solve accepts it up to a bound (`stages`).
+//! least-norm least-squares solution: the held struts and the contact rows
+//! of the pads touching rigid ground (the normal, and the in-plane axes of
+//! a pad stuck in its cone, or one row `n + μ f̂` for a pad sliding on it),
+//! with an active set on the bounds (a strut past its cap slides, a touch
+//! that would pull lets go, a stuck touch past its cone slides).
+//! Gauss–Seidel converges slowly where a light pad sits between the heavy
+//! body and its struts, may diverge where a sliding pad's response is far
+//! from symmetric (the sweeps then call this at once), and does not
+//! converge where the rows are inconsistent (two anchored pads on locked
+//! legs whose anchors disagree with the body's rigid geometry by a drift
+//! of round-off size). What the least squares leaves is that
+//! inconsistency, and the friction solve accepts it up to a bound
+//! (`stages`); [`residual`] measures it.
 //!
 //! Held to: `tests/contact.rs`, the two-pad oblique impact against its
 //! impulse-level reference, and the four-legged drop that comes to rest
@@ -44,10 +51,11 @@
 
 use nalgebra::{SMatrix, SVector, Vector3};
 
-use super::state::{BodyMotion, PadResponse, Workspace};
+use super::state::{BodyMotion, LegScratch, PadResponse, Workspace};
 use crate::config::model::{Model, MAX_LEGS};
 
-/// Friction rows: three struts a leg.
+/// Rows of a direct solve: the held struts, and the touching pads' ground
+/// contact rows, compacted (a four-legged lander uses at most 24).
 const ROWS: usize = 3 * MAX_LEGS;
 
 type Square = SMatrix<f64, ROWS, ROWS>;
@@ -65,34 +73,103 @@ fn outside_cone(l: &super::state::LegScratch) -> bool {
     normal < 0.0 || (p - l.ground.n * normal).norm() > l.cone_impulse(normal) * (1.0 + 1e-9)
 }
 
-/// The held friction rows of a step and how they answer their impulses.
+/// A touching pad's normal velocity past what the rigid ground allows,
+/// `nᵀv − min(d, 0)/dt` (negative: it would end the step inside), m/s.
+fn touch_gap_rate(model: &Model, l: &LegScratch) -> f64 {
+    l.ground.n.dot(&l.pad_vel) - l.depth_m.min(0.0) / model.sim.dt_s
+}
+
+/// How far the step's impulses are from a solution, m/s: the largest
+/// stroke rate of a strut held inside its cap, and for each pad touching
+/// rigid ground its normal velocity past the ground (either way while it
+/// carries an impulse, into the ground when not) and, stuck inside its
+/// cone, its slip.
+pub(crate) fn residual(model: &Model, ws: &Workspace, body: &BodyMotion) -> f64 {
+    let dt = model.sim.dt_s;
+    let mut worst: f64 = 0.0;
+    for (i, leg) in model.lander.legs.iter().enumerate() {
+        let l = &ws.legs[i];
+        if !l.active {
+            continue;
+        }
+        for j in 0..3 {
+            let cap = leg.struts[j].friction_n * dt;
+            if cap > 0.0 && l.friction_impulse[j].abs() < cap {
+                worst = worst.max(l.stroke_rate(j, &body.vel, &body.omega).abs());
+            }
+        }
+        if l.touch_inv_mass > 0.0 {
+            let n = l.ground.n;
+            let normal = n.dot(&l.engage_impulse);
+            let gap = touch_gap_rate(model, l);
+            if normal > 0.0 {
+                worst = worst.max(gap.abs());
+                let tangential = l.engage_impulse - n * normal;
+                if tangential.norm() < l.cone_impulse(normal) * (1.0 - 1e-9) {
+                    worst = worst.max((l.pad_vel - n * n.dot(&l.pad_vel)).norm());
+                }
+            } else {
+                worst = worst.max(-gap);
+            }
+        }
+    }
+    worst
+}
+
+/// What one row of a direct solve is.
+#[derive(Debug, Clone, Copy)]
+enum Row {
+    /// Strut `j` of leg `i`, held by its friction (impulse inside its cap).
+    Strut(usize, usize),
+    /// Leg `i`'s pad touching rigid ground (`stages::friction_locks`' touch
+    /// row): an impulse along the first vector holding its velocity along
+    /// the second. Stuck: the normal and the in-plane axes, each along
+    /// itself. Sliding on the cone: one row, the normal impulse with its
+    /// friction `n + μ f̂` (`f̂` the friction's direction), holding the
+    /// normal velocity.
+    Touch(usize, Vector3<f64>, Vector3<f64>),
+}
+
+impl Row {
+    fn leg(&self) -> usize {
+        match *self {
+            Row::Strut(i, _) | Row::Touch(i, _, _) => i,
+        }
+    }
+}
+
+/// The held rows of a step and how they answer their impulses.
 struct Rows {
-    /// A strut with friction whose impulse is inside its cap.
-    held: [bool; ROWS],
-    /// The caps `F dt`, N·s.
-    caps: [f64; ROWS],
-    /// `G`: each held row's stroke-rate change per unit impulse of each
-    /// held row, m/s per N·s.
+    /// The rows in use, `0..used`.
+    rows: [Option<Row>; ROWS],
+    used: usize,
+    /// `G`: each row's velocity change per unit impulse of each row, m/s
+    /// per N·s.
     g: Square,
     /// The pad's velocity change per unit impulse of each row.
     pad_moves: [Vector3<f64>; ROWS],
     /// The body's (velocity, angular velocity) change per unit impulse.
     body_moves: [(Vector3<f64>, Vector3<f64>); ROWS],
-    /// Rows in use (three a leg).
-    used: usize,
 }
 
 impl Rows {
-    fn of(model: &Model, ws: &Workspace, body: &BodyMotion) -> Rows {
+    /// The held strut rows, and with `touch` the rows of each pad touching
+    /// rigid ground with a normal impulse (the in-plane ones too where its
+    /// friction lies inside the cone).
+    fn of(model: &Model, ws: &Workspace, body: &BodyMotion, touch: bool) -> Rows {
         let dt = model.sim.dt_s;
-        let used = 3 * model.lander.legs.len();
         let mut rows = Rows {
-            held: [false; ROWS],
-            caps: [0.0; ROWS],
+            rows: [None; ROWS],
+            used: 0,
             g: Square::zeros(),
             pad_moves: [Vector3::zeros(); ROWS],
             body_moves: [(Vector3::zeros(), Vector3::zeros()); ROWS],
-            used,
+        };
+        let mut push = |row: Row| {
+            if rows.used < ROWS {
+                rows.rows[rows.used] = Some(row);
+                rows.used += 1;
+            }
         };
         for (i, leg) in model.lander.legs.iter().enumerate() {
             let l = &ws.legs[i];
@@ -101,34 +178,99 @@ impl Rows {
             }
             for j in 0..3 {
                 let cap = leg.struts[j].friction_n * dt;
-                rows.caps[3 * i + j] = cap;
-                rows.held[3 * i + j] = cap > 0.0 && l.friction_impulse[j].abs() < cap;
+                if cap > 0.0 && l.friction_impulse[j].abs() < cap {
+                    push(Row::Strut(i, j));
+                }
             }
         }
-        for c in (0..used).filter(|&c| rows.held[c]) {
-            let (i, j) = (c / 3, c % 3);
-            let l = &ws.legs[i];
-            let dv = l.pad_delassus * l.gradients[j];
-            let (f, t) = l.body_impulse(j, 1.0, &dv, dt);
+        if touch {
+            for l_i in (0..model.lander.legs.len()).filter(|&i| ws.legs[i].active) {
+                let l = &ws.legs[l_i];
+                if l.touch_inv_mass <= 0.0 {
+                    continue;
+                }
+                // Touching (or about to pass into the ground): held on it,
+                // and stuck unless its friction is on the cone.
+                let normal = l.ground.n.dot(&l.engage_impulse);
+                let closing = touch_gap_rate(model, l) < 0.0;
+                if normal <= 0.0 && !closing {
+                    continue;
+                }
+                let n = l.ground.n;
+                let tangential = l.engage_impulse - n * normal;
+                if normal <= 0.0 || tangential.norm() < l.cone_impulse(normal) * (1.0 - 1e-9) {
+                    push(Row::Touch(l_i, n, n));
+                    push(Row::Touch(l_i, l.ground.t1, l.ground.t1));
+                    push(Row::Touch(l_i, l.ground.t2, l.ground.t2));
+                } else {
+                    push(Row::Touch(l_i, n + tangential / normal, n));
+                }
+            }
+        }
+        for c in 0..rows.used {
+            let row = rows.rows[c].expect("in use");
+            let l = &ws.legs[row.leg()];
+            let (dv, (f, t)) = match row {
+                Row::Strut(_, j) => {
+                    let dv = l.pad_delassus * l.gradients[j];
+                    (dv, l.body_impulse(j, 1.0, &dv, dt))
+                }
+                Row::Touch(_, e, _) => {
+                    let dv = l.pad_w * e;
+                    (dv, l.body_impulse(0, 0.0, &dv, dt))
+                }
+            };
             let (dvel, dom) = (f * body.inv_mass, body.inv_inertia * t);
             rows.pad_moves[c] = dv;
             rows.body_moves[c] = (dvel, dom);
-            for r in (0..used).filter(|&r| rows.held[r]) {
-                let (k, m) = (r / 3, r % 3);
-                let pad = if k == i { dv } else { Vector3::zeros() };
-                rows.g[(r, c)] = ws.legs[k].stroke_rate_at(m, &pad, &dvel, &dom);
+            for r in 0..rows.used {
+                let other = rows.rows[r].expect("in use");
+                let pad = if other.leg() == row.leg() {
+                    dv
+                } else {
+                    Vector3::zeros()
+                };
+                rows.g[(r, c)] = match other {
+                    Row::Strut(k, m) => ws.legs[k].stroke_rate_at(m, &pad, &dvel, &dom),
+                    Row::Touch(_, _, e) => e.dot(&pad),
+                };
             }
         }
         rows
     }
 
-    /// Add `delta` to the held rows' impulses, with the motion it gives.
+    /// Each row's velocity now: a strut's stroke rate, a touch row's pad
+    /// velocity along it past what the ground allows (`min(d, 0)/dt` along
+    /// the normal, zero in the plane).
+    fn rates(&self, model: &Model, ws: &Workspace, body: &BodyMotion) -> SVector<f64, ROWS> {
+        let mut rate = SVector::<f64, ROWS>::zeros();
+        for r in 0..self.used {
+            rate[r] = match self.rows[r].expect("in use") {
+                Row::Strut(i, j) => ws.legs[i].stroke_rate(j, &body.vel, &body.omega),
+                Row::Touch(i, _, e) => {
+                    let l = &ws.legs[i];
+                    if e == l.ground.n {
+                        touch_gap_rate(model, l)
+                    } else {
+                        e.dot(&l.pad_vel)
+                    }
+                }
+            };
+        }
+        rate
+    }
+
+    /// Add `delta` to the rows' impulses, with the motion it gives.
     fn apply(&self, ws: &mut Workspace, delta: &SVector<f64, ROWS>, body: &mut BodyMotion) {
-        for r in (0..self.used).filter(|&r| self.held[r]) {
-            let (i, j) = (r / 3, r % 3);
+        for r in 0..self.used {
             let d = delta[r];
-            ws.legs[i].friction_impulse[j] += d;
-            ws.legs[i].pad_vel += self.pad_moves[r] * d;
+            let row = self.rows[r].expect("in use");
+            let l = &mut ws.legs[row.leg()];
+            match row {
+                Row::Strut(_, j) => l.friction_impulse[j] += d,
+                Row::Touch(_, e, _) => l.engage_impulse += e * d,
+            }
+            l.pad_vel += self.pad_moves[r] * d;
             body.vel += self.body_moves[r].0 * d;
             body.omega += self.body_moves[r].1 * d;
         }
@@ -136,47 +278,99 @@ impl Rows {
 }
 
 /// Solve the held rows at once: the impulses `δλ` that bring every held
-/// strut's stroke rate to zero, `G δλ = −ṡ` (the rows are linear in their
-/// impulses, so this is exact), the least-norm solution where `G` is
-/// singular; then each impulse clipped to its cap. The projected
-/// Gauss–Seidel converges slowly where a light pad sits between the body
-/// and its struts' rows; this takes it to the held set's solution in one
-/// step, and the sweeps go on from there. Returns the largest held
-/// stroke rate left, m/s: the part of the rates no impulse can reach (the
-/// rows are inconsistent there, as when two anchored pads on locked legs
-/// disagree with the body's rigid geometry by a round-off's drift), and
-/// what clipping a cap moved; a clipped strut slides and is not counted.
+/// strut's stroke rate to zero and hold every touching pad on the ground
+/// (stuck where its friction is inside the cone), `G δλ = −ṡ` (the rows
+/// are linear in their impulses, so this is exact), the least-norm
+/// solution where `G` is singular. Then an active set on the bounds: a
+/// strut the solve takes past its cap `F dt` slides at it, a touch that
+/// would pull lets go, a touch friction past the cone slips on it, each
+/// leaving the held rows, and the rows still held are solved again (the
+/// set only shrinks). The projected Gauss–Seidel converges slowly where a
+/// light pad sits between the body and its struts' rows, and may diverge
+/// where a sliding pad's response is far from symmetric; this takes it to
+/// the held set's solution, and the sweeps go on from there. Returns the
+/// largest held rate left, m/s: the part no impulse can reach (the rows
+/// are inconsistent there, as when two anchored pads on locked legs
+/// disagree with the body's rigid geometry by a round-off's drift).
 pub(crate) fn solve_held(model: &Model, ws: &mut Workspace, body: &mut BodyMotion) -> f64 {
-    let rows = Rows::of(model, ws, body);
-    let mut rate = SVector::<f64, ROWS>::zeros();
-    for r in (0..rows.used).filter(|&r| rows.held[r]) {
-        let (i, j) = (r / 3, r % 3);
-        rate[r] = ws.legs[i].stroke_rate(j, &body.vel, &body.omega);
-    }
-    if rate.norm() == 0.0 {
-        return 0.0;
-    }
-    let svd = rows.g.svd(true, true);
-    let tolerance = NULL_FRACTION.sqrt() * svd.singular_values.max();
-    let Ok(mut delta) = svd.solve(&(-rate), tolerance) else {
-        return rate.amax();
-    };
-    for r in (0..rows.used).filter(|&r| rows.held[r]) {
-        let lambda = ws.legs[r / 3].friction_impulse[r % 3];
-        delta[r] = (lambda + delta[r]).clamp(-rows.caps[r], rows.caps[r]) - lambda;
-    }
-    rows.apply(ws, &delta, body);
-    let mut residual: f64 = 0.0;
-    for r in (0..rows.used).filter(|&r| rows.held[r]) {
-        let (i, j) = (r / 3, r % 3);
-        let l = &ws.legs[i];
-        if l.friction_impulse[j].abs() >= rows.caps[r] {
-            // Clipped: the strut slides at its friction load.
-            continue;
+    let dt = model.sim.dt_s;
+    for _ in 0..ROWS {
+        let rows = Rows::of(model, ws, body, true);
+        let rate = rows.rates(model, ws, body);
+        if rate.norm() == 0.0 {
+            return 0.0;
         }
-        residual = residual.max(l.stroke_rate(j, &body.vel, &body.omega).abs());
+        let svd = rows.g.svd(true, true);
+        let tolerance = NULL_FRACTION.sqrt() * svd.singular_values.max();
+        let Ok(mut delta) = svd.solve(&(-rate), tolerance) else {
+            return rate.amax();
+        };
+        let mut clipped = false;
+        // Struts past their caps: exactly at the cap (the sum may round
+        // below it), sliding.
+        let mut at_cap = [None; ROWS];
+        for r in 0..rows.used {
+            if let Some(Row::Strut(i, j)) = rows.rows[r] {
+                let lambda = ws.legs[i].friction_impulse[j];
+                let cap = model.lander.legs[i].struts[j].friction_n * dt;
+                if (lambda + delta[r]).abs() >= cap {
+                    let bounded = cap.copysign(lambda + delta[r]);
+                    delta[r] = bounded - lambda;
+                    at_cap[r] = Some((i, j, bounded));
+                }
+            }
+        }
+        // Touches: the impulse each would end with, projected.
+        for i in 0..model.lander.legs.len() {
+            let mine: [bool; ROWS] = std::array::from_fn(
+                |r| matches!(rows.rows[r], Some(Row::Touch(k, _, _)) if k == i),
+            );
+            if !mine.iter().any(|&m| m) {
+                continue;
+            }
+            let l = &ws.legs[i];
+            let n = l.ground.n;
+            let mut end = l.engage_impulse;
+            for r in (0..rows.used).filter(|&r| mine[r]) {
+                if let Some(Row::Touch(_, e, _)) = rows.rows[r] {
+                    end += e * delta[r];
+                }
+            }
+            let normal = n.dot(&end);
+            let tangential = end - n * normal;
+            let cone = l.cone_impulse(normal.max(0.0));
+            let sliding = (0..rows.used).filter(|&r| mine[r]).count() == 1;
+            let projected = if normal <= 0.0 {
+                Vector3::zeros()
+            } else if !sliding && tangential.norm() > cone {
+                n * normal + tangential * (cone / tangential.norm())
+            } else {
+                continue;
+            };
+            clipped = true;
+            // The projected impulse replaces the rows' share (the stuck
+            // rows' impulses are along orthonormal axes; a sliding row
+            // that would pull lets go).
+            for r in (0..rows.used).filter(|&r| mine[r]) {
+                if let Some(Row::Touch(_, e, _)) = rows.rows[r] {
+                    delta[r] = if sliding {
+                        -n.dot(&l.engage_impulse)
+                    } else {
+                        e.dot(&(projected - l.engage_impulse))
+                    };
+                }
+            }
+        }
+        rows.apply(ws, &delta, body);
+        for &(i, j, bounded) in at_cap.iter().flatten() {
+            ws.legs[i].friction_impulse[j] = bounded;
+            clipped = true;
+        }
+        if !clipped {
+            break;
+        }
     }
-    residual
+    residual(model, ws, body)
 }
 
 /// Move the friction impulses along the internal modes to the solution
@@ -191,25 +385,28 @@ pub(crate) fn relax(model: &Model, ws: &mut Workspace, body: &mut BodyMotion) ->
     if !(0..legs).any(|i| held_pad(ws, i) && outside_cone(&ws.legs[i])) {
         return false;
     }
-    let rows = Rows::of(model, ws, body);
+    let rows = Rows::of(model, ws, body, false);
     // How the held pads' ground impulses answer each row.
     let mut b = Square::zeros();
     let mut r0 = SVector::<f64, ROWS>::zeros();
     for i in (0..legs).filter(|&i| held_pad(ws, i)) {
-        let l = &ws.legs[i];
         r0.fixed_rows_mut::<3>(3 * i)
-            .copy_from(&l.ground_impulse_with_friction());
-        for j in (0..3).filter(|&j| rows.held[3 * i + j]) {
-            let change = l.pad_matrix * rows.pad_moves[3 * i + j] - l.gradients[j];
-            b.fixed_view_mut::<3, 1>(3 * i, 3 * i + j)
-                .copy_from(&change);
+            .copy_from(&ws.legs[i].ground_impulse_with_friction());
+    }
+    for c in 0..rows.used {
+        if let Some(Row::Strut(i, j)) = rows.rows[c] {
+            if held_pad(ws, i) {
+                let l = &ws.legs[i];
+                let change = l.pad_matrix * rows.pad_moves[c] - l.gradients[j];
+                b.fixed_view_mut::<3, 1>(3 * i, c).copy_from(&change);
+            }
         }
     }
     // The null space of G among the held rows (the others are given a unit
     // diagonal so that they are not in it).
     let mut h = rows.g.transpose() * rows.g;
     let scale = h.diagonal().max().max(f64::MIN_POSITIVE);
-    for r in (0..ROWS).filter(|&r| !rows.held[r]) {
+    for r in rows.used..ROWS {
         h[(r, r)] = scale;
     }
     let eigen = h.symmetric_eigen();
@@ -246,10 +443,13 @@ pub(crate) fn relax(model: &Model, ws: &mut Workspace, body: &mut BodyMotion) ->
     let mut delta = z * c;
     // Stay inside the caps: the largest share of the move that does.
     let mut share: f64 = 1.0;
-    for r in (0..ROWS).filter(|&r| rows.held[r] && delta[r] != 0.0) {
-        let lambda = ws.legs[r / 3].friction_impulse[r % 3];
-        let bound = rows.caps[r] * delta[r].signum();
-        share = share.min(((bound - lambda) / delta[r]).max(0.0));
+    for r in (0..rows.used).filter(|&r| delta[r] != 0.0) {
+        if let Some(Row::Strut(i, j)) = rows.rows[r] {
+            let lambda = ws.legs[i].friction_impulse[j];
+            let bound =
+                model.lander.legs[i].struts[j].friction_n * model.sim.dt_s * delta[r].signum();
+            share = share.min(((bound - lambda) / delta[r]).max(0.0));
+        }
     }
     delta *= share;
     if delta.norm() == 0.0 {

@@ -6,7 +6,7 @@
 //! matches the kinetic-energy change of a point mass exactly up to boundary
 //! terms, so the balance residual measures the integration error only.
 
-use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix2, Matrix3, Matrix3x2, UnitQuaternion, Vector2, Vector3};
 
 use super::state::{
     book_struts, mechanical_energy, omega_of, BodyMotion, LandingState, Pad, PadResponse, Surface,
@@ -490,6 +490,10 @@ fn pad_steps(
             }
         }
         let step = step.ok_or("footpad")?;
+        scratch.pad_contact_start = (
+            pad.contact.slide_m,
+            (pad.contact.anchored && planar).then_some(pad.contact.anchor_m),
+        );
         let c = &mut pad.contact;
         if !planar {
             c.anchored = false;
@@ -649,12 +653,16 @@ fn body_velocity(model: &Model, s: &LandingState, ws: &mut Workspace) {
 /// not converged are helped by a direct solve of the held rows every
 /// [`DIRECT_SOLVE_EVERY`] sweeps, and an indeterminate support takes its
 /// least-ground-impulse solution ([`super::internal_forces`]). A pad the
-/// contact set releases gives back its step's ground impulse; a free pad
-/// on rigid ground touches it within the sweeps, a row of their own (a
-/// ground impulse `λ ≥ 0` along the normal and the friction opposite its
-/// slip, zero or ending the step at the surface), so that the set does not
-/// cycle between a free pad the friction pushes in and a held one the
-/// ground would have to pull. The friction's work (impulse times the mean
+/// contact set releases gives back its step's ground impulse. A pad free
+/// or sliding on rigid ground touches it within the sweeps, a contact row
+/// of their own: a normal impulse `λₙ ≥ 0`, zero or ending the step at the
+/// surface, and a friction impulse that sticks the pad within the cone or
+/// slides it on the cone exactly opposite the slip it leaves
+/// ([`slip_on_cone`]); the direct solve takes these rows with the held
+/// struts. So the set does not cycle between a free pad the friction
+/// pushes in and a held one the ground would have to pull, and a rigid
+/// impact shared between steps (its impulse above the struts' caps `F dt`)
+/// keeps the struts' and the ground's impulses consistent. The friction's work (impulse times the mean
 /// stroke rate) is booked as damping with the next step's work. The pad
 /// step took the last step's friction as a known load, so that the ground
 /// carries it.
@@ -705,7 +713,16 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                 l.pad_response
                     .matrix(&l.pad_w, &l.ground, l.hard_ground, &slide, l.pad_soil_slope);
             l.pad_vel = l.pad_solved_vel;
-            if l.pad_response == PadResponse::Free {
+            l.engage_impulse = Vector3::zeros();
+            l.touch_inv_mass = 0.0;
+            if l.hard_ground && l.pad_response == PadResponse::Sliding {
+                // A pad sliding on rigid ground touches it in the sweeps
+                // (below) like a free one, its step's impulse their warm
+                // start.
+                l.pad_response = PadResponse::Free;
+                l.pad_delassus = l.pad_w;
+                l.engage_impulse = l.ground_impulse;
+            } else if l.pad_response == PadResponse::Free {
                 // A pad the set released gives back its step's ground
                 // impulse: it moves as a free pad, and the body takes what
                 // its struts answer to that.
@@ -713,46 +730,18 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                 body.take(l.body_impulse(0, 0.0, &release, dt));
                 l.pad_vel += release;
             }
-            l.engage_impulse = Vector3::zeros();
-            l.touch_inv_mass = 0.0;
             if l.pad_response == PadResponse::Free && l.hard_ground {
                 // A free pad on rigid ground: the sweeps hold it at the
-                // surface with a ground impulse `λ ≥ 0` along the normal
-                // and the friction opposite its slip, as a row of their
-                // own (complementary: no impulse, or no penetration).
-                let slip = l.pad_vel - n * n.dot(&l.pad_vel);
-                let along = if slip.norm() > 0.0 {
-                    n - slip.normalize() * l.cone.0
-                } else {
-                    n
-                };
-                let dir = if n.dot(&(l.pad_w * along)) > 0.0 {
-                    along
-                } else {
-                    n
-                };
-                let wnn = n.dot(&(l.pad_w * dir));
-                if wnn > 0.0 {
-                    l.touch_dir = dir;
-                    l.touch_inv_mass = wnn;
-                }
-            }
-            if l.pad_response == PadResponse::Sliding && l.hard_ground {
-                // A sliding pad on rigid ground (from its step, or a free
-                // one without a touch row that the set holds because its
-                // friction would push it in): its step's velocity may pass into the
-                // ground, and the ground's normal impulse brings it to the
-                // surface, `d⁺ ≤ max(d, 0)`; the sliding response holds it
-                // there.
-                let n = l.ground.n;
-                let short = l.depth_m.min(0.0) / dt - n.dot(&l.pad_vel);
+                // surface with a ground impulse of its own, a contact row
+                // (complementary: no impulse, or no penetration; the
+                // friction sticks it within the cone or slips on it).
+                let t = Matrix3x2::from_columns(&[l.ground.t1, l.ground.t2]);
                 let wnn = n.dot(&(l.pad_w * n));
-                if short > 0.0 && wnn > 0.0 {
-                    let impulse = n * (short / wnn);
-                    let dv = l.pad_w * impulse;
-                    body.take(l.body_impulse(0, 0.0, &dv, dt));
-                    l.pad_vel += dv;
-                    l.engage_impulse = impulse;
+                let tangent = (t.transpose() * l.pad_w * t).try_inverse();
+                if let (true, Some(tangent)) = (wnn > 0.0, tangent) {
+                    l.touch_inv_mass = wnn;
+                    l.touch_tangent_mass = tangent;
+                    l.touch_tangent_w = t.transpose() * l.pad_w * t;
                 }
             }
             for j in 0..3 {
@@ -778,9 +767,15 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
         }
         let mut converged = false;
         let mut last_sweep_change = 0.0;
+        // Sweeps whose correction grows past `DIVERGING` times the least
+        // one since the last direct solve are diverging (a sliding pad's
+        // response far from symmetric): the direct solve takes over.
+        let (mut least, mut last_direct) = (f64::INFINITY, 0);
         for sweep in 0..FRICTION_SWEEPS {
-            if sweep > 0 && sweep % DIRECT_SOLVE_EVERY == 0 {
+            let diverging = last_sweep_change > DIVERGING * least && sweep >= last_direct + 3;
+            if sweep > 0 && (sweep % DIRECT_SOLVE_EVERY == 0 || diverging) {
                 let _ = super::internal_forces::solve_held(model, ws, &mut body);
+                (least, last_direct) = (f64::INFINITY, sweep);
             }
             // The largest stroke-rate correction of the sweep, m/s.
             let mut change = 0.0_f64;
@@ -790,20 +785,36 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                     continue;
                 }
                 if l.touch_inv_mass > 0.0 {
-                    // The touch row: the end-of-step depth at most
-                    // `max(d, 0)`, i.e. `nᵀv ≥ min(d, 0)/dt`.
+                    // The touch row. Normal: the end-of-step depth at most
+                    // `max(d, 0)`, i.e. `nᵀv ≥ min(d, 0)/dt`, `λₙ ≥ 0`.
+                    // Tangential: the impulse that stops the pad's slip if
+                    // it lies in the cone `|P_t| ≤ μ λₙ`, else the one on
+                    // the cone opposite the slip it leaves.
                     let n = l.ground.n;
+                    let t = Matrix3x2::from_columns(&[l.ground.t1, l.ground.t2]);
                     let short = l.depth_m.min(0.0) / dt - n.dot(&l.pad_vel);
-                    let old = n.dot(&l.engage_impulse);
-                    let new = (old + short / l.touch_inv_mass).max(0.0);
-                    let d = new - old;
-                    if d != 0.0 {
-                        let dv = l.pad_w * l.touch_dir * d;
+                    let old_n = n.dot(&l.engage_impulse);
+                    let new_n = (old_n + short / l.touch_inv_mass).max(0.0);
+                    let slip = t.transpose() * (l.pad_vel + l.pad_w * n * (new_n - old_n));
+                    let old_t = t.transpose() * l.engage_impulse;
+                    let stick = old_t - l.touch_tangent_mass * slip;
+                    let cone = l.cone_impulse(new_n);
+                    let new_t = if stick.norm() > cone {
+                        // The slip without friction, and the impulse on
+                        // the cone exactly opposite the slip it leaves.
+                        let w = l.touch_tangent_w;
+                        slip_on_cone(&w, &(slip - w * old_t), cone)
+                    } else {
+                        stick
+                    };
+                    let d = n * (new_n - old_n) + t * (new_t - old_t);
+                    if d != Vector3::zeros() {
+                        let dv = l.pad_w * d;
                         body.take(l.body_impulse(0, 0.0, &dv, dt));
                         l.pad_vel += dv;
-                        l.engage_impulse += l.touch_dir * d;
+                        l.engage_impulse += d;
+                        change = change.max(dv.norm());
                     }
-                    change = change.max(d.abs() * l.touch_inv_mass);
                 }
                 for j in 0..3 {
                     let cap = leg.struts[j].friction_n * dt;
@@ -824,6 +835,7 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                 }
             }
             last_sweep_change = change;
+            least = least.min(change);
             if change <= FRICTION_RATE_TOLERANCE_MPS {
                 converged = true;
                 break;
@@ -935,6 +947,59 @@ const FRICTION_SWEEPS: usize = 500;
 /// ([`super::internal_forces::solve_held`]) while the sweeps have not
 /// converged.
 const DIRECT_SOLVE_EVERY: usize = 25;
+
+/// The friction impulse of a pad sliding on the cone: with `a` its slip
+/// velocity under no friction and `W` its in-plane Delassus matrix, the
+/// impulse `P = −s v` exactly opposite the slip `v = a + W P` it leaves,
+/// on the cone `|P| = cap` (maximum dissipation). `v = (I + s W)⁻¹ a`, and
+/// `s |v|` rises from at most `cap` at `s = cap/|a|` to `|W⁻¹ a|` (above
+/// `cap`: the stick impulse left the cone) as `s` grows: the root by
+/// bisection. (A radial projection of the stick impulse on the cone leaves
+/// a slip not opposite the friction where `W` is anisotropic: a lander
+/// released just below its friction angle then slid on.)
+fn slip_on_cone(w: &Matrix2<f64>, a: &Vector2<f64>, cap: f64) -> Vector2<f64> {
+    if cap <= 0.0 || a.norm() == 0.0 {
+        return Vector2::zeros();
+    }
+    let slip = |s: f64| {
+        (Matrix2::identity() + w * s)
+            .try_inverse()
+            .map_or(Vector2::zeros(), |m| m * a)
+    };
+    let on = |s: f64| s * slip(s).norm() - cap;
+    let mut lo = cap / a.norm();
+    let mut hi = 2.0 * lo;
+    for _ in 0..200 {
+        if on(hi) >= 0.0 {
+            break;
+        }
+        (lo, hi) = (hi, 2.0 * hi);
+    }
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if on(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo <= 1e-14 * hi {
+            break;
+        }
+    }
+    let s = 0.5 * (lo + hi);
+    let v = slip(s);
+    // On the cone exactly (the bisection leaves `|P|` within 1e-14).
+    let p = -v * s;
+    if p.norm() > 0.0 {
+        p * (cap / p.norm())
+    } else {
+        p
+    }
+}
+
+/// Growth of the sweeps' correction over its least since the last direct
+/// solve that calls the direct solve at once.
+const DIVERGING: f64 = 10.0;
 
 /// The strut friction solve's tolerance on the stroke rates, m/s: a
 /// thousandth of the creep a held strut is allowed (1e-6 m/s).
@@ -1153,6 +1218,25 @@ fn commit_pads(model: &Model, s: &mut LandingState, ws: &Workspace) {
             continue;
         }
         *pad = l.pad_next;
+        if l.touch_inv_mass > 0.0 && l.ground.n == ws.surface.n && l.on_rock.is_none() {
+            // Touched rigid ground in the sweeps: anchored where it ends
+            // the step (stuck or sliding there), free if it carried nothing.
+            let c = &mut pad.contact;
+            let end = l.ground.xy(&(pad.pos + l.pad_vel * dt));
+            let (slide, anchor) = l.pad_contact_start;
+            let normal = l.ground.n.dot(&l.engage_impulse);
+            if normal > 0.0 {
+                let friction = (l.engage_impulse - l.ground.n * normal).norm();
+                c.slide_m = slide + anchor.map_or(0.0, |a| (end - a).norm());
+                c.anchor_m = end;
+                c.anchored = true;
+                c.slipping = friction >= l.cone_impulse(normal) * (1.0 - 1e-9);
+            } else {
+                c.slide_m = slide;
+                c.anchored = false;
+                c.slipping = false;
+            }
+        }
         if l.on_rock.is_some() {
             // On rock: the soil under the pad keeps its memory.
             continue;
@@ -1167,5 +1251,36 @@ fn commit_pads(model: &Model, s: &mut LandingState, ws: &Workspace) {
         let end = ws.surface.xy(&(pad.pos + l.pad_vel * dt));
         let base = depth - pad.crush_stroke_m;
         soil.move_pad(&mut pad.contact, &mut pad.ground, end, base);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The touch row's slip on the cone: on the cone, and exactly opposite
+    /// the slip it leaves, for an anisotropic in-plane Delassus matrix;
+    /// for an isotropic one, the closed form `P = −cap â`.
+    #[test]
+    fn a_touch_sliding_on_the_cone_opposes_the_slip_it_leaves() {
+        let w = Matrix2::new(0.3, 0.12, 0.12, 0.05);
+        let a = Vector2::new(0.8, -0.3);
+        let cap = 0.5;
+        // The stick impulse is outside the cone: the case slips.
+        assert!((w.try_inverse().unwrap() * a).norm() > cap);
+        let p = slip_on_cone(&w, &a, cap);
+        assert!((p.norm() - cap).abs() < 1e-12);
+        let v = a + w * p;
+        let cross = p.x * v.y - p.y * v.x;
+        assert!(cross.abs() < 1e-9 * p.norm() * v.norm(), "{p} {v}");
+        assert!(p.dot(&v) < 0.0);
+        // A radial projection of the stick impulse is not opposite its slip.
+        let stick = -(w.try_inverse().unwrap() * a);
+        let radial = stick * (cap / stick.norm());
+        let u = a + w * radial;
+        assert!((radial.x * u.y - radial.y * u.x).abs() > 1e-3 * cap * u.norm());
+        // Isotropic: opposite the free slip.
+        let p = slip_on_cone(&(Matrix2::identity() * 0.2), &a, cap);
+        assert!((p + a.normalize() * cap).norm() < 1e-12);
     }
 }

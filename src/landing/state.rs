@@ -8,7 +8,7 @@
 //! linear and angular momentum to round-off. Each footpad in contact (or
 //! every footpad, with `footpad.dynamics = "free"`) is a 3-DOF point mass.
 
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix3, Rotation3, UnitQuaternion, Vector2, Vector3};
 
 use crate::config::model::{AttitudeReference, Model, PadDynamics};
 use crate::landing::outcome::{Energy, StrutStats};
@@ -128,6 +128,10 @@ pub struct LegScratch {
     pub pad_force_base: Vector3<f64>,
     /// The pad as its step left it (memories to commit).
     pub pad_next: Pad,
+    /// The pad's slide and stick anchor before its step (a pad that touches
+    /// rigid ground in the friction sweeps takes its anchor and slide from
+    /// where the sweeps leave it, not from where its step did).
+    pub pad_contact_start: (f64, Option<Vector2<f64>>),
     /// The pad solve's unknowns last step, where this step's roots start.
     pub pad_hint: crate::physics::footpad::Hint,
     /// How the soil's normal impulse answers the pad's normal velocity
@@ -140,17 +144,20 @@ pub struct LegScratch {
     pub pad_start_vel: Vector3<f64>,
     /// The ground's impulse on the pad over the step (world), N·s.
     pub ground_impulse: Vector3<f64>,
-    /// The impulse that brings a pad the contact set holds on rigid ground
-    /// to the surface (world), N·s: a sliding pad's normal impulse, or a
-    /// free pad's touch (see `touch_dir`).
+    /// The ground impulse on a pad that touches rigid ground within the
+    /// friction sweeps (world), N·s: normal and friction (see
+    /// `touch_inv_mass`).
     pub engage_impulse: Vector3<f64>,
     /// A free pad on rigid ground touches it within the strut friction's
-    /// sweeps: the direction of its ground impulse (the normal, and the
-    /// friction opposite its slip) and the inverse of its normal row's
-    /// mass along it, 1/kg (zero: no touch row).
-    pub touch_dir: Vector3<f64>,
-    /// See `touch_dir`.
+    /// sweeps, a contact row of its own: the inverse of its normal row's
+    /// mass, `nᵀ W n`, 1/kg (zero: no touch row).
     pub touch_inv_mass: f64,
+    /// The touch row's in-plane mass, `(Tᵀ W T)⁻¹` over the ground's axes
+    /// `T = [t₁ t₂]`, kg: the tangential impulse that stops the pad's
+    /// slip.
+    pub touch_tangent_mass: Matrix2<f64>,
+    /// Its inverse, `Tᵀ W T`, 1/kg.
+    pub touch_tangent_w: Matrix2<f64>,
     /// The pad's step matrix `A` (world), kg.
     pub pad_matrix: Matrix3<f64>,
     /// Its inverse, the pad's Delassus matrix `W` (world), 1/kg.

@@ -45,6 +45,11 @@
 //! and held pads make the support statically indeterminate (two or more
 //! pads on locked legs), the friction solve takes the least-ground-impulse
 //! solution and solves the held rows at once (`landing::internal_forces`).
+//! A pad free or sliding on rigid ground is held on it within that solve
+//! by a contact row of its own (normal impulse complementary to the gap,
+//! friction stuck in the cone or on it opposite the slip), solved with the
+//! held struts: the rigid impact's impulse may exceed the struts' friction
+//! caps in one step, and the struts then slide while the ground holds.
 //! Tests holding the engine to this: this module's (plastic hard contact,
 //! stick and slip opposite the slip with an anisotropic `W`, the soil law
 //! met at the end of the step) and `tests/contact.rs` (a friction strut
