@@ -9,8 +9,8 @@
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, UnitQuaternion, Vector2, Vector3};
 
 use super::state::{
-    book_struts, mechanical_energy, omega_of, BodyMotion, LandingState, Pad, PadResponse, Surface,
-    Workspace,
+    book_struts, mechanical_energy, omega_of, BodyMotion, LandingState, PadMemory, PadResponse,
+    Surface, Workspace,
 };
 use crate::config::model::{Model, PadDynamics, MAX_LEGS};
 use crate::landing::outcome::{Energy, StrutStats};
@@ -364,9 +364,10 @@ fn pad_steps(
             continue;
         }
         let scratch = &mut ws.legs[i];
-        // The step works on a copy of the pad; `commit_pads` keeps it.
-        let mut copy = s.pads[i];
-        let pad = &mut copy;
+        // The step works on a copy of the pad's memories; `commit_pads`
+        // keeps it.
+        let pad = &s.pads[i];
+        let mut next = PadMemory::of(pad);
         let (frame, depth, rock) = ground_at(model, surface, &pad.pos);
         let planar = rock.is_none() && frame.n == surface.n;
         let soil = &soil_under(model, i, rock, &frame);
@@ -379,7 +380,7 @@ fn pad_steps(
             xy_m: xy,
             // On a rock's or a crater's curved face the pad sticks at
             // velocity level (its tangent frame turns as it moves).
-            anchor_m: (pad.contact.anchored && planar).then_some(pad.contact.anchor_m),
+            anchor_m: (next.contact.anchored && planar).then_some(next.contact.anchor_m),
             friction_coefficient: soil.friction_coefficient,
             passive_n: soil.passive_resistance(depth.max(0.0)),
             hint: scratch.pad_hint,
@@ -387,15 +388,15 @@ fn pad_steps(
                 [None; 2]
             } else {
                 [
-                    Some(pad.contact.last_depth_m),
-                    Some(pad.contact.crater_depth_m),
+                    Some(next.contact.last_depth_m),
+                    Some(next.contact.crater_depth_m),
                 ]
             },
         };
         // The honeycomb in series with the soil is held over the step.
         let crush_force = match &model.lander.pad_crush {
             Some(law) => {
-                let (force, base) = honeycomb_on_soil(model, soil, law, pad, depth, rate);
+                let (force, base) = honeycomb_on_soil(model, soil, law, &mut next, depth, rate);
                 ground.passive_n = soil.passive_resistance(base.max(0.0));
                 Some(force)
             }
@@ -429,7 +430,7 @@ fn pad_steps(
                 (Some(force), _) => footpad::solve(&a, &b, dt, &ground, Normal::Law(|_, _| force)),
                 (None, NormalLaw::Rigid) => footpad::solve(&a, &b, dt, &ground, HARD),
                 (None, _) => {
-                    let contact = pad.contact;
+                    let contact = next.contact;
                     let law = |d: f64, r: f64| soil.normal_force_at(&contact, d, r);
                     footpad::solve(&a, &b, dt, &ground, Normal::Law(law))
                 }
@@ -491,10 +492,10 @@ fn pad_steps(
         }
         let step = step.ok_or("footpad")?;
         scratch.pad_contact_start = (
-            pad.contact.slide_m,
-            (pad.contact.anchored && planar).then_some(pad.contact.anchor_m),
+            next.contact.slide_m,
+            (next.contact.anchored && planar).then_some(next.contact.anchor_m),
         );
-        let c = &mut pad.contact;
+        let c = &mut next.contact;
         if !planar {
             c.anchored = false;
             c.slipping = step.slipping;
@@ -541,12 +542,12 @@ fn pad_steps(
         scratch.depth_m = depth;
         scratch.hard_ground = crush_force.is_none() && soil.normal == NormalLaw::Rigid;
         scratch.cone = (soil.friction_coefficient, ground.passive_n * dt);
-        scratch.crush_stroke_m = pad.crush_stroke_m;
-        scratch.penetration_m = depth - pad.crush_stroke_m;
+        scratch.crush_stroke_m = next.crush_stroke_m;
+        scratch.penetration_m = depth - next.crush_stroke_m;
         scratch.soil_normal_n = step.normal_n;
         scratch.soil_tangential_n = step.tangential_n;
         scratch.surface_xy_m = surface.xy(&pad.pos);
-        scratch.pad_next = copy;
+        scratch.pad_next = next;
         scratch.pad_hint = step.hint;
         scratch.pad_soil_slope = step.normal_slope;
         ws.pad_solved[i] = *scratch;
@@ -571,7 +572,7 @@ fn honeycomb_on_soil(
     model: &Model,
     soil: &Soil,
     law: &crate::physics::strut::StrutLaw,
-    pad: &mut Pad,
+    pad: &mut PadMemory,
     depth: f64,
     rate: f64,
 ) -> (f64, f64) {
@@ -1217,7 +1218,7 @@ fn commit_pads(model: &Model, s: &mut LandingState, ws: &Workspace) {
         if !l.active {
             continue;
         }
-        *pad = l.pad_next;
+        l.pad_next.commit(pad);
         if l.touch_inv_mass > 0.0 && l.ground.n == ws.surface.n && l.on_rock.is_none() {
             // Touched rigid ground in the sweeps: anchored where it ends
             // the step (stuck or sliding there), free if it carried nothing.

@@ -42,6 +42,37 @@ pub struct Pad {
     pub ground: GroundRecord,
 }
 
+/// What a pad's step changes of the pad (its contact and honeycomb
+/// memories), kept in the step's scratch until the step commits: the rest
+/// of the pad (its footprints above all) is not copied with every pad step.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PadMemory {
+    /// Soil contact memory.
+    pub contact: ContactState,
+    /// Footpad honeycomb memory.
+    pub crush: StrutState,
+    /// Footpad honeycomb stroke, m.
+    pub crush_stroke_m: f64,
+}
+
+impl PadMemory {
+    /// The memories of `pad`.
+    pub fn of(pad: &Pad) -> PadMemory {
+        PadMemory {
+            contact: pad.contact,
+            crush: pad.crush,
+            crush_stroke_m: pad.crush_stroke_m,
+        }
+    }
+
+    /// Write the memories back into `pad`.
+    pub fn commit(&self, pad: &mut Pad) {
+        pad.contact = self.contact;
+        pad.crush = self.crush;
+        pad.crush_stroke_m = self.crush_stroke_m;
+    }
+}
+
 /// The state of one landing (small, `Clone`).
 #[derive(Debug, Clone)]
 pub struct LandingState {
@@ -126,8 +157,8 @@ pub struct LegScratch {
     pub friction_work_j: [f64; 3],
     /// The pad force of the strut loads without their friction, N.
     pub pad_force_base: Vector3<f64>,
-    /// The pad as its step left it (memories to commit).
-    pub pad_next: Pad,
+    /// The pad's memories as its step left them (to commit).
+    pub pad_next: PadMemory,
     /// The pad's slide and stick anchor before its step (a pad that touches
     /// rigid ground in the friction sweeps takes its anchor and slide from
     /// where the sweeps leave it, not from where its step did).
