@@ -79,25 +79,38 @@ fn touch_gap_rate(model: &Model, l: &LegScratch) -> f64 {
     l.ground.n.dot(&l.pad_vel) - l.depth_m.min(0.0) / model.sim.dt_s
 }
 
+/// The struts `(leg, strut)` held by their friction: on an active leg,
+/// with friction, the impulse inside its cap `F dt`.
+fn held_struts<'a>(
+    model: &'a Model,
+    ws: &'a Workspace,
+) -> impl Iterator<Item = (usize, usize)> + 'a {
+    let dt = model.sim.dt_s;
+    model
+        .lander
+        .legs
+        .iter()
+        .enumerate()
+        .flat_map(move |(i, leg)| {
+            (0..3).filter_map(move |j| {
+                let cap = leg.struts[j].friction_n * dt;
+                let l = &ws.legs[i];
+                (l.active && cap > 0.0 && l.friction_impulse[j].abs() < cap).then_some((i, j))
+            })
+        })
+}
+
 /// How far the step's impulses are from a solution, m/s: the largest
 /// stroke rate of a strut held inside its cap, and for each pad touching
 /// rigid ground its normal velocity past the ground (either way while it
 /// carries an impulse, into the ground when not) and, stuck inside its
 /// cone, its slip.
 pub(crate) fn residual(model: &Model, ws: &Workspace, body: &BodyMotion) -> f64 {
-    let dt = model.sim.dt_s;
     let mut worst: f64 = 0.0;
-    for (i, leg) in model.lander.legs.iter().enumerate() {
-        let l = &ws.legs[i];
-        if !l.active {
-            continue;
-        }
-        for j in 0..3 {
-            let cap = leg.struts[j].friction_n * dt;
-            if cap > 0.0 && l.friction_impulse[j].abs() < cap {
-                worst = worst.max(l.stroke_rate(j, &body.vel, &body.omega).abs());
-            }
-        }
+    for (i, j) in held_struts(model, ws) {
+        worst = worst.max(ws.legs[i].stroke_rate(j, &body.vel, &body.omega).abs());
+    }
+    for l in ws.legs.iter().filter(|l| l.active) {
         if l.touch_inv_mass > 0.0 {
             let n = l.ground.n;
             let normal = n.dot(&l.engage_impulse);
@@ -171,17 +184,8 @@ impl Rows {
                 rows.used += 1;
             }
         };
-        for (i, leg) in model.lander.legs.iter().enumerate() {
-            let l = &ws.legs[i];
-            if !l.active {
-                continue;
-            }
-            for j in 0..3 {
-                let cap = leg.struts[j].friction_n * dt;
-                if cap > 0.0 && l.friction_impulse[j].abs() < cap {
-                    push(Row::Strut(i, j));
-                }
-            }
+        for (i, j) in held_struts(model, ws) {
+            push(Row::Strut(i, j));
         }
         if touch {
             for l_i in (0..model.lander.legs.len()).filter(|&i| ws.legs[i].active) {
