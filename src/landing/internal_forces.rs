@@ -288,8 +288,9 @@ impl Rows {
 /// solution where `G` is singular. Then an active set on the bounds: a
 /// strut the solve takes past its cap `F dt` slides at it, a touch that
 /// would pull lets go, a touch friction past the cone slips on it, each
-/// leaving the held rows, and the rows still held are solved again (the
-/// set only shrinks). The projected Gauss–Seidel converges slowly where a
+/// leaving the held rows, and the rows still held are solved again (at
+/// most `ROWS` rounds: a touch let go whose pad still closes on the ground
+/// is taken again). The projected Gauss–Seidel converges slowly where a
 /// light pad sits between the body and its struts' rows, and may diverge
 /// where a sliding pad's response is far from symmetric; this takes it to
 /// the held set's solution, and the sweeps go on from there. Returns the
