@@ -701,6 +701,16 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
             if !l.active {
                 continue;
             }
+            l.pad_vel = l.pad_solved_vel;
+            l.engage_impulse = Vector3::zeros();
+            l.touch_inv_mass = 0.0;
+            // A pad sliding on rigid ground touches it in the sweeps
+            // (below) like a free one, its step's impulse their warm start.
+            let touching = l.hard_ground && l.pad_response == PadResponse::Sliding;
+            if touching {
+                l.pad_response = PadResponse::Free;
+                l.engage_impulse = l.ground_impulse;
+            }
             // The direction the sliding pad's ground impulse grows along.
             let n = l.ground.n;
             let normal = n.dot(&l.ground_impulse);
@@ -713,17 +723,7 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
             l.pad_delassus =
                 l.pad_response
                     .matrix(&l.pad_w, &l.ground, l.hard_ground, &slide, l.pad_soil_slope);
-            l.pad_vel = l.pad_solved_vel;
-            l.engage_impulse = Vector3::zeros();
-            l.touch_inv_mass = 0.0;
-            if l.hard_ground && l.pad_response == PadResponse::Sliding {
-                // A pad sliding on rigid ground touches it in the sweeps
-                // (below) like a free one, its step's impulse their warm
-                // start.
-                l.pad_response = PadResponse::Free;
-                l.pad_delassus = l.pad_w;
-                l.engage_impulse = l.ground_impulse;
-            } else if l.pad_response == PadResponse::Free {
+            if !touching && l.pad_response == PadResponse::Free {
                 // A pad the set released gives back its step's ground
                 // impulse: it moves as a free pad, and the body takes what
                 // its struts answer to that.
