@@ -663,10 +663,10 @@ fn body_velocity(model: &Model, s: &LandingState, ws: &mut Workspace) {
 /// struts. So the set does not cycle between a free pad the friction
 /// pushes in and a held one the ground would have to pull, and a rigid
 /// impact shared between steps (its impulse above the struts' caps `F dt`)
-/// keeps the struts' and the ground's impulses consistent. The friction's work (impulse times the mean
-/// stroke rate) is booked as damping with the next step's work. The pad
-/// step took the last step's friction as a known load, so that the ground
-/// carries it.
+/// keeps the struts' and the ground's impulses consistent. The friction's
+/// work (impulse times the mean stroke rate) is booked as damping with the
+/// next step's work. The pad step took the last step's friction as a known
+/// load, so that the ground carries it.
 fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result<(), &'static str> {
     let dt = model.sim.dt_s;
     let inv_inertia = ws.rot * s.props.inertia_inv * ws.rot.transpose();
@@ -869,13 +869,8 @@ fn friction_locks(model: &Model, s: &LandingState, ws: &mut Workspace) -> Result
                 PadResponse::Stuck if (impulse - n * normal).norm() > l.cone_impulse(normal) => {
                     PadResponse::Sliding
                 }
-                PadResponse::Free
-                    if l.depth_m - dt * n.dot(&l.pad_vel) > l.depth_m.max(0.0) + 1e-12
-                        && l.hard_ground
-                        && l.touch_inv_mass <= 0.0 =>
-                {
-                    PadResponse::Sliding
-                }
+                // (A free pad on rigid ground has its touch row: `W` is
+                // positive definite; a sliding one became one.)
                 same => same,
             };
             if next != l.pad_response {

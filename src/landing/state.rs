@@ -179,8 +179,8 @@ pub struct LegScratch {
     /// friction sweeps (world), N·s: normal and friction (see
     /// `touch_inv_mass`).
     pub engage_impulse: Vector3<f64>,
-    /// A free pad on rigid ground touches it within the strut friction's
-    /// sweeps, a contact row of its own: the inverse of its normal row's
+    /// A pad free or sliding on rigid ground touches it within the strut
+    /// friction's sweeps, a contact row of its own: the inverse of its normal row's
     /// mass, `nᵀ W n`, 1/kg (zero: no touch row).
     pub touch_inv_mass: f64,
     /// The touch row's in-plane mass, `(Tᵀ W T)⁻¹` over the ground's axes
@@ -337,8 +337,7 @@ impl LegScratch {
         for j in 0..3 {
             strut += self.gradients[j] * (self.friction_impulse[j] - self.pad_known_friction[j]);
         }
-        self.ground_impulse + self.engage_impulse + self.pad_matrix * (self.pad_delassus * strut)
-            - strut
+        self.ground_impulse + self.pad_matrix * (self.pad_delassus * strut) - strut
     }
 
     /// The impulse (force, moment about the c.g.) the body receives when
