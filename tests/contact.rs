@@ -163,18 +163,14 @@ fn a_loaded_stuck_pad_does_not_scrub() {
 }
 
 /// Step halving on every shipped landing config at its shipped step: the
-/// same outcome, the largest main-strut stroke and the peak normal
-/// acceleration within 1 %. (The settle time, which the issue also asks
-/// within 1 %, follows the small elastic hops of the lander after its
-/// impact and moves by up to 10 %: not yet met; held here within 15 %.
-/// The hops converge at first order in the step: on `viking` (1, 0.5,
-/// 0.25, 0.125 ms) the first lift-off speed is 0.365, 0.373, 0.376,
-/// 0.378 m/s and the third hop's restitution 0.46, 0.57, 0.61, 0.62, so
-/// the settle time moves 1.001, 1.072, 1.125, 1.166 s. The pad's
-/// backward-Euler step and the staggered body update lose an `O(dt)` share
-/// of each hop's energy; the balance books it (as soil, friction and
-/// damping work), so the residual stays small while the hops differ.
-/// Meeting 1 % needs a contact phase accurate to second order.)
+/// same outcome, the largest main-strut stroke, the peak normal
+/// acceleration and the settle time within 1 %. The settle time follows
+/// the lander's elastic hops on its struts and soil after the impact; it
+/// moved 7–10 % under halving while the soil law was taken at the
+/// end-of-step depth (backward Euler, a numerical damper `k dt` that bled
+/// an `O(dt)` share of each hop's energy; `physics::footpad`'s module doc).
+/// On `viking` at 1, 0.5, 0.25 and 0.125 ms it is now 1.199, 1.193,
+/// 1.187 and 1.187 s (before: 1.001, 1.072, 1.125 and 1.166 s).
 #[test]
 fn halving_the_shipped_step_changes_nothing_that_matters() {
     for name in common::LANDERS {
@@ -207,9 +203,11 @@ fn halving_the_shipped_step_changes_nothing_that_matters() {
             a.peak_normal_accel_g,
             b.peak_normal_accel_g
         );
-        if a.settled && b.settled {
+        assert_eq!(a.settled, b.settled, "{name}");
+        if a.settled {
             let (x, y) = (a.settle_time_s, b.settle_time_s);
-            assert!(rel(x, y) < 0.15, "{name}: settled at {x} and {y} s");
+            eprintln!("{name}: settled at {x} and {y} s");
+            assert!(rel(x, y) < 0.01, "{name}: settled at {x} and {y} s");
         }
         assert!(
             a.energy_error_fraction < 0.005,

@@ -20,6 +20,7 @@ fn level(depth: f64, passive: f64, mu: f64) -> Ground {
         n: Vector3::z(),
         t: [Vector3::x(), Vector3::y()],
         depth_m: depth,
+        normal_velocity_mps: 0.0,
         xy_m: Vector2::zeros(),
         anchor_m: Some(Vector2::zeros()),
         friction_coefficient: mu,
@@ -116,7 +117,8 @@ fn a_pad_that_moves_leaves_its_footprint_and_meets_fresh_soil() {
 
 /// A lone pad (a third of the `mars` lander's mass, its weight on it)
 /// dropped at `v0`, by the engine's own pad step and soil memory; the
-/// crater's memory is committed at the end of each step. Returns the
+/// crater's memory is committed at the depth the step took the law at
+/// (`Ground::law_depth`). Returns the
 /// deepest penetration, the fastest rebound and the last speed.
 fn drop_pad(soil: &Soil, st: &mut ContactState, v0: f64, seconds: f64) -> (f64, f64, f64) {
     let (mass, dt, g) = (200.0, 1e-4, 3.71);
@@ -130,13 +132,15 @@ fn drop_pad(soil: &Soil, st: &mut ContactState, v0: f64, seconds: f64) -> (f64, 
         ground.anchor_m = None;
         ground.hint = hint;
         ground.kink_depths_m = [Some(st.last_depth_m), Some(st.crater_depth_m)];
+        ground.normal_velocity_mps = v;
         let law = |d: f64, r: f64| soil.normal_force(&mut st.clone(), d, r);
         let r = footpad::solve(&a, &b, dt, &ground, Normal::Law(law))
             .unwrap_or_else(|| panic!("pad step at depth {depth}, v {v}, {st:?}"));
         hint = r.hint;
+        let law_depth = ground.law_depth(dt, r.vel.z);
         v = r.vel.z;
         depth -= v * dt;
-        soil.normal_force(st, depth, -v);
+        soil.normal_force(st, law_depth, -v);
         deepest = deepest.max(depth);
         rebound = rebound.max(v);
         last_speed = v.abs();

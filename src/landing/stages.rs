@@ -377,6 +377,7 @@ fn pad_steps(
             n: frame.n,
             t: [frame.t1, frame.t2],
             depth_m: depth,
+            normal_velocity_mps: -rate,
             xy_m: xy,
             // On a rock's or a crater's curved face the pad sticks at
             // velocity level (its tangent frame turns as it moves).
@@ -1204,9 +1205,11 @@ const FRICTION_ITERATIONS: usize = 4;
 const FRICTION_AGREEMENT: f64 = 1e-2;
 
 /// Keep what the pads' steps did to their memories (anchor, honeycomb),
-/// and commit the soil's crater memory at the depth each pad really
-/// reaches at the end of the step (its velocity after the strut friction);
-/// positions and velocities move in `integrate`.
+/// and commit the soil's crater memory at the depth its law is taken at
+/// with the pad's end-of-step velocity (after the strut friction), the
+/// start-of-step depth moved by the change of rate
+/// ([`footpad::Ground::law_depth`]); positions and velocities move in
+/// `integrate`.
 fn commit_pads(model: &Model, s: &mut LandingState, ws: &Workspace) {
     let dt = model.sim.dt_s;
     for ((pad, l), soil) in s.pads.iter_mut().zip(&ws.legs).zip(&model.soils) {
@@ -1240,7 +1243,8 @@ fn commit_pads(model: &Model, s: &mut LandingState, ws: &Workspace) {
         // The law the pad's step solved with.
         let soil = soil.on_incline(l.ground.n.z);
         let rate = -l.ground.n.dot(&l.pad_vel);
-        let depth = l.depth_m + dt * rate;
+        let start_rate = -l.ground.n.dot(&l.pad_start_vel);
+        let depth = l.depth_m + dt * (rate - start_rate);
         if model.lander.pad_crush.is_none() {
             soil.normal_force(&mut pad.contact, depth, rate);
         }

@@ -19,8 +19,21 @@
 //!   the pad from passing the surface at the end of the step
 //!   (`d⁺ = d − dt vₙ⁺ ≤ max(d, 0)`, complementary to `Pₙ`): a plastic
 //!   impact, no rebound and no penalty spring. On soil the impulse is the
-//!   soil law at the end of the step, `Pₙ = dt N(d⁺, ṙ⁺)`, a scalar root
-//!   (the law falls as `Pₙ` lifts the pad, so the root is unique).
+//!   soil law linearly implicit as the struts are, `Pₙ = dt N(d + dt (ṙ⁺ −
+//!   ṙ), ṙ⁺)`: its static part at the start-of-step depth moved by the
+//!   step's change of rate (`ṙ = −vₙ`), its rate terms at the end of the
+//!   step; a scalar root (the law falls as `Pₙ` lifts the pad, so the root
+//!   is unique). This is symplectic Euler, like the body's update, made
+//!   unconditionally stable by the stiffness it sees in the velocity
+//!   change, `(m + k dt²) Δv = dt N(d)`, and it keeps a shadow energy: an
+//!   elastic reload returns the impact's energy to `O(dt²)` at lift-off.
+//!   The law taken at the end-of-step depth `d⁺ = d + dt ṙ⁺` (backward
+//!   Euler) adds a numerical damper `k dt`, a damping ratio `ω dt / 2`,
+//!   about 2 % of critical for a lander on its struts and soil at 1 ms, as
+//!   much as its structural damping: the elastic hops after an impact then
+//!   lost an `O(dt)` share of their energy and the settle time moved 7–10 %
+//!   when the step was halved. The soil's memory (crater, hysteresis turns)
+//!   is moved along the depths the law was taken at.
 //! * **Friction**, exact Coulomb within the step: the pad sticks to its
 //!   anchor (`v_t⁺ = (a − x)/dt`: no stick spring, no scrub) while the impulse
 //!   that holds it lies in the cone `|P_t| ≤ μ Pₙ + dt R_passive`; outside
@@ -52,7 +65,7 @@
 //! caps in one step, and the struts then slide while the ground holds.
 //! Tests holding the engine to this: this module's (plastic hard contact,
 //! stick and slip opposite the slip with an anisotropic `W`, the soil law
-//! met at the end of the step) and `tests/contact.rs` (a friction strut
+//! met at the moved depth, an elastic soil returning the impact speed) and `tests/contact.rs` (a friction strut
 //! under load does not creep, a stuck pad does not scrub, a dropped lander
 //! does not rebound or chatter, step halving on every shipped config, and
 //! two pads striking a 25° slope together while sliding obliquely, held to
@@ -76,6 +89,8 @@ pub struct Ground {
     pub t: [Vector3<f64>; 2],
     /// Penetration at the start of the step, m (positive into the ground).
     pub depth_m: f64,
+    /// The pad's velocity along `n` at the start of the step, m/s.
+    pub normal_velocity_mps: f64,
     /// In-plane position of the pad, m.
     pub xy_m: Vector2<f64>,
     /// The stick anchor, if the pad is anchored.
@@ -93,6 +108,15 @@ pub struct Ground {
     /// over, a jump while the pad moves). The normal root is bracketed
     /// there first, so that it is sought on one smooth branch.
     pub kink_depths_m: [Option<f64>; 2],
+}
+
+impl Ground {
+    /// The depth at which a soil law's static part is taken when the pad
+    /// ends the step at normal velocity `vn`: the start-of-step depth moved
+    /// by the step's change of velocity, `d + dt (ṙ⁺ − ṙ)` (module doc).
+    pub fn law_depth(&self, dt: f64, vn: f64) -> f64 {
+        self.depth_m - dt * (vn - self.normal_velocity_mps)
+    }
 }
 
 /// The last solve's unknowns, where the next solve's roots start.
@@ -186,7 +210,7 @@ pub fn solve<F: FnMut(f64, f64) -> f64>(
         Normal::Law(law) if p_n > 0.0 => {
             let vn = g.n.dot(&vel);
             let h = 1e-6 * vn.abs().max(1e-3);
-            let at = |law: &mut F, v: f64| dt * law(g.depth_m - dt * v, -v);
+            let at = |law: &mut F, v: f64| dt * law(g.law_depth(dt, v), -v);
             ((at(law, vn - h) - at(law, vn + h)) / (2.0 * h)).max(0.0)
         }
         _ => 0.0,
@@ -221,23 +245,24 @@ fn normal_impulse<F: FnMut(f64, f64) -> f64>(
     match normal {
         Normal::Hard => Some(((g.depth_m.min(0.0) / dt - alpha) / beta).max(0.0)),
         Normal::Law(law) => {
-            // φ(p) = p − dt N(d − dt vₙ(p), −vₙ(p)) rises from −hi at 0
-            // (N falls as p lifts the pad) to ≥ 0 at hi.
+            // φ(p) = p − dt N(d + dt (ṙ⁺(p) − ṙ), ṙ⁺(p)), ṙ⁺ = −vₙ(p),
+            // rises from −hi at 0 (N falls as p lifts the pad) to ≥ 0 at hi.
             let vn = |p: f64| alpha + beta * p;
-            let hi = dt * law(g.depth_m - dt * vn(0.0), -vn(0.0));
+            let hi = dt * law(g.law_depth(dt, vn(0.0)), -vn(0.0));
             if hi <= 0.0 {
                 return Some(0.0);
             }
             let (mut lo, mut top) = ((0.0, -hi), hi);
             for (kink, known) in g.kink_depths_m.into_iter().zip(kinks) {
                 let Some(kink) = kink else { continue };
-                // The impulse that ends the step at the kink's depth.
-                let p = ((g.depth_m - kink) / dt - alpha) / beta;
+                // The impulse that takes the law to the kink's depth.
+                let at = g.normal_velocity_mps + (g.depth_m - kink) / dt;
+                let p = (at - alpha) / beta;
                 if p > lo.0 && p < top {
                     // The law there is the same for every `α`, `β` of
                     // this step: taken once.
                     let at_kink = known.get().unwrap_or_else(|| {
-                        let v = dt * law(kink, (kink - g.depth_m) / dt);
+                        let v = dt * law(kink, -at);
                         known.set(Some(v));
                         v
                     });
@@ -257,14 +282,14 @@ fn normal_impulse<F: FnMut(f64, f64) -> f64>(
             } else {
                 0.5 * (lo.0 + top)
             };
-            let phi = |p: f64| p - dt * law(g.depth_m - dt * vn(p), -vn(p));
+            let phi = |p: f64| p - dt * law(g.law_depth(dt, vn(p)), -vn(p));
             secant(phi, lo, top, start, TOLERANCE * hi)
         }
     }
 }
 
-/// `dt N` at each of [`Ground::kink_depths_m`] (reached at the rate that
-/// gets there over the step), once taken.
+/// `dt N` at each of [`Ground::kink_depths_m`] (the law taken there, at
+/// the rate that takes it there over the step), once taken.
 type KinkLaw = [Cell<Option<f64>>; 2];
 
 /// The pad in contact frame: Delassus blocks and free velocity.
@@ -441,6 +466,7 @@ mod tests {
             n: Vector3::z(),
             t: [Vector3::x(), Vector3::y()],
             depth_m: depth,
+            normal_velocity_mps: 0.0,
             xy_m: Vector2::zeros(),
             anchor_m: anchor,
             friction_coefficient: mu,
@@ -525,19 +551,67 @@ mod tests {
         assert!((a * r.vel - b - p).norm() < 1e-12);
     }
 
-    /// On a soil law the impulse is the law at the end of the step: a pad
-    /// pressed into a linear soil `N = k d` by a load `L` ends the step
-    /// with `N = k d⁺` and `d⁺ = d − dt v⁺`.
+    /// On a soil law the impulse is the law at the start-of-step depth
+    /// moved by the step's change of rate: a pad pressed into a linear soil
+    /// `N = k d` by a load `L` ends the step with `N = k (d + dt (ṙ⁺ − ṙ))`.
     #[test]
-    fn soil_law_is_met_at_the_end_of_the_step() {
+    fn soil_law_is_met_at_the_depth_moved_by_the_rate_change() {
         let (m, dt, k) = (2.0, 1e-3, 1e6);
         let a = Matrix3::identity() * m;
-        let b = Vector3::new(0.0, 0.0, -m * 1.0 - 3000.0 * dt);
-        let g = level(0.002, None, 0.0);
+        let v0 = -0.3;
+        let b = Vector3::new(0.0, 0.0, m * v0 - 3000.0 * dt);
+        let g = Ground {
+            normal_velocity_mps: v0,
+            ..level(0.002, None, 0.0)
+        };
         let law = |d: f64, _r: f64| k * d.max(0.0);
         let r = solve(&a, &b, dt, &g, Normal::Law(law)).unwrap();
-        let d1 = 0.002 - dt * r.vel.z;
-        assert!((r.normal_n - k * d1).abs() < 1e-6 * r.normal_n, "{r:?}");
+        let d = 0.002 - dt * (r.vel.z - v0);
+        assert!((r.normal_n - k * d).abs() < 1e-6 * r.normal_n, "{r:?}");
         assert!((m * r.vel.z - b.z - r.normal_n * dt).abs() < 1e-9);
+    }
+
+    /// A pad bouncing on an elastic soil (`N = k d`, no damping) leaves at
+    /// its impact speed: the law taken at the start-of-step depth moved by
+    /// the rate change is symplectic Euler made linearly implicit, whose
+    /// shadow energy `½ m̃ v² + ½ k d² + O(dt)·v d` is exact where `d = 0`,
+    /// so lift-off keeps the impact's energy to `O(dt²)` with no numerical
+    /// damping. Taken at the end-of-step depth (backward Euler) the law
+    /// adds a damper `k dt`, a damping ratio `ω dt / 2`: at `ω dt = 0.22`
+    /// the pad would leave at about 0.7 of its impact speed.
+    #[test]
+    fn an_elastic_soil_returns_the_impact_speed() {
+        let (m, k, v_in) = (2.0, 1e5, -1.0);
+        let law = |d: f64, _r: f64| k * d.max(0.0);
+        // The restitution at step `dt`; `start_rate` false takes the law at
+        // the end-of-step depth (backward Euler: the start velocity zero).
+        let bounce = |dt: f64, start_rate: bool| {
+            let a = Matrix3::identity() * m;
+            let (mut depth, mut v) = (-0.5 * dt, v_in);
+            let mut steps = 0;
+            while depth > -0.01 && steps < 10_000 {
+                let g = Ground {
+                    normal_velocity_mps: if start_rate { v } else { 0.0 },
+                    ..level(depth, None, 0.0)
+                };
+                let r = solve(&a, &(a * Vector3::z() * v), dt, &g, Normal::Law(law)).unwrap();
+                v = r.vel.z;
+                depth -= dt * v;
+                steps += 1;
+                if depth < 0.0 && v > 0.0 {
+                    break;
+                }
+            }
+            assert!(v > 0.0, "dt {dt}: still in the soil");
+            v / -v_in
+        };
+        for dt in [1e-3, 5e-4] {
+            let e = bounce(dt, true);
+            eprintln!("dt {dt}: restitution {e}");
+            assert!((e - 1.0).abs() < 0.02, "dt {dt}: restitution {e}");
+        }
+        let e = bounce(1e-3, false);
+        eprintln!("backward Euler, dt 0.001: restitution {e}");
+        assert!((e - 0.70).abs() < 0.05, "backward Euler: restitution {e}");
     }
 }
