@@ -9,8 +9,8 @@
 use nalgebra::{Matrix2, Matrix3, Matrix3x2, UnitQuaternion, Vector2, Vector3};
 
 use super::state::{
-    book_struts, mechanical_energy, omega_of, BodyMotion, LandingState, PadMemory, PadResponse,
-    Surface, Workspace,
+    book_struts, mechanical_energy, omega_of, BodyMotion, LandingState, PadGround, PadMemory,
+    PadResponse, Surface, Workspace,
 };
 use crate::config::model::{Model, PadDynamics, MAX_LEGS};
 use crate::landing::outcome::{Energy, StrutStats};
@@ -363,14 +363,27 @@ fn pad_steps(
             ws.legs[i].friction_impulse = friction;
             continue;
         }
+        let pad = &s.pads[i];
+        let PadGround {
+            frame,
+            depth_m: depth,
+            rock,
+            ref soil,
+        } = *ws.grounds[i].get_or_insert_with(|| {
+            let (frame, depth_m, rock) = ground_at(model, surface, &pad.pos);
+            let soil = soil_under(model, i, rock, &frame);
+            PadGround {
+                frame,
+                depth_m,
+                rock,
+                soil,
+            }
+        });
         let scratch = &mut ws.legs[i];
         // The step works on a copy of the pad's memories; `commit_pads`
         // keeps it.
-        let pad = &s.pads[i];
         let mut next = PadMemory::of(pad);
-        let (frame, depth, rock) = ground_at(model, surface, &pad.pos);
         let planar = rock.is_none() && frame.n == surface.n;
-        let soil = &soil_under(model, i, rock, &frame);
         let rate = -frame.n.dot(&pad.vel);
         let xy = frame.xy(&pad.pos);
         let mut ground = Ground {
@@ -1150,6 +1163,7 @@ pub(crate) fn forces(
     contact_transitions(model, s, ws, &surface, energy, strut_stats);
     body_kinematics(model, s, ws);
     strut_loads(model, s, ws);
+    ws.grounds.fill(None);
     // The pads' steps take the strut friction as a known load and the
     // friction solve then finds it; repeated with the found friction until
     // the two agree, so that each pad sticks, slides or lifts under the
@@ -1212,7 +1226,7 @@ const FRICTION_AGREEMENT: f64 = 1e-2;
 /// `integrate`.
 fn commit_pads(model: &Model, s: &mut LandingState, ws: &Workspace) {
     let dt = model.sim.dt_s;
-    for ((pad, l), soil) in s.pads.iter_mut().zip(&ws.legs).zip(&model.soils) {
+    for ((pad, l), ground) in s.pads.iter_mut().zip(&ws.legs).zip(&ws.grounds) {
         if !l.active {
             continue;
         }
@@ -1241,7 +1255,9 @@ fn commit_pads(model: &Model, s: &mut LandingState, ws: &Workspace) {
             continue;
         }
         // The law the pad's step solved with.
-        let soil = soil.on_incline(l.ground.n.z);
+        let Some(PadGround { soil, .. }) = ground else {
+            continue;
+        };
         let rate = -l.ground.n.dot(&l.pad_vel);
         let start_rate = -l.ground.n.dot(&l.pad_start_vel);
         let depth = l.depth_m + dt * (rate - start_rate);

@@ -15,7 +15,7 @@ use crate::landing::outcome::{Energy, StrutStats};
 use crate::physics::body::{composite, MassProps};
 use crate::physics::flexible::MAX_MODES;
 use crate::physics::gear::{LegForces, LegKinematics, LegPoints};
-use crate::physics::soil::{ContactState, GroundRecord};
+use crate::physics::soil::{ContactState, GroundRecord, Soil};
 use crate::physics::strut::{StrutLoad, StrutState};
 
 /// One footpad and its leg's plastic memory.
@@ -437,6 +437,17 @@ pub(crate) fn book_struts(
     }
 }
 
+/// The ground under a pad over one step: its frame, the pad's depth, the
+/// rock it is on, and the soil law on that ground. The pad does not move
+/// within the step, so every round of its step meets the same ground.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PadGround {
+    pub frame: Surface,
+    pub depth_m: f64,
+    pub rock: Option<usize>,
+    pub soil: Soil,
+}
+
 /// Scratch reused by every step of a landing (and across landings).
 #[derive(Debug, Clone, Default)]
 pub struct Workspace {
@@ -447,6 +458,8 @@ pub struct Workspace {
     pub(crate) pad_solved: Vec<LegScratch>,
     pub(crate) history: Vec<LegHistory>,
     pub(crate) pad_points: Vec<Vector3<f64>>,
+    /// The ground under each pad this step, once taken.
+    pub(crate) grounds: Vec<Option<PadGround>>,
     /// Rotation body to world.
     pub rot: Matrix3<f64>,
     /// Angular velocity, world, rad/s.
@@ -479,6 +492,7 @@ impl Workspace {
             pad_solved: vec![LegScratch::default(); n],
             history: vec![LegHistory::default(); n],
             pad_points: vec![Vector3::zeros(); n],
+            grounds: vec![None; n],
             surface: Surface::new(model),
             ..Default::default()
         }
@@ -496,6 +510,8 @@ impl Workspace {
         self.history.resize(n, LegHistory::default());
         self.pad_points.clear();
         self.pad_points.resize(n, Vector3::zeros());
+        self.grounds.clear();
+        self.grounds.resize(n, None);
         self.surface = Surface::new(model);
         self.rot = Matrix3::zeros();
         self.omega = Vector3::zeros();

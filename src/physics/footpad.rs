@@ -2,10 +2,16 @@
 //! friction formulation of the landing step.
 //!
 //! The pad (mass `m`, the lightest body of the lander and the one the stiff
-//! elements act on) is advanced by backward Euler with the center body's
-//! motion held over the step (the body, hundreds of times heavier, is
-//! advanced explicitly with the same strut forces, so momentum is exchanged
-//! exactly). What is implicit, what is decided within the step:
+//! elements act on) is advanced with its end-of-step velocity solved
+//! implicitly, the center body's motion held over the step, and its
+//! position then moved at that velocity (symplectic Euler, as the body:
+//! the body, hundreds of times heavier, is advanced explicitly with the
+//! same strut forces, so momentum is exchanged exactly). Each stiff
+//! elastic element's load is its law at the start of the step plus its
+//! slope times what the step's velocity change does to it, so the implicit
+//! part stabilises it without adding numerical damping; rate terms are
+//! taken at the end-of-step rate. What is implicit, what is decided within
+//! the step:
 //!
 //! * **Struts**, linearly implicit: each strut load is taken at the end of
 //!   the step, `F⁺ = F + κ (ṡ⁺ − ṡ)` with `κ = k_t dt + ∂F/∂ṡ` (the law's
