@@ -108,8 +108,9 @@ pub struct Ground {
     /// Where the roots start (the last solve's, or zero): the answer does
     /// not depend on it beyond the solve's tolerance.
     pub hint: Hint,
-    /// Depths at which the soil law changes branch, m: a reversal of its
-    /// hysteresis (the depth where the pad starts the step) and the crater
+    /// Depths at which the soil law changes branch, m (law depths, see
+    /// [`Ground::law_depth`]): a reversal of its hysteresis (the depth its
+    /// memory was last moved to) and the crater
     /// depth (where the virgin curve and its rate and inertial terms take
     /// over, a jump while the pad moves). The normal root is bracketed
     /// there first, so that it is sought on one smooth branch.
@@ -138,7 +139,8 @@ pub struct Hint {
 pub enum Normal<F: FnMut(f64, f64) -> f64> {
     /// Rigid: a unilateral constraint on the end-of-step penetration.
     Hard,
-    /// Soil: the force `N(depth⁺, rate⁺)` at the end of the step, N.
+    /// Soil: the force law `N(depth, rate)`, N, taken at
+    /// [`Ground::law_depth`] and the end-of-step rate.
     Law(F),
 }
 
