@@ -1221,9 +1221,8 @@ const FRICTION_AGREEMENT: f64 = 1e-2;
 /// Keep what the pads' steps did to their memories (anchor, honeycomb),
 /// and commit the soil's crater memory at the depth its law is taken at
 /// with the pad's end-of-step velocity (after the strut friction), the
-/// start-of-step depth moved by the change of rate
-/// ([`footpad::Ground::law_depth`]); positions and velocities move in
-/// `integrate`.
+/// start-of-step depth moved by the change of rate ([`footpad::law_depth`]);
+/// positions and velocities move in `integrate`.
 fn commit_pads(model: &Model, s: &mut LandingState, ws: &Workspace) {
     let dt = model.sim.dt_s;
     for ((pad, l), ground) in s.pads.iter_mut().zip(&ws.legs).zip(&ws.grounds) {
@@ -1258,9 +1257,9 @@ fn commit_pads(model: &Model, s: &mut LandingState, ws: &Workspace) {
         let Some(PadGround { soil, .. }) = ground else {
             continue;
         };
-        let rate = -l.ground.n.dot(&l.pad_vel);
-        let start_rate = -l.ground.n.dot(&l.pad_start_vel);
-        let depth = l.depth_m + dt * (rate - start_rate);
+        let (start_vn, vn) = (l.ground.n.dot(&l.pad_start_vel), l.ground.n.dot(&l.pad_vel));
+        let depth = footpad::law_depth(l.depth_m, start_vn, dt, vn);
+        let rate = -vn;
         if model.lander.pad_crush.is_none() {
             soil.normal_force(&mut pad.contact, depth, rate);
         }

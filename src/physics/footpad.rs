@@ -119,11 +119,18 @@ pub struct Ground {
 
 impl Ground {
     /// The depth at which a soil law's static part is taken when the pad
-    /// ends the step at normal velocity `vn`: the start-of-step depth moved
-    /// by the step's change of velocity, `d + dt (ṙ⁺ − ṙ)` (module doc).
+    /// ends the step at normal velocity `vn` ([`law_depth`]).
     pub fn law_depth(&self, dt: f64, vn: f64) -> f64 {
-        self.depth_m - dt * (vn - self.normal_velocity_mps)
+        law_depth(self.depth_m, self.normal_velocity_mps, dt, vn)
     }
+}
+
+/// The depth at which a soil law's static part is taken for a pad that
+/// starts a step `depth_m` deep at normal velocity `start_vn` and ends it
+/// at `vn`: the start-of-step depth moved by the step's change of
+/// velocity, `d + dt (ṙ⁺ − ṙ)` with `ṙ = −vₙ` (module doc), m.
+pub fn law_depth(depth_m: f64, start_vn: f64, dt: f64, vn: f64) -> f64 {
+    depth_m - dt * (vn - start_vn)
 }
 
 /// The last solve's unknowns, where the next solve's roots start.
