@@ -165,24 +165,20 @@ pub struct MonitorView {
 /// Most body clearance points (the monitor keeps them on the stack).
 pub const MAX_CLEARANCE_POINTS: usize = 32;
 
-/// The least gap between the body's underside and a rock top below it,
-/// m (`∞` with no rock under the body), and the tallest rock under the
-/// body, m. The underside is the lower convex
-/// envelope of the clearance points: over a point `xy`, the least height
-/// of any triangle of clearance points that covers it (barycentric),
-/// so a rock under the body's centre is found between the points. Only
-/// rocks within the points' circle about the body are examined.
+/// The body's least clearance over the ground, m, and the tallest rock
+/// under it, m. Each clearance point's height above the ground under it
+/// (the plane, or with rocks the crater-shaped soil and any rock top),
+/// and over every rock near the body the underside between the points:
+/// its lower convex envelope, over a point `xy` the least height of any
+/// triangle of clearance points that covers it (barycentric), so a rock
+/// under the body's centre is found between the points. Only rocks within
+/// the points' circle about the body (plus the rock's base radius, for a
+/// rock under a point) are examined.
 ///
-/// `bound` is the least clearance already known (the points'): a rock
-/// whose top stays at least that far below the lowest point cannot lower
-/// it, and its gap is not computed (the gap returned is then the least of
-/// those below `bound`, or `∞`).
-fn underside_over_rocks(
-    model: &Model,
-    ws: &Workspace,
-    surface: &Surface,
-    bound: f64,
-) -> (f64, f64) {
+/// A rock whose top stays at least the least clearance already known
+/// below the lowest point can lower neither a point's clearance nor the
+/// underside's, and is skipped: the least clearance is exact.
+fn body_clearance(model: &Model, ws: &Workspace, surface: &Surface) -> (f64, f64) {
     let points = &model.lander.clearance_points_m;
     let n = points.len().min(MAX_CLEARANCE_POINTS);
     let mut at = [(nalgebra::Vector2::zeros(), 0.0); MAX_CLEARANCE_POINTS];
@@ -191,20 +187,43 @@ fn underside_over_rocks(
         at[k] = (surface.xy(&p), surface.height(&p));
     }
     let at = &at[..n];
+    let terrain = &model.terrain;
+    if terrain.rocks.is_empty() {
+        return (at.iter().map(|p| p.1).fold(f64::INFINITY, f64::min), 0.0);
+    }
+    // The soil under each point: the plane, or the craters' surface.
+    let mut clearance = f64::INFINITY;
+    for &(xy, z) in at {
+        let soil = if terrain.craters.is_empty() {
+            0.0
+        } else {
+            terrain.soil_surface(&xy).0
+        };
+        clearance = clearance.min(z - soil);
+    }
     let centre = surface.xy(&ws.origin);
     let reach = at
         .iter()
         .map(|(xy, _)| (xy - centre).norm())
         .fold(0.0, f64::max);
     let lowest = at.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
-    let (mut gap, mut tallest) = (f64::INFINITY, 0.0_f64);
-    for rock in model.terrain.rocks_near(centre.x, reach) {
-        if (rock.xy_m - centre).norm() > reach {
+    let mut tallest = 0.0_f64;
+    for rock in terrain.rocks_near(centre.x, reach) {
+        let off_centre = (rock.xy_m - centre).norm();
+        let under_body = off_centre <= reach;
+        if under_body {
+            tallest = tallest.max(rock.height_m);
+        }
+        if lowest - rock.height_m >= clearance || off_centre > reach + 0.5 * rock.diameter_m {
             continue;
         }
-        tallest = tallest.max(rock.height_m);
-        // The underside is nowhere below its lowest point.
-        if lowest - rock.height_m >= bound.min(gap) {
+        // The points over the rock's top.
+        for &(xy, z) in at {
+            if let Some(top) = rock.top_at(&xy) {
+                clearance = clearance.min(z - top);
+            }
+        }
+        if !under_body || lowest - rock.height_m >= clearance {
             continue;
         }
         let x = rock.xy_m;
@@ -224,9 +243,9 @@ fn underside_over_rocks(
                 }
             }
         }
-        gap = gap.min(under - rock.height_m);
+        clearance = clearance.min(under - rock.height_m);
     }
-    (gap, tallest)
+    (clearance, tallest)
 }
 
 impl Monitor {
@@ -500,24 +519,10 @@ impl Monitor {
     /// Stage 4: body clearance points ⇒ least clearance (returned), m:
     /// each point's height above the ground under it (the plane or a rock),
     /// and the underside between the points over every rock near the body
-    /// ([`underside_over_rocks`]).
+    /// ([`body_clearance`]).
     fn clearance(&mut self, model: &Model, ws: &Workspace, surface: &Surface) -> f64 {
-        let mut clearance = f64::INFINITY;
-        let rocks = &model.terrain.rocks;
-        for c in &model.lander.clearance_points_m {
-            let p = ws.origin + ws.rot * c;
-            let ground = if rocks.is_empty() {
-                0.0
-            } else {
-                model.terrain.ground_height(&surface.xy(&p))
-            };
-            clearance = clearance.min(surface.height(&p) - ground);
-        }
-        if !rocks.is_empty() {
-            let (gap, tallest) = underside_over_rocks(model, ws, surface, clearance);
-            clearance = clearance.min(gap);
-            self.tallest_rock_under_body_m = self.tallest_rock_under_body_m.max(tallest);
-        }
+        let (clearance, tallest) = body_clearance(model, ws, surface);
+        self.tallest_rock_under_body_m = self.tallest_rock_under_body_m.max(tallest);
         self.clearance_m = clearance;
         self.min_clearance_m = self.min_clearance_m.min(clearance);
         clearance
