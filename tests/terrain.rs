@@ -99,6 +99,36 @@ fn a_rock_under_the_body_is_a_body_contact() {
     assert!(short.min_body_clearance_m > 0.0 && short.min_body_clearance_m < 0.06);
 }
 
+/// A crater's rim under the body's clearance points is ground the body
+/// can strike, with no rock anywhere: a crater centred under the body
+/// whose rim crest (radius `D/2`) runs under the clearance points (all
+/// 0.839 m from the body's axis) and whose rim ends (at `1.5 D/2` =
+/// 1.26 m) inside the pads (1.276 m out, on the plane) makes a
+/// `body_contact` when the crest stands 5 cm above the nominal landing's
+/// least clearance, and not when it stands 5 cm below it, with the least
+/// clearance then measured from the crest.
+#[test]
+fn a_crater_rim_under_the_body_is_a_body_contact() {
+    let clear = simulate(&mars(&[]), None).min_body_clearance_m;
+    assert!(clear > 0.1, "{clear}");
+    let rim = |h: f64| {
+        let set = format!(
+            "terrain.features=[{{kind=\"crater\", position_m=[0.0, 0.0], diameter_m=1.678, depth_m={}, rim_height_m={h}}}]",
+            h + 0.05
+        );
+        simulate(&mars(&[&set]), None)
+    };
+    let tall = rim(clear + 0.05);
+    assert_eq!(tall.outcome, Outcome::BodyContact, "{:?}", tall.outcome);
+    let short = rim(clear - 0.05);
+    assert_ne!(short.outcome, Outcome::BodyContact, "{:?}", short.outcome);
+    assert!(
+        short.min_body_clearance_m > 0.0 && short.min_body_clearance_m < 0.06,
+        "{}",
+        short.min_body_clearance_m
+    );
+}
+
 /// A pad landing on the steep flank of a rock (a hemisphere, the pad over
 /// 80 % of its radius out, where the face is steeper than the rock's
 /// friction holds) slides off it onto the soil, and the energy balance

@@ -167,8 +167,9 @@ pub const MAX_CLEARANCE_POINTS: usize = 32;
 
 /// The body's least clearance over the ground, m, and the tallest rock
 /// under it, m. Each clearance point's height above the ground under it
-/// (the plane, or with rocks the crater-shaped soil and any rock top),
-/// and over every rock near the body the underside between the points:
+/// (the soil's surface: the plane, or a crater's bowl or rim; or a rock's
+/// top), and over every rock near the body the underside between the
+/// points (a crater's rim between two points is not looked for):
 /// its lower convex envelope, over a point `xy` the least height of any
 /// triangle of clearance points that covers it (barycentric), so a rock
 /// under the body's centre is found between the points. Only rocks within
@@ -188,7 +189,7 @@ fn body_clearance(model: &Model, ws: &Workspace, surface: &Surface) -> (f64, f64
     }
     let at = &at[..n];
     let terrain = &model.terrain;
-    if terrain.rocks.is_empty() {
+    if terrain.rocks.is_empty() && terrain.craters.is_empty() {
         return (at.iter().map(|p| p.1).fold(f64::INFINITY, f64::min), 0.0);
     }
     // The soil under each point: the plane, or the craters' surface.
