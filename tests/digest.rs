@@ -9,7 +9,7 @@ mod common;
 use envelope::config::Document;
 
 /// Digest of the rows at the commit that last changed the physics.
-const DIGEST: u64 = 0x216a_1add_100a_38b2;
+const DIGEST: u64 = 0x45c5_7011_3dd4_5736;
 
 #[test]
 fn default_campaign_rows_are_pinned() {

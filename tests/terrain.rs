@@ -129,6 +129,35 @@ fn a_crater_rim_under_the_body_is_a_body_contact() {
     );
 }
 
+/// A crater's rim crest between the clearance points, none of which is
+/// over the crater, is found under the body's underside: a crater 1 m
+/// across centred under the body (its rim ends 0.75 m out, inside the
+/// points' 0.839 m and the pads' 1.276 m, so the landing is the nominal
+/// one on the plane) makes a `body_contact` when its crest stands 5 cm
+/// above the nominal least clearance, and not 5 cm below it, with the
+/// least clearance then measured from the crest.
+#[test]
+fn a_crater_rim_between_the_clearance_points_is_a_body_contact() {
+    let clear = simulate(&mars(&[]), None).min_body_clearance_m;
+    assert!(clear > 0.1, "{clear}");
+    let rim = |h: f64| {
+        let set = format!(
+            "terrain.features=[{{kind=\"crater\", position_m=[0.0, 0.0], diameter_m=1.0, depth_m={}, rim_height_m={h}}}]",
+            h + 0.05
+        );
+        simulate(&mars(&[&set]), None)
+    };
+    let tall = rim(clear + 0.05);
+    assert_eq!(tall.outcome, Outcome::BodyContact, "{:?}", tall.outcome);
+    let short = rim(clear - 0.05);
+    assert_ne!(short.outcome, Outcome::BodyContact, "{:?}", short.outcome);
+    assert!(
+        (short.min_body_clearance_m - 0.05).abs() < 0.01,
+        "{}",
+        short.min_body_clearance_m
+    );
+}
+
 /// A pad landing on the steep flank of a rock (a hemisphere, the pad over
 /// 80 % of its radius out, where the face is steeper than the rock's
 /// friction holds) slides off it onto the soil, and the energy balance

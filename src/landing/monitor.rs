@@ -50,6 +50,7 @@ use crate::landing::outcome::{
 use crate::physics::filter::LowPass;
 use crate::physics::flexible::MAX_POINTS;
 use crate::physics::stability::{self, Inertial};
+use crate::physics::terrain::{Crater, Terrain};
 
 /// Standard gravity used to express accelerations in g, m/s².
 pub const G0: f64 = 9.80665;
@@ -122,6 +123,8 @@ pub(crate) struct Monitor {
     /// The tallest rock under the body (within its clearance points'
     /// circle) at any step, m.
     tallest_rock_under_body_m: f64,
+    /// The body's underside, rebuilt each step it is needed.
+    underside: Underside,
     /// The pad that touched the ground first.
     first_contact_pad: Option<usize>,
     peaks: [f64; 5],
@@ -166,23 +169,32 @@ pub struct MonitorView {
 pub const MAX_CLEARANCE_POINTS: usize = 32;
 
 /// The body's least clearance over the ground, m, and the tallest rock
-/// under it, m. Each clearance point's height above the ground under it
-/// (the soil's surface: the plane, or a crater's bowl or rim; or a rock's
-/// top), and over every rock near the body the underside between the
-/// points (a crater's rim between two points is not looked for):
-/// its lower convex envelope, over a point `xy` the least height of any
-/// triangle of clearance points that covers it (barycentric), so a rock
-/// under the body's centre is found between the points. Only rocks within
-/// the points' circle about the body (plus the rock's base radius, for a
-/// rock under a point) are examined.
+/// under it, m:
+///
+/// * each clearance point's height above the ground under it (the soil's
+///   surface: the plane, or a crater's bowl or rim; or a rock's top);
+/// * the underside ([`Underside`]: the lower convex envelope of the
+///   points) over the apex of every rock within the points' circle about
+///   the body, so that a rock under the body's centre is found between
+///   the points;
+/// * the underside over every crater's rim crest under it, at
+///   [`CREST_SAMPLES`] + 1 points of the crest's arc within the points'
+///   circle (the bowl rises to the crest and the rim falls from it, so
+///   the crest is where the soil stands highest under a level body).
 ///
 /// A rock whose top stays at least the least clearance already known
 /// below the lowest point can lower neither a point's clearance nor the
-/// underside's, and is skipped: the least clearance is exact.
-fn body_clearance(model: &Model, ws: &Workspace, surface: &Surface) -> (f64, f64) {
+/// underside's, and is skipped, as are the crests when the rims of every
+/// crater near the body added stay that far below it.
+fn body_clearance(
+    model: &Model,
+    ws: &Workspace,
+    surface: &Surface,
+    underside: &mut Underside,
+) -> (f64, f64) {
     let points = &model.lander.clearance_points_m;
     let n = points.len().min(MAX_CLEARANCE_POINTS);
-    let mut at = [(nalgebra::Vector2::zeros(), 0.0); MAX_CLEARANCE_POINTS];
+    let mut at = [(Vector2::zeros(), 0.0); MAX_CLEARANCE_POINTS];
     for (k, p) in points.iter().take(n).enumerate() {
         let p = ws.origin + ws.rot * p;
         at[k] = (surface.xy(&p), surface.height(&p));
@@ -209,6 +221,7 @@ fn body_clearance(model: &Model, ws: &Workspace, surface: &Surface) -> (f64, f64
         .fold(0.0, f64::max);
     let lowest = at.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
     let mut tallest = 0.0_f64;
+    let mut built = false;
     for rock in terrain.rocks_near(centre.x, reach) {
         let off_centre = (rock.xy_m - centre).norm();
         let under_body = off_centre <= reach;
@@ -227,26 +240,162 @@ fn body_clearance(model: &Model, ws: &Workspace, surface: &Surface) -> (f64, f64
         if !under_body || lowest - rock.height_m >= clearance {
             continue;
         }
-        let x = rock.xy_m;
-        let mut under = f64::INFINITY;
-        for (i, &(a, za)) in at.iter().enumerate() {
-            for (j, &(b, zb)) in at.iter().enumerate().skip(i + 1) {
-                for &(c, zc) in &at[j + 1..] {
-                    let det = (b - a).perp(&(c - a));
+        if !built {
+            underside.build(at);
+            built = true;
+        }
+        clearance = clearance.min(underside.at(&rock.xy_m) - rock.height_m);
+    }
+    // A crater's rim crest between the points: its arc within the points'
+    // circle, sampled under the underside. The soil stands nowhere higher
+    // than the rims of the craters near the body added.
+    let near = |c: &Crater| (c.xy_m - centre).norm() < reach + 0.75 * c.diameter_m;
+    let rims: f64 = terrain
+        .craters
+        .iter()
+        .filter(|c| near(c))
+        .map(|c| c.rim_height_m)
+        .sum();
+    if lowest - rims >= clearance {
+        return (clearance, tallest);
+    }
+    if !built {
+        underside.build(at);
+    }
+    underside.keep_faces(at);
+    for crater in terrain.craters.iter().filter(|c| near(c)) {
+        let radius = 0.5 * crater.diameter_m;
+        let to_body = centre - crater.xy_m;
+        let distance = to_body.norm();
+        // The crest points within `reach` of the centre are those at most
+        // `ψ` from the direction to it (law of cosines).
+        let cos_psi = (distance * distance + radius * radius - reach * reach)
+            / (2.0 * distance * radius).max(1e-12);
+        if cos_psi > 1.0 {
+            continue;
+        }
+        let psi = cos_psi.max(-1.0).acos();
+        let towards = to_body.y.atan2(to_body.x) - psi;
+        // Samples `2ψ / CREST_SAMPLES` apart, the direction turned by a
+        // fixed rotation from sample to sample.
+        // The crest stands its rim height above the plane unless another
+        // crater's rim or bowl reaches it.
+        let alone = terrain.craters.iter().filter(|o| near(o)).all(|o| {
+            std::ptr::eq(o, crater) || (o.xy_m - crater.xy_m).norm() >= radius + 0.75 * o.diameter_m
+        });
+        let (sin, cos) = (2.0 * psi / CREST_SAMPLES as f64).sin_cos();
+        let mut dir = Vector2::new(towards.cos(), towards.sin());
+        for _ in 0..=CREST_SAMPLES {
+            let x = crater.xy_m + dir * radius;
+            let under = underside.at(&x);
+            if under.is_finite() {
+                let soil = if alone {
+                    crater.rim_height_m
+                } else {
+                    Terrain::soil_of(terrain.craters.iter().filter(|c| near(c)), &x).0
+                };
+                clearance = clearance.min(under - soil);
+            }
+            dir = Vector2::new(cos * dir.x - sin * dir.y, sin * dir.x + cos * dir.y);
+        }
+    }
+    (clearance, tallest)
+}
+
+/// Samples of a crater's rim crest over its arc under the body, less one.
+/// Between two samples the underside is missed by at most its slope times
+/// half their spacing: 2 cm for the Viking body (0.84 m circle, a slope of
+/// 0.2), 6 cm for the Apollo LM's (2.7 m, the skirt's 0.17).
+const CREST_SAMPLES: usize = 24;
+
+/// The body's underside over the plane: its lower convex envelope, over a
+/// plane point the least height of any triangle of clearance points that
+/// covers it, barycentric. Each triangle keeps the vectors whose dot products with `x − a` are its
+/// barycentric coordinates, `p₁ = (c − a)⊥ / det`, `p₂ = −(b − a)⊥ / det`,
+/// so that a point costs two dot products a triangle. Built once a step,
+/// when a rock or a crater needs it.
+#[derive(Debug, Clone, Default)]
+struct Underside {
+    triangles: Vec<Triangle>,
+}
+
+/// How far below a triangle's plane a clearance point must be for the
+/// triangle not to be a face of the underside, m (round-off above).
+const FACE_TOLERANCE_M: f64 = 1e-9;
+
+/// One triangle of clearance points ([`Underside`]).
+#[derive(Debug, Clone, Copy)]
+struct Triangle {
+    a: Vector2<f64>,
+    p1: Vector2<f64>,
+    p2: Vector2<f64>,
+    za: f64,
+    db: f64,
+    dc: f64,
+}
+
+impl Underside {
+    /// Room for every triangle of `n` points (allocated once a landing).
+    fn for_points(n: usize) -> Underside {
+        Underside {
+            triangles: Vec::with_capacity(n * n.saturating_sub(1) * n.saturating_sub(2) / 6),
+        }
+    }
+
+    /// The triangles of the clearance points `at` (plane coordinates and
+    /// height) this step; degenerate ones are left out.
+    fn build(&mut self, at: &[(Vector2<f64>, f64)]) {
+        self.triangles.clear();
+        let n = at.len();
+        for i in 0..n {
+            for j in i + 1..n {
+                for k in j + 1..n {
+                    let ((a, za), (b, zb), (c, zc)) = (at[i], at[j], at[k]);
+                    let (ab, ac) = (b - a, c - a);
+                    let det = ab.perp(&ac);
                     if det.abs() < 1e-12 {
                         continue;
                     }
-                    let l1 = (x - a).perp(&(c - a)) / det;
-                    let l2 = (b - a).perp(&(x - a)) / det;
-                    if l1 >= 0.0 && l2 >= 0.0 && l1 + l2 <= 1.0 {
-                        under = under.min(za + l1 * (zb - za) + l2 * (zc - za));
-                    }
+                    let p1 = Vector2::new(ac.y, -ac.x) / det;
+                    let p2 = Vector2::new(-ab.y, ab.x) / det;
+                    self.triangles.push(Triangle {
+                        a,
+                        p1,
+                        p2,
+                        za,
+                        db: zb - za,
+                        dc: zc - za,
+                    });
                 }
             }
         }
-        clearance = clearance.min(under - rock.height_m);
     }
-    (clearance, tallest)
+
+    /// Keep only the triangles on the envelope: no clearance point of `at`
+    /// below a triangle's plane by more than [`FACE_TOLERANCE_M`]. Over a
+    /// point the least height of the triangles that cover it is taken on
+    /// one of these (for the many points of a crest, fewer triangles).
+    fn keep_faces(&mut self, at: &[(Vector2<f64>, f64)]) {
+        self.triangles.retain(|t| {
+            at.iter().all(|(x, z)| {
+                let d = x - t.a;
+                *z >= t.za + d.dot(&t.p1) * t.db + d.dot(&t.p2) * t.dc - FACE_TOLERANCE_M
+            })
+        });
+    }
+
+    /// The underside's height over `x`, m above the plane (`∞` off it).
+    fn at(&self, x: &Vector2<f64>) -> f64 {
+        let mut under = f64::INFINITY;
+        for t in &self.triangles {
+            let d = x - t.a;
+            let (l1, l2) = (d.dot(&t.p1), d.dot(&t.p2));
+            if l1 >= 0.0 && l2 >= 0.0 && l1 + l2 <= 1.0 {
+                under = under.min(t.za + l1 * t.db + l2 * t.dc);
+            }
+        }
+        under
+    }
 }
 
 impl Monitor {
@@ -283,6 +432,7 @@ impl Monitor {
             rocks_met: vec![false; model.terrain.rocks.len()],
             craters_met: vec![false; model.terrain.craters.len()],
             tallest_rock_under_body_m: 0.0,
+            underside: Underside::for_points(model.lander.clearance_points_m.len()),
             first_contact_pad: None,
             peaks: [0.0; 5],
             worst_g_ratio: 0.0,
@@ -522,7 +672,7 @@ impl Monitor {
     /// and the underside between the points over every rock near the body
     /// ([`body_clearance`]).
     fn clearance(&mut self, model: &Model, ws: &Workspace, surface: &Surface) -> f64 {
-        let (clearance, tallest) = body_clearance(model, ws, surface);
+        let (clearance, tallest) = body_clearance(model, ws, surface, &mut self.underside);
         self.tallest_rock_under_body_m = self.tallest_rock_under_body_m.max(tallest);
         self.clearance_m = clearance;
         self.min_clearance_m = self.min_clearance_m.min(clearance);
