@@ -78,25 +78,36 @@ fn a_pad_on_a_rock_raises_its_corner() {
     );
 }
 
+/// The nominal `mars` landing with the feature `feature(h)` (a TOML
+/// inline table) under the body, `h` 5 cm above its least body clearance
+/// and 5 cm below it: the first must be a `body_contact`, the second not;
+/// returns the second's least clearance, m.
+fn body_contact_between(feature: impl Fn(f64) -> String) -> f64 {
+    let clear = simulate(&mars(&[]), None).min_body_clearance_m;
+    assert!(clear > 0.1, "{clear}");
+    let land = |h: f64| {
+        let set = format!("terrain.features=[{}]", feature(h));
+        simulate(&mars(&[&set]), None)
+    };
+    let tall = land(clear + 0.05);
+    assert_eq!(tall.outcome, Outcome::BodyContact, "{:?}", tall.outcome);
+    let short = land(clear - 0.05);
+    assert_ne!(short.outcome, Outcome::BodyContact, "{:?}", short.outcome);
+    short.min_body_clearance_m
+}
+
 /// A rock under the body's centre taller than the body's clearance in the
 /// nominal landing is a `body_contact` (found between the clearance
 /// points, which all stand clear of it); one 5 cm shorter is not.
 #[test]
 fn a_rock_under_the_body_is_a_body_contact() {
-    let clear = simulate(&mars(&[]), None).min_body_clearance_m;
-    assert!(clear > 0.1, "{clear}");
-    let rock = |h: f64| {
-        let set = format!(
-            "terrain.features=[{{kind=\"rock\", position_m=[0.0, 0.0], diameter_m={}, height_m={h}}}]",
+    let short = body_contact_between(|h| {
+        format!(
+            "{{kind=\"rock\", position_m=[0.0, 0.0], diameter_m={}, height_m={h}}}",
             2.0 * h
-        );
-        simulate(&mars(&[&set]), None)
-    };
-    let tall = rock(clear + 0.05);
-    assert_eq!(tall.outcome, Outcome::BodyContact, "{:?}", tall.outcome);
-    let short = rock(clear - 0.05);
-    assert_ne!(short.outcome, Outcome::BodyContact, "{:?}", short.outcome);
-    assert!(short.min_body_clearance_m > 0.0 && short.min_body_clearance_m < 0.06);
+        )
+    });
+    assert!(short > 0.0 && short < 0.06, "{short}");
 }
 
 /// A crater's rim under the body's clearance points is ground the body
@@ -109,24 +120,17 @@ fn a_rock_under_the_body_is_a_body_contact() {
 /// clearance then measured from the crest.
 #[test]
 fn a_crater_rim_under_the_body_is_a_body_contact() {
-    let clear = simulate(&mars(&[]), None).min_body_clearance_m;
-    assert!(clear > 0.1, "{clear}");
-    let rim = |h: f64| {
-        let set = format!(
-            "terrain.features=[{{kind=\"crater\", position_m=[0.0, 0.0], diameter_m=1.678, depth_m={}, rim_height_m={h}}}]",
-            h + 0.05
-        );
-        simulate(&mars(&[&set]), None)
-    };
-    let tall = rim(clear + 0.05);
-    assert_eq!(tall.outcome, Outcome::BodyContact, "{:?}", tall.outcome);
-    let short = rim(clear - 0.05);
-    assert_ne!(short.outcome, Outcome::BodyContact, "{:?}", short.outcome);
-    assert!(
-        short.min_body_clearance_m > 0.0 && short.min_body_clearance_m < 0.06,
-        "{}",
-        short.min_body_clearance_m
-    );
+    let short = body_contact_between(|h| crater_under_body(1.678, h));
+    assert!(short > 0.0 && short < 0.06, "{short}");
+}
+
+/// A crater `d` across centred under the body, its rim crest `h` above
+/// the plane and its floor 5 cm below it.
+fn crater_under_body(d: f64, h: f64) -> String {
+    format!(
+        "{{kind=\"crater\", position_m=[0.0, 0.0], diameter_m={d}, depth_m={}, rim_height_m={h}}}",
+        h + 0.05
+    )
 }
 
 /// A crater's rim crest between the clearance points, none of which is
@@ -138,24 +142,8 @@ fn a_crater_rim_under_the_body_is_a_body_contact() {
 /// least clearance then measured from the crest.
 #[test]
 fn a_crater_rim_between_the_clearance_points_is_a_body_contact() {
-    let clear = simulate(&mars(&[]), None).min_body_clearance_m;
-    assert!(clear > 0.1, "{clear}");
-    let rim = |h: f64| {
-        let set = format!(
-            "terrain.features=[{{kind=\"crater\", position_m=[0.0, 0.0], diameter_m=1.0, depth_m={}, rim_height_m={h}}}]",
-            h + 0.05
-        );
-        simulate(&mars(&[&set]), None)
-    };
-    let tall = rim(clear + 0.05);
-    assert_eq!(tall.outcome, Outcome::BodyContact, "{:?}", tall.outcome);
-    let short = rim(clear - 0.05);
-    assert_ne!(short.outcome, Outcome::BodyContact, "{:?}", short.outcome);
-    assert!(
-        (short.min_body_clearance_m - 0.05).abs() < 0.01,
-        "{}",
-        short.min_body_clearance_m
-    );
+    let short = body_contact_between(|h| crater_under_body(1.0, h));
+    assert!((short - 0.05).abs() < 0.01, "{short}");
 }
 
 /// A pad landing on the steep flank of a rock (a hemisphere, the pad over
