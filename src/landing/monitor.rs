@@ -276,13 +276,13 @@ fn body_clearance(
         }
         let psi = cos_psi.max(-1.0).acos();
         let towards = to_body.y.atan2(to_body.x) - psi;
-        // Samples `2ψ / CREST_SAMPLES` apart, the direction turned by a
-        // fixed rotation from sample to sample.
         // The crest stands its rim height above the plane unless another
         // crater's rim or bowl reaches it.
         let alone = terrain.craters.iter().filter(|o| near(o)).all(|o| {
             std::ptr::eq(o, crater) || (o.xy_m - crater.xy_m).norm() >= radius + 0.75 * o.diameter_m
         });
+        // Samples `2ψ / CREST_SAMPLES` apart, the direction turned by a
+        // fixed rotation from sample to sample.
         let (sin, cos) = (2.0 * psi / CREST_SAMPLES as f64).sin_cos();
         let mut dir = Vector2::new(towards.cos(), towards.sin());
         for _ in 0..=CREST_SAMPLES {
