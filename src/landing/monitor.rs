@@ -265,28 +265,15 @@ fn body_clearance(
     underside.keep_faces(at);
     for crater in terrain.craters.iter().filter(|c| near(c)) {
         let radius = 0.5 * crater.diameter_m;
-        let to_body = centre - crater.xy_m;
-        let distance = to_body.norm();
-        // The crest points within `reach` of the centre are those at most
-        // `ψ` from the direction to it (law of cosines).
-        let cos_psi = (distance * distance + radius * radius - reach * reach)
-            / (2.0 * distance * radius).max(1e-12);
-        if cos_psi > 1.0 {
+        let Some(arc) = CrestArc::new(crater.xy_m, radius, centre, reach) else {
             continue;
-        }
-        let psi = cos_psi.max(-1.0).acos();
-        let towards = to_body.y.atan2(to_body.x) - psi;
+        };
         // The crest stands its rim height above the plane unless another
         // crater's rim or bowl reaches it.
         let alone = terrain.craters.iter().filter(|o| near(o)).all(|o| {
             std::ptr::eq(o, crater) || (o.xy_m - crater.xy_m).norm() >= radius + 0.75 * o.diameter_m
         });
-        // Samples `2ψ / CREST_SAMPLES` apart, the direction turned by a
-        // fixed rotation from sample to sample.
-        let (sin, cos) = (2.0 * psi / CREST_SAMPLES as f64).sin_cos();
-        let mut dir = Vector2::new(towards.cos(), towards.sin());
-        for _ in 0..=CREST_SAMPLES {
-            let x = crater.xy_m + dir * radius;
+        for x in arc {
             let under = underside.at(&x);
             if under.is_finite() {
                 let soil = if alone {
@@ -296,10 +283,66 @@ fn body_clearance(
                 };
                 clearance = clearance.min(under - soil);
             }
-            dir = Vector2::new(cos * dir.x - sin * dir.y, sin * dir.x + cos * dir.y);
         }
     }
     (clearance, tallest)
+}
+
+/// The [`CREST_SAMPLES`] + 1 points of a crater's rim crest (centre
+/// `crater`, radius `radius`) within `reach` of the body's `centre`, end to
+/// end, evenly spaced (plane coordinates).
+struct CrestArc {
+    crater: Vector2<f64>,
+    radius: f64,
+    /// The next point's direction from the crater's centre.
+    dir: Vector2<f64>,
+    /// The rotation from one point to the next, `(sin, cos)`.
+    turn: (f64, f64),
+    left: usize,
+}
+
+impl CrestArc {
+    /// `None` when no point of the crest is within `reach`.
+    fn new(
+        crater: Vector2<f64>,
+        radius: f64,
+        centre: Vector2<f64>,
+        reach: f64,
+    ) -> Option<CrestArc> {
+        let to_body = centre - crater;
+        let distance = to_body.norm();
+        // The crest points within `reach` of the centre are those at most
+        // `ψ` from the direction to it (law of cosines).
+        let cos_psi = (distance * distance + radius * radius - reach * reach)
+            / (2.0 * distance * radius).max(1e-12);
+        if cos_psi > 1.0 {
+            return None;
+        }
+        let psi = cos_psi.max(-1.0).acos();
+        let start = to_body.y.atan2(to_body.x) - psi;
+        Some(CrestArc {
+            crater,
+            radius,
+            dir: Vector2::new(start.cos(), start.sin()),
+            turn: (2.0 * psi / CREST_SAMPLES as f64).sin_cos(),
+            left: CREST_SAMPLES + 1,
+        })
+    }
+}
+
+impl Iterator for CrestArc {
+    type Item = Vector2<f64>;
+
+    fn next(&mut self) -> Option<Vector2<f64>> {
+        if self.left == 0 {
+            return None;
+        }
+        self.left -= 1;
+        let x = self.crater + self.dir * self.radius;
+        let ((sin, cos), d) = (self.turn, self.dir);
+        self.dir = Vector2::new(cos * d.x - sin * d.y, sin * d.x + cos * d.y);
+        Some(x)
+    }
 }
 
 /// Samples of a crater's rim crest over its arc under the body, less one.
@@ -919,5 +962,42 @@ impl Monitor {
         }
         m.0[Outcome::Sliding] = Some(1.0 - self.max_slide_m / lim.max_slide_m);
         m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A crest that crosses the body's circle is sampled on the crest,
+    /// within the circle, evenly, from one crossing to the other; a crest
+    /// wholly inside it all round (the first point again last), one wholly
+    /// outside it (beyond it, or around it) not at all.
+    #[test]
+    fn crest_samples_lie_on_the_crest_within_the_body_circle() {
+        let (centre, reach) = (Vector2::new(0.3, -0.2), 2.0);
+        let crater = Vector2::new(3.5, 1.0);
+        let points: Vec<_> = CrestArc::new(crater, 3.0, centre, reach)
+            .expect("the crest crosses the circle")
+            .collect();
+        assert_eq!(points.len(), CREST_SAMPLES + 1);
+        for p in &points {
+            assert!(((p - crater).norm() - 3.0).abs() < 1e-9, "{p}");
+            assert!((p - centre).norm() <= reach + 1e-9, "{p}");
+        }
+        for end in [points[0], points[CREST_SAMPLES]] {
+            assert!(((end - centre).norm() - reach).abs() < 1e-9, "{end}");
+        }
+        let gap = (points[1] - points[0]).norm();
+        assert!(gap > 0.0);
+        for w in points.windows(2) {
+            assert!(((w[1] - w[0]).norm() - gap).abs() < 1e-9);
+        }
+        let inside: Vec<_> = CrestArc::new(centre + Vector2::new(0.1, 0.0), 0.5, centre, reach)
+            .expect("the crest is inside the circle")
+            .collect();
+        assert!((inside[0] - inside[CREST_SAMPLES]).norm() < 1e-9);
+        assert!(CrestArc::new(Vector2::new(10.0, 0.0), 1.0, centre, reach).is_none());
+        assert!(CrestArc::new(centre + Vector2::new(1.0, 0.0), 10.0, centre, reach).is_none());
     }
 }
