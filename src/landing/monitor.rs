@@ -353,10 +353,11 @@ const CREST_SAMPLES: usize = 24;
 
 /// The body's underside over the plane: its lower convex envelope, over a
 /// plane point the least height of any triangle of clearance points that
-/// covers it, barycentric. Each triangle keeps the vectors whose dot products with `x − a` are its
-/// barycentric coordinates, `p₁ = (c − a)⊥ / det`, `p₂ = −(b − a)⊥ / det`,
-/// so that a point costs two dot products a triangle. Built once a step,
-/// when a rock or a crater needs it.
+/// covers it, barycentric. Each triangle keeps the vectors whose dot
+/// products with `x − a` are its barycentric coordinates,
+/// `p₁ = (c − a)⊥ / det` and `p₂ = −(b − a)⊥ / det`, so that a point costs
+/// two dot products a triangle. Built once a step, when a rock or a crater
+/// needs it.
 #[derive(Debug, Clone, Default)]
 struct Underside {
     triangles: Vec<Triangle>,
@@ -711,9 +712,9 @@ impl Monitor {
     }
 
     /// Stage 4: body clearance points ⇒ least clearance (returned), m:
-    /// each point's height above the ground under it (the plane or a rock),
-    /// and the underside between the points over every rock near the body
-    /// ([`body_clearance`]).
+    /// each point's height above the ground under it (the soil's surface or
+    /// a rock), and the underside between the points over every rock and
+    /// crater rim crest near the body ([`body_clearance`]).
     fn clearance(&mut self, model: &Model, ws: &Workspace, surface: &Surface) -> f64 {
         let (clearance, tallest) = body_clearance(model, ws, surface, &mut self.underside);
         self.tallest_rock_under_body_m = self.tallest_rock_under_body_m.max(tallest);
