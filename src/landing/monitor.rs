@@ -50,7 +50,7 @@ use crate::landing::outcome::{
 use crate::physics::filter::LowPass;
 use crate::physics::flexible::MAX_POINTS;
 use crate::physics::stability::{self, Inertial};
-use crate::physics::terrain::{Crater, Terrain};
+use crate::physics::terrain::Crater;
 
 /// Standard gravity used to express accelerations in g, m/s².
 pub const G0: f64 = 9.80665;
@@ -279,7 +279,7 @@ fn body_clearance(
                 let soil = if alone {
                     crater.rim_height_m
                 } else {
-                    Terrain::soil_of(terrain.craters.iter().filter(|c| near(c)), &x).0
+                    terrain.soil_surface(&x).0
                 };
                 clearance = clearance.min(under - soil);
             }

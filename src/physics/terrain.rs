@@ -218,18 +218,9 @@ impl Terrain {
     /// The soil's surface at `xy`: its height above the plane (m) and its
     /// gradient (the craters' bowls and rims; the plane itself elsewhere).
     pub fn soil_surface(&self, xy: &Vector2<f64>) -> (f64, Vector2<f64>) {
-        Terrain::soil_of(self.craters.iter(), xy)
-    }
-
-    /// [`Terrain::soil_surface`] of the `craters` only (those that reach
-    /// `xy`, or any more of the terrain's, in its order).
-    pub fn soil_of<'a>(
-        craters: impl Iterator<Item = &'a Crater>,
-        xy: &Vector2<f64>,
-    ) -> (f64, Vector2<f64>) {
         let mut z = 0.0;
         let mut grad = Vector2::zeros();
-        for c in craters {
+        for c in &self.craters {
             let d = xy - c.xy_m;
             let (r2, outer) = (d.norm_squared(), 0.75 * c.diameter_m);
             if r2 >= outer * outer {
