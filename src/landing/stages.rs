@@ -70,6 +70,8 @@ fn contact_transitions(
             }
         } else {
             let (frame, ground, rock) = ground_at(model, surface, &pad.pos);
+            // The pad step meets the same ground unless the pad attaches.
+            ws.free_grounds[i] = Some((frame, ground, rock));
             let depth = ground - pad.crush_stroke_m;
             let rate = -frame.n.dot(&pad.vel);
             let unloaded = ws.legs[i].soil_normal_n <= 0.0;
@@ -133,6 +135,7 @@ fn contact_transitions(
                 let (ke1, _) = mechanical_energy(model, s, &omega);
                 energy.damping_j += ke0 - ke1;
                 ws.legs[i].active = false;
+                ws.free_grounds[i] = None;
             }
         }
     }
@@ -393,7 +396,8 @@ fn pad_steps(
             rock,
             ref soil,
         } = *ws.grounds[i].get_or_insert_with(|| {
-            let (frame, depth_m, rock) = ground_at(model, surface, &pad.pos);
+            let (frame, depth_m, rock) =
+                ws.free_grounds[i].unwrap_or_else(|| ground_at(model, surface, &pad.pos));
             let tilt = model.lander.pad_tilt_limit_rad.map_or(0.0, |limit| {
                 let axis = ws.legs[i].kin.main_axis();
                 gear::pad_tilt(&model.lander.legs[i], limit, &ws.rot, &axis, &frame.n)
@@ -1188,6 +1192,7 @@ pub(crate) fn forces(
 ) -> Result<(), &'static str> {
     let surface = ws.surface;
     body_frame(s, ws);
+    ws.free_grounds.fill(None);
     contact_transitions(model, s, ws, &surface, energy, strut_stats);
     body_kinematics(model, s, ws);
     strut_loads(model, s, ws);

@@ -471,6 +471,9 @@ pub struct Workspace {
     pub(crate) pad_points: Vec<Vector3<f64>>,
     /// The ground under each pad this step, once taken.
     pub(crate) grounds: Vec<Option<PadGround>>,
+    /// The ground under each free pad where the contact transitions left
+    /// it this step (frame, penetration, rock), for its pad step.
+    pub(crate) free_grounds: Vec<Option<(Surface, f64, Option<usize>)>>,
     /// Rotation body to world.
     pub rot: Matrix3<f64>,
     /// Angular velocity, world, rad/s.
@@ -504,6 +507,7 @@ impl Workspace {
             history: vec![LegHistory::default(); n],
             pad_points: vec![Vector3::zeros(); n],
             grounds: vec![None; n],
+            free_grounds: vec![None; n],
             surface: Surface::new(model),
             ..Default::default()
         }
@@ -523,6 +527,8 @@ impl Workspace {
         self.pad_points.resize(n, Vector3::zeros());
         self.grounds.clear();
         self.grounds.resize(n, None);
+        self.free_grounds.clear();
+        self.free_grounds.resize(n, None);
         self.surface = Surface::new(model);
         self.rot = Matrix3::zeros();
         self.omega = Vector3::zeros();
