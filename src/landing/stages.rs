@@ -1200,7 +1200,9 @@ pub(crate) fn forces(
     // The pads' steps take the strut friction as a known load and the
     // friction solve then finds it; repeated with the found friction until
     // the two agree, so that each pad sticks, slides or lifts under the
-    // friction its struts really carry.
+    // friction its struts really carry. A pad stuck on soil whose linear
+    // response to the found friction meets its soil law within the same
+    // agreement is not stepped again (`stuck_response_holds`).
     // A leg whose friction agreed keeps its pad step in the next round.
     let mut reuse = [false; MAX_LEGS];
     let reuse = &mut reuse[..s.pads.len()];
@@ -1209,18 +1211,26 @@ pub(crate) fn forces(
         body_velocity(model, s, ws);
         friction_locks(model, s, ws)?;
         let mut agree = true;
-        for ((l, leg), same) in ws
+        for (((l, leg), same), ground) in ws
             .legs
             .iter_mut()
             .zip(&model.lander.legs)
             .zip(reuse.iter_mut())
+            .zip(&ws.grounds)
         {
             *same = true;
+            let mut least = f64::INFINITY;
             for j in 0..3 {
                 let tolerance = FRICTION_AGREEMENT * leg.struts[j].friction_n * model.sim.dt_s;
+                if tolerance > 0.0 {
+                    least = least.min(tolerance);
+                }
                 if (l.friction_impulse[j] - l.pad_known_friction[j]).abs() > tolerance {
                     *same = false;
                 }
+            }
+            if !*same && model.lander.pad_crush.is_none() {
+                *same = stuck_response_holds(model, l, ground.as_ref(), least);
             }
             agree &= *same;
             if !*same {
@@ -1242,6 +1252,40 @@ pub(crate) fn forces(
     }
     commit_pads(model, s, ws);
     Ok(())
+}
+
+/// Whether a pad stuck on soil answers the friction its struts found
+/// through its linear response as its own step would: the friction solve
+/// moved it along its Delassus matrix with the soil law's slope
+/// ([`PadResponse::Stuck`]: held at its anchor, exact tangentially), so
+/// the only miss is the law's curvature over the normal velocity change.
+/// That miss, the law's impulse at the pad's end-of-step normal velocity
+/// (taken at its moved depth, [`footpad::law_depth`]) against the normal
+/// impulse the linear response gives, is measured; within `tolerance`
+/// (the struts' friction agreement, N s) the pad's step is not taken
+/// again. (At a strut's seal friction the agreement is a thousandth of a
+/// newton second, below what the soil's curvature moves: without this the
+/// step was taken again for most stuck pads after each change of the
+/// struts' friction, for a correction within the same tolerance.)
+fn stuck_response_holds(
+    model: &Model,
+    l: &super::LegScratch,
+    ground: Option<&PadGround>,
+    tolerance: f64,
+) -> bool {
+    let Some(ground) = ground else {
+        return false;
+    };
+    if !l.active || l.pad_response != PadResponse::Stuck || l.hard_ground || !tolerance.is_finite()
+    {
+        return false;
+    }
+    let dt = model.sim.dt_s;
+    let n = l.ground.n;
+    let vn = n.dot(&l.pad_vel);
+    let depth = footpad::law_depth(l.depth_m, n.dot(&l.pad_start_vel), dt, vn);
+    let law = dt * ground.soil.normal_force_at(&l.pad_next.contact, depth, -vn);
+    (law - n.dot(&l.ground_impulse_with_friction())).abs() <= tolerance
 }
 
 /// Most rounds of the pads' steps and the strut friction solve in a step.
@@ -1330,5 +1374,57 @@ mod tests {
         // Isotropic: opposite the free slip.
         let p = slip_on_cone(&(Matrix2::identity() * 0.2), &a, cap);
         assert!((p + a.normalize() * cap).norm() < 1e-12);
+    }
+
+    /// A pad stuck on soil ends its step with the normal impulse of its
+    /// soil law at its end-of-step velocity, within the struts' friction
+    /// agreement, whether its step was taken again for the friction its
+    /// struts found or its linear response answered it
+    /// ([`stuck_response_holds`]): the `mars` lander on a 12° slope, its
+    /// struts at their seal friction, over its first 1.5 s. Only a step
+    /// whose [`FRICTION_ITERATIONS`] rounds all end in disagreement keeps
+    /// its last linear response unchecked: 1 of 1334 here, missing by
+    /// 1.5x the agreement. (Taking every disagreeing pad's step again, as
+    /// before the linear response was checked, left 8 such steps, missing
+    /// by up to 13x.)
+    #[test]
+    fn a_stuck_pad_ends_its_step_on_its_soil_law() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/mars.toml");
+        let sets = [
+            "terrain.slope_deg=12".to_string(),
+            "touchdown.horizontal_velocity_mps=0.5".to_string(),
+        ];
+        let (_, model) = crate::load_model(&path, &sets).unwrap();
+        let mut s = crate::landing::initial_state(&model);
+        let mut ws = Workspace::for_model(&model);
+        let dt = model.sim.dt_s;
+        let tolerance = FRICTION_AGREEMENT * 100.0 * dt;
+        assert_eq!(model.lander.legs[0].struts[0].friction_n, 100.0);
+        let (mut checked, mut over, mut worst) = (0, 0, 0.0_f64);
+        for _ in 0..(1.5 / dt) as usize {
+            forces(&model, &mut s, &mut ws, &mut Energy::default(), None).unwrap();
+            for (l, ground) in ws.legs.iter().zip(&ws.grounds) {
+                let Some(ground) = ground else { continue };
+                if !l.active || l.pad_response != PadResponse::Stuck || l.hard_ground {
+                    continue;
+                }
+                let n = l.ground.n;
+                let vn = n.dot(&l.pad_vel);
+                let depth = footpad::law_depth(l.depth_m, n.dot(&l.pad_start_vel), dt, vn);
+                let law = dt * ground.soil.normal_force_at(&l.pad_next.contact, depth, -vn);
+                // The normal impulse the step applied and booked.
+                let miss = (law - l.soil_normal_n * dt).abs();
+                over += usize::from(miss > tolerance);
+                worst = worst.max(miss);
+                checked += 1;
+            }
+            integrate(&model, &mut s, &mut ws);
+        }
+        assert!(checked > 1000, "{checked} stuck pad steps");
+        assert!(
+            over * 500 <= checked && worst <= 2.0 * tolerance,
+            "{over} of {checked} stuck pad steps miss their law by more than {tolerance:.1e} N s, \
+             the worst by {worst:.3e}"
+        );
     }
 }
