@@ -1200,9 +1200,10 @@ pub(crate) fn forces(
     // The pads' steps take the strut friction as a known load and the
     // friction solve then finds it; repeated with the found friction until
     // the two agree, so that each pad sticks, slides or lifts under the
-    // friction its struts really carry. A pad stuck on soil whose linear
-    // response to the found friction meets its soil law within the same
-    // agreement is not stepped again (`stuck_response_holds`).
+    // friction its struts really carry. A pad on soil whose linear
+    // response to the found friction meets its soil law (and, sliding, its
+    // cone opposite the slip) within the same agreement is not stepped
+    // again (`linear_response_holds`).
     // A leg whose friction agreed keeps its pad step in the next round.
     let mut reuse = [false; MAX_LEGS];
     let reuse = &mut reuse[..s.pads.len()];
@@ -1230,7 +1231,7 @@ pub(crate) fn forces(
                 }
             }
             if !*same && model.lander.pad_crush.is_none() {
-                *same = stuck_response_holds(model, l, ground.as_ref(), least);
+                *same = linear_response_holds(model, l, ground.as_ref(), least);
             }
             agree &= *same;
             if !*same {
@@ -1254,20 +1255,23 @@ pub(crate) fn forces(
     Ok(())
 }
 
-/// Whether a pad stuck on soil answers the friction its struts found
-/// through its linear response as its own step would: the friction solve
-/// moved it along its Delassus matrix with the soil law's slope
-/// ([`PadResponse::Stuck`]: held at its anchor, exact tangentially), so
-/// the only miss is the law's curvature over the normal velocity change.
-/// That miss, the law's impulse at the pad's end-of-step normal velocity
+/// Whether a pad on soil answers the friction its struts found through its
+/// linear response as its own step would. The friction solve moved it
+/// along its Delassus matrix with the soil law's slope on the normal row
+/// ([`PadResponse::matrix`]): held at its anchor if stuck (exact
+/// tangentially), or sliding with its friction growing along the
+/// direction it had. What that misses, the law's curvature over the
+/// normal velocity change and, sliding, the turn of the slip, is
+/// measured: the law's impulse at the pad's end-of-step normal velocity
 /// (taken at its moved depth, [`footpad::law_depth`]) against the normal
-/// impulse the linear response gives, is measured; within `tolerance`
-/// (the struts' friction agreement, N s) the pad's step is not taken
-/// again. (At a strut's seal friction the agreement is a thousandth of a
-/// newton second, below what the soil's curvature moves: without this the
-/// step was taken again for most stuck pads after each change of the
-/// struts' friction, for a correction within the same tolerance.)
-fn stuck_response_holds(
+/// impulse the response gives and, sliding, the friction impulse on the
+/// cone exactly opposite the end-of-step slip against the one it gives.
+/// Within `tolerance` (the struts' friction agreement, N s) the pad's
+/// step is not taken again. (At a strut's seal friction the agreement is a
+/// thousandth of a newton second: without this the step was taken again
+/// for most pads on soil after each change of the struts' friction, for a
+/// correction within the same tolerance.)
+fn linear_response_holds(
     model: &Model,
     l: &super::LegScratch,
     ground: Option<&PadGround>,
@@ -1276,8 +1280,7 @@ fn stuck_response_holds(
     let Some(ground) = ground else {
         return false;
     };
-    if !l.active || l.pad_response != PadResponse::Stuck || l.hard_ground || !tolerance.is_finite()
-    {
+    if !l.active || l.hard_ground || l.pad_response == PadResponse::Free || !tolerance.is_finite() {
         return false;
     }
     let dt = model.sim.dt_s;
@@ -1285,7 +1288,26 @@ fn stuck_response_holds(
     let vn = n.dot(&l.pad_vel);
     let depth = footpad::law_depth(l.depth_m, n.dot(&l.pad_start_vel), dt, vn);
     let law = dt * ground.soil.normal_force_at(&l.pad_next.contact, depth, -vn);
-    (law - n.dot(&l.ground_impulse_with_friction())).abs() <= tolerance
+    let impulse = l.ground_impulse_with_friction();
+    let normal = n.dot(&impulse);
+    if (law - normal).abs() > tolerance {
+        return false;
+    }
+    if l.pad_response == PadResponse::Stuck {
+        return true;
+    }
+    // Sliding: the slip relative to the stick target (the anchor the step
+    // started from, if any), and the friction on the cone opposite it.
+    let target = l.pad_contact_start.1.map_or(Vector3::zeros(), |a| {
+        l.ground.world(&((a - l.surface_xy_m) / dt))
+    });
+    let slip = l.pad_vel - n * vn - target;
+    if slip.norm() == 0.0 {
+        return false;
+    }
+    let cap = l.cone.0 * law + l.cone.1;
+    let on_cone = -slip.normalize() * cap;
+    (impulse - n * normal - on_cone).norm() <= tolerance
 }
 
 /// Most rounds of the pads' steps and the strut friction solve in a step.
@@ -1376,17 +1398,19 @@ mod tests {
         assert!((p + a.normalize() * cap).norm() < 1e-12);
     }
 
-    /// A pad stuck on soil ends its step with the normal impulse of its
-    /// soil law at its end-of-step velocity, within the struts' friction
-    /// agreement, whether its step was taken again for the friction its
-    /// struts found or its linear response answered it
-    /// ([`stuck_response_holds`]): the `mars` lander on a 12° slope, its
-    /// struts at their seal friction, over its first 1.5 s. Only a step
-    /// whose [`FRICTION_ITERATIONS`] rounds all end in disagreement keeps
-    /// its last linear response unchecked: 1 of 1334 here, missing by
-    /// 1.5x the agreement. (Taking every disagreeing pad's step again, as
-    /// before the linear response was checked, left 8 such steps, missing
-    /// by up to 13x.)
+    /// A pad on soil ends its step with the normal impulse of its soil law
+    /// at its end-of-step velocity and, sliding, the friction on its cone
+    /// opposite its slip, within the struts' friction agreement, whether
+    /// its step was taken again for the friction its struts found or its
+    /// linear response answered it ([`linear_response_holds`]): the `mars`
+    /// lander on a 12° slope at 0.5 m/s, its struts at their seal friction,
+    /// over its first 1.5 s. Only steps whose [`FRICTION_ITERATIONS`]
+    /// rounds all end in disagreement, or whose pad the contact set turned
+    /// from stuck to sliding (its friction along the stick impulse, not yet
+    /// opposite its slip), keep an unchecked response: stuck, 1 of 1334
+    /// steps here, missing by 1.5x the agreement; sliding, 15 of 1394.
+    /// (Taking every disagreeing pad's step again, as before the response
+    /// was checked: 8 stuck steps, missing by up to 13x, and 15 sliding.)
     #[test]
     fn a_stuck_pad_ends_its_step_on_its_soil_law() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/mars.toml");
@@ -1400,12 +1424,12 @@ mod tests {
         let dt = model.sim.dt_s;
         let tolerance = FRICTION_AGREEMENT * 100.0 * dt;
         assert_eq!(model.lander.legs[0].struts[0].friction_n, 100.0);
-        let (mut checked, mut over, mut worst) = (0, 0, 0.0_f64);
+        let (mut checked, mut over, mut worst) = ([0; 2], [0; 2], [0.0_f64; 2]);
         for _ in 0..(1.5 / dt) as usize {
             forces(&model, &mut s, &mut ws, &mut Energy::default(), None).unwrap();
             for (l, ground) in ws.legs.iter().zip(&ws.grounds) {
                 let Some(ground) = ground else { continue };
-                if !l.active || l.pad_response != PadResponse::Stuck || l.hard_ground {
+                if !l.active || l.pad_response == PadResponse::Free || l.hard_ground {
                     continue;
                 }
                 let n = l.ground.n;
@@ -1413,18 +1437,40 @@ mod tests {
                 let depth = footpad::law_depth(l.depth_m, n.dot(&l.pad_start_vel), dt, vn);
                 let law = dt * ground.soil.normal_force_at(&l.pad_next.contact, depth, -vn);
                 // The normal impulse the step applied and booked.
-                let miss = (law - l.soil_normal_n * dt).abs();
-                over += usize::from(miss > tolerance);
-                worst = worst.max(miss);
-                checked += 1;
+                let mut miss = (law - l.soil_normal_n * dt).abs();
+                if l.pad_response == PadResponse::Sliding {
+                    // The booked friction against the cone's, opposite
+                    // the slip from the anchor the step started at.
+                    let v = Vector2::new(l.ground.t1.dot(&l.pad_vel), l.ground.t2.dot(&l.pad_vel));
+                    let target = l
+                        .pad_contact_start
+                        .1
+                        .map_or(Vector2::zeros(), |a| (a - l.surface_xy_m) / dt);
+                    let slip = v - target;
+                    let cone = -slip.normalize() * (l.cone.0 * law + l.cone.1);
+                    miss = miss.max((l.soil_tangential_n * dt - cone).norm());
+                }
+                let k = usize::from(l.pad_response == PadResponse::Sliding);
+                over[k] += usize::from(miss > tolerance);
+                worst[k] = worst[k].max(miss);
+                checked[k] += 1;
             }
             integrate(&model, &mut s, &mut ws);
         }
-        assert!(checked > 1000, "{checked} stuck pad steps");
         assert!(
-            over * 500 <= checked && worst <= 2.0 * tolerance,
-            "{over} of {checked} stuck pad steps miss their law by more than {tolerance:.1e} N s, \
-             the worst by {worst:.3e}"
+            checked[0] > 1000 && checked[1] > 1000,
+            "{checked:?} stuck, sliding steps"
+        );
+        let [stuck, sliding] = [0, 1].map(|k| (over[k], checked[k], worst[k]));
+        assert!(
+            stuck.0 * 500 <= stuck.1 && stuck.2 <= 2.0 * tolerance,
+            "{stuck:?}: stuck pad steps missing their law by more than {tolerance:.1e} N s, of all, \
+             the worst miss"
+        );
+        assert!(
+            sliding.0 * 50 <= sliding.1,
+            "{sliding:?}: sliding pad steps missing their law or cone by more than {tolerance:.1e} \
+             N s, of all, the worst miss"
         );
     }
 }
