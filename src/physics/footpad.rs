@@ -64,9 +64,10 @@
 //! struts' friction as a known load; the friction solve moves the pad
 //! along its linear response (this step's `W`, with the soil law's slope
 //! on the normal row), and the step is taken again with the friction found
-//! until the two agree within 1 % of `F dt`, or, for a pad stuck on soil,
-//! until the linear response meets the soil law at the pad's end-of-step
-//! velocity within that impulse. Where the held struts
+//! until the two agree within 1 % of `F dt`, or, for a pad on soil, until
+//! the linear response meets the soil law at the pad's end-of-step
+//! velocity (and, sliding, the cone exactly opposite its slip) within that
+//! impulse. Where the held struts
 //! and held pads make the support statically indeterminate (two or more
 //! pads on locked legs), the friction solve takes the least-ground-impulse
 //! solution and solves the held rows at once (`landing::internal_forces`).
