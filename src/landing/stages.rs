@@ -1412,7 +1412,7 @@ mod tests {
     /// (Taking every disagreeing pad's step again, as before the response
     /// was checked: 8 stuck steps, missing by up to 13x, and 15 sliding.)
     #[test]
-    fn a_stuck_pad_ends_its_step_on_its_soil_law() {
+    fn a_pad_on_soil_ends_its_step_on_its_law_and_its_cone() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/mars.toml");
         let sets = [
             "terrain.slope_deg=12".to_string(),
