@@ -1230,7 +1230,7 @@ pub(crate) fn forces(
                     *same = false;
                 }
             }
-            if !*same && model.lander.pad_crush.is_none() {
+            if !*same {
                 *same = linear_response_holds(model, l, ground.as_ref(), least);
             }
             agree &= *same;
@@ -1280,14 +1280,20 @@ fn linear_response_holds(
     let Some(ground) = ground else {
         return false;
     };
-    if !l.active || l.hard_ground || l.pad_response == PadResponse::Free || !tolerance.is_finite() {
+    // (A footpad honeycomb in series with the soil, rigid ground and a
+    // free pad are stepped again as before.)
+    if !l.active
+        || l.hard_ground
+        || l.pad_response == PadResponse::Free
+        || model.lander.pad_crush.is_some()
+        || !tolerance.is_finite()
+    {
         return false;
     }
     let dt = model.sim.dt_s;
     let n = l.ground.n;
     let vn = n.dot(&l.pad_vel);
-    let depth = footpad::law_depth(l.depth_m, n.dot(&l.pad_start_vel), dt, vn);
-    let law = dt * ground.soil.normal_force_at(&l.pad_next.contact, depth, -vn);
+    let law = end_of_step_law(l, &ground.soil, dt);
     let impulse = l.ground_impulse_with_friction();
     let normal = n.dot(&impulse);
     if (law - normal).abs() > tolerance {
@@ -1308,6 +1314,16 @@ fn linear_response_holds(
     let cap = l.cone.0 * law + l.cone.1;
     let on_cone = -slip.normalize() * cap;
     (impulse - n * normal - on_cone).norm() <= tolerance
+}
+
+/// The soil law's impulse over the step at the pad's end-of-step normal
+/// velocity, taken at its moved depth ([`footpad::law_depth`]) on the
+/// memory the step started from, N s.
+fn end_of_step_law(l: &super::LegScratch, soil: &Soil, dt: f64) -> f64 {
+    let n = l.ground.n;
+    let vn = n.dot(&l.pad_vel);
+    let depth = footpad::law_depth(l.depth_m, n.dot(&l.pad_start_vel), dt, vn);
+    dt * soil.normal_force_at(&l.pad_next.contact, depth, -vn)
 }
 
 /// Most rounds of the pads' steps and the strut friction solve in a step.
@@ -1432,10 +1448,7 @@ mod tests {
                 if !l.active || l.pad_response == PadResponse::Free || l.hard_ground {
                     continue;
                 }
-                let n = l.ground.n;
-                let vn = n.dot(&l.pad_vel);
-                let depth = footpad::law_depth(l.depth_m, n.dot(&l.pad_start_vel), dt, vn);
-                let law = dt * ground.soil.normal_force_at(&l.pad_next.contact, depth, -vn);
+                let law = end_of_step_law(l, &ground.soil, dt);
                 // The normal impulse the step applied and booked.
                 let mut miss = (law - l.soil_normal_n * dt).abs();
                 if l.pad_response == PadResponse::Sliding {
