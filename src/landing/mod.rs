@@ -76,6 +76,7 @@ pub fn run(
 ) -> LandingResult {
     let surface = ws.surface;
     let mut mon = Monitor::new(model, s);
+    mon.exact_clearance = observer.is_some();
     let max_steps = (model.sim.max_time_s / model.sim.dt_s).ceil() as u64;
     let mut steps = 0;
     let mut next_record = 0.0;

@@ -115,7 +115,13 @@ pub(crate) struct Monitor {
     pivot: stability::Pivot,
     tip: TipWatch,
     min_clearance_m: f64,
+    /// The step's least clearance: exact when `exact_clearance` or while a
+    /// body contact is followed, else exact only below `min_clearance_m`
+    /// ([`Monitor::clearance`]).
     clearance_m: f64,
+    /// Whether each step's clearance is needed exactly (an observer reads
+    /// it).
+    pub exact_clearance: bool,
     /// Which rocks a pad bore on (one per rock of the terrain).
     rocks_met: Vec<bool>,
     /// Which craters a pad bore on the soil of (within its rim).
@@ -189,11 +195,19 @@ pub const MAX_CLEARANCE_POINTS: usize = 32;
 /// least clearance starts as the lowest point's height, so this skips a
 /// rock only once a rock or a crater has lowered it: under a level body
 /// every rock within the circle is examined.)
+///
+/// `known` is a clearance the caller already has (the landing's least so
+/// far): a rock or crest that cannot lower the clearance below it is
+/// skipped too. The clearance returned is exact when it is below `known`;
+/// otherwise it is at least `known` (pass `∞` for the exact clearance).
+/// Each skipped contribution is at least the lesser of the clearance then
+/// and `known`, so the lesser of the answer and `known` is exact.
 fn body_clearance(
     model: &Model,
     ws: &Workspace,
     surface: &Surface,
     underside: &mut Underside,
+    known: f64,
 ) -> (f64, f64) {
     let points = &model.lander.clearance_points_m;
     let n = points.len().min(MAX_CLEARANCE_POINTS);
@@ -223,6 +237,7 @@ fn body_clearance(
         .map(|(xy, _)| (xy - centre).norm())
         .fold(0.0, f64::max);
     let lowest = at.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let base = BasePlane::new(points, ws, surface);
     let mut tallest = 0.0_f64;
     let mut built = false;
     for rock in terrain.rocks_near(centre.x, reach) {
@@ -231,7 +246,9 @@ fn body_clearance(
         if under_body {
             tallest = tallest.max(rock.height_m);
         }
-        if lowest - rock.height_m >= clearance || off_centre > reach + 0.5 * rock.diameter_m {
+        if lowest - rock.height_m >= clearance.min(known)
+            || off_centre > reach + 0.5 * rock.diameter_m
+        {
             continue;
         }
         // The points over the rock's top.
@@ -240,7 +257,11 @@ fn body_clearance(
                 clearance = clearance.min(z - top);
             }
         }
-        if !under_body || lowest - rock.height_m >= clearance {
+        let least = clearance.min(known);
+        if !under_body
+            || lowest - rock.height_m >= least
+            || base.is_some_and(|b| b.at(&rock.xy_m) - rock.height_m - ROUNDING_M >= least)
+        {
             continue;
         }
         if !built {
@@ -259,7 +280,7 @@ fn body_clearance(
         .filter(|c| near(c))
         .map(|c| c.rim_height_m)
         .sum();
-    if lowest - rims >= clearance {
+    if lowest - rims >= clearance.min(known) {
         return (clearance, tallest);
     }
     if !built {
@@ -289,6 +310,47 @@ fn body_clearance(
         }
     }
     (clearance, tallest)
+}
+
+/// A bound on the round-off of the underside's height against its base
+/// plane's ([`BasePlane`]), m: the heights are of order metres, their
+/// round-off of order 1e-15 m.
+const ROUNDING_M: f64 = 1e-9;
+
+/// The body's base plane: the plane along the body's axes through its
+/// lowest clearance point in body axes (`z_body = min z`), as a height
+/// over the surface plane, `h(x, y) = c + g · (x, y)`. Every clearance
+/// point is on it or above it along the body's vertical, so while the body
+/// stands upright on the surface (its vertical within 84 deg of the
+/// surface's normal) every point is above it, and so is each triangle of
+/// points ([`Underside`]) between its corners (the plane is affine): a
+/// rock whose apex stands that far below it can lower no clearance.
+#[derive(Debug, Clone, Copy)]
+struct BasePlane {
+    c: f64,
+    g: Vector2<f64>,
+}
+
+impl BasePlane {
+    /// `u · (P − b) = 0` with `P = x t₁ + y t₂ + h n`, `u` the body's
+    /// vertical and `b` the base point: `h = (u·b − x u·t₁ − y u·t₂) / u·n`.
+    fn new(points: &[Vector3<f64>], ws: &Workspace, surface: &Surface) -> Option<BasePlane> {
+        let u = ws.rot.column(2).into_owned();
+        let un = u.dot(&surface.n);
+        if un < 0.1 || points.is_empty() {
+            return None;
+        }
+        let z = points.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+        let b = ws.origin + u * z;
+        Some(BasePlane {
+            c: u.dot(&b) / un,
+            g: -Vector2::new(u.dot(&surface.t1), u.dot(&surface.t2)) / un,
+        })
+    }
+
+    fn at(&self, xy: &Vector2<f64>) -> f64 {
+        self.c + self.g.dot(xy)
+    }
 }
 
 /// The [`CREST_SAMPLES`] + 1 points of a crater's rim crest (centre
@@ -476,6 +538,7 @@ impl Monitor {
             },
             min_clearance_m: f64::INFINITY,
             clearance_m: f64::INFINITY,
+            exact_clearance: false,
             rocks_met: vec![false; model.terrain.rocks.len()],
             craters_met: vec![false; model.terrain.craters.len()],
             tallest_rock_under_body_m: 0.0,
@@ -719,8 +782,19 @@ impl Monitor {
     /// each point's height above the ground under it (the soil's surface or
     /// a rock), and the underside between the points over every rock and
     /// crater rim crest near the body ([`body_clearance`]).
+    ///
+    /// Unless an observer reads the clearance each step or a body contact
+    /// is being followed, only a clearance below the least so far is
+    /// needed (the margin, the verdict): rocks and crests that cannot go
+    /// below it are skipped, and the current clearance is then only known
+    /// to be at least the least.
     fn clearance(&mut self, model: &Model, ws: &Workspace, surface: &Surface) -> f64 {
-        let (clearance, tallest) = body_clearance(model, ws, surface, &mut self.underside);
+        let known = if self.exact_clearance || self.following_since.is_some() {
+            f64::INFINITY
+        } else {
+            self.min_clearance_m
+        };
+        let (clearance, tallest) = body_clearance(model, ws, surface, &mut self.underside, known);
         self.tallest_rock_under_body_m = self.tallest_rock_under_body_m.max(tallest);
         self.clearance_m = clearance;
         self.min_clearance_m = self.min_clearance_m.min(clearance);
@@ -973,6 +1047,129 @@ impl Monitor {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::terrain::{rocks::RockPopulation, Crater};
+    use nalgebra::{Rotation3, UnitQuaternion};
+    use rand::{RngExt as _, SeedableRng};
+
+    /// The body's clearance given a least clearance already known is exact
+    /// below it and at least it otherwise (rocks and crests that cannot go
+    /// below it skipped), whatever the pose over a rock field with craters;
+    /// the base plane lies under the underside; and a landing reports the
+    /// same whether an observer reads each step's exact clearance or not.
+    #[test]
+    fn clearance_below_the_least_known_is_exact() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/mars.toml");
+        let sets = ["terrain.slope_deg=10".to_string()];
+        let (_, mut model) = crate::load_model(&path, &sets).unwrap();
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(11);
+        let pop = RockPopulation {
+            abundance: 0.2,
+            min_diameter_m: 0.1,
+            max_diameter_m: 1.5,
+            height_ratio: 0.5,
+            area_radius_m: 4.0,
+        };
+        model.terrain.rocks = pop.sample(&mut rng);
+        model.terrain.index_rocks();
+        let surface = Surface::new(&model);
+        let mut ws = Workspace::for_model(&model);
+        let mut underside = Underside::for_points(model.lander.clearance_points_m.len());
+        let (mut exact_below, mut skipped) = (0, 0);
+        for round in 0..2 {
+            if round == 1 {
+                model.terrain.craters = vec![
+                    Crater {
+                        xy_m: Vector2::new(0.8, 0.3),
+                        diameter_m: 2.0,
+                        depth_m: 0.3,
+                        rim_height_m: 0.08,
+                    },
+                    Crater {
+                        xy_m: Vector2::new(-1.0, -0.9),
+                        diameter_m: 1.2,
+                        depth_m: 0.2,
+                        rim_height_m: 0.05,
+                    },
+                ];
+            }
+            for _ in 0..4000 {
+                let tilt = Rotation3::from_euler_angles(
+                    rng.random_range(-0.5..0.5),
+                    rng.random_range(-0.5..0.5),
+                    rng.random_range(-3.2..3.2),
+                );
+                ws.rot = (surface_rotation(&surface) * tilt).into_inner();
+                let xy = Vector2::new(rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0));
+                ws.origin = surface.world(&xy) + surface.n * rng.random_range(0.1..1.2);
+                let (exact, tallest) =
+                    body_clearance(&model, &ws, &surface, &mut underside, f64::INFINITY);
+                let base = BasePlane::new(&model.lander.clearance_points_m, &ws, &surface)
+                    .expect("an upright body");
+                let at = underside_of(&model, &ws, &surface, &mut underside);
+                for _ in 0..20 {
+                    let x = Vector2::new(rng.random_range(-2.5..2.5), rng.random_range(-2.5..2.5));
+                    let u = underside.at(&(surface.xy(&ws.origin) + x));
+                    let b = base.at(&(surface.xy(&ws.origin) + x));
+                    assert!(u >= b - 1e-12, "underside {u} below its base plane {b}");
+                }
+                assert!(at >= base.at(&surface.xy(&ws.origin)) - 1e-12);
+                for known in [exact - 0.05, exact, exact + 1e-6, exact + 0.02, exact + 0.3] {
+                    let (got, t) = body_clearance(&model, &ws, &surface, &mut underside, known);
+                    assert_eq!(t.to_bits(), tallest.to_bits());
+                    if exact < known {
+                        assert_eq!(got.to_bits(), exact.to_bits(), "below {known}");
+                        exact_below += 1;
+                    } else {
+                        assert!(got >= known, "{got} below the known {known} ({exact})");
+                    }
+                    skipped += usize::from(got != exact);
+                }
+            }
+        }
+        assert!(
+            exact_below > 10_000 && skipped > 1000,
+            "{exact_below} {skipped}"
+        );
+
+        // A landing among the rocks reports the same with an observer.
+        struct Reads(usize);
+        impl crate::landing::Observer for Reads {
+            fn sample(&mut self, _: &Model, _: &LandingState, _: &Workspace, v: &MonitorView) {
+                self.0 += usize::from(v.clearance_m.is_finite());
+            }
+        }
+        model.terrain.craters.clear();
+        let mut reads = Reads(0);
+        let seen = crate::landing::simulate(&model, Some(&mut reads));
+        let alone = crate::landing::simulate(&model, None);
+        assert!(reads.0 > 100);
+        assert_eq!(format!("{seen:?}"), format!("{alone:?}"));
+    }
+
+    /// The rotation that takes the body's axes to the surface's.
+    fn surface_rotation(surface: &Surface) -> Rotation3<f64> {
+        let m = nalgebra::Matrix3::from_columns(&[surface.t1, surface.t2, surface.n]);
+        UnitQuaternion::from_matrix(&m).to_rotation_matrix()
+    }
+
+    /// The underside of the clearance points at the body's centre.
+    fn underside_of(
+        model: &Model,
+        ws: &Workspace,
+        surface: &Surface,
+        underside: &mut Underside,
+    ) -> f64 {
+        let points = &model.lander.clearance_points_m;
+        let at: Vec<_> = points
+            .iter()
+            .map(|p| {
+                let p = ws.origin + ws.rot * p;
+                (surface.xy(&p), surface.height(&p))
+            })
+            .collect();
+        underside.build(&at);
+        underside.at(&surface.xy(&ws.origin))
+    }
 
     /// A crest that crosses the body's circle is sampled on the crest,
     /// within the circle, evenly, from one crossing to the other; a crest
