@@ -50,7 +50,6 @@ use crate::landing::outcome::{
 use crate::physics::filter::LowPass;
 use crate::physics::flexible::MAX_POINTS;
 use crate::physics::stability::{self, Inertial};
-use crate::physics::terrain::Crater;
 
 /// Standard gravity used to express accelerations in g, m/s².
 pub const G0: f64 = 9.80665;
@@ -129,8 +128,8 @@ pub(crate) struct Monitor {
     /// The tallest rock under the body (within its clearance points'
     /// circle) at any step, m.
     tallest_rock_under_body_m: f64,
-    /// The body's underside, rebuilt each step it is needed.
-    underside: Underside,
+    /// The body's underside and the craters near it, rebuilt each step.
+    clearance_scratch: ClearanceScratch,
     /// The pad that touched the ground first.
     first_contact_pad: Option<usize>,
     peaks: [f64; 5],
@@ -198,17 +197,21 @@ pub const MAX_CLEARANCE_POINTS: usize = 32;
 ///
 /// `known` is a clearance the caller already has (the landing's least so
 /// far): a rock or crest that cannot lower the clearance below it is
-/// skipped too. The clearance returned is exact when it is below `known`;
-/// otherwise it is at least `known` (pass `∞` for the exact clearance).
+/// skipped too: a rock by the lowest point and the body's base plane
+/// ([`BasePlane`]) over its apex, a crest by the lowest point and each of
+/// its samples by the underside there, against the soil's highest. The
+/// clearance returned is exact when it is below `known`; otherwise it is
+/// at least `known` (pass `∞` for the exact clearance).
 /// Each skipped contribution is at least the lesser of the clearance then
 /// and `known`, so the lesser of the answer and `known` is exact.
 fn body_clearance(
     model: &Model,
     ws: &Workspace,
     surface: &Surface,
-    underside: &mut Underside,
+    scratch: &mut ClearanceScratch,
     known: f64,
 ) -> (f64, f64) {
+    let ClearanceScratch { underside, near } = scratch;
     let points = &model.lander.clearance_points_m;
     let n = points.len().min(MAX_CLEARANCE_POINTS);
     let mut at = [(Vector2::zeros(), 0.0); MAX_CLEARANCE_POINTS];
@@ -273,13 +276,18 @@ fn body_clearance(
     // A crater's rim crest between the points: its arc within the points'
     // circle, sampled under the underside. The soil stands nowhere higher
     // than the rims of the craters near the body added.
-    let near = |c: &Crater| (c.xy_m - centre).norm() < reach + 0.75 * c.diameter_m;
-    let rims: f64 = terrain
-        .craters
-        .iter()
-        .filter(|c| near(c))
-        .map(|c| c.rim_height_m)
-        .sum();
+    // The craters near the body, listed once (in their order).
+    near.clear();
+    near.extend(
+        terrain
+            .craters
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| (c.xy_m - centre).norm() < reach + 0.75 * c.diameter_m)
+            .map(|(k, _)| k),
+    );
+    let near_craters = || near.iter().map(|&k| &terrain.craters[k]);
+    let rims: f64 = near_craters().map(|c| c.rim_height_m).sum();
     if lowest - rims >= clearance.min(known) {
         return (clearance, tallest);
     }
@@ -287,19 +295,24 @@ fn body_clearance(
         underside.build(at);
     }
     underside.keep_faces(at);
-    for crater in terrain.craters.iter().filter(|c| near(c)) {
+    for crater in near_craters() {
         let radius = 0.5 * crater.diameter_m;
         let Some(arc) = CrestArc::new(crater.xy_m, radius, centre, reach) else {
             continue;
         };
         // The crest stands its rim height above the plane unless another
-        // crater's rim or bowl reaches it.
-        let alone = terrain.craters.iter().filter(|o| near(o)).all(|o| {
+        // crater's rim or bowl reaches it; the soil on it stands no higher
+        // than `highest`.
+        let alone = near_craters().all(|o| {
             std::ptr::eq(o, crater) || (o.xy_m - crater.xy_m).norm() >= radius + 0.75 * o.diameter_m
         });
+        let highest = if alone { crater.rim_height_m } else { rims };
+        if lowest - highest >= clearance.min(known) {
+            continue;
+        }
         for x in arc {
             let under = underside.at(&x);
-            if under.is_finite() {
+            if under.is_finite() && under - highest < clearance.min(known) {
                 let soil = if alone {
                     crater.rim_height_m
                 } else {
@@ -310,6 +323,24 @@ fn body_clearance(
         }
     }
     (clearance, tallest)
+}
+
+/// What the clearance watch rebuilds each step, kept between steps so
+/// that it allocates nothing: the underside and the craters near the body
+/// (room for every crater of the terrain).
+#[derive(Debug, Clone)]
+struct ClearanceScratch {
+    underside: Underside,
+    near: Vec<usize>,
+}
+
+impl ClearanceScratch {
+    fn for_model(model: &Model) -> ClearanceScratch {
+        ClearanceScratch {
+            underside: Underside::for_points(model.lander.clearance_points_m.len()),
+            near: Vec::with_capacity(model.terrain.craters.len()),
+        }
+    }
 }
 
 /// A bound on the round-off of the underside's height against its base
@@ -542,7 +573,7 @@ impl Monitor {
             rocks_met: vec![false; model.terrain.rocks.len()],
             craters_met: vec![false; model.terrain.craters.len()],
             tallest_rock_under_body_m: 0.0,
-            underside: Underside::for_points(model.lander.clearance_points_m.len()),
+            clearance_scratch: ClearanceScratch::for_model(model),
             first_contact_pad: None,
             peaks: [0.0; 5],
             worst_g_ratio: 0.0,
@@ -794,7 +825,8 @@ impl Monitor {
         } else {
             self.min_clearance_m
         };
-        let (clearance, tallest) = body_clearance(model, ws, surface, &mut self.underside, known);
+        let (clearance, tallest) =
+            body_clearance(model, ws, surface, &mut self.clearance_scratch, known);
         self.tallest_rock_under_body_m = self.tallest_rock_under_body_m.max(tallest);
         self.clearance_m = clearance;
         self.min_clearance_m = self.min_clearance_m.min(clearance);
@@ -1053,9 +1085,11 @@ mod tests {
 
     /// The body's clearance given a least clearance already known is exact
     /// below it and at least it otherwise (rocks and crests that cannot go
-    /// below it skipped), whatever the pose over a rock field with craters;
-    /// the base plane lies under the underside; and a landing reports the
-    /// same whether an observer reads each step's exact clearance or not.
+    /// below it skipped), whatever the pose over a rock field, then with
+    /// craters (two alone, two whose rims overlap), then for a body whose
+    /// lowest point is under its centre; the base plane lies under the
+    /// underside; and a landing reports the same whether an observer reads
+    /// each step's exact clearance or not.
     #[test]
     fn clearance_below_the_least_known_is_exact() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/mars.toml");
@@ -1073,9 +1107,20 @@ mod tests {
         model.terrain.index_rocks();
         let surface = Surface::new(&model);
         let mut ws = Workspace::for_model(&model);
-        let mut underside = Underside::for_points(model.lander.clearance_points_m.len());
+        let mut scratch = ClearanceScratch::for_model(&model);
         let (mut exact_below, mut skipped) = (0, 0);
-        for round in 0..2 {
+        for round in 0..3 {
+            if round == 2 {
+                // A body whose lowest point is under its centre (the LM's
+                // descent engine skirt below its stage's corners).
+                model.lander.clearance_points_m = vec![
+                    Vector3::new(0.0, 0.0, -0.45),
+                    Vector3::new(1.9, 1.9, 0.0),
+                    Vector3::new(-1.9, 1.9, 0.0),
+                    Vector3::new(-1.9, -1.9, 0.0),
+                    Vector3::new(1.9, -1.9, 0.0),
+                ];
+            }
             if round == 1 {
                 model.terrain.craters = vec![
                     Crater {
@@ -1090,6 +1135,13 @@ mod tests {
                         depth_m: 0.2,
                         rim_height_m: 0.05,
                     },
+                    // Not alone: its rim reaches the first one's crest.
+                    Crater {
+                        xy_m: Vector2::new(1.9, 1.0),
+                        diameter_m: 1.5,
+                        depth_m: 0.15,
+                        rim_height_m: 0.06,
+                    },
                 ];
             }
             for _ in 0..4000 {
@@ -1102,10 +1154,11 @@ mod tests {
                 let xy = Vector2::new(rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0));
                 ws.origin = surface.world(&xy) + surface.n * rng.random_range(0.1..1.2);
                 let (exact, tallest) =
-                    body_clearance(&model, &ws, &surface, &mut underside, f64::INFINITY);
+                    body_clearance(&model, &ws, &surface, &mut scratch, f64::INFINITY);
                 let base = BasePlane::new(&model.lander.clearance_points_m, &ws, &surface)
                     .expect("an upright body");
-                let at = underside_of(&model, &ws, &surface, &mut underside);
+                let underside = &mut scratch.underside;
+                let at = underside_of(&model, &ws, &surface, underside);
                 for _ in 0..20 {
                     let x = Vector2::new(rng.random_range(-2.5..2.5), rng.random_range(-2.5..2.5));
                     let u = underside.at(&(surface.xy(&ws.origin) + x));
@@ -1114,7 +1167,7 @@ mod tests {
                 }
                 assert!(at >= base.at(&surface.xy(&ws.origin)) - 1e-12);
                 for known in [exact - 0.05, exact, exact + 1e-6, exact + 0.02, exact + 0.3] {
-                    let (got, t) = body_clearance(&model, &ws, &surface, &mut underside, known);
+                    let (got, t) = body_clearance(&model, &ws, &surface, &mut scratch, known);
                     assert_eq!(t.to_bits(), tallest.to_bits());
                     if exact < known {
                         assert_eq!(got.to_bits(), exact.to_bits(), "below {known}");
