@@ -50,6 +50,7 @@ use crate::landing::outcome::{
 use crate::physics::filter::LowPass;
 use crate::physics::flexible::MAX_POINTS;
 use crate::physics::stability::{self, Inertial};
+use crate::physics::terrain::Terrain;
 
 /// Standard gravity used to express accelerations in g, m/s².
 pub const G0: f64 = 9.80665;
@@ -224,21 +225,35 @@ fn body_clearance(
     if terrain.rocks.is_empty() && terrain.craters.is_empty() {
         return (at.iter().map(|p| p.1).fold(f64::INFINITY, f64::min), 0.0);
     }
+    let centre = surface.xy(&ws.origin);
+    let reach = at
+        .iter()
+        .map(|(xy, _)| (xy - centre).norm())
+        .fold(0.0, f64::max);
+    // The craters near the body, listed once (in their order): the others
+    // are beyond their rims' reach of every point within the points'
+    // circle.
+    near.clear();
+    near.extend(
+        terrain
+            .craters
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| (c.xy_m - centre).norm() < reach + 0.75 * c.diameter_m)
+            .map(|(k, _)| k),
+    );
+    let near_craters = || near.iter().map(|&k| &terrain.craters[k]);
+    let soil_at = |xy: &Vector2<f64>| Terrain::soil_surface_among(near_craters(), xy).0;
     // The soil under each point: the plane, or the craters' surface.
     let mut clearance = f64::INFINITY;
     for &(xy, z) in at {
         let soil = if terrain.craters.is_empty() {
             0.0
         } else {
-            terrain.soil_surface(&xy).0
+            soil_at(&xy)
         };
         clearance = clearance.min(z - soil);
     }
-    let centre = surface.xy(&ws.origin);
-    let reach = at
-        .iter()
-        .map(|(xy, _)| (xy - centre).norm())
-        .fold(0.0, f64::max);
     let lowest = at.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
     let base = BasePlane::new(points, ws, surface);
     let mut tallest = 0.0_f64;
@@ -276,17 +291,6 @@ fn body_clearance(
     // A crater's rim crest between the points: its arc within the points'
     // circle, sampled under the underside. The soil stands nowhere higher
     // than the rims of the craters near the body added.
-    // The craters near the body, listed once (in their order).
-    near.clear();
-    near.extend(
-        terrain
-            .craters
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| (c.xy_m - centre).norm() < reach + 0.75 * c.diameter_m)
-            .map(|(k, _)| k),
-    );
-    let near_craters = || near.iter().map(|&k| &terrain.craters[k]);
     let rims: f64 = near_craters().map(|c| c.rim_height_m).sum();
     if lowest - rims >= clearance.min(known) {
         return (clearance, tallest);
@@ -316,7 +320,7 @@ fn body_clearance(
                 let soil = if alone {
                     crater.rim_height_m
                 } else {
-                    terrain.soil_surface(&x).0
+                    soil_at(&x)
                 };
                 clearance = clearance.min(under - soil);
             }

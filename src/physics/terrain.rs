@@ -218,9 +218,19 @@ impl Terrain {
     /// The soil's surface at `xy`: its height above the plane (m) and its
     /// gradient (the craters' bowls and rims; the plane itself elsewhere).
     pub fn soil_surface(&self, xy: &Vector2<f64>) -> (f64, Vector2<f64>) {
+        Self::soil_surface_among(&self.craters, xy)
+    }
+
+    /// [`Terrain::soil_surface`] of `craters` alone: the same as of every
+    /// crater, bit for bit, when the others are all at least their rims'
+    /// reach (0.75 D) from `xy`.
+    pub fn soil_surface_among<'a>(
+        craters: impl IntoIterator<Item = &'a Crater>,
+        xy: &Vector2<f64>,
+    ) -> (f64, Vector2<f64>) {
         let mut z = 0.0;
         let mut grad = Vector2::zeros();
-        for c in &self.craters {
+        for c in craters {
             let d = xy - c.xy_m;
             let (r2, outer) = (d.norm_squared(), 0.75 * c.diameter_m);
             if r2 >= outer * outer {
@@ -322,5 +332,53 @@ mod tests {
             }
         }
         assert!(hits > 1000, "{hits}");
+    }
+
+    /// The soil's surface over the craters within their rims' reach of a
+    /// circle is that over every crater, bit for bit, anywhere in the
+    /// circle (the body's clearance watch takes it so).
+    #[test]
+    fn soil_surface_among_the_craters_near_a_circle_is_the_whole_one() {
+        let pop = craters::CraterPopulation {
+            density_coefficient: 0.3,
+            exponent: 2.0,
+            min_diameter_m: 0.5,
+            max_diameter_m: 6.0,
+            depth_ratio: 0.15,
+            rim_height_ratio: 0.04,
+            area_radius_m: 8.0,
+        };
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(5);
+        let terrain = Terrain {
+            craters: pop.sample(&mut rng),
+            ..Terrain::default()
+        };
+        assert!(terrain.craters.len() > 30, "{}", terrain.craters.len());
+        let (mut inside, mut fewer) = (0, 0);
+        for _ in 0..2000 {
+            let centre = Vector2::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0));
+            let reach = rng.random_range(0.3..3.0);
+            let near: Vec<_> = terrain
+                .craters
+                .iter()
+                .filter(|c| (c.xy_m - centre).norm() < reach + 0.75 * c.diameter_m)
+                .collect();
+            fewer += usize::from(near.len() < terrain.craters.len());
+            for _ in 0..20 {
+                let (r, a) = (
+                    reach * rng.random_range(0.0..=1.0_f64).sqrt(),
+                    rng.random_range(0.0..6.3_f64),
+                );
+                let xy = centre + Vector2::new(a.cos(), a.sin()) * r;
+                let (z, g) = terrain.soil_surface(&xy);
+                let (zn, gn) = Terrain::soil_surface_among(near.iter().copied(), &xy);
+                assert_eq!(
+                    (z.to_bits(), g.x.to_bits(), g.y.to_bits()),
+                    (zn.to_bits(), gn.x.to_bits(), gn.y.to_bits())
+                );
+                inside += usize::from(z != 0.0);
+            }
+        }
+        assert!(inside > 5000 && fewer > 1900, "{inside} {fewer}");
     }
 }
