@@ -314,8 +314,18 @@ fn body_clearance(
         if lowest - highest >= clearance.min(known) {
             continue;
         }
+        // The face the last sample was on bounds the underside at the
+        // next from below: a sample it holds high enough is skipped.
+        let mut face = None;
         for x in arc {
-            let under = underside.at(&x);
+            if let Some(k) = face {
+                let bound = underside.plane(k, &x) - FACE_TOLERANCE_M - ROUNDING_M;
+                if bound - highest >= clearance.min(known) {
+                    continue;
+                }
+            }
+            let (under, on) = underside.at_face(&x);
+            face = on.or(face);
             if under.is_finite() && under - highest < clearance.min(known) {
                 let soil = if alone {
                     crater.rim_height_m
@@ -530,15 +540,35 @@ impl Underside {
 
     /// The underside's height over `x`, m above the plane (`∞` off it).
     fn at(&self, x: &Vector2<f64>) -> f64 {
-        let mut under = f64::INFINITY;
-        for t in &self.triangles {
+        self.at_face(x).0
+    }
+
+    /// [`Underside::at`] and the triangle it was taken on.
+    fn at_face(&self, x: &Vector2<f64>) -> (f64, Option<usize>) {
+        let (mut under, mut face) = (f64::INFINITY, None);
+        for (k, t) in self.triangles.iter().enumerate() {
             let d = x - t.a;
             let (l1, l2) = (d.dot(&t.p1), d.dot(&t.p2));
             if l1 >= 0.0 && l2 >= 0.0 && l1 + l2 <= 1.0 {
-                under = under.min(t.za + l1 * t.db + l2 * t.dc);
+                let z = t.za + l1 * t.db + l2 * t.dc;
+                if z < under {
+                    face = Some(k);
+                }
+                under = under.min(z);
             }
         }
-        under
+        (under, face)
+    }
+
+    /// The plane of triangle `k` over `x`, inside the triangle or not, m.
+    /// Once [`Underside::keep_faces`] has kept the faces, no point is
+    /// more than [`FACE_TOLERANCE_M`] below any face's plane, so neither
+    /// is the underside anywhere (a convex function above an affine one at
+    /// its points is above it everywhere between them).
+    fn plane(&self, k: usize, x: &Vector2<f64>) -> f64 {
+        let t = &self.triangles[k];
+        let d = x - t.a;
+        t.za + d.dot(&t.p1) * t.db + d.dot(&t.p2) * t.dc
     }
 }
 
