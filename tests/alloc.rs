@@ -71,7 +71,7 @@ fn allocations_do_not_grow_with_steps(name: &str, model: &Model, short_s: f64) {
 #[test]
 fn a_landing_allocates_nothing_per_step() {
     // The nominal landing on the plane, with its flexible body, and
-    // dispersed landings on their own rocks (and craters).
+    // dispersed landings on their own rocks, then craters.
     for config in ["configs/mars.toml", "configs/mars-flexible.toml"] {
         let (_, model) = envelope::load_model(Path::new(config), &[]).unwrap();
         allocations_do_not_grow_with_steps(config, &model, 0.2);
@@ -91,4 +91,19 @@ fn a_landing_allocates_nothing_per_step() {
         }
     }
     assert_eq!(on_rocks, 5, "five of the first 40 mars cases land on rocks");
+    // The LM among its craters (the clearance watch lists those near it).
+    let doc = Document::load(Path::new("configs/apollo-lm-beyond.toml")).unwrap();
+    let campaign = Campaign::new(doc, &Overrides::default()).unwrap();
+    let among_craters = (0..40)
+        .map(|i| (i, campaign.case_model(i).0.unwrap()))
+        .filter(|(_, m)| !m.terrain.craters.is_empty())
+        .take(2)
+        .map(|(i, m)| {
+            allocations_do_not_grow_with_steps(&format!("apollo-lm-beyond case {i}"), &m, 0.1)
+        })
+        .count();
+    assert_eq!(
+        among_craters, 2,
+        "two of the first 40 apollo-lm-beyond cases land among craters"
+    );
 }

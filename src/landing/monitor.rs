@@ -200,7 +200,8 @@ pub const MAX_CLEARANCE_POINTS: usize = 32;
 /// far): a rock or crest that cannot lower the clearance below it is
 /// skipped too: a rock by the lowest point and the body's base plane
 /// ([`BasePlane`]) over its apex, a crest by the lowest point and each of
-/// its samples by the underside there, against the soil's highest. The
+/// its samples by the plane of the underside's face under the sample
+/// before or by the underside there, against the soil's highest. The
 /// clearance returned is exact when it is below `known`; otherwise it is
 /// at least `known` (pass `∞` for the exact clearance).
 /// Each skipped contribution is at least the lesser of the clearance then
@@ -212,7 +213,11 @@ fn body_clearance(
     scratch: &mut ClearanceScratch,
     known: f64,
 ) -> (f64, f64) {
-    let ClearanceScratch { underside, near } = scratch;
+    let ClearanceScratch {
+        underside,
+        near,
+        base_z,
+    } = scratch;
     let points = &model.lander.clearance_points_m;
     let n = points.len().min(MAX_CLEARANCE_POINTS);
     let mut at = [(Vector2::zeros(), 0.0); MAX_CLEARANCE_POINTS];
@@ -255,7 +260,7 @@ fn body_clearance(
         clearance = clearance.min(z - soil);
     }
     let lowest = at.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
-    let base = BasePlane::new(points, ws, surface);
+    let base = BasePlane::new(*base_z, ws, surface);
     let mut tallest = 0.0_f64;
     let mut built = false;
     for rock in terrain.rocks_near(centre.x, reach) {
@@ -346,13 +351,18 @@ fn body_clearance(
 struct ClearanceScratch {
     underside: Underside,
     near: Vec<usize>,
+    /// The clearance points' least body `z`, m (`∞` with none): the
+    /// height of the body's base plane ([`BasePlane`]).
+    base_z: f64,
 }
 
 impl ClearanceScratch {
     fn for_model(model: &Model) -> ClearanceScratch {
+        let points = &model.lander.clearance_points_m;
         ClearanceScratch {
-            underside: Underside::for_points(model.lander.clearance_points_m.len()),
+            underside: Underside::for_points(points.len()),
             near: Vec::with_capacity(model.terrain.craters.len()),
+            base_z: points.iter().map(|p| p.z).fold(f64::INFINITY, f64::min),
         }
     }
 }
@@ -378,15 +388,16 @@ struct BasePlane {
 
 impl BasePlane {
     /// `u · (P − b) = 0` with `P = x t₁ + y t₂ + h n`, `u` the body's
-    /// vertical and `b` the base point: `h = (u·b − x u·t₁ − y u·t₂) / u·n`.
-    fn new(points: &[Vector3<f64>], ws: &Workspace, surface: &Surface) -> Option<BasePlane> {
+    /// vertical and `b` the base point (`base_z` along `u` from the body's
+    /// origin, [`ClearanceScratch::base_z`]): `h = (u·b − x u·t₁ − y u·t₂)
+    /// / u·n`.
+    fn new(base_z: f64, ws: &Workspace, surface: &Surface) -> Option<BasePlane> {
         let u = ws.rot.column(2).into_owned();
         let un = u.dot(&surface.n);
-        if un < 0.1 || points.is_empty() {
+        if un < 0.1 || !base_z.is_finite() {
             return None;
         }
-        let z = points.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
-        let b = ws.origin + u * z;
+        let b = ws.origin + u * base_z;
         Some(BasePlane {
             c: u.dot(&b) / un,
             g: -Vector2::new(u.dot(&surface.t1), u.dot(&surface.t2)) / un,
@@ -1141,7 +1152,7 @@ mod tests {
         model.terrain.index_rocks();
         let surface = Surface::new(&model);
         let mut ws = Workspace::for_model(&model);
-        let mut scratch = ClearanceScratch::for_model(&model);
+        let mut scratch;
         let (mut exact_below, mut skipped) = (0, 0);
         for round in 0..3 {
             if round == 2 {
@@ -1178,6 +1189,8 @@ mod tests {
                     },
                 ];
             }
+            // The watch's scratch is the model's: its points and craters.
+            scratch = ClearanceScratch::for_model(&model);
             for _ in 0..4000 {
                 let tilt = Rotation3::from_euler_angles(
                     rng.random_range(-0.5..0.5),
@@ -1189,8 +1202,7 @@ mod tests {
                 ws.origin = surface.world(&xy) + surface.n * rng.random_range(0.1..1.2);
                 let (exact, tallest) =
                     body_clearance(&model, &ws, &surface, &mut scratch, f64::INFINITY);
-                let base = BasePlane::new(&model.lander.clearance_points_m, &ws, &surface)
-                    .expect("an upright body");
+                let base = BasePlane::new(scratch.base_z, &ws, &surface).expect("an upright body");
                 let underside = &mut scratch.underside;
                 let at = underside_of(&model, &ws, &surface, underside);
                 for _ in 0..20 {
