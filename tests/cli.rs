@@ -308,7 +308,7 @@ fn check_validates_every_section_and_threads_are_bounded() {
 /// `summary.json` and `report.html` count them under that stage, say to
 /// lower the step and give the commands that replay the first of them, and
 /// the replay prints the stage, the time and the same advice. Every stage
-/// the README lists has its advice, and only those where the step is too
+/// docs/outcomes.md lists has its advice, and only those where the step is too
 /// coarse for the model say to lower it (a contact or friction solve that
 /// did not converge can fail at smaller steps too).
 #[test]
@@ -357,8 +357,8 @@ fn numerical_failures_are_reported_per_stage_with_what_to_do() {
     );
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("<tr><td>energy_balance</td><td class=\"num\">40</td>"));
-    // The README's list of stages is the code's.
-    let readme = std::fs::read_to_string(env!("CARGO_MANIFEST_DIR").to_owned() + "/README.md")
+    // The list of stages in docs/outcomes.md is the code's.
+    let readme = std::fs::read_to_string(env!("CARGO_MANIFEST_DIR").to_owned() + "/docs/outcomes.md")
         .unwrap()
         .replace('\n', " ");
     let list = readme

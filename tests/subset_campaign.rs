@@ -49,7 +49,7 @@ max = 15.0
 fn subset_run(doc: Document, threads: usize) -> (reliability::Report, tempfile::TempDir) {
     let c = Campaign::new(doc, &Overrides::default()).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let r = reliability::run(
+    let r = envelope::envelope::report_subset::run(
         &c,
         &RunOptions {
             out: dir.path().to_path_buf(),

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::folder::{self, FolderLock};
+use crate::io::folder::{self, FolderLock};
 use super::{count_outcomes, read_parquet, write_json, Summary, RUNS_ROW_GROUP_ROWS};
 
 /// A JSON pointer of a dotted key.

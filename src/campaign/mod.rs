@@ -7,8 +7,8 @@
 //! are collected in index order, so the file is identical for any thread
 //! count.
 
-pub mod dispersion;
-pub mod folder;
+pub use crate::config::dispersion;
+
 pub mod merge;
 pub mod reliability;
 pub mod replay;
@@ -34,7 +34,7 @@ use crate::io::fs;
 use crate::landing::outcome::LandingResult;
 use crate::landing::{simulate_in, Workspace};
 use dispersion::Dispersion;
-use folder::{Digest, Expected, FolderLock, Phase, Progress};
+use crate::io::folder::{self, Digest, Expected, FolderLock, Phase, Progress};
 use sampler::Sampler;
 
 /// Campaign settings after validation.
@@ -304,6 +304,17 @@ impl Campaign {
     /// The config name.
     pub fn name(&self) -> String {
         self.doc.name()
+    }
+
+    /// What the dispersions span: `campaign.box`, or their count.
+    pub fn box_description(&self) -> crate::Result<String> {
+        let raw = self.doc.raw()?;
+        Ok(raw.campaign.box_description.clone().unwrap_or_else(|| {
+            format!(
+                "the box of its [dispersions] ({} dispersed inputs)",
+                self.spec.dims.len()
+            )
+        }))
     }
 
     /// Legs and output points of the base model (per-leg and per-point

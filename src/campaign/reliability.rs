@@ -1,5 +1,5 @@
 //! `[campaign] method = "subset"`: small failure probabilities by subset
-//! simulation ([`crate::envelope::subset`]) over the campaign's
+//! simulation ([`crate::stats::subset`]) over the campaign's
 //! dispersions, one estimate per configured mode.
 //!
 //! **The limit state.** A landing's `g` is the mode's margin
@@ -43,11 +43,11 @@ use arrow::array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt64Arra
 use arrow::datatypes::{DataType, Field, Schema, SchemaRef};
 use arrow::record_batch::RecordBatch;
 
-use super::dispersion::{normal_cdf, normal_quantile};
+use crate::stats::normal::{normal_cdf, normal_quantile};
 use super::{rows, Campaign, Row, RunOptions};
 use crate::config::error::{ConfigError, ConfigResult};
 use crate::config::study::{RawSubset, SubsetProposal};
-use crate::envelope::subset::{Estimate, Key, LevelPlan, Next, Point, Proposal, Settings, Subset};
+use crate::stats::subset::{Estimate, Key, LevelPlan, Next, Point, Proposal, Settings, Subset};
 use crate::landing::outcome::Outcome;
 use rayon::prelude::*;
 
@@ -201,6 +201,8 @@ pub struct Report {
     /// Landings this run ran (the others were replayed from the levels on
     /// disk).
     pub landed: u64,
+    /// Landings per level and the level probability `p0`.
+    pub per_level: (u64, f64),
     /// Wall time, s.
     pub wall_time_s: f64,
     /// Threads used.
@@ -629,8 +631,8 @@ pub fn run_level(c: &Campaign, opts: &RunOptions, level: usize) -> crate::Result
 /// Run the subset campaign into `opts.out`: every level of every mode,
 /// reusing the levels complete on disk (the shards of `--level` runs, or
 /// an earlier run), then `runs.parquet` (every level's rows in (mode,
-/// level, chain, step) order), `reliability.parquet` and `report.html`.
-/// (Long: the walk per mode, then the three outputs.)
+/// level, chain, step) order) and `reliability.parquet`; the layer above
+/// writes the page (`envelope::report_subset::run`).
 pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
     let plan = plan_of(c)?;
     if opts.shard.is_some() {
@@ -641,7 +643,7 @@ pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
         );
     }
     crate::io::fs::create_dir_all(&opts.out)?;
-    let _lock = super::folder::FolderLock::acquire(&opts.out)?;
+    let _lock = crate::io::folder::FolderLock::acquire(&opts.out)?;
     if opts.force {
         let levels = opts.out.join("levels");
         if levels.exists() {
@@ -652,7 +654,6 @@ pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
     let pool = pool(opts.threads)?;
     let threads = pool.current_num_threads();
     let start = std::time::Instant::now();
-    let dims = &c.spec.dims;
     let n = plan.settings.samples_per_level as u64;
     let mut files_per_mode: Vec<Vec<PathBuf>> = Vec::new();
     let mut modes = Vec::new();
@@ -699,39 +700,12 @@ pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
     let reliability = opts.out.join("reliability.parquet");
     write_reliability(c, &reliability, &modes)?;
     let wall_time_s = start.elapsed().as_secs_f64();
-    let raw = c.doc.raw()?;
-    let box_description = raw.campaign.box_description.clone().unwrap_or_else(|| {
-        format!(
-            "the box of its [dispersions] ({} dispersed inputs)",
-            dims.len()
-        )
-    });
-    let page = crate::envelope::report_subset::Run {
-        name: &c.name(),
-        seed: c.spec.seed,
-        per_level: (n, plan.settings.p0),
-        landings,
-        wall_time_s,
-        box_description,
-        dispersions: dims,
-    };
-    let rows: Vec<crate::envelope::report_subset::ModeRow> = modes
-        .iter()
-        .map(|m| crate::envelope::report_subset::ModeRow {
-            mode: m.mode.name(),
-            estimate: &m.estimate,
-            landings: m.landings,
-            numerical_failures: m.numerical_failures,
-        })
-        .collect();
-    let mut files = vec![runs, reliability];
-    files.extend(crate::envelope::report_subset::write(
-        &opts.out, &page, &rows,
-    )?);
+    let files = vec![runs, reliability];
     Ok(Report {
         landings,
         landed,
         modes,
+        per_level: (n, plan.settings.p0),
         wall_time_s,
         threads,
         files,

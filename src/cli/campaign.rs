@@ -368,7 +368,7 @@ fn subset_campaign(
     campaign: &envelope::campaign::Campaign,
     opts: &envelope::campaign::RunOptions,
 ) -> anyhow::Result<i32> {
-    let r = envelope::campaign::reliability::run(campaign, opts)?;
+    let r = envelope::envelope::report_subset::run(campaign, opts)?;
     outln!(
         "{}: subset simulation, {} landings ({} run now, {} replayed from {}) in {:.1} s on {} threads",
         campaign.name(),

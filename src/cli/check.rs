@@ -20,7 +20,7 @@ pub fn cmd_check(c: &Common, json: bool) -> anyhow::Result<i32> {
         let report = check_report::report(&model).with_design_limits(&model, &dims);
         // The digest of the resolved config (overrides applied), as
         // report.html shows it for the run.
-        let digest = envelope::campaign::folder::hash_text(&doc.to_toml());
+        let digest = envelope::io::folder::hash_text(&doc.to_toml());
         if json {
             let mut v = serde_json::to_value(&report)?;
             v["config_digest"] = digest.into();

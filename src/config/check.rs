@@ -121,7 +121,7 @@ impl Report {
     pub fn with_design_limits(
         mut self,
         model: &Model,
-        dims: &[crate::campaign::dispersion::Dispersion],
+        dims: &[super::dispersion::Dispersion],
     ) -> Report {
         let td = &model.touchdown;
         let limit = |key: &str, configured: f64| {

@@ -9,6 +9,7 @@ use std::path::Path;
 
 pub mod case;
 pub mod check;
+pub mod dispersion;
 pub mod error;
 pub mod flexible;
 pub mod gear;
@@ -24,6 +25,7 @@ pub mod validate;
 pub use raw::*;
 
 use error::{ConfigError, ConfigResult};
+use crate::model::Model;
 
 /// A parsed config document plus the name it goes by.
 #[derive(Debug, Clone)]
@@ -314,6 +316,33 @@ pub fn from_value<T: serde::de::DeserializeOwned>(
             message.lines().next().unwrap_or("invalid value").trim(),
         )
     })
+}
+
+/// Load a config file, apply `--set` overrides and build the model.
+pub fn load_model(path: &Path, sets: &[String]) -> crate::Result<(Document, Model)> {
+    let mut doc = Document::load(path)?;
+    doc.apply_sets(sets)?;
+    let model = build_model(&doc)?;
+    Ok((doc, model))
+}
+
+/// Build the model from a parsed document: the explicit terrain features
+/// only (a campaign's case, and its replay, add the rocks sampled for it:
+/// [`Model::place_features`]).
+pub fn build_model(doc: &Document) -> std::result::Result<Model, ConfigError> {
+    build_model_with(doc, model::Checks::default())
+}
+
+/// Build the model with a chosen set of input checks (tests of the
+/// integrator switch some off; every command uses [`build_model`]).
+pub fn build_model_with(
+    doc: &Document,
+    checks: model::Checks,
+) -> std::result::Result<Model, ConfigError> {
+    let raw = doc.raw()?;
+    let mut model = Model::build(&raw, checks)?;
+    model.name = doc.name();
+    Ok(model)
 }
 
 #[cfg(test)]

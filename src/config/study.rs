@@ -292,7 +292,7 @@ pub struct RawBoundary {
     #[serde(default)]
     pub set: BTreeMap<String, toml::Value>,
     /// `"sweep"` (default: bisection per x value) or `"adaptive"` (a
-    /// classifier-guided design over the square, `envelope::adaptive`).
+    /// classifier-guided design over the square, `stats::adaptive`).
     #[serde(default)]
     pub method: Option<String>,
     /// Adaptive: most landings of the design (default 200).

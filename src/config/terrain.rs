@@ -220,7 +220,7 @@ pub(super) fn place_under_legs(raw: &RawConfig, model: &mut Model) -> ConfigResu
     if t.features.iter().all(|f| f.under_leg.is_none()) {
         return Ok(());
     }
-    let rot = crate::landing::initial_attitude(model);
+    let rot = crate::model::initial_attitude(&model.touchdown, &model.terrain.normal());
     let (n, t1) = (model.terrain.normal(), model.terrain.downhill());
     let t2 = n.cross(&t1);
     let (mut rock, mut crater) = (0, 0);

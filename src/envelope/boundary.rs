@@ -12,7 +12,7 @@
 //!
 //! `method = "adaptive"` instead lands over the whole square of x (from the
 //! smallest to the largest x value) and y where a classifier of failure is
-//! least sure ([`super::adaptive`]), and reports the contour at each x value
+//! least sure ([`crate::stats::adaptive`]), and reports the contour at each x value
 //! with its uncertainty band.
 
 use std::path::Path;
@@ -511,7 +511,7 @@ impl Sweep {
         let (x0, x1) = min_max(&self.x.1);
         let (y0, y1) = (self.y.1, self.y.2);
         let xs: Vec<f64> = self.x.1.iter().map(|x| (x - x0) / (x1 - x0)).collect();
-        let settings = super::adaptive::Settings {
+        let settings = crate::stats::adaptive::Settings {
             initial: *initial,
             budget: *budget,
             batch: *batch,
@@ -527,7 +527,7 @@ impl Sweep {
         };
         // Design landing `i` is campaign case `i` for the other inputs.
         let mut landed = 0u64;
-        let found = super::adaptive::run(&settings, &xs, |pts| {
+        let found = crate::stats::adaptive::run(&settings, &xs, |pts| {
             let first = landed;
             landed += pts.len() as u64;
             pts.par_iter()
@@ -544,7 +544,7 @@ impl Sweep {
                     };
                     Ok(self.fails(&simulate(&model, None)))
                 })
-                .collect()
+                .collect::<crate::Result<Vec<bool>>>()
         })?;
         // Each landing counted on its nearest column.
         let mut per_column = vec![0u64; xs.len()];
@@ -937,7 +937,7 @@ pub fn run_all(
     if sweeps.is_empty() {
         return Ok((Vec::new(), Vec::new()));
     }
-    let _lock = crate::campaign::folder::FolderLock::acquire(dir)?;
+    let _lock = crate::io::folder::FolderLock::acquire(dir)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()?;

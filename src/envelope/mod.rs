@@ -4,11 +4,9 @@
 //! and by `envelope aggregate DIR`), plus the overall P(safe) with its
 //! one-sided 95 % lower bound.
 
-pub mod adaptive;
 pub mod boundary;
 pub mod definition;
 pub mod derived;
-pub mod interval;
 pub mod monte_carlo;
 pub mod post;
 pub mod report;
@@ -16,13 +14,12 @@ pub mod report_subset;
 pub mod requirements;
 pub mod runs;
 pub mod sensitivity;
-pub mod subset;
 pub mod summary;
 pub mod validate;
 pub mod worst;
 
 pub use definition::{definitions, Bins, Criterion, Definition, MAX_BINS};
-pub use monte_carlo::{isotonic, monte_carlo_boundaries};
+pub use monte_carlo::monte_carlo_boundaries;
 pub use runs::{inspect, scan, Inspect, Runs};
 
 use std::collections::HashMap;
@@ -34,6 +31,7 @@ use arrow::datatypes::{DataType, Field, Schema};
 
 use crate::config::RawConfig;
 use crate::io::parquet::with_unit;
+use crate::stats::interval;
 use crate::landing::outcome::{Outcome, PerMode};
 
 /// Confidence level of every interval here.
@@ -372,8 +370,8 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> cra
 /// config stored in the runs; rank the worst landings per mode on the way
 /// (`worst.parquet`).
 pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> crate::Result<Aggregate> {
-    let _lock = crate::campaign::folder::FolderLock::acquire(dir)?;
-    let manifest = crate::campaign::folder::verified_manifest(dir)?;
+    let _lock = crate::io::folder::FolderLock::acquire(dir)?;
+    let manifest = crate::io::folder::verified_manifest(dir)?;
     let runs_path = dir.join("runs.parquet");
     let info = inspect(&runs_path)?;
     let text = info.metadata.get("envelope.config").ok_or_else(|| {

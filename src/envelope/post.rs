@@ -16,7 +16,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::boundary::{self, Point};
 use super::{aggregate, plot, summary, Aggregate};
-use crate::campaign::folder::{self, FolderLock, Phase, Progress};
+use crate::io::folder::{self, FolderLock, Phase, Progress};
 use crate::config::Document;
 
 /// What the post-processing made.

@@ -20,7 +20,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::interval::wilson;
+use crate::stats::interval::wilson;
 use super::summary::Summary;
 use super::BinRow;
 use crate::campaign::dispersion::Dispersion;
@@ -185,7 +185,7 @@ pub fn write(
         seed = m["seed"],
         sampler = esc(m["sampler"].as_str().unwrap_or("")),
         version = summary.version,
-        config = &crate::campaign::folder::hash_text(m["config"].as_str().unwrap_or(""))[..16],
+        config = &crate::io::folder::hash_text(m["config"].as_str().unwrap_or(""))[..16],
         wall = m["wall_time_s"].as_f64().unwrap_or(0.0),
     );
     let _ = write!(

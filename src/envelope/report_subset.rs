@@ -10,8 +10,39 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use super::report::{dispersion_rows, esc, inline_svg, CSS};
-use super::subset::Estimate;
+use crate::stats::subset::Estimate;
 use crate::campaign::dispersion::Dispersion;
+use crate::campaign::reliability::{self, Report};
+use crate::campaign::{Campaign, RunOptions};
+
+/// Run the subset campaign ([`reliability::run`]) and write its
+/// `report.html`; the page's files follow the tables in the report's list.
+pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
+    let mut r = reliability::run(c, opts)?;
+    let box_description = c.box_description()?;
+    let page = Run {
+        name: &c.name(),
+        seed: c.spec.seed,
+        per_level: r.per_level,
+        landings: r.landings,
+        wall_time_s: r.wall_time_s,
+        box_description,
+        dispersions: &c.spec.dims,
+    };
+    let rows: Vec<ModeRow> = r
+        .modes
+        .iter()
+        .map(|m| ModeRow {
+            mode: m.mode.name(),
+            estimate: &m.estimate,
+            landings: m.landings,
+            numerical_failures: m.numerical_failures,
+        })
+        .collect();
+    let files = write(&opts.out, &page, &rows)?;
+    r.files.extend(files);
+    Ok(r)
+}
 
 /// One mode's estimate as the page shows it.
 pub struct ModeRow<'a> {

@@ -3,7 +3,7 @@
 //! command exit 1 (the run finished, an assertion the user asked for
 //! failed).
 
-use super::interval;
+use crate::stats::interval;
 use super::BinRow;
 use crate::config::error::{ConfigError, ConfigResult};
 use crate::config::RawRequirements;

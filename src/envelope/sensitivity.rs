@@ -342,7 +342,7 @@ mod tests {
         let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(3);
         let n = 20_000;
         let z: Vec<f64> = (0..n)
-            .map(|_| crate::campaign::dispersion::normal_quantile(rng.random::<f64>()))
+            .map(|_| crate::stats::normal::normal_quantile(rng.random::<f64>()))
             .collect();
         let noise: Vec<f64> = (0..n).map(|_| rng.random::<f64>()).collect();
         let y: Vec<bool> = z

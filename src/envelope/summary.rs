@@ -10,7 +10,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::interval::clopper_pearson_upper;
+use crate::stats::interval::clopper_pearson_upper;
 use super::requirements::{judge, parse};
 use super::Aggregate;
 use crate::landing::outcome::{failure_stage_advice, Outcome};

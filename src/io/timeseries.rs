@@ -8,7 +8,7 @@ use arrow::array::{ArrayRef, Float64Array};
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 
-use crate::config::model::Model;
+use crate::model::Model;
 use crate::io::parquet as parquet_io;
 use crate::landing::{yaw_pitch_roll, LandingState, MonitorView, Observer, Workspace};
 

@@ -52,7 +52,7 @@
 use nalgebra::{SMatrix, SVector, Vector3};
 
 use super::state::{BodyMotion, LegScratch, PadResponse, Workspace};
-use crate::config::model::{Model, MAX_LEGS};
+use crate::model::{Model, MAX_LEGS};
 
 /// Rows of a direct solve: the held struts, and the touching pads' ground
 /// contact rows, compacted (a four-legged lander uses at most 24).

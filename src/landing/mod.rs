@@ -31,10 +31,10 @@ pub mod state;
 pub use monitor::{MonitorView, G0};
 pub use stages::{ATTACH_SPEED_MPS, LIFT_GAP_M};
 pub use state::{
-    initial_attitude, initial_state, yaw_pitch_roll, LandingState, LegScratch, Pad, Workspace,
+    initial_state, yaw_pitch_roll, LandingState, LegScratch, Pad, Workspace,
 };
 
-use crate::config::model::Model;
+use crate::model::Model;
 use crate::landing::outcome::{Energy, LandingResult};
 use monitor::Monitor;
 

@@ -43,7 +43,7 @@
 use nalgebra::{Vector2, Vector3};
 
 use super::state::{book_struts, mechanical_energy, omega_of, LandingState, Surface, Workspace};
-use crate::config::model::Model;
+use crate::model::{Model, MAX_CLEARANCE_POINTS};
 use crate::landing::outcome::{
     Energy, LandingResult, Margins, Outcome, PadStats, PerMode, PointPeaks, StrutStats,
 };
@@ -170,9 +170,6 @@ pub struct MonitorView {
     /// Filtered acceleration at each output point in body axes, g.
     pub points_g: [Vector3<f64>; MAX_POINTS],
 }
-
-/// Most body clearance points (the monitor keeps them on the stack).
-pub const MAX_CLEARANCE_POINTS: usize = 32;
 
 /// The body's least clearance over the ground, m, and the tallest rock
 /// under it, m:

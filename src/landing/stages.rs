@@ -12,7 +12,7 @@ use super::state::{
     book_struts, mechanical_energy, omega_of, BodyMotion, LandingState, PadGround, PadMemory,
     PadResponse, Surface, Workspace,
 };
-use crate::config::model::{Model, PadDynamics, MAX_LEGS};
+use crate::model::{Model, PadDynamics, MAX_LEGS};
 use crate::landing::outcome::{Energy, StrutStats};
 use crate::physics::body::{composite, MassProps};
 use crate::physics::footpad::{self, Ground, Normal};

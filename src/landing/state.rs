@@ -10,7 +10,7 @@
 
 use nalgebra::{Matrix2, Matrix3, Rotation3, UnitQuaternion, Vector2, Vector3};
 
-use crate::config::model::{AttitudeReference, Model, PadDynamics};
+use crate::model::{initial_attitude, Model, PadDynamics};
 use crate::landing::outcome::{Energy, StrutStats};
 use crate::physics::body::{composite, MassProps};
 use crate::physics::flexible::MAX_MODES;
@@ -579,29 +579,12 @@ impl Surface {
     }
 }
 
-/// Attitude at touchdown (body to world).
-pub fn initial_attitude(model: &Model) -> UnitQuaternion<f64> {
-    let [yaw, pitch, roll] = model.touchdown.yaw_pitch_roll_rad;
-    let ypr = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
-        * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), pitch)
-        * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), roll);
-    match model.touchdown.reference {
-        AttitudeReference::Vertical => ypr,
-        AttitudeReference::Surface => {
-            let n = model.terrain.normal();
-            let r = UnitQuaternion::rotation_between(&Vector3::z(), &n)
-                .unwrap_or_else(UnitQuaternion::identity);
-            r * ypr
-        }
-    }
-}
-
 /// Build the touchdown state: attitude and velocity as configured, the
 /// lowest footpad just touching the ground (the plane or a rock).
 pub fn initial_state(model: &Model) -> LandingState {
     let l = &model.lander;
     let surface = Surface::new(model);
-    let q = initial_attitude(model);
+    let q = initial_attitude(&model.touchdown, &model.terrain.normal());
     let rot = q.to_rotation_matrix();
     let attached = l.pad_dynamics == PadDynamics::Attached;
     // Each pad's height above the ground under it (the plane, or a rock's

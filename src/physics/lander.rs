@@ -1,6 +1,6 @@
 //! The lander's parameters as the laws see them: center body, footpads,
-//! legs in body axes with their strut laws (built and validated by
-//! [`crate::config::model`]).
+//! legs in body axes with their strut laws (validated into the model by
+//! the config layer).
 
 use nalgebra::{Matrix3, Vector3};
 

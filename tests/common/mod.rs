@@ -6,6 +6,8 @@ use std::path::PathBuf;
 use envelope::config::Document;
 use envelope::Model;
 
+pub mod source;
+
 /// The built `envelope` binary as a command.
 pub fn envelope_bin() -> std::process::Command {
     std::process::Command::new(env!("CARGO_BIN_EXE_envelope"))

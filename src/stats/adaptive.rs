@@ -385,11 +385,11 @@ pub struct Found {
 
 /// Run the design over scaled columns `xs`: `land` takes a batch of scaled
 /// points and returns, for each, whether it failed.
-pub fn run(
+pub fn run<E>(
     s: &Settings,
     xs: &[f64],
-    mut land: impl FnMut(&[[f64; 2]]) -> crate::Result<Vec<bool>>,
-) -> crate::Result<Found> {
+    mut land: impl FnMut(&[[f64; 2]]) -> Result<Vec<bool>, E>,
+) -> Result<Found, E> {
     let start: Vec<Probe> = (0..s.initial.min(s.budget))
         .map(|i| {
             let u = |d: u32| sobol_burley::sample(i as u32, d, s.seed as u32) as f64;
@@ -405,7 +405,7 @@ pub fn run(
             column: *column,
             failed,
         }));
-        crate::Result::Ok(())
+        Ok::<(), E>(())
     };
     add(&mut design, &start)?;
     loop {
@@ -495,7 +495,7 @@ mod tests {
                 seed: 7,
                 noisy: false,
             };
-            let found = run(&s, &xs, |pts| Ok(pts.iter().map(|z| fails(*z)).collect())).unwrap();
+            let found = run(&s, &xs, |pts| Ok::<_, std::convert::Infallible>(pts.iter().map(|z| fails(*z)).collect())).unwrap();
             let c = &found.contours[0].1;
             let ys: Vec<f64> = c.iter().map(|c| c.critical).collect();
             let d = mean_distance(&ys, &xs, &truth);
@@ -541,17 +541,17 @@ mod tests {
         };
         let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(11);
         let found = run(&s, &xs, |pts| {
-            Ok(pts
+            Ok::<_, std::convert::Infallible>(pts
                 .iter()
                 .map(|z| {
-                    let p = crate::campaign::dispersion::normal_cdf((z[1] - g(z[0])) / sigma);
+                    let p = crate::stats::normal::normal_cdf((z[1] - g(z[0])) / sigma);
                     rng.random::<f64>() < p
                 })
                 .collect())
         })
         .unwrap();
         for (level, c) in &found.contours {
-            let shift = crate::campaign::dispersion::normal_quantile(*level) * sigma;
+            let shift = crate::stats::normal::normal_quantile(*level) * sigma;
             let truth = |x: f64| g(x) + shift;
             let d = c
                 .iter()

@@ -334,7 +334,7 @@ impl LevelPlan {
 /// level's states and says what to run next. [`estimate_from`] drives it
 /// in one process; a sharded campaign runs each level's points or chains
 /// on many and closes the level from all of them
-/// ([`crate::campaign::reliability`]).
+/// (`campaign::reliability`).
 #[derive(Debug, Clone)]
 pub struct Subset {
     seed: u64,

@@ -9,7 +9,7 @@
 
 use statrs::distribution::{Beta, ContinuousCDF};
 
-use crate::campaign::dispersion::normal_quantile;
+use super::normal::normal_quantile;
 
 /// Wilson score interval for `k` failures in `n` trials at two-sided
 /// confidence `1 − alpha`.

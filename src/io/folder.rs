@@ -22,7 +22,7 @@ use std::sync::Mutex;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest as _, Sha256};
 
-use crate::io::fs;
+use super::fs;
 
 /// The lock file's name.
 pub const LOCK: &str = ".envelope.lock";
