@@ -358,9 +358,10 @@ fn numerical_failures_are_reported_per_stage_with_what_to_do() {
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("<tr><td>energy_balance</td><td class=\"num\">40</td>"));
     // The list of stages in docs/outcomes.md is the code's.
-    let readme = std::fs::read_to_string(env!("CARGO_MANIFEST_DIR").to_owned() + "/docs/outcomes.md")
-        .unwrap()
-        .replace('\n', " ");
+    let readme =
+        std::fs::read_to_string(env!("CARGO_MANIFEST_DIR").to_owned() + "/docs/outcomes.md")
+            .unwrap()
+            .replace('\n', " ");
     let list = readme
         .split("numerical failure: ")
         .nth(1)

@@ -67,7 +67,11 @@ fn column_patterns(config: &str) -> Vec<(String, String)> {
         let unit = f.metadata().get("unit").cloned().unwrap_or_default();
         let (pattern, unit) = if keys.contains(name) {
             ("<key>".to_owned(), "the key's".to_owned())
-        } else if let Some(p) = layout.points.iter().find(|p| name.starts_with(&format!("{p}_"))) {
+        } else if let Some(p) = layout
+            .points
+            .iter()
+            .find(|p| name.starts_with(&format!("{p}_")))
+        {
             (format!("<point>{}", &name[p.len()..]), unit)
         } else {
             let per = |prefix: &str| {
@@ -75,7 +79,10 @@ fn column_patterns(config: &str) -> Vec<(String, String)> {
                 let digits = rest.chars().take_while(char::is_ascii_digit).count();
                 (digits > 0).then(|| format!("{prefix}{{i}}{}", &rest[digits..]))
             };
-            (per("leg").or_else(|| per("pad")).unwrap_or(name.to_owned()), unit)
+            (
+                per("leg").or_else(|| per("pad")).unwrap_or(name.to_owned()),
+                unit,
+            )
         };
         if !out.iter().any(|(p, _)| *p == pattern) {
             out.push((pattern, unit));
@@ -86,10 +93,11 @@ fn column_patterns(config: &str) -> Vec<(String, String)> {
 
 #[test]
 fn the_runs_columns_page_is_the_writers_schema() {
-    let documented: Vec<(String, String)> = table(&page("outputs.md"), "## `runs.parquet`", "column")
-        .into_iter()
-        .map(|r| (r[0].clone(), r[1].clone()))
-        .collect();
+    let documented: Vec<(String, String)> =
+        table(&page("outputs.md"), "## `runs.parquet`", "column")
+            .into_iter()
+            .map(|r| (r[0].clone(), r[1].clone()))
+            .collect();
     // mars-flexible has an output point; mars has the shipped dispersions.
     for config in ["mars-flexible", "mars"] {
         let mut written = column_patterns(config);
@@ -123,7 +131,10 @@ fn the_outcomes_page_is_the_outcome_table() {
         .map(Outcome::name)
         .collect();
     assert_eq!(names, code);
-    for (row, outcome) in rows.iter().zip(std::iter::once(Outcome::Stable).chain(Outcome::FAILURES)) {
+    for (row, outcome) in rows
+        .iter()
+        .zip(std::iter::once(Outcome::Stable).chain(Outcome::FAILURES))
+    {
         let no_margin = row[2] == "—" || row[2].starts_with("none");
         assert_eq!(
             no_margin,
@@ -134,7 +145,10 @@ fn the_outcomes_page_is_the_outcome_table() {
         );
     }
     let stages = table(&text, "## Numerical failures", "stage");
-    let documented: Vec<(&str, &str)> = stages.iter().map(|r| (r[0].as_str(), r[1].as_str())).collect();
+    let documented: Vec<(&str, &str)> = stages
+        .iter()
+        .map(|r| (r[0].as_str(), r[1].as_str()))
+        .collect();
     assert_eq!(documented, FAILURE_STAGES.to_vec());
 }
 
@@ -142,13 +156,18 @@ fn the_outcomes_page_is_the_outcome_table() {
 fn fields_of(doc: &Document, section: &str) -> Vec<String> {
     let mut probe = doc.clone();
     let _ = probe.apply_sets(&[format!("{section}.no_such_key=1")]);
-    let err = probe.raw().expect_err("an unknown key is refused").to_string();
+    let err = probe
+        .raw()
+        .expect_err("an unknown key is refused")
+        .to_string();
     let list = err
         .split("expected one of ")
         .nth(1)
         .or_else(|| err.split("expected ").nth(1))
         .unwrap_or_else(|| panic!("{section}: {err}"));
-    list.split(", ").map(|f| f.trim().trim_matches('`').to_owned()).collect()
+    list.split(", ")
+        .map(|f| f.trim().trim_matches('`').to_owned())
+        .collect()
 }
 
 /// The value serde gives `section.field` when the config leaves it out
@@ -197,10 +216,11 @@ fn the_config_page_lists_every_key_with_its_default() {
             written.insert(format!("{section}.{field}"), d);
         }
     }
-    let documented: BTreeMap<String, String> = table(&page("config.md"), "## Keys and defaults", "key")
-        .into_iter()
-        .map(|r| (r[0].clone(), r[1].clone()))
-        .collect();
+    let documented: BTreeMap<String, String> =
+        table(&page("config.md"), "## Keys and defaults", "key")
+            .into_iter()
+            .map(|r| (r[0].clone(), r[1].clone()))
+            .collect();
     let show = written
         .iter()
         .map(|(k, v)| format!("| `{k}` | `{v}` |"))
@@ -220,7 +240,11 @@ fn help_flags(command: &str) -> BTreeSet<String> {
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout).to_string();
     text.lines()
-        .filter_map(|l| l.trim_start().split_whitespace().find(|w| w.starts_with("--")))
+        .filter_map(|l| {
+            l.trim_start()
+                .split_whitespace()
+                .find(|w| w.starts_with("--"))
+        })
         .map(|w| w.trim_end_matches(',').to_owned())
         .filter(|w| w != "--help" && w != "--version")
         .collect()
@@ -230,7 +254,9 @@ fn help_flags(command: &str) -> BTreeSet<String> {
 /// `docs/commands.md`.
 fn documented_flags(text: &str, command: &str) -> BTreeSet<String> {
     let heading = format!("## envelope {command}\n");
-    let at = text.find(&heading).unwrap_or_else(|| panic!("no `{heading}`"));
+    let at = text
+        .find(&heading)
+        .unwrap_or_else(|| panic!("no `{heading}`"));
     let section = &text[at + heading.len()..];
     let section = &section[..section.find("\n## ").unwrap_or(section.len())];
     let usage = section.split("```").nth(1).unwrap_or("");
@@ -244,7 +270,16 @@ fn documented_flags(text: &str, command: &str) -> BTreeSet<String> {
 #[test]
 fn the_commands_page_names_every_flag_of_every_command() {
     let text = page("commands.md");
-    for command in ["run", "check", "simulate", "boundary", "aggregate", "gear", "slurm", "merge"] {
+    for command in [
+        "run",
+        "check",
+        "simulate",
+        "boundary",
+        "aggregate",
+        "gear",
+        "slurm",
+        "merge",
+    ] {
         assert_eq!(
             documented_flags(&text, command),
             help_flags(command),

@@ -57,7 +57,10 @@ fn module_path(rel: &Path) -> Vec<String> {
         .iter()
         .map(|p| p.to_string_lossy().trim_end_matches(".rs").to_owned())
         .collect();
-    if matches!(parts.last().map(String::as_str), Some("mod" | "lib" | "main")) {
+    if matches!(
+        parts.last().map(String::as_str),
+        Some("mod" | "lib" | "main")
+    ) {
         parts.pop();
     }
     parts
@@ -91,8 +94,13 @@ fn root_exports(rooms: &BTreeMap<String, Option<u32>>) -> BTreeMap<String, Strin
         let code = code_of(&std::fs::read_to_string(&path).unwrap());
         for m in code.split("#[macro_export]").skip(1) {
             if let Some(name) = m.split("macro_rules!").nth(1) {
-                let name = name.trim_start().split(|c: char| !(c.is_alphanumeric() || c == '_'));
-                out.insert(name.into_iter().next().unwrap_or("").to_owned(), "lib".to_owned());
+                let name = name
+                    .trim_start()
+                    .split(|c: char| !(c.is_alphanumeric() || c == '_'));
+                out.insert(
+                    name.into_iter().next().unwrap_or("").to_owned(),
+                    "lib".to_owned(),
+                );
             }
         }
     }
@@ -179,7 +187,10 @@ fn no_room_reaches_a_floor_above_its_own() {
                 continue;
             }
             let Some(&to_floor) = rooms.get(&to) else {
-                wrong.push(format!("src/{}:{line}: reaches `{to}`, a room with no floor", rel.display()));
+                wrong.push(format!(
+                    "src/{}:{line}: reaches `{to}`, a room with no floor",
+                    rel.display()
+                ));
                 continue;
             };
             let (Some(from), Some(to_n)) = (own_floor, to_floor) else {
@@ -227,8 +238,16 @@ fn the_scan_sees_paths_in_every_form() {
         (5, "stats".into()),
     ];
     assert_eq!(got, want);
-    let up = reaches(Path::new("landing/mod.rs"), &code_of("use super::config::X;"), &exports);
+    let up = reaches(
+        Path::new("landing/mod.rs"),
+        &code_of("use super::config::X;"),
+        &exports,
+    );
     assert_eq!(up, vec![(1, "config".to_owned())]);
-    let own = reaches(Path::new("landing/stages.rs"), &code_of("use super::state::X;"), &exports);
+    let own = reaches(
+        Path::new("landing/stages.rs"),
+        &code_of("use super::state::X;"),
+        &exports,
+    );
     assert_eq!(own, vec![(1, "landing".to_owned())]);
 }

@@ -5,8 +5,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::io::folder::{self, FolderLock};
 use super::{count_outcomes, read_parquet, write_json, Summary, RUNS_ROW_GROUP_ROWS};
+use crate::io::folder::{self, FolderLock};
 
 /// A JSON pointer of a dotted key.
 fn pointer(key: &str) -> String {

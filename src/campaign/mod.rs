@@ -30,11 +30,11 @@ use rayon::prelude::*;
 use crate::config::case::CaseBuilder;
 use crate::config::error::{ConfigError, ConfigResult};
 use crate::config::Document;
+use crate::io::folder::{self, Digest, Expected, FolderLock, Phase, Progress};
 use crate::io::fs;
 use crate::landing::outcome::LandingResult;
 use crate::landing::{simulate_in, Workspace};
 use dispersion::Dispersion;
-use crate::io::folder::{self, Digest, Expected, FolderLock, Phase, Progress};
 use sampler::Sampler;
 
 /// Campaign settings after validation.

@@ -43,12 +43,12 @@ use arrow::array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt64Arra
 use arrow::datatypes::{DataType, Field, Schema, SchemaRef};
 use arrow::record_batch::RecordBatch;
 
-use crate::stats::normal::{normal_cdf, normal_quantile};
 use super::{rows, Campaign, Row, RunOptions};
 use crate::config::error::{ConfigError, ConfigResult};
 use crate::config::study::{RawSubset, SubsetProposal};
-use crate::stats::subset::{Estimate, Key, LevelPlan, Next, Point, Proposal, Settings, Subset};
 use crate::landing::outcome::Outcome;
+use crate::stats::normal::{normal_cdf, normal_quantile};
+use crate::stats::subset::{Estimate, Key, LevelPlan, Next, Point, Proposal, Settings, Subset};
 use rayon::prelude::*;
 
 /// A mode the subset simulation estimates.

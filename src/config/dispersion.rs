@@ -7,8 +7,8 @@ use rand::Rng;
 use rand_distr::{Distribution as _, LogNormal, Normal};
 
 use crate::config::error::{ConfigError, ConfigResult};
-use crate::stats::normal::{normal_cdf, normal_quantile};
 use crate::config::{DistributionKind, RawDispersion};
+use crate::stats::normal::{normal_cdf, normal_quantile};
 
 /// A distribution of one dispersed value.
 #[derive(Debug, Clone, PartialEq)]

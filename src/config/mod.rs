@@ -24,8 +24,8 @@ pub mod validate;
 
 pub use raw::*;
 
-use error::{ConfigError, ConfigResult};
 use crate::model::Model;
+use error::{ConfigError, ConfigResult};
 
 /// A parsed config document plus the name it goes by.
 #[derive(Debug, Clone)]

@@ -31,8 +31,8 @@ use arrow::datatypes::{DataType, Field, Schema};
 
 use crate::config::RawConfig;
 use crate::io::parquet::with_unit;
-use crate::stats::interval;
 use crate::landing::outcome::{Outcome, PerMode};
+use crate::stats::interval;
 
 /// Confidence level of every interval here.
 pub const ALPHA: f64 = 0.05;

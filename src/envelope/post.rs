@@ -16,8 +16,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::boundary::{self, Point};
 use super::{aggregate, plot, summary, Aggregate};
-use crate::io::folder::{self, FolderLock, Phase, Progress};
 use crate::config::Document;
+use crate::io::folder::{self, FolderLock, Phase, Progress};
 
 /// What the post-processing made.
 pub struct Finished {

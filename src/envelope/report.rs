@@ -20,10 +20,10 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::stats::interval::wilson;
 use super::summary::Summary;
 use super::BinRow;
 use crate::campaign::dispersion::Dispersion;
+use crate::stats::interval::wilson;
 
 /// What the report says of the run besides the summary.
 pub struct RunInfo<'a> {

@@ -10,10 +10,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use super::report::{dispersion_rows, esc, inline_svg, CSS};
-use crate::stats::subset::Estimate;
 use crate::campaign::dispersion::Dispersion;
 use crate::campaign::reliability::{self, Report};
 use crate::campaign::{Campaign, RunOptions};
+use crate::stats::subset::Estimate;
 
 /// Run the subset campaign ([`reliability::run`]) and write its
 /// `report.html`; the page's files follow the tables in the report's list.

@@ -3,11 +3,11 @@
 //! command exit 1 (the run finished, an assertion the user asked for
 //! failed).
 
-use crate::stats::interval;
 use super::BinRow;
 use crate::config::error::{ConfigError, ConfigResult};
 use crate::config::RawRequirements;
 use crate::landing::outcome::Outcome;
+use crate::stats::interval;
 
 /// One requirement, validated.
 #[derive(Debug, Clone, PartialEq)]

@@ -10,10 +10,10 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::stats::interval::clopper_pearson_upper;
 use super::requirements::{judge, parse};
 use super::Aggregate;
 use crate::landing::outcome::{failure_stage_advice, Outcome};
+use crate::stats::interval::clopper_pearson_upper;
 
 /// Drivers listed per mode.
 pub const DRIVERS: usize = 3;

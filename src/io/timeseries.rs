@@ -8,9 +8,9 @@ use arrow::array::{ArrayRef, Float64Array};
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 
-use crate::model::Model;
 use crate::io::parquet as parquet_io;
 use crate::landing::{yaw_pitch_roll, LandingState, MonitorView, Observer, Workspace};
+use crate::model::Model;
 
 /// Named `f64` columns with the unit of each in its name.
 #[derive(Debug, Clone, Default)]

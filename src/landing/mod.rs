@@ -1,7 +1,7 @@
 //! One landing: `simulate(&Model, observer) -> LandingResult`.
 //!
-//! A step is a fixed list of stages, each `inputs ⇒ outputs`
-//! ([`stages`]):
+//! A step is a fixed list of stages, each `inputs ⇒ outputs`, numbered
+//! as their docs in [`stages`] number them:
 //!
 //! 0. `body_frame`: (q, h) ⇒ rotation, angular velocity, reference point;
 //! 1. `contact_transitions`: pad penetration ⇒ which pads are attached,
@@ -9,12 +9,18 @@
 //!    re-attaching is a plastic impact whose loss is booked as damping);
 //! 2. `body_kinematics`: body frame ⇒ thrust, attach and pad points;
 //! 3. `strut_loads`: leg points ⇒ strokes, rates, strut loads, leg forces;
-//! 4. `pad_steps`: strut loads and slopes, pad points ⇒ each free pad's
-//!    implicit step on the ground (`physics::footpad`): end-of-step pad
-//!    velocity, ground forces, the strut loads pad and body receive;
-//! 5. `integrate`: forces ⇒ pads take their solved velocities, the body a
-//!    semi-implicit (symplectic) Euler update;
-//! 6. the [`monitor`]: state ⇒ energy balance, extremes, flags, margins,
+//! 4. `pad_steps` (`pad_step.rs`): strut loads and slopes, pad points ⇒
+//!    each free pad's implicit step on the ground (`physics::footpad`):
+//!    end-of-step pad velocity, ground forces, the strut loads pad and
+//!    body receive;
+//! 5. `body_velocity`: every load but the strut friction ⇒ the body's
+//!    end-of-step velocity and angular momentum;
+//! 6. `friction_locks` (`friction.rs`): the struts' exact Coulomb
+//!    friction with the pads' linear response; stages 4 to 6 repeat in
+//!    rounds until the pads' steps and the friction agree;
+//! 7. `integrate`: the solved velocities ⇒ positions (semi-implicit
+//!    Euler);
+//! 8. the [`monitor`]: state ⇒ energy balance, extremes, flags, margins,
 //!    verdict.
 //!
 //! Guards between the stages end the landing as `numerical_failure`
@@ -22,20 +28,20 @@
 //! the step allocates: per-leg scratch lives in [`Workspace`], sized once
 //! and reusable across landings ([`Workspace::reset`]).
 
+mod friction;
 mod internal_forces;
 pub mod monitor;
 pub mod outcome;
+mod pad_step;
 pub mod stages;
 pub mod state;
 
 pub use monitor::{MonitorView, G0};
 pub use stages::{ATTACH_SPEED_MPS, LIFT_GAP_M};
-pub use state::{
-    initial_state, yaw_pitch_roll, LandingState, LegScratch, Pad, Workspace,
-};
+pub use state::{initial_state, yaw_pitch_roll, LandingState, LegScratch, Pad, Workspace};
 
-use crate::model::Model;
 use crate::landing::outcome::{Energy, LandingResult};
+use crate::model::Model;
 use monitor::Monitor;
 
 /// Something that watches a landing step by step (the time-history

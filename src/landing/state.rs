@@ -10,13 +10,14 @@
 
 use nalgebra::{Matrix2, Matrix3, Rotation3, UnitQuaternion, Vector2, Vector3};
 
-use crate::model::{initial_attitude, Model, PadDynamics};
 use crate::landing::outcome::{Energy, StrutStats};
+use crate::model::{initial_attitude, Model, PadDynamics};
 use crate::physics::body::{composite, MassProps};
 use crate::physics::flexible::MAX_MODES;
 use crate::physics::gear::{LegForces, LegKinematics, LegPoints};
 use crate::physics::soil::{ContactState, GroundRecord, Soil};
 use crate::physics::strut::{StrutLoad, StrutState};
+pub use crate::physics::terrain::Surface;
 
 /// One footpad and its leg's plastic memory.
 #[derive(Debug, Clone, Copy, Default)]
@@ -508,7 +509,7 @@ impl Workspace {
             pad_points: vec![Vector3::zeros(); n],
             grounds: vec![None; n],
             free_grounds: vec![None; n],
-            surface: Surface::new(model),
+            surface: Surface::new(&model.terrain),
             ..Default::default()
         }
     }
@@ -529,7 +530,7 @@ impl Workspace {
         self.grounds.resize(n, None);
         self.free_grounds.clear();
         self.free_grounds.resize(n, None);
-        self.surface = Surface::new(model);
+        self.surface = Surface::new(&model.terrain);
         self.rot = Matrix3::zeros();
         self.omega = Vector3::zeros();
         self.origin = Vector3::zeros();
@@ -547,43 +548,11 @@ impl Workspace {
     }
 }
 
-/// Surface frame: unit normal and two in-plane axes (world).
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Surface {
-    pub n: Vector3<f64>,
-    pub t1: Vector3<f64>,
-    pub t2: Vector3<f64>,
-}
-
-impl Surface {
-    pub fn new(model: &Model) -> Surface {
-        let n = model.terrain.normal();
-        let t1 = model.terrain.downhill();
-        Surface {
-            n,
-            t1,
-            t2: n.cross(&t1),
-        }
-    }
-    /// Height of `p` above the surface plane, m.
-    pub fn height(&self, p: &Vector3<f64>) -> f64 {
-        self.n.dot(p)
-    }
-    /// In-plane coordinates of `p` (downhill, then across), m.
-    pub fn xy(&self, p: &Vector3<f64>) -> Vector2<f64> {
-        Vector2::new(self.t1.dot(p), self.t2.dot(p))
-    }
-    /// World vector of in-plane components `v`.
-    pub fn world(&self, v: &Vector2<f64>) -> Vector3<f64> {
-        self.t1 * v.x + self.t2 * v.y
-    }
-}
-
 /// Build the touchdown state: attitude and velocity as configured, the
 /// lowest footpad just touching the ground (the plane or a rock).
 pub fn initial_state(model: &Model) -> LandingState {
     let l = &model.lander;
-    let surface = Surface::new(model);
+    let surface = Surface::new(&model.terrain);
     let q = initial_attitude(&model.touchdown, &model.terrain.normal());
     let rot = q.to_rotation_matrix();
     let attached = l.pad_dynamics == PadDynamics::Attached;

@@ -16,8 +16,7 @@ const CRATER_STREAM_KEY: u64 = 0x3c8f_0d29_b6e1_47a5;
 /// Most legs a lander may have (fixed-size per-leg scratch).
 pub const MAX_LEGS: usize = 8;
 
-/// Most body clearance points (fixed-size scratch of the clearance watch).
-pub const MAX_CLEARANCE_POINTS: usize = 32;
+pub use crate::physics::clearance::MAX_CLEARANCE_POINTS;
 
 /// Everything one landing needs.
 #[derive(Debug, Clone)]

@@ -6,11 +6,13 @@
 //! here knows about configs, files or campaigns.
 
 pub mod body;
+pub mod clearance;
 pub mod filter;
 pub mod flexible;
 pub mod footpad;
 pub mod gear;
 pub mod lander;
+pub mod pad_shape;
 pub mod soil;
 pub mod stability;
 pub mod step_limit;

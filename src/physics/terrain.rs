@@ -286,6 +286,43 @@ impl Terrain {
     }
 }
 
+/// The surface frame: the plane's unit normal and two in-plane axes
+/// (world): downhill, then across.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Surface {
+    /// Unit normal.
+    pub n: Vector3<f64>,
+    /// Downhill in-plane axis.
+    pub t1: Vector3<f64>,
+    /// Across-slope in-plane axis, `n × t1`.
+    pub t2: Vector3<f64>,
+}
+
+impl Surface {
+    /// The frame of `terrain`'s plane.
+    pub fn new(terrain: &Terrain) -> Surface {
+        let n = terrain.normal();
+        let t1 = terrain.downhill();
+        Surface {
+            n,
+            t1,
+            t2: n.cross(&t1),
+        }
+    }
+    /// Height of `p` above the surface plane, m.
+    pub fn height(&self, p: &Vector3<f64>) -> f64 {
+        self.n.dot(p)
+    }
+    /// In-plane coordinates of `p` (downhill, then across), m.
+    pub fn xy(&self, p: &Vector3<f64>) -> Vector2<f64> {
+        Vector2::new(self.t1.dot(p), self.t2.dot(p))
+    }
+    /// World vector of in-plane components `v`.
+    pub fn world(&self, v: &Vector2<f64>) -> Vector3<f64> {
+        self.t1 * v.x + self.t2 * v.y
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -495,7 +495,10 @@ mod tests {
                 seed: 7,
                 noisy: false,
             };
-            let found = run(&s, &xs, |pts| Ok::<_, std::convert::Infallible>(pts.iter().map(|z| fails(*z)).collect())).unwrap();
+            let found = run(&s, &xs, |pts| {
+                Ok::<_, std::convert::Infallible>(pts.iter().map(|z| fails(*z)).collect())
+            })
+            .unwrap();
             let c = &found.contours[0].1;
             let ys: Vec<f64> = c.iter().map(|c| c.critical).collect();
             let d = mean_distance(&ys, &xs, &truth);
@@ -541,13 +544,14 @@ mod tests {
         };
         let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(11);
         let found = run(&s, &xs, |pts| {
-            Ok::<_, std::convert::Infallible>(pts
-                .iter()
-                .map(|z| {
-                    let p = crate::stats::normal::normal_cdf((z[1] - g(z[0])) / sigma);
-                    rng.random::<f64>() < p
-                })
-                .collect())
+            Ok::<_, std::convert::Infallible>(
+                pts.iter()
+                    .map(|z| {
+                        let p = crate::stats::normal::normal_cdf((z[1] - g(z[0])) / sigma);
+                        rng.random::<f64>() < p
+                    })
+                    .collect(),
+            )
         })
         .unwrap();
         for (level, c) in &found.contours {

@@ -98,7 +98,9 @@ fn blank_literals(text: &str) -> String {
             i += 1;
         } else if c == '\'' && is_char_literal(&b, i) {
             let end = if b[i + 1] == '\\' {
-                (i + 3..b.len()).find(|&j| b[j] == '\'').unwrap_or(b.len() - 1)
+                (i + 3..b.len())
+                    .find(|&j| b[j] == '\'')
+                    .unwrap_or(b.len() - 1)
             } else {
                 i + 2
             };
@@ -159,7 +161,11 @@ pub fn code_of(text: &str) -> String {
                 _ => {}
             }
         }
-        out.extend(item[..end].chars().map(|c| if c == '\n' { '\n' } else { ' ' }));
+        out.extend(
+            item[..end]
+                .chars()
+                .map(|c| if c == '\n' { '\n' } else { ' ' }),
+        );
         rest = &item[end..];
     }
     out.push_str(rest);
