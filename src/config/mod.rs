@@ -16,6 +16,7 @@ pub mod gear;
 pub mod model;
 pub mod raw;
 pub mod raw_gear;
+pub mod raw_ground;
 pub mod slots;
 pub mod soil;
 pub mod study;

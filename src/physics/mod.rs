@@ -5,6 +5,7 @@
 //! lander parameters they act on. Plain functions of plain data; nothing
 //! here knows about configs, files or campaigns.
 
+pub mod bearing;
 pub mod body;
 pub mod clearance;
 pub mod filter;
