@@ -69,152 +69,8 @@ pub(super) fn friction_locks(
     for pass in 0..if any { CONTACT_PASSES } else { 0 } {
         body.vel = ws.body_vel;
         body.omega = body.inv_inertia * ws.body_h;
-        for (i, leg) in model.lander.legs.iter().enumerate() {
-            let l = &mut ws.legs[i];
-            if !l.active {
-                continue;
-            }
-            l.pad_vel = l.pad_solved_vel;
-            l.engage_impulse = Vector3::zeros();
-            l.touch_inv_mass = 0.0;
-            // A pad sliding on rigid ground touches it in the sweeps
-            // (below) like a free one, its step's impulse their warm start.
-            let touching = l.hard_ground && l.pad_response == PadResponse::Sliding;
-            if touching {
-                l.pad_response = PadResponse::Free;
-                l.engage_impulse = l.ground_impulse;
-            }
-            // The direction the sliding pad's ground impulse grows along.
-            let n = l.ground.n;
-            let normal = n.dot(&l.ground_impulse);
-            let friction = l.ground_impulse - n * normal;
-            let slide = if friction.norm() > 0.0 {
-                n + friction.normalize() * l.cone.0
-            } else {
-                n
-            };
-            l.pad_delassus =
-                l.pad_response
-                    .matrix(&l.pad_w, &l.ground, l.hard_ground, &slide, l.pad_soil_slope);
-            if !touching && l.pad_response == PadResponse::Free {
-                // A pad the set released gives back its step's ground
-                // impulse: it moves as a free pad, and the body takes what
-                // its struts answer to that.
-                let release = -(l.pad_w * l.ground_impulse);
-                body.take(l.body_impulse(0, 0.0, &release, dt));
-                l.pad_vel += release;
-            }
-            if l.pad_response == PadResponse::Free && l.hard_ground {
-                // A free pad on rigid ground: the sweeps hold it at the
-                // surface with a ground impulse of its own, a contact row
-                // (complementary: no impulse, or no penetration; the
-                // friction sticks it within the cone or slips on it).
-                let t = Matrix3x2::from_columns(&[l.ground.t1, l.ground.t2]);
-                let wnn = n.dot(&(l.pad_w * n));
-                let tangent = (t.transpose() * l.pad_w * t).try_inverse();
-                if let (true, Some(tangent)) = (wnn > 0.0, tangent) {
-                    l.touch_inv_mass = wnn;
-                    l.touch_tangent_mass = tangent;
-                    l.touch_tangent_w = t.transpose() * l.pad_w * t;
-                }
-            }
-            for j in 0..3 {
-                let cap = leg.struts[j].friction_n * dt;
-                if cap <= 0.0 {
-                    l.friction_impulse[j] = 0.0;
-                    continue;
-                }
-                let gp = l.gradients[j];
-                let dv = l.pad_delassus * gp;
-                let (f, t) = l.body_impulse(j, 1.0, &dv, dt);
-                l.row_inverse_mass[j] = gp.dot(&dv)
-                    + l.body_force_dir[j].dot(&f) * body.inv_mass
-                    + l.body_moment_dir[j].dot(&(body.inv_inertia * t));
-                let lambda = l.friction_impulse[j].clamp(-cap, cap);
-                l.friction_impulse[j] = lambda;
-                // The body takes λ; the pad the change from what its step
-                // knew, and the body what the pad's struts answer to it.
-                let moved = dv * (lambda - l.pad_known_friction[j]);
-                body.take(l.body_impulse(j, lambda, &moved, dt));
-                l.pad_vel += moved;
-            }
-        }
-        let mut converged = false;
-        let mut last_sweep_change = 0.0;
-        // Sweeps whose correction grows past `DIVERGING` times the least
-        // one since the last direct solve are diverging (a sliding pad's
-        // response far from symmetric): the direct solve takes over.
-        let (mut least, mut last_direct) = (f64::INFINITY, 0);
-        for sweep in 0..FRICTION_SWEEPS {
-            let diverging = last_sweep_change > DIVERGING * least && sweep >= last_direct + 3;
-            if sweep > 0 && (sweep % DIRECT_SOLVE_EVERY == 0 || diverging) {
-                let _ = super::internal_forces::solve_held(model, ws, &mut body);
-                (least, last_direct) = (f64::INFINITY, sweep);
-            }
-            // The largest stroke-rate correction of the sweep, m/s.
-            let mut change = 0.0_f64;
-            for (i, leg) in model.lander.legs.iter().enumerate() {
-                let l = &mut ws.legs[i];
-                if !l.active {
-                    continue;
-                }
-                if l.touch_inv_mass > 0.0 {
-                    // The touch row. Normal: the end-of-step depth at most
-                    // `max(d, 0)`, i.e. `nᵀv ≥ min(d, 0)/dt`, `λₙ ≥ 0`.
-                    // Tangential: the impulse that stops the pad's slip if
-                    // it lies in the cone `|P_t| ≤ μ λₙ`, else the one on
-                    // the cone opposite the slip it leaves.
-                    let n = l.ground.n;
-                    let t = Matrix3x2::from_columns(&[l.ground.t1, l.ground.t2]);
-                    let short = l.depth_m.min(0.0) / dt - n.dot(&l.pad_vel);
-                    let old_n = n.dot(&l.engage_impulse);
-                    let new_n = (old_n + short / l.touch_inv_mass).max(0.0);
-                    let slip = t.transpose() * (l.pad_vel + l.pad_w * n * (new_n - old_n));
-                    let old_t = t.transpose() * l.engage_impulse;
-                    let stick = old_t - l.touch_tangent_mass * slip;
-                    let cone = l.cone_impulse(new_n);
-                    let new_t = if stick.norm() > cone {
-                        // The slip without friction, and the impulse on
-                        // the cone exactly opposite the slip it leaves.
-                        let w = l.touch_tangent_w;
-                        slip_on_cone(&w, &(slip - w * old_t), cone)
-                    } else {
-                        stick
-                    };
-                    let d = n * (new_n - old_n) + t * (new_t - old_t);
-                    if d != Vector3::zeros() {
-                        let dv = l.pad_w * d;
-                        body.take(l.body_impulse(0, 0.0, &dv, dt));
-                        l.pad_vel += dv;
-                        l.engage_impulse += d;
-                        change = change.max(dv.norm());
-                    }
-                }
-                for j in 0..3 {
-                    let cap = leg.struts[j].friction_n * dt;
-                    if cap <= 0.0 {
-                        continue;
-                    }
-                    let rate = l.stroke_rate(j, &body.vel, &body.omega);
-                    let old = l.friction_impulse[j];
-                    let new = (old + rate / l.row_inverse_mass[j]).clamp(-cap, cap);
-                    let d = new - old;
-                    if d != 0.0 {
-                        l.friction_impulse[j] = new;
-                        let dv = l.pad_delassus * l.gradients[j] * d;
-                        body.take(l.body_impulse(j, d, &dv, dt));
-                        l.pad_vel += dv;
-                    }
-                    change = change.max(d.abs() * l.row_inverse_mass[j]);
-                }
-            }
-            last_sweep_change = change;
-            least = least.min(change);
-            if change <= FRICTION_RATE_TOLERANCE_MPS {
-                converged = true;
-                break;
-            }
-        }
+        start_pass(model, ws, &mut body, dt);
+        let (converged, last_sweep_change) = sweep_rows(model, ws, &mut body, dt);
         super::internal_forces::relax(model, ws, &mut body);
         // Indeterminate supports (four legs held) converge slowly along
         // their redundant mode: what a held strut may creep bounds what is
@@ -229,34 +85,214 @@ pub(super) fn friction_locks(
         }
         // Does the set stand? (After the last pass the set solved for is
         // kept: a change now would leave no pass to solve it.)
-        if pass + 1 == CONTACT_PASSES {
-            break;
-        }
-        let mut changed = false;
-        for l in ws.legs.iter_mut().filter(|l| l.active) {
-            let impulse = l.ground_impulse_with_friction();
-            let n = l.ground.n;
-            let normal = n.dot(&impulse);
-            let next = match l.pad_response {
-                PadResponse::Stuck | PadResponse::Sliding if normal < 0.0 => PadResponse::Free,
-                PadResponse::Stuck if (impulse - n * normal).norm() > l.cone_impulse(normal) => {
-                    PadResponse::Sliding
-                }
-                // (A free pad on rigid ground has its touch row: `W` is
-                // positive definite; a sliding one became one.)
-                same => same,
-            };
-            if next != l.pad_response {
-                l.pad_response = next;
-                changed = true;
-            }
-        }
-        if !changed {
+        if pass + 1 == CONTACT_PASSES || !contact_set_changed(ws) {
             break;
         }
     }
-    // The friction's share of the strut loads, its work, and the body's
-    // end-of-step motion.
+    book_friction(model, ws, &body, dt);
+    ws.body_vel = body.vel;
+    // The angular momentum of the solved rate (impulses included).
+    ws.body_h = ws.rot * s.props.inertia * ws.rot.transpose() * body.omega;
+    Ok(())
+}
+
+/// One pass's start: each active pad's response in its contact (its
+/// Delassus matrix; a released pad's ground impulse given back; a free pad
+/// on rigid ground's touch row), and each strut row's inverse mass and
+/// warm start, the body and pad moved by it.
+fn start_pass(model: &Model, ws: &mut Workspace, body: &mut BodyMotion, dt: f64) {
+    for (i, leg) in model.lander.legs.iter().enumerate() {
+        let l = &mut ws.legs[i];
+        if !l.active {
+            continue;
+        }
+        l.pad_vel = l.pad_solved_vel;
+        l.engage_impulse = Vector3::zeros();
+        l.touch_inv_mass = 0.0;
+        // A pad sliding on rigid ground touches it in the sweeps
+        // (below) like a free one, its step's impulse their warm start.
+        let touching = l.hard_ground && l.pad_response == PadResponse::Sliding;
+        if touching {
+            l.pad_response = PadResponse::Free;
+            l.engage_impulse = l.ground_impulse;
+        }
+        // The direction the sliding pad's ground impulse grows along.
+        let n = l.ground.n;
+        let normal = n.dot(&l.ground_impulse);
+        let friction = l.ground_impulse - n * normal;
+        let slide = if friction.norm() > 0.0 {
+            n + friction.normalize() * l.cone.0
+        } else {
+            n
+        };
+        l.pad_delassus =
+            l.pad_response
+                .matrix(&l.pad_w, &l.ground, l.hard_ground, &slide, l.pad_soil_slope);
+        if !touching && l.pad_response == PadResponse::Free {
+            // A pad the set released gives back its step's ground
+            // impulse: it moves as a free pad, and the body takes what
+            // its struts answer to that.
+            let release = -(l.pad_w * l.ground_impulse);
+            body.take(l.body_impulse(0, 0.0, &release, dt));
+            l.pad_vel += release;
+        }
+        if l.pad_response == PadResponse::Free && l.hard_ground {
+            // A free pad on rigid ground: the sweeps hold it at the
+            // surface with a ground impulse of its own, a contact row
+            // (complementary: no impulse, or no penetration; the
+            // friction sticks it within the cone or slips on it).
+            let t = Matrix3x2::from_columns(&[l.ground.t1, l.ground.t2]);
+            let wnn = n.dot(&(l.pad_w * n));
+            let tangent = (t.transpose() * l.pad_w * t).try_inverse();
+            if let (true, Some(tangent)) = (wnn > 0.0, tangent) {
+                l.touch_inv_mass = wnn;
+                l.touch_tangent_mass = tangent;
+                l.touch_tangent_w = t.transpose() * l.pad_w * t;
+            }
+        }
+        for j in 0..3 {
+            let cap = leg.struts[j].friction_n * dt;
+            if cap <= 0.0 {
+                l.friction_impulse[j] = 0.0;
+                continue;
+            }
+            let gp = l.gradients[j];
+            let dv = l.pad_delassus * gp;
+            let (f, t) = l.body_impulse(j, 1.0, &dv, dt);
+            l.row_inverse_mass[j] = gp.dot(&dv)
+                + l.body_force_dir[j].dot(&f) * body.inv_mass
+                + l.body_moment_dir[j].dot(&(body.inv_inertia * t));
+            let lambda = l.friction_impulse[j].clamp(-cap, cap);
+            l.friction_impulse[j] = lambda;
+            // The body takes λ; the pad the change from what its step
+            // knew, and the body what the pad's struts answer to it.
+            let moved = dv * (lambda - l.pad_known_friction[j]);
+            body.take(l.body_impulse(j, lambda, &moved, dt));
+            l.pad_vel += moved;
+        }
+    }
+}
+
+/// The projected Gauss–Seidel sweeps over the touch rows and the strut
+/// rows, with a direct solve of the held rows every
+/// [`DIRECT_SOLVE_EVERY`] sweeps or on divergence: whether the sweeps
+/// converged, and the last sweep's largest stroke-rate correction, m/s.
+fn sweep_rows(model: &Model, ws: &mut Workspace, body: &mut BodyMotion, dt: f64) -> (bool, f64) {
+    let mut converged = false;
+    let mut last_sweep_change = 0.0;
+    // Sweeps whose correction grows past `DIVERGING` times the least
+    // one since the last direct solve are diverging (a sliding pad's
+    // response far from symmetric): the direct solve takes over.
+    let (mut least, mut last_direct) = (f64::INFINITY, 0);
+    for sweep in 0..FRICTION_SWEEPS {
+        let diverging = last_sweep_change > DIVERGING * least && sweep >= last_direct + 3;
+        if sweep > 0 && (sweep % DIRECT_SOLVE_EVERY == 0 || diverging) {
+            let _ = super::internal_forces::solve_held(model, ws, body);
+            (least, last_direct) = (f64::INFINITY, sweep);
+        }
+        // The largest stroke-rate correction of the sweep, m/s.
+        let mut change = 0.0_f64;
+        for (i, leg) in model.lander.legs.iter().enumerate() {
+            let l = &mut ws.legs[i];
+            if !l.active {
+                continue;
+            }
+            if l.touch_inv_mass > 0.0 {
+                change = change.max(touch_row(l, body, dt));
+            }
+            for j in 0..3 {
+                let cap = leg.struts[j].friction_n * dt;
+                if cap <= 0.0 {
+                    continue;
+                }
+                let rate = l.stroke_rate(j, &body.vel, &body.omega);
+                let old = l.friction_impulse[j];
+                let new = (old + rate / l.row_inverse_mass[j]).clamp(-cap, cap);
+                let d = new - old;
+                if d != 0.0 {
+                    l.friction_impulse[j] = new;
+                    let dv = l.pad_delassus * l.gradients[j] * d;
+                    body.take(l.body_impulse(j, d, &dv, dt));
+                    l.pad_vel += dv;
+                }
+                change = change.max(d.abs() * l.row_inverse_mass[j]);
+            }
+        }
+        last_sweep_change = change;
+        least = least.min(change);
+        if change <= FRICTION_RATE_TOLERANCE_MPS {
+            converged = true;
+            break;
+        }
+    }
+    (converged, last_sweep_change)
+}
+
+/// A touch row of a pad on rigid ground: the velocity change of its
+/// correction, m/s (0 when none).
+fn touch_row(l: &mut super::LegScratch, body: &mut BodyMotion, dt: f64) -> f64 {
+    // The touch row. Normal: the end-of-step depth at most
+    // `max(d, 0)`, i.e. `nᵀv ≥ min(d, 0)/dt`, `λₙ ≥ 0`.
+    // Tangential: the impulse that stops the pad's slip if
+    // it lies in the cone `|P_t| ≤ μ λₙ`, else the one on
+    // the cone opposite the slip it leaves.
+    let n = l.ground.n;
+    let t = Matrix3x2::from_columns(&[l.ground.t1, l.ground.t2]);
+    let short = l.depth_m.min(0.0) / dt - n.dot(&l.pad_vel);
+    let old_n = n.dot(&l.engage_impulse);
+    let new_n = (old_n + short / l.touch_inv_mass).max(0.0);
+    let slip = t.transpose() * (l.pad_vel + l.pad_w * n * (new_n - old_n));
+    let old_t = t.transpose() * l.engage_impulse;
+    let stick = old_t - l.touch_tangent_mass * slip;
+    let cone = l.cone_impulse(new_n);
+    let new_t = if stick.norm() > cone {
+        // The slip without friction, and the impulse on
+        // the cone exactly opposite the slip it leaves.
+        let w = l.touch_tangent_w;
+        slip_on_cone(&w, &(slip - w * old_t), cone)
+    } else {
+        stick
+    };
+    let d = n * (new_n - old_n) + t * (new_t - old_t);
+    if d != Vector3::zeros() {
+        let dv = l.pad_w * d;
+        body.take(l.body_impulse(0, 0.0, &dv, dt));
+        l.pad_vel += dv;
+        l.engage_impulse += d;
+        return dv.norm();
+    }
+    0.0
+}
+
+/// Release a stuck or sliding pad whose ground would have to pull, and
+/// let a stuck pad whose impulse left its cone slide: whether the set
+/// changed.
+fn contact_set_changed(ws: &mut Workspace) -> bool {
+    let mut changed = false;
+    for l in ws.legs.iter_mut().filter(|l| l.active) {
+        let impulse = l.ground_impulse_with_friction();
+        let n = l.ground.n;
+        let normal = n.dot(&impulse);
+        let next = match l.pad_response {
+            PadResponse::Stuck | PadResponse::Sliding if normal < 0.0 => PadResponse::Free,
+            PadResponse::Stuck if (impulse - n * normal).norm() > l.cone_impulse(normal) => {
+                PadResponse::Sliding
+            }
+            // (A free pad on rigid ground has its touch row: `W` is
+            // positive definite; a sliding one became one.)
+            same => same,
+        };
+        if next != l.pad_response {
+            l.pad_response = next;
+            changed = true;
+        }
+    }
+    changed
+}
+
+/// The friction's share of the strut loads and of the body's force, its
+/// work, and the ground's impulse and work at the solved velocities.
+fn book_friction(model: &Model, ws: &mut Workspace, body: &BodyMotion, dt: f64) {
     for (i, leg) in model.lander.legs.iter().enumerate() {
         let l = &mut ws.legs[i];
         if !l.active {
@@ -303,10 +339,6 @@ pub(super) fn friction_locks(
             l.soil_tangential_n = l.ground.xy(&tangential) / dt;
         }
     }
-    ws.body_vel = body.vel;
-    // The angular momentum of the solved rate (impulses included).
-    ws.body_h = ws.rot * s.props.inertia * ws.rot.transpose() * body.omega;
-    Ok(())
 }
 
 /// Most projected Gauss–Seidel sweeps of the strut friction.

@@ -90,64 +90,81 @@ fn contact_transitions(
             // or sliding on rigid ground with no load stays a free pad.
             let off = depth < floor - OFF_FLOOR_M;
             if unloaded && rate < 0.0 && off && lifted {
-                // Close the strut work trapezoid at the current strokes.
-                let leg = &model.lander.legs[i];
-                let at = |b: &Vector3<f64>| origin + rot * b;
-                let vel = |p: Vector3<f64>| s.vel + omega.cross(&(p - s.pos));
-                let (main, drag) = (
-                    at(&leg.main_upper_m),
-                    [at(&leg.drag_upper_m[0]), at(&leg.drag_upper_m[1])],
+                let books = (
+                    &mut *energy,
+                    strut_stats.as_deref_mut().map(|st| &mut st[i]),
                 );
-                let points = LegPoints {
-                    main,
-                    drag,
-                    pad: pad.pos,
-                    main_v: vel(main),
-                    drag_v: [vel(drag[0]), vel(drag[1])],
-                    pad_v: pad.vel,
-                };
-                let kin = gear::kinematics(leg, &points);
-                let hist = &mut ws.history[i];
-                if hist.valid {
-                    // The ground's and the strut friction's work over the
-                    // last step (see book_work).
-                    energy.soil_j -= hist.ground_work_j.0;
-                    energy.friction_j -= hist.ground_work_j.1;
-                    energy.damping_j += hist.friction_work_j.iter().sum::<f64>();
-                    let work = hist.strut_work(&kin.rate_mps, model.sim.dt_s);
-                    book_struts(
-                        &work,
-                        energy,
-                        strut_stats.as_deref_mut().map(|st| &mut st[i]),
-                    );
-                }
-                hist.valid = false;
-                // Attach: a plastic impact of the pad with its body point.
-                let (ke0, _) = mechanical_energy(model, s, &omega);
-                let mp = model.lander.pad_mass_kg;
-                let m0 = s.props.mass_kg;
-                let m1 = m0 + mp;
-                let pos1 = (s.pos * m0 + pad.pos * mp) / m1;
-                let vel1 = (s.vel * m0 + pad.vel * mp) / m1;
-                let h1 = s.h
-                    + (s.pos - pos1).cross(&(s.vel * m0))
-                    + (pad.pos - pos1).cross(&(pad.vel * mp));
-                s.pads[i].attached = true;
-                s.pads[i].rel_b = rot.transpose() * (pad.pos - origin);
-                s.props = props_of(model, s);
-                s.pos = origin + rot * s.props.cg_m;
-                debug_assert!((s.pos - pos1).norm() < 1e-9);
-                s.vel = vel1;
-                s.h = h1;
-                omega = omega_of(s, &rot);
-                let (ke1, _) = mechanical_energy(model, s, &omega);
-                energy.damping_j += ke0 - ke1;
-                ws.legs[i].active = false;
-                ws.free_grounds[i] = None;
+                attach(model, s, ws, i, (&rot, origin), &mut omega, books);
             }
         }
     }
     ws.omega = omega;
+}
+
+/// A free pad off the floor and moving with its body point attaches: the
+/// strut work trapezoid closed at the current strokes (and the ground's and
+/// the friction's last work), then a plastic impact of the pad with its
+/// body point, its kinetic-energy loss booked as damping.
+fn attach(
+    model: &Model,
+    s: &mut LandingState,
+    ws: &mut Workspace,
+    i: usize,
+    (rot, origin): (&Matrix3<f64>, Vector3<f64>),
+    omega: &mut Vector3<f64>,
+    (energy, strut_stats): (&mut Energy, Option<&mut [StrutStats; 3]>),
+) {
+    let pad = s.pads[i];
+    let rot = *rot;
+    let omega_now = *omega;
+    // Close the strut work trapezoid at the current strokes.
+    let leg = &model.lander.legs[i];
+    let at = |b: &Vector3<f64>| origin + rot * b;
+    let vel = |p: Vector3<f64>| s.vel + omega_now.cross(&(p - s.pos));
+    let (main, drag) = (
+        at(&leg.main_upper_m),
+        [at(&leg.drag_upper_m[0]), at(&leg.drag_upper_m[1])],
+    );
+    let points = LegPoints {
+        main,
+        drag,
+        pad: pad.pos,
+        main_v: vel(main),
+        drag_v: [vel(drag[0]), vel(drag[1])],
+        pad_v: pad.vel,
+    };
+    let kin = gear::kinematics(leg, &points);
+    let hist = &mut ws.history[i];
+    if hist.valid {
+        // The ground's and the strut friction's work over the
+        // last step (see book_work).
+        energy.soil_j -= hist.ground_work_j.0;
+        energy.friction_j -= hist.ground_work_j.1;
+        energy.damping_j += hist.friction_work_j.iter().sum::<f64>();
+        let work = hist.strut_work(&kin.rate_mps, model.sim.dt_s);
+        book_struts(&work, energy, strut_stats);
+    }
+    hist.valid = false;
+    // Attach: a plastic impact of the pad with its body point.
+    let (ke0, _) = mechanical_energy(model, s, &omega_now);
+    let mp = model.lander.pad_mass_kg;
+    let m0 = s.props.mass_kg;
+    let m1 = m0 + mp;
+    let pos1 = (s.pos * m0 + pad.pos * mp) / m1;
+    let vel1 = (s.vel * m0 + pad.vel * mp) / m1;
+    let h1 = s.h + (s.pos - pos1).cross(&(s.vel * m0)) + (pad.pos - pos1).cross(&(pad.vel * mp));
+    s.pads[i].attached = true;
+    s.pads[i].rel_b = rot.transpose() * (pad.pos - origin);
+    s.props = props_of(model, s);
+    s.pos = origin + rot * s.props.cg_m;
+    debug_assert!((s.pos - pos1).norm() < 1e-9);
+    s.vel = vel1;
+    s.h = h1;
+    *omega = omega_of(s, &rot);
+    let (ke1, _) = mechanical_energy(model, s, omega);
+    energy.damping_j += ke0 - ke1;
+    ws.legs[i].active = false;
+    ws.free_grounds[i] = None;
 }
 
 /// The ground under a pad at `p`: the soil (the plane, or a crater's bowl

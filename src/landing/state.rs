@@ -256,6 +256,17 @@ pub enum PadResponse {
 }
 
 impl PadResponse {
+    /// How the pad left its step: off the ground, sliding or stuck.
+    pub fn after(step: &crate::physics::footpad::PadStep) -> PadResponse {
+        if step.normal_n <= 0.0 {
+            PadResponse::Free
+        } else if step.slipping {
+            PadResponse::Sliding
+        } else {
+            PadResponse::Stuck
+        }
+    }
+
     /// The pad's velocity change per unit impulse given its Delassus
     /// matrix `w` on the surface `s`: on rigid ground (`hard`) a sliding
     /// pad keeps its normal velocity and a stuck one all of it; on soil the

@@ -6,7 +6,7 @@
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
-use super::terrain::{Surface, Terrain};
+use super::terrain::{Crater, Surface, Terrain};
 
 /// Most body clearance points (the watch keeps them on the stack).
 pub const MAX_CLEARANCE_POINTS: usize = 32;
@@ -87,101 +87,151 @@ pub fn body_clearance(
             .filter(|(_, c)| (c.xy_m - centre).norm() < reach + 0.75 * c.diameter_m)
             .map(|(k, _)| k),
     );
-    let near_craters = || near.iter().map(|&k| &terrain.craters[k]);
-    let soil_at = |xy: &Vector2<f64>| Terrain::soil_surface_among(near_craters(), xy).0;
+    let body = Body {
+        at,
+        centre,
+        reach,
+        lowest: at.iter().map(|p| p.1).fold(f64::INFINITY, f64::min),
+        terrain,
+        near,
+    };
     // The soil under each point: the plane, or the craters' surface.
     let mut clearance = f64::INFINITY;
     for &(xy, z) in at {
         let soil = if terrain.craters.is_empty() {
             0.0
         } else {
-            soil_at(&xy)
+            body.soil_at(&xy)
         };
         clearance = clearance.min(z - soil);
     }
-    let lowest = at.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
     let base = BasePlane::new(*base_z, (origin, rot), surface);
-    let mut tallest = 0.0_f64;
     let mut built = false;
-    for rock in terrain.rocks_near(centre.x, reach) {
-        let off_centre = (rock.xy_m - centre).norm();
-        let under_body = off_centre <= reach;
-        if under_body {
-            tallest = tallest.max(rock.height_m);
-        }
-        if lowest - rock.height_m >= clearance.min(known)
-            || off_centre > reach + 0.5 * rock.diameter_m
-        {
-            continue;
-        }
-        // The points over the rock's top.
-        for &(xy, z) in at {
-            if let Some(top) = rock.top_at(&xy) {
-                clearance = clearance.min(z - top);
-            }
-        }
-        let least = clearance.min(known);
-        if !under_body
-            || lowest - rock.height_m >= least
-            || base.is_some_and(|b| b.at(&rock.xy_m) - rock.height_m - ROUNDING_M >= least)
-        {
-            continue;
-        }
-        if !built {
-            underside.build(at);
-            built = true;
-        }
-        clearance = clearance.min(underside.at(&rock.xy_m) - rock.height_m);
-    }
-    // A crater's rim crest between the points: its arc within the points'
-    // circle, sampled under the underside. The soil stands nowhere higher
-    // than the rims of the craters near the body added.
-    let rims: f64 = near_craters().map(|c| c.rim_height_m).sum();
-    if lowest - rims >= clearance.min(known) {
+    let tallest = body.rocks(base, underside, &mut built, &mut clearance, known);
+    // The soil stands nowhere higher than the rims of the craters near the
+    // body added.
+    let rims: f64 = body.near_craters().map(|c| c.rim_height_m).sum();
+    if body.lowest - rims >= clearance.min(known) {
         return (clearance, tallest);
     }
     if !built {
         underside.build(at);
     }
     underside.keep_faces(at);
-    for crater in near_craters() {
-        let radius = 0.5 * crater.diameter_m;
-        let Some(arc) = CrestArc::new(crater.xy_m, radius, centre, reach) else {
-            continue;
-        };
-        // The crest stands its rim height above the plane unless another
-        // crater's rim or bowl reaches it; the soil on it stands no higher
-        // than `highest`.
-        let alone = near_craters().all(|o| {
-            std::ptr::eq(o, crater) || (o.xy_m - crater.xy_m).norm() >= radius + 0.75 * o.diameter_m
-        });
-        let highest = if alone { crater.rim_height_m } else { rims };
-        if lowest - highest >= clearance.min(known) {
-            continue;
-        }
-        // The face the last sample was on bounds the underside at the
-        // next from below: a sample it holds high enough is skipped.
-        let mut face = None;
-        for x in arc {
-            if let Some(k) = face {
-                let bound = underside.plane(k, &x) - FACE_TOLERANCE_M - ROUNDING_M;
-                if bound - highest >= clearance.min(known) {
-                    continue;
+    (body.crests(underside, rims, clearance, known), tallest)
+}
+
+/// The body over the ground as the watch sees it: its clearance points
+/// (plane coordinates and height), its circle, its lowest point, and the
+/// craters near it.
+struct Body<'a> {
+    at: &'a [(Vector2<f64>, f64)],
+    centre: Vector2<f64>,
+    reach: f64,
+    lowest: f64,
+    terrain: &'a Terrain,
+    near: &'a [usize],
+}
+
+impl Body<'_> {
+    fn near_craters(&self) -> impl Iterator<Item = &Crater> + '_ {
+        self.near.iter().map(|&k| &self.terrain.craters[k])
+    }
+
+    /// The soil's height at `xy` (the plane and the craters near the body).
+    fn soil_at(&self, xy: &Vector2<f64>) -> f64 {
+        Terrain::soil_surface_among(self.near_craters(), xy).0
+    }
+
+    /// The rocks: each point over a rock's top, and the underside (built
+    /// once, when a rock needs it) over the apex of each rock under the
+    /// body; lowers `clearance`, returns the tallest rock under the body.
+    fn rocks(
+        &self,
+        base: Option<BasePlane>,
+        underside: &mut Underside,
+        built: &mut bool,
+        clearance: &mut f64,
+        known: f64,
+    ) -> f64 {
+        let mut tallest = 0.0_f64;
+        for rock in self.terrain.rocks_near(self.centre.x, self.reach) {
+            let off_centre = (rock.xy_m - self.centre).norm();
+            let under_body = off_centre <= self.reach;
+            if under_body {
+                tallest = tallest.max(rock.height_m);
+            }
+            if self.lowest - rock.height_m >= clearance.min(known)
+                || off_centre > self.reach + 0.5 * rock.diameter_m
+            {
+                continue;
+            }
+            // The points over the rock's top.
+            for &(xy, z) in self.at {
+                if let Some(top) = rock.top_at(&xy) {
+                    *clearance = clearance.min(z - top);
                 }
             }
-            let (under, on) = underside.at_face(&x);
-            face = on.or(face);
-            if under.is_finite() && under - highest < clearance.min(known) {
-                let soil = if alone {
-                    crater.rim_height_m
-                } else {
-                    soil_at(&x)
-                };
-                clearance = clearance.min(under - soil);
+            let least = clearance.min(known);
+            if !under_body
+                || self.lowest - rock.height_m >= least
+                || base.is_some_and(|b| b.at(&rock.xy_m) - rock.height_m - ROUNDING_M >= least)
+            {
+                continue;
+            }
+            if !*built {
+                underside.build(self.at);
+                *built = true;
+            }
+            *clearance = clearance.min(underside.at(&rock.xy_m) - rock.height_m);
+        }
+        tallest
+    }
+
+    /// A crater's rim crest between the points: its arc within the points'
+    /// circle, sampled under the underside (its faces kept); the soil
+    /// stands nowhere higher than `rims`. Returns `clearance` lowered.
+    fn crests(&self, underside: &Underside, rims: f64, mut clearance: f64, known: f64) -> f64 {
+        for crater in self.near_craters() {
+            let radius = 0.5 * crater.diameter_m;
+            let Some(arc) = CrestArc::new(crater.xy_m, radius, self.centre, self.reach) else {
+                continue;
+            };
+            // The crest stands its rim height above the plane unless another
+            // crater's rim or bowl reaches it; the soil on it stands no higher
+            // than `highest`.
+            let alone = self.near_craters().all(|o| {
+                std::ptr::eq(o, crater)
+                    || (o.xy_m - crater.xy_m).norm() >= radius + 0.75 * o.diameter_m
+            });
+            let highest = if alone { crater.rim_height_m } else { rims };
+            if self.lowest - highest >= clearance.min(known) {
+                continue;
+            }
+            // The face the last sample was on bounds the underside at the
+            // next from below: a sample it holds high enough is skipped.
+            let mut face = None;
+            for x in arc {
+                if let Some(k) = face {
+                    let bound = underside.plane(k, &x) - FACE_TOLERANCE_M - ROUNDING_M;
+                    if bound - highest >= clearance.min(known) {
+                        continue;
+                    }
+                }
+                let (under, on) = underside.at_face(&x);
+                face = on.or(face);
+                if under.is_finite() && under - highest < clearance.min(known) {
+                    let soil = if alone {
+                        crater.rim_height_m
+                    } else {
+                        self.soil_at(&x)
+                    };
+                    clearance = clearance.min(under - soil);
+                }
             }
         }
+        clearance
     }
-    (clearance, tallest)
 }
 
 /// What the clearance watch rebuilds each step, kept between steps so
