@@ -124,14 +124,7 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
         return joined_summary(out, threads);
     }
     fs::create_dir_all(&parts)?;
-    let meta = crate::io::parquet::metadata(
-        &campaign.doc.to_toml(),
-        &[
-            ("seed", campaign.spec.seed.to_string()),
-            ("sampler", campaign.spec.sampler_name.clone()),
-            ("samples", campaign.cases.to_string()),
-        ],
-    );
+    let meta = table_metadata(campaign);
     let run_id = folder::run_digest(&id);
     let expect = |r: std::ops::Range<u64>| Expected {
         range: r,
@@ -155,37 +148,16 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
         let last = (first + campaign.spec.chunk).min(range.end);
         let part = parts.join(format!("{first:012}.parquet"));
         part_files.push(part.clone());
-        if part.exists() || folder::digest_path(&part).exists() {
-            match verified_part(&part, &expect(first..last)) {
-                Ok(batches) => {
-                    count_outcomes(&batches, &mut counts)?;
-                    bar.inc(last - first);
-                    first = last;
-                    continue;
-                }
-                Err(why) => {
-                    folder::reject(out, &part, &why)?;
-                }
-            }
+        if reuse_part(out, &part, &expect(first..last), &mut counts)? {
+            bar.inc(last - first);
+            first = last;
+            continue;
         }
         if stopped() {
             interrupted = true;
             break;
         }
-        let chunk: Vec<Option<Row>> = pool.install(|| {
-            (first..last)
-                .into_par_iter()
-                .map_init(Workspace::default, |ws, i| {
-                    if stopped() {
-                        return None;
-                    }
-                    let r = campaign.run_case(i, ws);
-                    bar.inc(1);
-                    Some(r)
-                })
-                .collect()
-        });
-        let Some(chunk) = chunk.into_iter().collect::<Option<Vec<Row>>>() else {
+        let Some(chunk) = land_chunk(&pool, campaign, first..last, &bar, &stopped) else {
             interrupted = true;
             break;
         };
@@ -194,11 +166,11 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
         }
         bar.set_message(format!("{} failures", failures(&counts)));
         let t_write = Instant::now();
-        write_part(&part, &schema, &meta, &chunk, &layout)?;
-        let digest = Digest::of(&part, &expect(first..last))?;
-        fs::write_atomic(
-            &folder::digest_path(&part),
-            serde_json::to_string_pretty(&digest)?,
+        commit_part(
+            &part,
+            (&schema, &meta, &layout),
+            &chunk,
+            &expect(first..last),
         )?;
         write_time += t_write.elapsed().as_secs_f64();
         crate::io::fault::point(&format!("part:{first}"));
@@ -206,32 +178,21 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
         first = last;
     }
     bar.finish_and_clear();
-    let wall = start.elapsed().as_secs_f64();
-    let landings: u64 = counts.values().sum();
-    let mut summary = Summary {
-        landings,
-        counts,
-        wall_time_s: wall,
-        landings_per_s: ran as f64 / wall.max(1e-9),
-        threads,
-        interrupted,
-        write_time_s: write_time,
-        files: vec![],
-    };
+    let mut summary = Summary::of_landings(counts, start, ran, threads, interrupted, write_time);
     if interrupted {
         summary.files.push(parts);
         return Ok(summary);
     }
     progress.mark(out, Phase::Landings, &[])?;
-    // Join the parts, in sample order, into runs.parquet.
-    let t_join = Instant::now();
-    let runs = out.join("runs.parquet");
-    join_parts(&runs, schema, &meta, &part_files)?;
-    crate::io::fault::point("join");
-    summary.write_time_s += t_join.elapsed().as_secs_f64();
-    let digest = Digest::of(&runs, &expect(range.clone()))?;
-    write_manifest(campaign, &summary, (&id, &digest), opts.shard, range, out)?;
-    summary.files = vec![runs, out.join(folder::MANIFEST)];
+    let expected = expect(range.clone());
+    join_run(
+        campaign,
+        opts,
+        &mut summary,
+        (schema, &meta),
+        &part_files,
+        (&id, &expected),
+    )?;
     progress.mark(out, Phase::Join, &summary.files)?;
     fs::remove_dir_all(&parts)?;
     if opts.shard.is_some() {
@@ -239,6 +200,134 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
         fs::remove_file(&out.join(folder::PROGRESS))?;
     }
     Ok(summary)
+}
+
+/// Join the parts, in sample order, into `runs.parquet`, and write the
+/// manifest with its digest.
+fn join_run(
+    campaign: &Campaign,
+    opts: &RunOptions,
+    summary: &mut Summary,
+    (schema, meta): (arrow::datatypes::SchemaRef, &[(String, String)]),
+    part_files: &[PathBuf],
+    (id, expected): (&serde_json::Value, &Expected),
+) -> crate::Result<()> {
+    let out = &opts.out;
+    let t_join = Instant::now();
+    let runs = out.join("runs.parquet");
+    join_parts(&runs, schema, meta, part_files)?;
+    crate::io::fault::point("join");
+    summary.write_time_s += t_join.elapsed().as_secs_f64();
+    let digest = Digest::of(&runs, expected)?;
+    let range = expected.range.clone();
+    write_manifest(campaign, summary, (id, &digest), opts.shard, range, out)?;
+    summary.files = vec![runs, out.join(folder::MANIFEST)];
+    Ok(())
+}
+
+impl Summary {
+    /// The landings' summary: their counts, the wall time since `start`,
+    /// the rate of the `ran` landings this run landed, the time spent
+    /// writing.
+    fn of_landings(
+        counts: BTreeMap<String, u64>,
+        start: Instant,
+        ran: u64,
+        threads: usize,
+        interrupted: bool,
+        write_time_s: f64,
+    ) -> Summary {
+        let wall = start.elapsed().as_secs_f64();
+        Summary {
+            landings: counts.values().sum(),
+            counts,
+            wall_time_s: wall,
+            landings_per_s: ran as f64 / wall.max(1e-9),
+            threads,
+            interrupted,
+            write_time_s,
+            files: vec![],
+        }
+    }
+}
+
+/// The key-value metadata of the campaign's tables: the resolved config,
+/// seed, sampler and sample count.
+fn table_metadata(campaign: &Campaign) -> Vec<(String, String)> {
+    crate::io::parquet::metadata(
+        &campaign.doc.to_toml(),
+        &[
+            ("seed", campaign.spec.seed.to_string()),
+            ("sampler", campaign.spec.sampler_name.clone()),
+            ("samples", campaign.cases.to_string()),
+        ],
+    )
+}
+
+/// A part already on disk whose digest verifies is kept, its outcomes
+/// counted (true); one that does not is named and moved to `rejected/`.
+fn reuse_part(
+    out: &Path,
+    part: &Path,
+    expected: &Expected,
+    counts: &mut BTreeMap<String, u64>,
+) -> crate::Result<bool> {
+    if !(part.exists() || folder::digest_path(part).exists()) {
+        return Ok(false);
+    }
+    match verified_part(part, expected) {
+        Ok(batches) => {
+            count_outcomes(&batches, counts)?;
+            Ok(true)
+        }
+        Err(why) => {
+            folder::reject(out, part, &why)?;
+            Ok(false)
+        }
+    }
+}
+
+/// Land cases `range` on `pool` (in index order), or `None` once `stopped`.
+fn land_chunk(
+    pool: &rayon::ThreadPool,
+    campaign: &Campaign,
+    range: std::ops::Range<u64>,
+    bar: &indicatif::ProgressBar,
+    stopped: &(dyn Fn() -> bool + Sync),
+) -> Option<Vec<Row>> {
+    let chunk: Vec<Option<Row>> = pool.install(|| {
+        range
+            .into_par_iter()
+            .map_init(Workspace::default, |ws, i| {
+                if stopped() {
+                    return None;
+                }
+                let r = campaign.run_case(i, ws);
+                bar.inc(1);
+                Some(r)
+            })
+            .collect()
+    });
+    chunk.into_iter().collect()
+}
+
+/// Write a chunk's part and commit it with its digest.
+fn commit_part(
+    part: &Path,
+    (schema, meta, layout): (
+        &arrow::datatypes::SchemaRef,
+        &[(String, String)],
+        &rows::Layout,
+    ),
+    chunk: &[Row],
+    expected: &Expected,
+) -> crate::Result<()> {
+    write_part(part, schema, meta, chunk, layout)?;
+    let digest = Digest::of(part, expected)?;
+    fs::write_atomic(
+        &folder::digest_path(part),
+        serde_json::to_string_pretty(&digest)?,
+    )
 }
 
 /// The rows of a part on disk, if its digest verifies and it reads back

@@ -28,77 +28,7 @@ pub(super) fn build_terrain(
     }
     let (mut rocks, mut craters) = (Vec::new(), Vec::new());
     for (k, f) in t.features.iter().enumerate() {
-        let key = format!("terrain.features.{k}");
-        let diameter = positive(&format!("{key}.diameter_m"), f.diameter_m)?;
-        let xy = match (f.position_m, f.under_leg) {
-            (Some(p), None) => Vector2::new(
-                finite(&format!("{key}.position_m"), p[0])?,
-                finite(&format!("{key}.position_m"), p[1])?,
-            ),
-            (None, Some(leg)) if (leg as usize) < lander.legs.len() => Vector2::zeros(),
-            (None, Some(_)) => {
-                return Err(ConfigError::new(
-                    format!("{key}.under_leg"),
-                    format!("leg indices must be 0 to {}", lander.legs.len() - 1),
-                ))
-            }
-            _ => return Err(ConfigError::new(
-                key,
-                "give the feature's place as position_m = [x, y] or under_leg = i (one of them)",
-            )),
-        };
-        let needs = |name: &str, v: Option<f64>, kind: &str| {
-            v.ok_or_else(|| {
-                ConfigError::new(
-                    format!("{key}.{name}"),
-                    format!("required by kind = \"{kind}\""),
-                )
-            })
-        };
-        match f.kind {
-            FeatureKind::Rock => {
-                let height = positive(
-                    &format!("{key}.height_m"),
-                    needs("height_m", f.height_m, "rock")?,
-                )?;
-                if height > 0.5 * diameter {
-                    return Err(ConfigError::new(
-                        format!("{key}.height_m"),
-                        format!(
-                            "a rock is a spherical cap at most a hemisphere: height {height} m exceeds half its diameter {diameter} m"
-                        ),
-                    ));
-                }
-                rocks.push(Rock {
-                    xy_m: xy,
-                    diameter_m: diameter,
-                    height_m: height,
-                });
-            }
-            FeatureKind::Crater => {
-                let depth = positive(
-                    &format!("{key}.depth_m"),
-                    needs("depth_m", f.depth_m, "crater")?,
-                )?;
-                if depth > 0.5 * diameter {
-                    return Err(ConfigError::new(
-                        format!("{key}.depth_m"),
-                        format!(
-                            "a crater's bowl is at most a hemisphere: depth {depth} m exceeds half its diameter {diameter} m"
-                        ),
-                    ));
-                }
-                craters.push(Crater {
-                    xy_m: xy,
-                    diameter_m: diameter,
-                    depth_m: depth,
-                    rim_height_m: non_negative(
-                        &format!("{key}.rim_height_m"),
-                        f.rim_height_m.unwrap_or(0.0),
-                    )?,
-                });
-            }
-        }
+        feature(k, f, lander, &mut rocks, &mut craters)?;
     }
     let terrain = Terrain {
         slope_rad: slope.to_radians(),
@@ -117,60 +47,147 @@ pub(super) fn build_terrain(
         .iter()
         .map(|l| (l.pad_m.x * l.pad_m.x + l.pad_m.y * l.pad_m.y).sqrt())
         .fold(0.0, f64::max);
-    let population = match &t.rocks {
-        None => None,
-        Some(r) => {
-            let k = r.abundance;
-            if !(k > 0.0 && k < 1.0) {
-                return Err(ConfigError::new(
-                    "terrain.rocks.abundance",
-                    format!(
-                        "must be in (0, 1): the fractional area rocks cover (Viking Lander 1 about 0.07, Lander 2 about 0.16), got {k}"
-                    ),
-                ));
-            }
-            let min = positive(
-                "terrain.rocks.min_diameter_m",
-                r.min_diameter_m.unwrap_or(0.1),
-            )?;
-            let max = positive(
-                "terrain.rocks.max_diameter_m",
-                r.max_diameter_m.unwrap_or(2.0),
-            )?;
-            if max <= min {
-                return Err(ConfigError::new(
-                    "terrain.rocks.max_diameter_m",
-                    format!("must exceed min_diameter_m ({min} m), got {max}"),
-                ));
-            }
-            let ratio = r.height_ratio.unwrap_or(0.5);
-            if !(ratio > 0.0 && ratio <= 0.5) {
-                return Err(ConfigError::new(
-                    "terrain.rocks.height_ratio",
-                    format!(
-                        "must be in (0, 0.5] (a spherical cap at most a hemisphere), got {ratio}"
-                    ),
-                ));
-            }
-            let area = positive(
-                "terrain.rocks.area_radius_m",
-                r.area_radius_m.unwrap_or(reach + 2.0),
-            )?;
-            Some(RockPopulation {
-                abundance: k,
-                min_diameter_m: min,
-                max_diameter_m: max,
-                height_ratio: ratio,
-                area_radius_m: area,
-            })
-        }
-    };
+    let population = t
+        .rocks
+        .as_ref()
+        .map(|r| rock_population(r, reach))
+        .transpose()?;
     let craters = t
         .craters
         .as_ref()
         .map(|c| crater_population(c, reach))
         .transpose()?;
     Ok((terrain, population, craters))
+}
+
+/// Explicit feature `k` of `[[terrain.features]]` ⇒ a rock or a crater
+/// (placed at its position, or at the origin until [`place_under_legs`]).
+fn feature(
+    k: usize,
+    f: &config::RawFeature,
+    lander: &Lander,
+    rocks: &mut Vec<Rock>,
+    craters: &mut Vec<Crater>,
+) -> ConfigResult<()> {
+    let key = format!("terrain.features.{k}");
+    let diameter = positive(&format!("{key}.diameter_m"), f.diameter_m)?;
+    let xy =
+        match (f.position_m, f.under_leg) {
+            (Some(p), None) => Vector2::new(
+                finite(&format!("{key}.position_m"), p[0])?,
+                finite(&format!("{key}.position_m"), p[1])?,
+            ),
+            (None, Some(leg)) if (leg as usize) < lander.legs.len() => Vector2::zeros(),
+            (None, Some(_)) => {
+                return Err(ConfigError::new(
+                    format!("{key}.under_leg"),
+                    format!("leg indices must be 0 to {}", lander.legs.len() - 1),
+                ))
+            }
+            _ => return Err(ConfigError::new(
+                key,
+                "give the feature's place as position_m = [x, y] or under_leg = i (one of them)",
+            )),
+        };
+    let needs = |name: &str, v: Option<f64>, kind: &str| {
+        v.ok_or_else(|| {
+            ConfigError::new(
+                format!("{key}.{name}"),
+                format!("required by kind = \"{kind}\""),
+            )
+        })
+    };
+    match f.kind {
+        FeatureKind::Rock => {
+            let height = positive(
+                &format!("{key}.height_m"),
+                needs("height_m", f.height_m, "rock")?,
+            )?;
+            if height > 0.5 * diameter {
+                return Err(ConfigError::new(
+                    format!("{key}.height_m"),
+                    format!(
+                        "a rock is a spherical cap at most a hemisphere: height {height} m exceeds half its diameter {diameter} m"
+                    ),
+                ));
+            }
+            rocks.push(Rock {
+                xy_m: xy,
+                diameter_m: diameter,
+                height_m: height,
+            });
+        }
+        FeatureKind::Crater => {
+            let depth = positive(
+                &format!("{key}.depth_m"),
+                needs("depth_m", f.depth_m, "crater")?,
+            )?;
+            if depth > 0.5 * diameter {
+                return Err(ConfigError::new(
+                    format!("{key}.depth_m"),
+                    format!(
+                        "a crater's bowl is at most a hemisphere: depth {depth} m exceeds half its diameter {diameter} m"
+                    ),
+                ));
+            }
+            craters.push(Crater {
+                xy_m: xy,
+                diameter_m: diameter,
+                depth_m: depth,
+                rim_height_m: non_negative(
+                    &format!("{key}.rim_height_m"),
+                    f.rim_height_m.unwrap_or(0.0),
+                )?,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// `[terrain.rocks]` ⇒ the rock population; `reach` is the footpad
+/// circle's radius, m.
+fn rock_population(r: &config::RawRocks, reach: f64) -> ConfigResult<RockPopulation> {
+    let k = r.abundance;
+    if !(k > 0.0 && k < 1.0) {
+        return Err(ConfigError::new(
+            "terrain.rocks.abundance",
+            format!(
+                "must be in (0, 1): the fractional area rocks cover (Viking Lander 1 about 0.07, Lander 2 about 0.16), got {k}"
+            ),
+        ));
+    }
+    let min = positive(
+        "terrain.rocks.min_diameter_m",
+        r.min_diameter_m.unwrap_or(0.1),
+    )?;
+    let max = positive(
+        "terrain.rocks.max_diameter_m",
+        r.max_diameter_m.unwrap_or(2.0),
+    )?;
+    if max <= min {
+        return Err(ConfigError::new(
+            "terrain.rocks.max_diameter_m",
+            format!("must exceed min_diameter_m ({min} m), got {max}"),
+        ));
+    }
+    let ratio = r.height_ratio.unwrap_or(0.5);
+    if !(ratio > 0.0 && ratio <= 0.5) {
+        return Err(ConfigError::new(
+            "terrain.rocks.height_ratio",
+            format!("must be in (0, 0.5] (a spherical cap at most a hemisphere), got {ratio}"),
+        ));
+    }
+    let area = positive(
+        "terrain.rocks.area_radius_m",
+        r.area_radius_m.unwrap_or(reach + 2.0),
+    )?;
+    Ok(RockPopulation {
+        abundance: k,
+        min_diameter_m: min,
+        max_diameter_m: max,
+        height_ratio: ratio,
+        area_radius_m: area,
+    })
 }
 
 /// `[terrain.craters]` ⇒ the crater population; `reach` is the footpad

@@ -171,6 +171,22 @@ pub fn write(
     figures: &[(PathBuf, String)],
 ) -> crate::Result<PathBuf> {
     let mut h = String::new();
+    section_head(&mut h, summary, run);
+    section_p_safe(&mut h, summary, run);
+    section_outcomes(&mut h, summary);
+    section_drivers(&mut h, summary);
+    section_figures(&mut h, figures);
+    section_worst(&mut h, summary);
+    section_requirements(&mut h, summary);
+    section_tables(&mut h, dir);
+    h.push_str("</ul></section></body></html>\n");
+    let path = dir.join("report.html");
+    crate::io::fs::write_atomic(&path, h)?;
+    Ok(path)
+}
+
+/// The page's the run line: what was run, the config digest and the landings' time.
+fn section_head(h: &mut String, summary: &Summary, run: &RunInfo) {
     let m = run.manifest;
     let _ = write!(
         h,
@@ -188,6 +204,10 @@ pub fn write(
         config = &crate::io::folder::hash_text(m["config"].as_str().unwrap_or(""))[..16],
         wall = m["wall_time_s"].as_f64().unwrap_or(0.0),
     );
+}
+
+/// The page's P(safe), its bound, and the box it refers to.
+fn section_p_safe(h: &mut String, summary: &Summary, run: &RunInfo) {
     let _ = write!(
         h,
         "<section><h2>P(safe)</h2><p class=\"big\"><span id=\"p-safe\" data-value=\"{:e}\">{}</span> \
@@ -203,16 +223,20 @@ pub fn write(
         pct(summary.p_safe_lower_95),
         esc(&summary.p_safe_box)
     );
-    dispersion_rows(&mut h, run.dispersions);
+    dispersion_rows(h, run.dispersions);
     h.push_str("</table></section>");
+}
+
+/// The page's outcomes, modes, margins and the numerical failures by stage.
+fn section_outcomes(h: &mut String, summary: &Summary) {
     h.push_str("<section><h2>Outcomes and margins</h2><table class=\"share\"><tr><th>outcome</th><th>landings</th><th>share</th><th></th></tr>");
     for (k, v) in &summary.outcomes {
         let colour = if k == "stable" { "#2ca02c" } else { "#d62728" };
-        share_row(&mut h, k, *v, summary.landings, colour);
+        share_row(h, k, *v, summary.landings, colour);
     }
     h.push_str("</table><p>Failure modes flagged (a landing can fail several ways; the outcome is the first in time):</p><table class=\"share\">");
     for (mode, n) in &summary.modes {
-        share_row(&mut h, mode, *n, summary.landings, "#d62728");
+        share_row(h, mode, *n, summary.landings, "#d62728");
     }
     h.push_str("</table><table><tr><th>margin</th><th>least</th><th>failed</th><th>within 0.05 of the boundary</th></tr>");
     for mg in &summary.margins {
@@ -221,7 +245,7 @@ pub fn write(
             mg.failed.to_string(),
             mg.near_boundary.to_string(),
         ];
-        row(&mut h, &mg.column, &numbers);
+        row(h, &mg.column, &numbers);
     }
     h.push_str("</table>");
     if !summary.numerical_failures.is_empty() {
@@ -238,6 +262,10 @@ pub fn write(
         }
         h.push_str("</table>");
     }
+}
+
+/// The page's the drivers of each mode as a tornado.
+fn section_drivers(h: &mut String, summary: &Summary) {
     let _ = write!(
         h,
         "</section><section><h2>Drivers</h2><p>Logistic regression of each failure on the standardised inputs: change of log-odds per standard deviation (right: more failures), over the landings at risk of the mode: one that another mode ended first (a tip-over, a body contact, a numerical failure) is left out. Each coefficient is the posterior mode under a Gaussian prior of standard deviation {} (weakly informative: it bounds the coefficients of a mode the inputs separate, and hundreds of failures outweigh it). A mode with fewer than {} failures or safe landings is not ranked (sensitivity.parquet keeps every coefficient).</p>",
@@ -275,6 +303,10 @@ pub fn write(
         }
         h.push_str("</table>");
     }
+}
+
+/// The page's the figures, inline, with their captions.
+fn section_figures(h: &mut String, figures: &[(PathBuf, String)]) {
     h.push_str("</section><section><h2>Figures</h2>");
     for (f, caption) in figures {
         if let Some(svg) = inline_svg(f) {
@@ -290,6 +322,10 @@ pub fn write(
             );
         }
     }
+}
+
+/// The page's the worst landings of each mode with their replay commands.
+fn section_worst(h: &mut String, summary: &Summary) {
     h.push_str("</section><section><h2>Worst landings</h2><table><tr><th>mode</th><th>sample</th><th>margin</th><th>outcome</th><th>replay</th></tr>");
     for (mode, list) in &summary.worst {
         for w in list {
@@ -305,6 +341,10 @@ pub fn write(
         }
     }
     h.push_str("</table></section>");
+}
+
+/// The page's the `[requirements]` verdicts.
+fn section_requirements(h: &mut String, summary: &Summary) {
     if !summary.requirements.is_empty() {
         h.push_str("<section><h2>Requirements</h2><table><tr><th>requirement</th><th>required</th><th>achieved</th><th>verdict</th></tr>");
         for r in &summary.requirements {
@@ -314,10 +354,14 @@ pub fn write(
                 format!("{:.6}", r.achieved),
                 verdict.to_string(),
             ];
-            row(&mut h, &r.key, &numbers);
+            row(h, &r.key, &numbers);
         }
         h.push_str("</table></section>");
     }
+}
+
+/// The page's links to the tables in `dir`.
+fn section_tables(h: &mut String, dir: &Path) {
     h.push_str("<section><h2>Tables</h2><ul>");
     for t in [
         "runs.parquet",
@@ -332,10 +376,6 @@ pub fn write(
             let _ = write!(h, "<li><a href=\"{t}\">{t}</a></li>");
         }
     }
-    h.push_str("</ul></section></body></html>\n");
-    let path = dir.join("report.html");
-    crate::io::fs::write_atomic(&path, h)?;
-    Ok(path)
 }
 
 pub(crate) const CSS: &str = "body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}\

@@ -79,6 +79,132 @@ pub struct Analysis {
 /// Most halvings of a step that does not converge.
 const MAX_HALVINGS: u32 = 8;
 
+/// One case's walk: the last accepted state and response, the running
+/// sums, the history, and where the stroke limit was met.
+struct Walk {
+    state: State,
+    prev: solver::Response,
+    t: Tally,
+    history: Vec<HistoryRow>,
+    status: &'static str,
+    limiting: String,
+    /// At the stroke limit: the energy, the stored (strut, crush) energy,
+    /// the friction work, the slide, the surface displacement and the
+    /// normal force.
+    at_limit: Option<(f64, (f64, f64), f64, f64, f64, f64)>,
+}
+
+impl Walk {
+    /// Book an accepted step: its energies, the stroke limit if the step
+    /// crosses it (interpolated within the step), its history row. Whether
+    /// the limit was met.
+    fn take(&mut self, a: &Analysis, st: &Structure, step: solver::Step) -> bool {
+        let (state, prev, t) = (&self.state, &self.prev, &mut self.t);
+        let r = &step.response;
+        let dd = step.state.d - state.d;
+        let d_energy = 0.5 * (prev.normal_n + r.normal_n) * dd;
+        let sliding = matches!(step.state.contact, Contact::Slide(_));
+        // A sticking pad does not move in the surface plane.
+        let du = if sliding {
+            r.pad_u_m - prev.pad_u_m
+        } else {
+            nalgebra::Vector2::zeros()
+        };
+        let d_friction = -0.5 * (prev.tangential_n + r.tangential_n).dot(&du);
+        // Stroke limit crossed in this step: interpolate to it.
+        let mut alpha = f64::INFINITY;
+        for (m, mem) in st.members.iter().enumerate() {
+            if let Some(x) = crossing(&mem.law, prev.stroke_m[m], r.stroke_m[m]) {
+                if x < alpha {
+                    alpha = x;
+                    self.limiting = mem.name.clone();
+                }
+            }
+        }
+        if let Some(law) = &st.pad_crush {
+            if let Some(x) = crossing(law, prev.crush_stroke_m, r.crush_stroke_m) {
+                if x < alpha {
+                    alpha = x;
+                    self.limiting = "footpad".into();
+                }
+            }
+        }
+        if alpha.is_finite() {
+            let work =
+                dd * (alpha * prev.normal_n + 0.5 * alpha * alpha * (r.normal_n - prev.normal_n));
+            let rest_energy = {
+                let (s, c) = a.stored(st, state, prev);
+                let (s1, c1) = a.stored(st, &step.state, r);
+                (s + alpha * (s1 - s), c + alpha * (c1 - c))
+            };
+            self.at_limit = Some((
+                t.energy + work,
+                rest_energy,
+                t.friction + alpha * d_friction,
+                t.slide + alpha * du.norm(),
+                state.d + alpha * dd,
+                prev.normal_n + alpha * (r.normal_n - prev.normal_n),
+            ));
+        }
+        t.energy += d_energy;
+        t.friction += d_friction;
+        t.slide += du.norm();
+        t.slid |= sliding && du.norm() > 1e-9;
+        t.iterations += step.iterations as u64;
+        t.max_iterations = t.max_iterations.max(step.iterations as u64);
+        let n = self.history.len() as u64;
+        self.history.push(a.row(
+            st,
+            &step.state,
+            r,
+            &self.t,
+            (n, step.iterations as u64),
+            step.unbalance_n.last().copied().unwrap_or(0.0),
+            sliding,
+        ));
+        self.state = step.state;
+        self.prev = step.response;
+        alpha.is_finite()
+    }
+
+    /// The case's result: its history and its capability at the stroke
+    /// limit (or where the walk stopped).
+    fn finish(self, a: &Analysis, case: &Case, st: &Structure) -> CaseResult {
+        let t = &self.t;
+        let steps = self.history.len() as u64 - 1;
+        let (energy, (strut, crush), friction, slide, d, normal) =
+            self.at_limit.unwrap_or_else(|| {
+                (
+                    t.energy,
+                    a.stored(st, &self.state, &self.prev),
+                    t.friction,
+                    t.slide,
+                    self.state.d,
+                    self.prev.normal_n,
+                )
+            });
+        CaseResult {
+            capability: Capability {
+                case: *case,
+                max_energy_j: energy,
+                strut_energy_j: strut,
+                friction_energy_j: friction,
+                footpad_crush_energy_j: crush,
+                limiting_member: self.limiting,
+                footpad_slid: t.slid,
+                pad_slide_m: slide,
+                surface_displacement_m: d,
+                normal_force_n: normal,
+                status: self.status.into(),
+                steps,
+                mean_iterations: t.iterations as f64 / steps.max(1) as f64,
+                max_iterations: t.max_iterations,
+            },
+            history: self.history,
+        }
+    }
+}
+
 impl Analysis {
     /// The surface frame `[t₁ t₂ n]` of a case (columns).
     pub fn surface_frame(case: &Case) -> Matrix3<f64> {
@@ -272,18 +398,18 @@ struct Tally {
 }
 
 impl Analysis {
-    /// Push the surface into the gear until a member runs out of stroke.
-    /// (Long: the paper's Fig. 5 loop in one piece: step, halve on no
-    /// convergence, book energies, interpolate the stroke limit.)
+    /// Push the surface into the gear until a member runs out of stroke
+    /// (the paper's Fig. 5 loop): step, halve on no convergence, book the
+    /// energies, interpolate to the stroke limit.
     pub fn run_case(&self, case: &Case) -> CaseResult {
         let st = self.structure(case);
-        let mut state = st.initial_state();
-        let mut prev = solver::Response {
+        let state = st.initial_state();
+        let prev = solver::Response {
             stroke_m: vec![0.0; st.members.len()],
             load_n: vec![0.0; st.members.len()],
             ..Default::default()
         };
-        let mut t = Tally {
+        let t = Tally {
             energy: 0.0,
             friction: 0.0,
             slide: 0.0,
@@ -291,87 +417,28 @@ impl Analysis {
             iterations: 0,
             max_iterations: 0,
         };
-        let mut history = vec![self.row(&st, &state, &prev, &t, (0, 0), 0.0, false)];
-        let mut status = "max_displacement";
-        let mut limiting = "none".to_string();
-        let mut at_limit = None;
-        'outer: while state.d < self.max_displacement_m - 1e-12 {
-            let dd = self.step_m.min(self.max_displacement_m - state.d);
+        let history = vec![self.row(&st, &state, &prev, &t, (0, 0), 0.0, false)];
+        let mut walk = Walk {
+            state,
+            prev,
+            t,
+            history,
+            status: "max_displacement",
+            limiting: "none".to_string(),
+            at_limit: None,
+        };
+        'outer: while walk.state.d < self.max_displacement_m - 1e-12 {
+            let dd = self.step_m.min(self.max_displacement_m - walk.state.d);
             let mut steps = Vec::new();
-            let failed = self.advance(&st, &state, dd, 0, &mut steps).is_err();
+            let failed = self.advance(&st, &walk.state, dd, 0, &mut steps).is_err();
             for step in steps {
-                let r = &step.response;
-                let dd = step.state.d - state.d;
-                let d_energy = 0.5 * (prev.normal_n + r.normal_n) * dd;
-                let sliding = matches!(step.state.contact, Contact::Slide(_));
-                // A sticking pad does not move in the surface plane.
-                let du = if sliding {
-                    r.pad_u_m - prev.pad_u_m
-                } else {
-                    nalgebra::Vector2::zeros()
-                };
-                let d_friction = -0.5 * (prev.tangential_n + r.tangential_n).dot(&du);
-                // Stroke limit crossed in this step: interpolate to it.
-                let mut alpha = f64::INFINITY;
-                for (m, mem) in st.members.iter().enumerate() {
-                    if let Some(a) = crossing(&mem.law, prev.stroke_m[m], r.stroke_m[m]) {
-                        if a < alpha {
-                            alpha = a;
-                            limiting = mem.name.clone();
-                        }
-                    }
-                }
-                if let Some(law) = &st.pad_crush {
-                    if let Some(a) = crossing(law, prev.crush_stroke_m, r.crush_stroke_m) {
-                        if a < alpha {
-                            alpha = a;
-                            limiting = "footpad".into();
-                        }
-                    }
-                }
-                if alpha.is_finite() {
-                    let work = dd
-                        * (alpha * prev.normal_n
-                            + 0.5 * alpha * alpha * (r.normal_n - prev.normal_n));
-                    let rest_energy = {
-                        let (s, c) = self.stored(&st, &state, &prev);
-                        let (s1, c1) = self.stored(&st, &step.state, r);
-                        (s + alpha * (s1 - s), c + alpha * (c1 - c))
-                    };
-                    at_limit = Some((
-                        t.energy + work,
-                        rest_energy,
-                        t.friction + alpha * d_friction,
-                        t.slide + alpha * du.norm(),
-                        state.d + alpha * dd,
-                        prev.normal_n + alpha * (r.normal_n - prev.normal_n),
-                    ));
-                }
-                t.energy += d_energy;
-                t.friction += d_friction;
-                t.slide += du.norm();
-                t.slid |= sliding && du.norm() > 1e-9;
-                t.iterations += step.iterations as u64;
-                t.max_iterations = t.max_iterations.max(step.iterations as u64);
-                let n = history.len() as u64;
-                history.push(self.row(
-                    &st,
-                    &step.state,
-                    r,
-                    &t,
-                    (n, step.iterations as u64),
-                    step.unbalance_n.last().copied().unwrap_or(0.0),
-                    sliding,
-                ));
-                state = step.state;
-                prev = step.response;
-                if alpha.is_finite() {
-                    status = "stroke_limit";
+                if walk.take(self, &st, step) {
+                    walk.status = "stroke_limit";
                     break 'outer;
                 }
             }
             if failed {
-                status = if st.least_stiffness(&state) < 0.0 {
+                walk.status = if st.least_stiffness(&walk.state) < 0.0 {
                     "unstable"
                 } else {
                     "no_convergence"
@@ -379,36 +446,7 @@ impl Analysis {
                 break;
             }
         }
-        let steps = history.len() as u64 - 1;
-        let (energy, (strut, crush), friction, slide, d, normal) = at_limit.unwrap_or_else(|| {
-            (
-                t.energy,
-                self.stored(&st, &state, &prev),
-                t.friction,
-                t.slide,
-                state.d,
-                prev.normal_n,
-            )
-        });
-        CaseResult {
-            history,
-            capability: Capability {
-                case: *case,
-                max_energy_j: energy,
-                strut_energy_j: strut,
-                friction_energy_j: friction,
-                footpad_crush_energy_j: crush,
-                limiting_member: limiting,
-                footpad_slid: t.slid,
-                pad_slide_m: slide,
-                surface_displacement_m: d,
-                normal_force_n: normal,
-                status: status.into(),
-                steps,
-                mean_iterations: t.iterations as f64 / steps.max(1) as f64,
-                max_iterations: t.max_iterations,
-            },
-        }
+        walk.finish(self, case, &st)
     }
 
     /// Every case, in parallel (results in case order).

@@ -321,129 +321,169 @@ pub fn heat_map(
     monte_carlo: &[(f64, f64, f64, f64)],
     adaptive: &[(f64, f64, f64, f64)],
 ) -> crate::Result<Vec<PathBuf>> {
-    fn draw_map<DB: DrawingBackend>(
-        root: DrawingArea<DB, Shift>,
-        title: &str,
-        labels: (&str, &str),
-        cells: &[(f64, f64, f64, f64, f64, u64)],
-        curve: &[(f64, f64)],
-        monte_carlo: &[(f64, f64, f64, f64)],
-        adaptive: &[(f64, f64, f64, f64)],
-    ) -> crate::Result<()>
-    where
-        DB::ErrorType: 'static,
-    {
-        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| crate::err!("{e:?}");
-        root.fill(&WHITE).map_err(e)?;
-        // The colour scale runs to the largest cell probability (rounded up
-        // to a 1-2-5 step), so that a few per cent of tip-over shows.
-        let top = nice_ceiling(
-            cells
-                .iter()
-                .filter(|c| c.5 > 0)
-                .map(|c| c.4)
-                .fold(0.0, f64::max),
-        );
-        let (root, bar) = root.split_horizontally(root.dim_in_pixel().0 as i32 - 110);
-        colour_bar(&bar, top).map_err(e)?;
-        let (x0, x1) = bounds(cells.iter().flat_map(|c| [&c.0, &c.1]));
-        // The y range holds the cells and every curve drawn over them, so
-        // that a boundary above the envelope's bins shows, not clipped.
-        let (y0, y1) = bounds(
-            cells
-                .iter()
-                .flat_map(|c| [&c.2, &c.3])
-                .chain(curve.iter().map(|p| &p.1))
-                .chain(
-                    monte_carlo
-                        .iter()
-                        .chain(adaptive)
-                        .flat_map(|p| [&p.1, &p.2, &p.3]),
-                ),
-        );
+    let map = Map {
+        title,
+        labels,
+        cells,
+        curve,
+        monte_carlo,
+        adaptive,
+    };
+    svg_and_png!(stem, (1000, 650), draw_map(&map))
+}
+
+/// A heat map's contents: the cells `(x0, x1, y0, y1, p, n)` and the
+/// curves drawn over them.
+struct Map<'a> {
+    title: &'a str,
+    labels: (&'a str, &'a str),
+    cells: &'a [(f64, f64, f64, f64, f64, u64)],
+    curve: &'a [(f64, f64)],
+    monte_carlo: &'a [(f64, f64, f64, f64)],
+    adaptive: &'a [(f64, f64, f64, f64)],
+}
+
+impl Map<'_> {
+    /// The title, naming the curves drawn over the cells.
+    fn caption(&self) -> String {
         let mut said = Vec::new();
-        if !curve.is_empty() {
+        if !self.curve.is_empty() {
             said.push("black: sweep");
         }
-        if !monte_carlo.is_empty() {
+        if !self.monte_carlo.is_empty() {
             said.push("blue: P = 50 % ± 95 %");
         }
-        if !adaptive.is_empty() {
+        if !self.adaptive.is_empty() {
             said.push("green: adaptive P = 50 % and band");
         }
-        let caption = if said.is_empty() {
-            title.to_string()
+        if said.is_empty() {
+            self.title.to_string()
         } else {
-            format!("{title} ({})", said.join("; "))
-        };
-        // A long title in a smaller font, so that it fits the width.
-        let size = if caption.chars().count() > 90 { 13 } else { 17 };
-        let mut chart = ChartBuilder::on(&root)
-            .caption(caption, ("sans-serif", size))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(e)?;
-        mesh(&mut chart, &label(labels.0), &label(labels.1))?;
-        chart
-            .draw_series(cells.iter().map(|c| {
-                let color = if c.5 == 0 {
-                    RGBColor(230, 230, 230)
-                } else {
-                    heat(c.4 / top)
-                };
-                Rectangle::new([(c.0, c.2), (c.1, c.3)], color.filled())
-            }))
-            .map_err(e)?;
-        chart
-            .draw_series(cells.iter().filter(|c| c.5 > 0).map(|c| {
-                Text::new(
-                    format!("{} n={}", percent(c.4), c.5),
-                    (0.5 * (c.0 + c.1), 0.5 * (c.2 + c.3)),
-                    ("sans-serif", 11).into_font().style(FontStyle::Normal),
-                )
-            }))
-            .map_err(e)?;
-        if !curve.is_empty() {
-            // Named in the title, not by a legend over the cells.
+            format!("{} ({})", self.title, said.join("; "))
+        }
+    }
+}
+
+/// The Monte Carlo (blue) and adaptive (green) boundaries with their bands.
+fn draw_bands<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    monte_carlo: &[(f64, f64, f64, f64)],
+    adaptive: &[(f64, f64, f64, f64)],
+) -> crate::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let finite = |v: f64| v.is_finite();
+    let green = RGBColor(0, 140, 60);
+    for (points, colour) in [(monte_carlo, COLORS[0]), (adaptive, green)] {
+        for (k, width) in [(1usize, 3u32), (2, 1), (3, 1)] {
+            let line: Vec<(f64, f64)> = points
+                .iter()
+                .map(|p| (p.0, [p.1, p.2, p.3][k - 1]))
+                .filter(|p| finite(p.1))
+                .collect();
             chart
                 .draw_series(LineSeries::new(
-                    curve.iter().copied(),
-                    BLACK.stroke_width(3),
+                    line.iter().copied(),
+                    colour.stroke_width(width),
                 ))
-                .map_err(e)?;
-        }
-        let finite = |v: f64| v.is_finite();
-        let green = RGBColor(0, 140, 60);
-        for (points, colour) in [(monte_carlo, COLORS[0]), (adaptive, green)] {
-            for (k, width) in [(1usize, 3u32), (2, 1), (3, 1)] {
-                let line: Vec<(f64, f64)> = points
-                    .iter()
-                    .map(|p| (p.0, [p.1, p.2, p.3][k - 1]))
-                    .filter(|p| finite(p.1))
-                    .collect();
+                .map_err(|e| crate::err!("{e:?}"))?;
+            if k == 1 {
                 chart
-                    .draw_series(LineSeries::new(
-                        line.iter().copied(),
-                        colour.stroke_width(width),
-                    ))
-                    .map_err(e)?;
-                if k == 1 {
-                    chart
-                        .draw_series(line.iter().map(|p| Circle::new(*p, 3, colour.filled())))
-                        .map_err(e)?;
-                }
+                    .draw_series(line.iter().map(|p| Circle::new(*p, 3, colour.filled())))
+                    .map_err(|e| crate::err!("{e:?}"))?;
             }
         }
-        root.present().map_err(e)?;
-        Ok(())
     }
-    svg_and_png!(
-        stem,
-        (1000, 650),
-        draw_map(title, labels, cells, curve, monte_carlo, adaptive)
-    )
+    Ok(())
+}
+
+fn draw_map<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, map: &Map) -> crate::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let Map {
+        title: _,
+        labels,
+        cells,
+        curve,
+        monte_carlo,
+        adaptive,
+    } = *map;
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| crate::err!("{e:?}");
+    root.fill(&WHITE).map_err(e)?;
+    // The colour scale runs to the largest cell probability (rounded up
+    // to a 1-2-5 step), so that a few per cent of tip-over shows.
+    let top = nice_ceiling(
+        cells
+            .iter()
+            .filter(|c| c.5 > 0)
+            .map(|c| c.4)
+            .fold(0.0, f64::max),
+    );
+    let (root, bar) = root.split_horizontally(root.dim_in_pixel().0 as i32 - 110);
+    colour_bar(&bar, top).map_err(e)?;
+    let (x0, x1) = bounds(cells.iter().flat_map(|c| [&c.0, &c.1]));
+    // The y range holds the cells and every curve drawn over them, so
+    // that a boundary above the envelope's bins shows, not clipped.
+    let (y0, y1) = bounds(
+        cells
+            .iter()
+            .flat_map(|c| [&c.2, &c.3])
+            .chain(curve.iter().map(|p| &p.1))
+            .chain(
+                monte_carlo
+                    .iter()
+                    .chain(adaptive)
+                    .flat_map(|p| [&p.1, &p.2, &p.3]),
+            ),
+    );
+    let caption = map.caption();
+    // A long title in a smaller font, so that it fits the width.
+    let size = if caption.chars().count() > 90 { 13 } else { 17 };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(caption, ("sans-serif", size))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(e)?;
+    mesh(&mut chart, &label(labels.0), &label(labels.1))?;
+    chart
+        .draw_series(cells.iter().map(|c| {
+            let color = if c.5 == 0 {
+                RGBColor(230, 230, 230)
+            } else {
+                heat(c.4 / top)
+            };
+            Rectangle::new([(c.0, c.2), (c.1, c.3)], color.filled())
+        }))
+        .map_err(e)?;
+    chart
+        .draw_series(cells.iter().filter(|c| c.5 > 0).map(|c| {
+            Text::new(
+                format!("{} n={}", percent(c.4), c.5),
+                (0.5 * (c.0 + c.1), 0.5 * (c.2 + c.3)),
+                ("sans-serif", 11).into_font().style(FontStyle::Normal),
+            )
+        }))
+        .map_err(e)?;
+    if !curve.is_empty() {
+        // Named in the title, not by a legend over the cells.
+        chart
+            .draw_series(LineSeries::new(
+                curve.iter().copied(),
+                BLACK.stroke_width(3),
+            ))
+            .map_err(e)?;
+    }
+    draw_bands(&mut chart, monte_carlo, adaptive)?;
+    root.present().map_err(e)?;
+    Ok(())
 }
 
 /// `p` as a percentage with the digits it needs.
