@@ -467,7 +467,11 @@ fn pads_sliding_on_rocks_do_not_sink_into_them() {
     for i in 0..200 {
         let (model, _) = c.case_model(i);
         let r = simulate(&model.unwrap(), None);
-        assert_ne!(r.failure_stage, Some("contact_set"), "case {i}");
+        assert_ne!(
+            r.failure_stage,
+            Some(envelope::landing::outcome::FailureStage::ContactSet),
+            "case {i}"
+        );
         on_rocks += usize::from(r.rocks_met > 0);
     }
     assert!(on_rocks > 20, "{on_rocks} landings met rocks");

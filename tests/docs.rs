@@ -240,11 +240,7 @@ fn help_flags(command: &str) -> BTreeSet<String> {
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout).to_string();
     text.lines()
-        .filter_map(|l| {
-            l.trim_start()
-                .split_whitespace()
-                .find(|w| w.starts_with("--"))
-        })
+        .filter_map(|l| l.split_whitespace().find(|w| w.starts_with("--")))
         .map(|w| w.trim_end_matches(',').to_owned())
         .filter(|w| w != "--help" && w != "--version")
         .collect()

@@ -251,3 +251,87 @@ fn the_scan_sees_paths_in_every_form() {
     );
     assert_eq!(own, vec![(1, "landing".to_owned())]);
 }
+
+/// Most lines of one library function (from its `fn` to its closing brace)
+/// and of one source file, outside `#[cfg(test)]` items: a function longer
+/// is split where its comments put headings, a file longer holds more than
+/// one idea.
+const MAX_FUNCTION_LINES: usize = 100;
+const MAX_FILE_LINES: usize = 700;
+
+/// No library function over [`MAX_FUNCTION_LINES`], no file over
+/// [`MAX_FILE_LINES`] (outside tests), and no "(Long: ...)" apology for
+/// one: each named with its file and line.
+#[test]
+fn no_function_or_file_is_too_long() {
+    let src = root().join("src");
+    let mut long = Vec::new();
+    for path in rust_files(&src) {
+        let rel = path.strip_prefix(root()).unwrap().display().to_string();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let lines = common::source::lines_outside_tests(&text);
+        if lines > MAX_FILE_LINES {
+            long.push(format!(
+                "{rel}:1: {lines} lines outside tests (at most {MAX_FILE_LINES})"
+            ));
+        }
+        let code = code_of(&text);
+        for (name, line, n) in common::source::functions(&code) {
+            if n > MAX_FUNCTION_LINES {
+                long.push(format!(
+                    "{rel}:{line}: fn {name} is {n} lines (at most {MAX_FUNCTION_LINES})"
+                ));
+            }
+        }
+        for (k, l) in text.lines().enumerate() {
+            if l.contains("(Long:") {
+                long.push(format!(
+                    "{rel}:{}: a \"(Long: ...)\" note: split the function",
+                    k + 1
+                ));
+            }
+        }
+    }
+    assert!(long.is_empty(), "too long:\n{}", long.join("\n"));
+}
+
+/// ARCHITECTURE.md's floor table names every source file in its room's
+/// row (`stages.rs` in `landing/`'s, `boundary/plan.rs` in `envelope/`'s).
+#[test]
+fn the_floor_table_names_every_source_file() {
+    let text = std::fs::read_to_string(root().join("ARCHITECTURE.md")).unwrap();
+    let mut rows: BTreeMap<String, String> = BTreeMap::new();
+    for line in text.lines() {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        if cells.len() < 4 || !(cells[1] == "root" || cells[1].parse::<u32>().is_ok()) {
+            continue;
+        }
+        for room in cells[2].split(',') {
+            let room = room.trim().trim_matches('`').trim_end_matches('/');
+            rows.insert(room.trim_end_matches(".rs").to_owned(), cells[3].to_owned());
+        }
+    }
+    let src = root().join("src");
+    let mut missing = Vec::new();
+    for path in rust_files(&src) {
+        let rel = path.strip_prefix(&src).unwrap();
+        let mut parts = rel.iter().map(|p| p.to_string_lossy().to_string());
+        let first = parts.next().unwrap();
+        let inner: Vec<String> = parts.collect();
+        if inner.is_empty() {
+            continue; // a root file is a room of its own
+        }
+        let room = first;
+        let file = inner.join("/");
+        let named = rows
+            .get(&room)
+            .is_some_and(|r| r.contains(&format!("`{file}`")));
+        if !named {
+            missing.push(format!("src/{}", rel.display()));
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "ARCHITECTURE.md's floor table does not name: {missing:?}"
+    );
+}

@@ -197,7 +197,10 @@ fn steps_above_the_stability_limit_are_refused_and_blow_up_honestly() {
     for factor in [1.2, 1.5] {
         let unstable = simulate(&model_unchecked("mars", &refs(&with(factor))), None);
         assert_eq!(unstable.outcome, Outcome::NumericalFailure, "{factor}");
-        assert_eq!(unstable.failure_stage, Some("energy_balance"));
+        assert_eq!(
+            unstable.failure_stage,
+            Some(envelope::landing::outcome::FailureStage::EnergyBalance)
+        );
     }
     let stable = simulate(&model("mars", &refs(&with(0.5))), None);
     assert!(!stable.flags[Outcome::NumericalFailure]);

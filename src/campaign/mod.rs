@@ -37,7 +37,7 @@ use crate::config::error::{ConfigError, ConfigResult};
 use crate::config::Document;
 use crate::io::folder::{self, Digest, Expected, FolderLock, Phase, Progress};
 use crate::io::fs;
-use crate::landing::outcome::LandingResult;
+use crate::landing::outcome::{FailureStage, LandingResult};
 use crate::landing::{simulate_in, Workspace};
 use dispersion::Dispersion;
 use sampler::Sampler;
@@ -110,10 +110,10 @@ pub enum CaseError {
 
 impl CaseError {
     /// The `failure_stage` of the row.
-    pub fn stage(&self) -> &'static str {
+    pub fn stage(&self) -> FailureStage {
         match self {
-            CaseError::Model(_) => "model",
-            CaseError::Panic(_) => "panic",
+            CaseError::Model(_) => FailureStage::Model,
+            CaseError::Panic(_) => FailureStage::Panic,
         }
     }
 }

@@ -12,7 +12,8 @@ use arrow::record_batch::RecordBatch;
 use super::dispersion::Dispersion;
 use super::Row;
 use crate::io::parquet::with_unit;
-use crate::landing::outcome::{LandingResult, Outcome};
+use crate::landing::outcome::{FailureStage, LandingResult, Outcome};
+use crate::physics::lander::STRUT_NAMES as STRUTS;
 
 type Metric = (&'static str, fn(&LandingResult) -> f64);
 
@@ -49,8 +50,6 @@ const METRICS: [Metric; 28] = [
     ("footpad_crush_energy_j", |r| r.energy.footpad_crush_j),
     ("simulated_time_s", |r| r.simulated_time_s),
 ];
-
-const STRUTS: [&str; 3] = ["main", "drag_a", "drag_b"];
 
 /// The overall margin column: the least of the mode margins.
 pub const MARGIN_ANY: &str = "margin_any";
@@ -224,6 +223,7 @@ pub fn batch(schema: &SchemaRef, rows: &[Row], layout: &Layout) -> crate::Result
                 Ok(l) => l.failure_stage,
                 Err(e) => Some(e.stage()),
             })
+            .map(|stage| stage.map(FailureStage::name))
             .collect(),
     ));
     for m in Outcome::FAILURES {

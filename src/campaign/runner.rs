@@ -103,9 +103,6 @@ pub(super) fn count_outcomes(
 /// written aside and renamed), its digest goes into `manifest.json`, and
 /// the parts are removed. A run whose landings are already joined returns
 /// their counts at once (post-processing resumes above this layer).
-///
-/// (Long: the chunk loop with its resume and interruption paths; the
-/// folder, the bar, each part and the join are their own functions.)
 pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
     let out = &opts.out;
     let _lock = FolderLock::acquire(out)?;

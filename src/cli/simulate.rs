@@ -106,9 +106,10 @@ fn print_result(
     outln!("{}: {}", model.name, result.outcome.name());
     if let Some(stage) = result.failure_stage {
         outln!(
-            "  failed   in {stage} at {:.4} s: {}",
+            "  failed   in {} at {:.4} s: {}",
+            stage.name(),
             result.first_failure_time_s,
-            envelope::landing::outcome::failure_stage_advice(stage)
+            stage.advice()
         );
     }
     outln!(

@@ -30,9 +30,7 @@ fn check_slurm_args(s: &SlurmArgs, cases: u64) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `envelope slurm`: validate, write the scripts, submit. (Long: the
-/// script writing and the submission's printout, in order; the flag checks
-/// are [`check_slurm_args`].)
+/// `envelope slurm`: validate, write the scripts, submit.
 pub fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i32> {
     let mut doc = envelope::config::Document::load(config_path(c)?)?;
     doc.apply_sets(&c.sets)?;

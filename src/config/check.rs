@@ -239,7 +239,7 @@ pub fn report(model: &Model) -> Report {
             );
         }
     }
-    let names = ["main", "drag_a", "drag_b"];
+    let names = crate::physics::lander::STRUT_NAMES;
     let mut struts = Vec::new();
     let mut capacity = 0.0;
     for (i, leg) in l.legs.iter().enumerate() {
@@ -325,35 +325,7 @@ impl std::fmt::Display for Report {
             "  tip reference     {:10.1} J to tip over the nearest edge from rest",
             self.tip_reference_energy_j
         )?;
-        let d = &self.design;
-        writeln!(
-            f,
-            "  design limits     {:10.2} m/s vertical, {:.2} m/s horizontal (from the {})",
-            d.vertical_velocity_mps, d.horizontal_velocity_mps, d.limits_from
-        )?;
-        writeln!(
-            f,
-            "  design energy     {:10.1} J = KE {:.1} J + m g s through a main strut's stroke {:.1} J",
-            d.touchdown_energy_j, d.kinetic_energy_j, d.stroke_potential_energy_j
-        )?;
-        writeln!(
-            f,
-            "  capacity/energy   {:10.2} one main strut, {:.2} one leg, {:.2} the gear{}",
-            d.main_strut_ratio,
-            d.leg_ratio,
-            d.gear_ratio,
-            if d.leg_ratio < 1.0 && !d.rate_dependent {
-                " (one leg cannot take a leg-first landing at the limits)"
-            } else {
-                ""
-            }
-        )?;
-        if d.rate_dependent {
-            writeln!(
-                f,
-                "                    (crush capacities only: a damper's work depends on its stroke rate and is not in them)"
-            )?;
-        }
+        write!(f, "{}", self.design)?;
         if let Some(c) = self.rest_clearance_m {
             writeln!(f, "  body clearance    {c:10.3} m at rest on level ground")?;
         }
@@ -395,6 +367,42 @@ impl std::fmt::Display for Report {
                 s.stroke_extension_m,
                 s.crush_capacity_compression_j,
                 s.crush_capacity_tension_j
+            )?;
+        }
+        Ok(())
+    }
+}
+
+impl std::fmt::Display for DesignEnergy {
+    /// The design limits' energy against the gear's capacity.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let d = self;
+        writeln!(
+            f,
+            "  design limits     {:10.2} m/s vertical, {:.2} m/s horizontal (from the {})",
+            d.vertical_velocity_mps, d.horizontal_velocity_mps, d.limits_from
+        )?;
+        writeln!(
+            f,
+            "  design energy     {:10.1} J = KE {:.1} J + m g s through a main strut's stroke {:.1} J",
+            d.touchdown_energy_j, d.kinetic_energy_j, d.stroke_potential_energy_j
+        )?;
+        writeln!(
+            f,
+            "  capacity/energy   {:10.2} one main strut, {:.2} one leg, {:.2} the gear{}",
+            d.main_strut_ratio,
+            d.leg_ratio,
+            d.gear_ratio,
+            if d.leg_ratio < 1.0 && !d.rate_dependent {
+                " (one leg cannot take a leg-first landing at the limits)"
+            } else {
+                ""
+            }
+        )?;
+        if d.rate_dependent {
+            writeln!(
+                f,
+                "                    (crush capacities only: a damper's work depends on its stroke rate and is not in them)"
             )?;
         }
         Ok(())

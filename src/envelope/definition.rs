@@ -3,7 +3,7 @@
 
 use crate::config::error::{ConfigError, ConfigResult};
 use crate::config::{RawBins, RawEnvelope};
-use crate::landing::outcome::{LandingResult, Outcome};
+use crate::landing::outcome::{Criterion, Outcome};
 
 /// How one axis is binned.
 #[derive(Debug, Clone, PartialEq)]
@@ -12,15 +12,6 @@ pub enum Bins {
     Count(usize),
     /// Explicit ascending edges.
     Edges(Vec<f64>),
-}
-
-/// What counts as a failure in an envelope.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Criterion {
-    /// Any outcome but `stable`.
-    AnyFailure,
-    /// One mode's flag.
-    Mode(Outcome),
 }
 
 impl Criterion {
@@ -36,33 +27,6 @@ impl Criterion {
                     format!("expected \"any_failure\" or one of {}", names.join(", ")),
                 )
             }),
-        }
-    }
-
-    /// The criterion of a column value (`any_failure` or a mode name).
-    pub fn from_name(name: &str) -> Option<Criterion> {
-        match name {
-            "any_failure" => Some(Criterion::AnyFailure),
-            m => Outcome::FAILURES
-                .into_iter()
-                .find(|x| x.name() == m)
-                .map(Criterion::Mode),
-        }
-    }
-
-    /// The column value.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Criterion::AnyFailure => "any_failure",
-            Criterion::Mode(m) => m.name(),
-        }
-    }
-
-    /// Whether a landing fails this criterion.
-    pub fn fails(&self, r: &LandingResult) -> bool {
-        match self {
-            Criterion::AnyFailure => r.outcome != Outcome::Stable,
-            Criterion::Mode(m) => r.flags[*m],
         }
     }
 }

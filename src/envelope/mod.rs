@@ -18,7 +18,8 @@ pub mod summary;
 pub mod validate;
 pub mod worst;
 
-pub use definition::{definitions, Bins, Criterion, Definition, MAX_BINS};
+pub use crate::landing::outcome::Criterion;
+pub use definition::{definitions, Bins, Definition, MAX_BINS};
 pub use monte_carlo::monte_carlo_boundaries;
 pub use runs::{inspect, scan, Inspect, Runs};
 

@@ -230,9 +230,22 @@ pub fn analyse(
         }
         Ok(())
     })?;
+    let mut out = rank_correlations(&names, &inputs, &targets);
+    out.extend(logistic_fits(
+        &names,
+        &inputs,
+        (&modes, &at_risk),
+        &criteria,
+    ));
+    Ok(out)
+}
+
+/// Spearman's rank correlation of every input with every target over the
+/// landings that have the target.
+fn rank_correlations(names: &[String], inputs: &[Vec<f64>], targets: &[Vec<f64>]) -> Vec<Row> {
     let mut out = Vec::new();
     for (j, k) in names.iter().enumerate() {
-        for (t, tv) in TARGETS.iter().zip(&targets) {
+        for (t, tv) in TARGETS.iter().zip(targets) {
             let (a, b): (Vec<f64>, Vec<f64>) = inputs[j]
                 .iter()
                 .zip(tv)
@@ -253,7 +266,19 @@ pub fn analyse(
             });
         }
     }
-    for ((y, risk), c) in modes.iter().zip(&at_risk).zip(&criteria) {
+    out
+}
+
+/// The logistic regression of each criterion's failure on the
+/// standardised inputs, over the landings at risk of it.
+fn logistic_fits(
+    names: &[String],
+    inputs: &[Vec<f64>],
+    (modes, at_risk): (&[Vec<bool>], &[Vec<bool>]),
+    criteria: &[Criterion],
+) -> Vec<Row> {
+    let mut out = Vec::new();
+    for ((y, risk), c) in modes.iter().zip(at_risk).zip(criteria) {
         let name = c.name();
         let keep = |v: &[f64]| -> Vec<f64> {
             v.iter()
@@ -288,7 +313,7 @@ pub fn analyse(
             });
         }
     }
-    Ok(out)
+    out
 }
 
 /// Write `sensitivity.parquet`.

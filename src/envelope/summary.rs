@@ -6,6 +6,7 @@
 //! `failure_stage` with what to do about them, and the `[requirements]`
 //! verdicts. The terminal summary prints the same numbers.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::Serialize;
@@ -167,42 +168,7 @@ pub fn build(
     let requirements = parse(&agg.requirements)?;
     let overall = &agg.rows[0];
     let safe = overall.n - overall.failures;
-    let mut drivers = std::collections::BTreeMap::new();
-    let mut driver_basis = std::collections::BTreeMap::new();
-    let criteria = std::iter::once("any_failure").chain(Outcome::FAILURES.iter().map(|m| m.name()));
-    for mode in criteria {
-        let mut list: Vec<_> = agg
-            .sensitivity
-            .iter()
-            .filter(|r| {
-                r.method == "logistic"
-                    && r.target == mode
-                    && r.value.is_finite()
-                    && r.events >= MIN_DRIVER_EVENTS
-                    && r.n - r.events >= MIN_DRIVER_EVENTS
-            })
-            .collect();
-        list.sort_by(|a, b| b.value.abs().total_cmp(&a.value.abs()));
-        if let Some(first) = list.first() {
-            driver_basis.insert(
-                mode.to_string(),
-                DriverBasis {
-                    events: first.events,
-                    inputs: list.len() as u64,
-                },
-            );
-            drivers.insert(
-                mode.to_string(),
-                list.iter()
-                    .take(DRIVERS)
-                    .map(|r| Driver {
-                        input: r.input.clone(),
-                        log_odds_per_std: r.value,
-                    })
-                    .collect(),
-            );
-        }
-    }
+    let (drivers, driver_basis) = drivers_of(agg);
     let worst = agg
         .worst
         .lists
@@ -271,6 +237,49 @@ pub fn build(
             })
             .collect(),
     })
+}
+
+/// The drivers of each mode ranked by the size of their logistic
+/// coefficient (the first [`DRIVERS`]), for the modes with enough failures
+/// and safe landings, with what they were fitted on.
+fn drivers_of(agg: &Aggregate) -> (BTreeMap<String, Vec<Driver>>, BTreeMap<String, DriverBasis>) {
+    let mut drivers = BTreeMap::new();
+    let mut driver_basis = BTreeMap::new();
+    let criteria = std::iter::once("any_failure").chain(Outcome::FAILURES.iter().map(|m| m.name()));
+    for mode in criteria {
+        let mut list: Vec<_> = agg
+            .sensitivity
+            .iter()
+            .filter(|r| {
+                r.method == "logistic"
+                    && r.target == mode
+                    && r.value.is_finite()
+                    && r.events >= MIN_DRIVER_EVENTS
+                    && r.n - r.events >= MIN_DRIVER_EVENTS
+            })
+            .collect();
+        list.sort_by(|a, b| b.value.abs().total_cmp(&a.value.abs()));
+        if let Some(first) = list.first() {
+            driver_basis.insert(
+                mode.to_string(),
+                DriverBasis {
+                    events: first.events,
+                    inputs: list.len() as u64,
+                },
+            );
+            drivers.insert(
+                mode.to_string(),
+                list.iter()
+                    .take(DRIVERS)
+                    .map(|r| Driver {
+                        input: r.input.clone(),
+                        log_odds_per_std: r.value,
+                    })
+                    .collect(),
+            );
+        }
+    }
+    (drivers, driver_basis)
 }
 
 /// The command that replays landing `id` of the campaign in `dir`.

@@ -79,6 +79,11 @@ pub struct Analysis {
 /// Most halvings of a step that does not converge.
 const MAX_HALVINGS: u32 = 8;
 
+/// At the stroke limit: the energy, the stored (strut, crush) energy, the
+/// friction work, the slide, the surface displacement and the normal
+/// force.
+type AtLimit = (f64, (f64, f64), f64, f64, f64, f64);
+
 /// One case's walk: the last accepted state and response, the running
 /// sums, the history, and where the stroke limit was met.
 struct Walk {
@@ -91,7 +96,7 @@ struct Walk {
     /// At the stroke limit: the energy, the stored (strut, crush) energy,
     /// the friction work, the slide, the surface displacement and the
     /// normal force.
-    at_limit: Option<(f64, (f64, f64), f64, f64, f64, f64)>,
+    at_limit: Option<AtLimit>,
 }
 
 impl Walk {
@@ -216,8 +221,7 @@ impl Analysis {
         Matrix3::from_columns(&[t1, t2, n])
     }
 
-    /// The structure for one case. (Long: the node and member list of the
-    /// tripod or cantilever, one member after another.)
+    /// The structure for one case.
     pub fn structure(&self, case: &Case) -> Structure {
         let leg = &self.leg;
         let fixed = |x0: Vector3<f64>| Node {

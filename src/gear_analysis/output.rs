@@ -36,15 +36,23 @@ fn write(
     w.finish()
 }
 
-/// Write both tables into `dir`; returns their paths. (Long: it is the
-/// two tables' column lists, one entry per column in file order.)
+/// Write both tables into `dir`; returns their paths.
 pub fn write_tables(
     dir: &Path,
     a: &Analysis,
     results: &[CaseResult],
     meta: &[(String, String)],
 ) -> crate::Result<Vec<PathBuf>> {
-    // History: a row per step of every case.
+    let history = dir.join("gear_history.parquet");
+    write(&history, &batch(history_columns(a, results))?, meta, &[])?;
+    let capability = dir.join("gear_capability.parquet");
+    write(&capability, &batch(capability_columns(results))?, meta, &[])?;
+    Ok(vec![history, capability])
+}
+
+/// `gear_history.parquet`'s columns in file order: a row per step of every
+/// case.
+fn history_columns(a: &Analysis, results: &[CaseResult]) -> Vec<(Field, ArrayRef)> {
     let rows: Vec<(&CaseResult, &super::HistoryRow)> = results
         .iter()
         .flat_map(|r| r.history.iter().map(move |h| (r, h)))
@@ -99,10 +107,11 @@ pub fn write_tables(
             rows.iter().map(|(_, h)| h.iterations),
         )),
     ));
-    let history = dir.join("gear_history.parquet");
-    write(&history, &batch(cols)?, meta, &[])?;
+    cols
+}
 
-    // Capability: a row per case.
+/// `gear_capability.parquet`'s columns in file order: a row per case.
+fn capability_columns(results: &[CaseResult]) -> Vec<(Field, ArrayRef)> {
     let caps: Vec<&super::Capability> = results.iter().map(|r| &r.capability).collect();
     type Cap = fn(&super::Capability) -> f64;
     let numbers: [(&str, Cap); 12] = [
@@ -147,9 +156,7 @@ pub fn write_tables(
         Field::new("steps", DataType::UInt64, false),
         Arc::new(UInt64Array::from_iter_values(caps.iter().map(|c| c.steps))),
     ));
-    let capability = dir.join("gear_capability.parquet");
-    write(&capability, &batch(cols)?, meta, &[])?;
-    Ok(vec![history, capability])
+    cols
 }
 
 /// The load-stroke figure's file stem, named by what it shows:
@@ -174,7 +181,6 @@ fn mu_label(az: f64, mu: f64, azimuths: usize) -> String {
 
 /// The capability figure (Fig. 6) and, per friction, the load-stroke curves
 /// of every member with a curve per surface angle; returns the paths.
-/// (Long: one figure after the other, each a short list of series.)
 pub fn plots(dir: &Path, a: &Analysis, results: &[CaseResult]) -> crate::Result<Vec<PathBuf>> {
     let mut groups: Vec<(f64, f64)> = Vec::new();
     for r in results {

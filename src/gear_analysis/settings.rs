@@ -123,7 +123,6 @@ pub(super) struct RawGearFile {
 
 impl Analysis {
     /// Validate a parsed document.
-    /// (Long: one validation per key of `[gear_analysis]`, in file order.)
     pub fn from_document(doc: &config::Document) -> ConfigResult<Analysis> {
         if !doc.table.contains_key("gear_analysis") {
             return Err(ConfigError::new(
@@ -206,7 +205,7 @@ impl Analysis {
         let members = if cantilever {
             vec!["main_upper", "main_lower", "drag_a", "drag_b"]
         } else {
-            vec!["main", "drag_a", "drag_b"]
+            crate::physics::lander::STRUT_NAMES.to_vec()
         };
         Ok(Analysis {
             name: raw.name.unwrap_or_else(|| doc.stem.clone()),

@@ -233,7 +233,7 @@ impl Structure {
     }
 
     /// Internal forces, tangent stiffness and member responses at state
-    /// `s`. (Long: one assembly pass over the members, axial then bending.)
+    /// `s`.
     fn evaluate(&self, s: &State) -> Eval {
         let nn = self.nodes.len();
         let n = self.dofs();

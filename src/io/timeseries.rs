@@ -11,6 +11,7 @@ use arrow::record_batch::RecordBatch;
 use crate::io::parquet as parquet_io;
 use crate::landing::{yaw_pitch_roll, LandingState, MonitorView, Observer, Workspace};
 use crate::model::Model;
+use crate::physics::lander::STRUT_NAMES as STRUTS;
 
 /// Named `f64` columns with the unit of each in its name.
 #[derive(Debug, Clone, Default)]
@@ -22,8 +23,6 @@ pub struct Recorder {
     cursor: usize,
 }
 
-const STRUTS: [&str; 3] = ["main", "drag_a", "drag_b"];
-
 impl Observer for Recorder {
     fn sample(&mut self, model: &Model, s: &LandingState, ws: &Workspace, view: &MonitorView) {
         self.record(model, s, ws, view);
@@ -31,8 +30,7 @@ impl Observer for Recorder {
 }
 
 impl Recorder {
-    /// Columns for `model`, with room for the whole run. (Long: it is the
-    /// column list, in the order [`Recorder::record`] pushes the values.)
+    /// Columns for `model`, with room for the whole run.
     pub fn for_model(model: &Model) -> Recorder {
         let mut names: Vec<String> = [
             "time_s",
@@ -126,9 +124,7 @@ impl Recorder {
         self.cursor += 1;
     }
 
-    /// Append one row. (Long: one value per column, in the order of
-    /// [`Recorder::for_model`]; kept whole so that the two orders can be
-    /// read side by side.)
+    /// Append one row.
     pub fn record(&mut self, model: &Model, s: &LandingState, ws: &Workspace, m: &MonitorView) {
         self.cursor = 0;
         self.push(s.t);

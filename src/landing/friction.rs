@@ -7,6 +7,7 @@
 use nalgebra::{Matrix2, Matrix3x2, Vector2, Vector3};
 
 use super::state::{BodyMotion, LandingState, PadGround, PadResponse, Workspace};
+use crate::landing::outcome::FailureStage;
 use crate::model::Model;
 use crate::physics::footpad::{self};
 use crate::physics::gear::{self};
@@ -40,7 +41,7 @@ pub(super) fn friction_locks(
     model: &Model,
     s: &LandingState,
     ws: &mut Workspace,
-) -> Result<(), &'static str> {
+) -> Result<(), FailureStage> {
     let dt = model.sim.dt_s;
     let inv_inertia = ws.rot * s.props.inertia_inv * ws.rot.transpose();
     let mut body = BodyMotion {
@@ -80,7 +81,7 @@ pub(super) fn friction_locks(
             // round-off's disagreement of the held rows.
             let left = super::internal_forces::solve_held(model, ws, &mut body);
             if left > FRICTION_INCONSISTENCY_ACCEPTED_MPS {
-                return Err("strut_friction");
+                return Err(FailureStage::StrutFriction);
             }
         }
         // Does the set stand? (After the last pass the set solved for is

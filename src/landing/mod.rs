@@ -40,7 +40,7 @@ pub use monitor::{MonitorView, G0};
 pub use stages::{ATTACH_SPEED_MPS, LIFT_GAP_M};
 pub use state::{initial_state, yaw_pitch_roll, LandingState, LegScratch, Pad, Workspace};
 
-use crate::landing::outcome::{Energy, LandingResult};
+use crate::landing::outcome::{Energy, FailureStage, LandingResult};
 use crate::model::Model;
 use monitor::Monitor;
 
@@ -110,7 +110,7 @@ pub fn run(
         stages::integrate(model, s, ws);
         steps += 1;
         if !stages::check_state(s) {
-            mon.numerical_failure("integrate", s.t);
+            mon.numerical_failure(FailureStage::Integrate, s.t);
             break;
         }
     }

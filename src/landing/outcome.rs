@@ -287,6 +287,45 @@ pub struct PointPeaks {
     pub peak_lateral_accel_g: f64,
 }
 
+/// What counts as a failure: any outcome but `stable`, or one mode's flag
+/// (an envelope's, a boundary's, a subset simulation's mode).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Criterion {
+    /// Any outcome but `stable`.
+    AnyFailure,
+    /// One mode's flag.
+    Mode(Outcome),
+}
+
+impl Criterion {
+    /// The criterion of a column value (`any_failure` or a mode name).
+    pub fn from_name(name: &str) -> Option<Criterion> {
+        match name {
+            "any_failure" => Some(Criterion::AnyFailure),
+            m => Outcome::FAILURES
+                .into_iter()
+                .find(|x| x.name() == m)
+                .map(Criterion::Mode),
+        }
+    }
+
+    /// The column value.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Criterion::AnyFailure => "any_failure",
+            Criterion::Mode(m) => m.name(),
+        }
+    }
+
+    /// Whether a landing fails this criterion.
+    pub fn fails(&self, r: &LandingResult) -> bool {
+        match self {
+            Criterion::AnyFailure => r.outcome != Outcome::Stable,
+            Criterion::Mode(m) => r.flags[*m],
+        }
+    }
+}
+
 /// The `failure_stage` values of a `numerical_failure`, each with what
 /// the engineer can do about it. Only the stages where the step is too
 /// coarse for the model are cured by a smaller `simulation.dt_s`; a contact
@@ -339,6 +378,68 @@ pub const FAILURE_STAGES: [(&str, &str); 9] = [
     ),
 ];
 
+/// The stage a `numerical_failure` failed in: one variant per row of
+/// [`FAILURE_STAGES`], in its order (its string only at the Parquet and
+/// JSON boundary, [`FailureStage::name`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum FailureStage {
+    /// The energy balance's residual past its limit.
+    EnergyBalance,
+    /// A non-finite strut load.
+    StrutLoads,
+    /// A non-finite soil load.
+    SoilLoads,
+    /// A footpad's contact solve that did not converge.
+    Footpad,
+    /// The strut friction solve that did not converge.
+    StrutFriction,
+    /// The pads' contact set that did not settle.
+    ContactSet,
+    /// A non-finite or absurd state.
+    Integrate,
+    /// Sampled values that make no valid model.
+    Model,
+    /// A panic in the landing (a bug).
+    Panic,
+}
+
+impl FailureStage {
+    /// Every stage, in [`FAILURE_STAGES`]' order.
+    pub const ALL: [FailureStage; 9] = [
+        FailureStage::EnergyBalance,
+        FailureStage::StrutLoads,
+        FailureStage::SoilLoads,
+        FailureStage::Footpad,
+        FailureStage::StrutFriction,
+        FailureStage::ContactSet,
+        FailureStage::Integrate,
+        FailureStage::Model,
+        FailureStage::Panic,
+    ];
+
+    /// The `failure_stage` column value.
+    pub fn name(self) -> &'static str {
+        FAILURE_STAGES[self as usize].0
+    }
+
+    /// What to do about it.
+    pub fn advice(self) -> &'static str {
+        FAILURE_STAGES[self as usize].1
+    }
+}
+
+impl std::fmt::Display for FailureStage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl Serialize for FailureStage {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
 /// What to do about a `numerical_failure` in `stage` ([`FAILURE_STAGES`]).
 pub fn failure_stage_advice(stage: &str) -> &'static str {
     FAILURE_STAGES
@@ -362,7 +463,7 @@ pub struct LandingResult {
     #[serde(skip)]
     pub margins: Margins,
     /// Stage that failed numerically, if any (one of [`FAILURE_STAGES`]).
-    pub failure_stage: Option<&'static str>,
+    pub failure_stage: Option<FailureStage>,
     /// Time of the first failure, s (NaN: none).
     pub first_failure_time_s: f64,
     /// Time the c.g. crossed the pivot edge it tipped over, s (NaN: no
@@ -481,5 +582,14 @@ mod tests {
         m.0[Outcome::TipOver] = Some(0.4);
         m.0[Outcome::Sliding] = Some(-0.2);
         assert_eq!(m.any(), Some(-0.2));
+    }
+
+    /// Each stage names its own row of the table.
+    #[test]
+    fn every_failure_stage_is_its_row_of_the_table() {
+        for (k, stage) in FailureStage::ALL.iter().enumerate() {
+            assert_eq!(stage.name(), FAILURE_STAGES[k].0);
+            assert_eq!(failure_stage_advice(stage.name()), stage.advice());
+        }
     }
 }

@@ -8,6 +8,7 @@ use super::stages::*;
 use super::state::{
     LandingState, LegScratch, Pad, PadGround, PadMemory, PadResponse, Surface, Workspace,
 };
+use crate::landing::outcome::FailureStage;
 use crate::model::Model;
 use crate::physics::footpad::{self, Ground, Normal};
 use crate::physics::gear::{self, LegKinematics};
@@ -24,7 +25,7 @@ pub(super) fn pad_steps(
     ws: &mut Workspace,
     surface: &Surface,
     reuse: &[bool],
-) -> Result<(), &'static str> {
+) -> Result<(), FailureStage> {
     let dt = model.sim.dt_s;
     for (i, &same) in reuse.iter().enumerate() {
         if !ws.legs[i].active {
@@ -221,6 +222,10 @@ fn ground_of(
     }
 }
 
+/// A pad step's end: the step, the law and rate slopes it ended on and the
+/// pad's matrix `A`.
+type PadRounds = (footpad::PadStep, [f64; 3], [f64; 3], Matrix3<f64>);
+
 /// The pad's implicit step in rounds: the strut loads' slopes in the pad's
 /// stroke rate, tangents at the start, then secants to the end of the
 /// step until they agree, so that the applied load is the law's at the
@@ -235,7 +240,7 @@ fn pad_rounds(
     ground: &mut Ground,
     soil: &Soil,
     (crush_force, contact): (Option<f64>, &ContactState),
-) -> Result<(footpad::PadStep, [f64; 3], [f64; 3], Matrix3<f64>), &'static str> {
+) -> Result<PadRounds, FailureStage> {
     let gravity = Vector3::new(0.0, 0.0, -model.gravity_mps2);
     let (mp, dt) = (model.lander.pad_mass_kg, model.sim.dt_s);
     let leg = &model.lander.legs[i];
@@ -262,14 +267,14 @@ fn pad_rounds(
         let b = a * pad.vel + (pad_force + gravity * mp) * dt;
         pad_matrix = a;
         let solved = match (crush_force, soil.normal) {
-            (Some(force), _) => footpad::solve(&a, &b, dt, &ground, Normal::Law(|_, _| force)),
-            (None, NormalLaw::Rigid) => footpad::solve(&a, &b, dt, &ground, HARD),
+            (Some(force), _) => footpad::solve(&a, &b, dt, ground, Normal::Law(|_, _| force)),
+            (None, NormalLaw::Rigid) => footpad::solve(&a, &b, dt, ground, HARD),
             (None, _) => {
                 let law = |d: f64, r: f64| soil.normal_force_at(contact, d, r);
-                footpad::solve(&a, &b, dt, &ground, Normal::Law(law))
+                footpad::solve(&a, &b, dt, ground, Normal::Law(law))
             }
         }
-        .ok_or("footpad")?;
+        .ok_or(FailureStage::Footpad)?;
         ground.hint = solved.hint;
         let dv = solved.vel - pad.vel;
         let mut change = 0.0_f64;
@@ -305,7 +310,7 @@ fn pad_rounds(
             break;
         }
     }
-    let step = step.ok_or("footpad")?;
+    let step = step.ok_or(FailureStage::Footpad)?;
     Ok((step, law_slopes, rate_slopes, pad_matrix))
 }
 

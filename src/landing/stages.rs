@@ -13,6 +13,7 @@ use super::pad_step::*;
 use super::state::{
     book_struts, mechanical_energy, omega_of, LandingState, PadGround, Surface, Workspace,
 };
+use crate::landing::outcome::FailureStage;
 use crate::landing::outcome::{Energy, StrutStats};
 use crate::model::{Model, PadDynamics, MAX_LEGS};
 use crate::physics::body::{composite, MassProps};
@@ -37,9 +38,6 @@ fn body_frame(s: &LandingState, ws: &mut Workspace) {
 /// pad that has lifted does not vibrate on in flight. Kinetic energy lost in the merge is booked as damping, and the
 /// last half step of the leg's strut work (the trapezoid's open end) as
 /// strut work.
-///
-/// (Long: the detach and the attach branch of one stage, each keeping
-/// momentum and booking its energy.)
 fn contact_transitions(
     model: &Model,
     s: &mut LandingState,
@@ -481,16 +479,16 @@ fn finite3(v: &Vector3<f64>) -> bool {
 }
 
 /// Guard after the load stages: the first whose output is not finite.
-pub(crate) fn check_loads(ws: &Workspace) -> Option<&'static str> {
+pub(crate) fn check_loads(ws: &Workspace) -> Option<FailureStage> {
     for l in ws.legs.iter().filter(|l| l.active) {
         if !l.loads.iter().all(|x| x.total().is_finite()) {
-            return Some("strut_loads");
+            return Some(FailureStage::StrutLoads);
         }
         if !(l.soil_normal_n.is_finite()
             && l.soil_tangential_n.x.is_finite()
             && l.soil_tangential_n.y.is_finite())
         {
-            return Some("soil_loads");
+            return Some(FailureStage::SoilLoads);
         }
     }
     None
@@ -530,7 +528,7 @@ pub(crate) fn forces(
     ws: &mut Workspace,
     energy: &mut Energy,
     strut_stats: Option<&mut [[StrutStats; 3]]>,
-) -> Result<(), &'static str> {
+) -> Result<(), FailureStage> {
     let surface = ws.surface;
     body_frame(s, ws);
     ws.free_grounds.fill(None);
@@ -589,7 +587,7 @@ pub(crate) fn forces(
     for l in ws.legs.iter().filter(|l| l.active && l.hard_ground) {
         let end = l.depth_m - dt * l.ground.n.dot(&l.pad_vel);
         if end > l.depth_m.max(0.0) + RIGID_PENETRATION_M {
-            return Err("contact_set");
+            return Err(FailureStage::ContactSet);
         }
     }
     commit_pads(model, s, ws);

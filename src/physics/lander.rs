@@ -65,6 +65,10 @@ pub enum Junction {
     OnMainStrut(f64),
 }
 
+/// The struts of a leg in their order (`Leg::struts`): the main strut and
+/// the two secondary (drag) struts, as the columns and tables name them.
+pub const STRUT_NAMES: [&str; 3] = ["main", "drag_a", "drag_b"];
+
 /// One leg in body axes.
 #[derive(Debug, Clone)]
 pub struct Leg {

@@ -385,8 +385,6 @@ impl Subset {
     /// point, in point order; a conditional level: each chain's states
     /// in chain order, as [`LevelPlan::run_chain`] gave them) and the
     /// candidates its chains took: the estimate, or the next level.
-    /// (Long: the threshold, the level's variance and the next level's
-    /// seeds and spreads, in turn.)
     pub fn close(&mut self, chains: Vec<Vec<Point>>, accepted: usize) -> Next {
         let s = &self.settings;
         let points: Vec<&Point> = chains.iter().flatten().collect();

@@ -124,17 +124,27 @@ fn ident_before(b: &[char], i: usize) -> bool {
 
 /// A char literal (`'x'`, `'\n'`, `'\u{..}'`) rather than a lifetime.
 fn is_char_literal(b: &[char], i: usize) -> bool {
-    match (b.get(i + 1), b.get(i + 2)) {
-        (Some('\\'), _) => true,
-        (Some(_), Some('\'')) => true,
-        _ => false,
-    }
+    matches!(
+        (b.get(i + 1), b.get(i + 2)),
+        (Some('\\'), _) | (Some(_), Some('\''))
+    )
 }
 
 /// The code of a Rust file: literals blanked ([`blank_literals`]) and every
 /// `#[cfg(test)]` item (a `mod tests { ... }`, a `use`) blanked too.
 pub fn code_of(text: &str) -> String {
+    code_and_test_lines(text).0
+}
+
+/// The lines of a Rust file outside its `#[cfg(test)]` items.
+pub fn lines_outside_tests(text: &str) -> usize {
+    text.lines().count() - code_and_test_lines(text).1
+}
+
+/// [`code_of`], and how many lines its `#[cfg(test)]` items span.
+fn code_and_test_lines(text: &str) -> (String, usize) {
     let code = blank_literals(text);
+    let mut test_lines = 0;
     let mut out = String::with_capacity(code.len());
     let mut rest = code.as_str();
     while let Some(at) = rest.find("#[cfg(test)]") {
@@ -166,9 +176,71 @@ pub fn code_of(text: &str) -> String {
                 .chars()
                 .map(|c| if c == '\n' { '\n' } else { ' ' }),
         );
+        // The item's lines, from its attribute's to its closing one.
+        test_lines += item[..end].matches('\n').count() + 1;
         rest = &item[end..];
     }
     out.push_str(rest);
+    (out, test_lines)
+}
+
+/// Every function with a body in `code` (from [`code_of`]): its name, the
+/// line of its `fn` and how many lines it spans to its closing brace.
+pub fn functions(code: &str) -> Vec<(String, usize, usize)> {
+    let b = code.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while let Some(at) = code[i..].find("fn ") {
+        let start = i + at;
+        i = start + 3;
+        if start > 0 && (b[start - 1].is_ascii_alphanumeric() || b[start - 1] == b'_') {
+            continue;
+        }
+        let name: String = code[i..]
+            .trim_start()
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
+        if name.is_empty() {
+            continue;
+        }
+        // The body opens at the first `{` outside parentheses and brackets;
+        // a `;` there first is a declaration without one.
+        let (mut depth, mut open) = (0i32, None);
+        for (k, c) in code[i..].char_indices() {
+            match c {
+                '(' | '[' => depth += 1,
+                ')' | ']' => depth -= 1,
+                ';' if depth == 0 => break,
+                '{' if depth == 0 => {
+                    open = Some(i + k);
+                    break;
+                }
+                _ => {}
+            }
+        }
+        let Some(open) = open else {
+            continue;
+        };
+        let mut braces = 0;
+        let mut close = code.len();
+        for (k, c) in code[open..].char_indices() {
+            match c {
+                '{' => braces += 1,
+                '}' => {
+                    braces -= 1;
+                    if braces == 0 {
+                        close = open + k;
+                        break;
+                    }
+                }
+                _ => {}
+            }
+        }
+        let line = code[..start].matches('\n').count() + 1;
+        let lines = code[start..close].matches('\n').count() + 1;
+        out.push((name, line, lines));
+    }
     out
 }
 
@@ -181,4 +253,9 @@ fn literals_and_tests_are_blanked_lines_kept() {
     assert!(!code.contains("crate::"), "{code}");
     assert_eq!(code.matches('{').count(), 1, "{code}");
     assert!(code.contains("fn g<'a>() {}"), "{code}");
+    assert_eq!(lines_outside_tests("a\n#[cfg(test)]\nmod t {\n}\nb\n"), 2);
+    let fns = functions(
+        "fn a(x: [u8; 2]) {\n\n}\ntype F = fn(u8);\nfn b();\nfn c<T>() where T: Copy { }\n",
+    );
+    assert_eq!(fns, vec![("a".to_owned(), 1, 3), ("c".to_owned(), 6, 1)]);
 }

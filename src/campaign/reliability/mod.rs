@@ -46,7 +46,7 @@ use arrow::record_batch::RecordBatch;
 use super::{rows, Campaign, Row, RunOptions};
 use crate::config::error::{ConfigError, ConfigResult};
 use crate::config::study::{RawSubset, SubsetProposal};
-use crate::landing::outcome::Outcome;
+use crate::landing::outcome::{Criterion, Outcome};
 use crate::stats::normal::{normal_cdf, normal_quantile};
 use crate::stats::subset::{Estimate, Key, LevelPlan, Next, Point, Proposal, Settings, Subset};
 use rayon::prelude::*;
@@ -56,7 +56,7 @@ mod plan;
 mod walk;
 
 use output::{join_levels, write_level, write_reliability};
-pub use plan::{plan, Mode, Plan};
+pub use plan::{plan, Plan};
 use walk::ModeRun;
 
 /// The `sample_id` of an evaluation.
@@ -71,7 +71,7 @@ pub fn sample_id(mode: usize, key: Key) -> u64 {
 #[derive(Debug, Clone)]
 pub struct ModeEstimate {
     /// The mode.
-    pub mode: Mode,
+    pub mode: Criterion,
     /// The estimate.
     pub estimate: Estimate,
     /// Landings run for it.
@@ -133,13 +133,13 @@ impl Work<'_> {
 }
 
 /// The limit state of `mode` for a landing's row (`−∞` without margins).
-fn limit_state(mode: Mode, row: &Row) -> f64 {
+fn limit_state(mode: Criterion, row: &Row) -> f64 {
     let Ok(l) = &row.result else {
         return f64::NEG_INFINITY;
     };
     let m = match mode {
-        Mode::Any => l.margins.any(),
-        Mode::One(o) => l.margins.0[o],
+        Criterion::AnyFailure => l.margins.any(),
+        Criterion::Mode(o) => l.margins.0[o],
     };
     match m {
         Some(g) if g.is_finite() && l.outcome != Outcome::NumericalFailure => g,
@@ -148,7 +148,7 @@ fn limit_state(mode: Mode, row: &Row) -> f64 {
 }
 
 /// Where one mode's levels live: `OUT/levels/<mode>/level_<j>/`.
-fn level_dir(out: &Path, mode: Mode, level: usize) -> PathBuf {
+fn level_dir(out: &Path, mode: Criterion, level: usize) -> PathBuf {
     out.join("levels")
         .join(mode.name())
         .join(format!("level_{level}"))
@@ -185,7 +185,7 @@ pub struct LevelReport {
     pub level: usize,
     /// The modes with landings at this level (the others were closed
     /// below it).
-    pub modes: Vec<Mode>,
+    pub modes: Vec<Criterion>,
     /// Landings this shard ran.
     pub landings: u64,
     /// Files written.

@@ -2,32 +2,14 @@
 
 use super::*;
 
-/// A mode the subset simulation estimates.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
-    /// Any failure: the least of the margins.
-    Any,
-    /// One failure mode with a margin.
-    One(Outcome),
-}
-
-impl Mode {
-    /// The mode's name in the config and the tables.
-    pub fn name(self) -> &'static str {
-        match self {
-            Mode::Any => "any_failure",
-            Mode::One(m) => m.name(),
-        }
-    }
-}
-
 /// The validated `[campaign.subset]`.
 #[derive(Debug, Clone)]
 pub struct Plan {
     /// The estimator's settings.
     pub settings: Settings,
     /// The modes, each estimated in turn.
-    pub modes: Vec<Mode>,
+    /// (`any_failure`, or a mode with a margin.)
+    pub modes: Vec<Criterion>,
 }
 
 /// Validate `[campaign.subset]` (the keys named in every message).
@@ -74,13 +56,13 @@ pub fn plan(raw: &RawSubset, sampler: &str, dims: usize) -> ConfigResult<Plan> {
     let mut modes = Vec::new();
     for (i, name) in raw.modes.iter().enumerate() {
         let mode = if name == "any_failure" {
-            Mode::Any
+            Criterion::AnyFailure
         } else {
             match Outcome::FAILURES
                 .iter()
                 .find(|m| m.name() == name && m.margin_column().is_some())
             {
-                Some(m) => Mode::One(*m),
+                Some(m) => Criterion::Mode(*m),
                 None => {
                     return Err(ConfigError::new(
                         format!("campaign.subset.modes.{i}"),

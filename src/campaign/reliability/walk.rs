@@ -9,7 +9,7 @@ pub(super) struct ModeRun<'a> {
     pub(super) plan: &'a Plan,
     /// The mode's index in the plan (its `sample_id` bits and stream).
     pub(super) index: usize,
-    pub(super) mode: Mode,
+    pub(super) mode: Criterion,
 }
 
 impl ModeRun<'_> {

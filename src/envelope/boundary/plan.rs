@@ -32,42 +32,7 @@ fn sweep(doc: &Document, path: &str, b: &RawBoundary) -> ConfigResult<Sweep> {
             format!("y_max {} must exceed y_min {}", y.2, y.1),
         ));
     }
-    let tolerance = match b.tolerance {
-        None => 0.01,
-        Some(t) if t > 0.0 && t < 1.0 => t,
-        Some(_) => {
-            return Err(ConfigError::new(
-                format!("{path}.tolerance"),
-                "expected a fraction of the y range in (0, 1), e.g. 0.01",
-            ))
-        }
-    };
-    let scan_points = match b.scan_points {
-        None => 4,
-        Some(n) if (2..=100).contains(&n) => n as usize,
-        Some(_) => {
-            return Err(ConfigError::new(
-                format!("{path}.scan_points"),
-                "expected an integer from 2 to 100",
-            ))
-        }
-    };
-    let series = match (&b.series, &b.series_values) {
-        (None, None) => None,
-        (Some(k), Some(v)) => Some((k.clone(), non_empty(v, path, "series_values")?)),
-        (Some(_), None) => {
-            return Err(ConfigError::new(
-                format!("{path}.series_values"),
-                "required with series: the values of one curve each",
-            ))
-        }
-        (None, Some(_)) => {
-            return Err(ConfigError::new(
-                format!("{path}.series"),
-                "required with series_values: the key they are values of",
-            ))
-        }
-    };
+    let (tolerance, scan_points, series) = bisection(b, path)?;
     let criterion = Criterion::parse(b.criterion.as_deref(), path)?;
     let method = method(b, path)?;
     if matches!(method, Method::Adaptive { .. }) {
@@ -129,6 +94,52 @@ fn sweep(doc: &Document, path: &str, b: &RawBoundary) -> ConfigResult<Sweep> {
             .map_err(|e| ConfigError::new(path, format!("`{}`: {}", e.key, e.message)))?;
     }
     Ok(sweep)
+}
+
+/// A sweep's bisection settings: its tolerance (a fraction of the y
+/// range, default 0.01), its scan points (default 4) and its series.
+type Bisection = (f64, usize, Option<(String, Vec<f64>)>);
+
+/// `tolerance`, `scan_points`, `series` and `series_values` of
+/// `[[boundary]]` `path`.
+fn bisection(b: &RawBoundary, path: &str) -> ConfigResult<Bisection> {
+    let tolerance = match b.tolerance {
+        None => 0.01,
+        Some(t) if t > 0.0 && t < 1.0 => t,
+        Some(_) => {
+            return Err(ConfigError::new(
+                format!("{path}.tolerance"),
+                "expected a fraction of the y range in (0, 1), e.g. 0.01",
+            ))
+        }
+    };
+    let scan_points = match b.scan_points {
+        None => 4,
+        Some(n) if (2..=100).contains(&n) => n as usize,
+        Some(_) => {
+            return Err(ConfigError::new(
+                format!("{path}.scan_points"),
+                "expected an integer from 2 to 100",
+            ))
+        }
+    };
+    let series = match (&b.series, &b.series_values) {
+        (None, None) => None,
+        (Some(k), Some(v)) => Some((k.clone(), non_empty(v, path, "series_values")?)),
+        (Some(_), None) => {
+            return Err(ConfigError::new(
+                format!("{path}.series_values"),
+                "required with series: the values of one curve each",
+            ))
+        }
+        (None, Some(_)) => {
+            return Err(ConfigError::new(
+                format!("{path}.series"),
+                "required with series_values: the key they are values of",
+            ))
+        }
+    };
+    Ok((tolerance, scan_points, series))
 }
 
 pub(super) fn min_max(v: &[f64]) -> (f64, f64) {

@@ -95,8 +95,20 @@ pub fn landing_figures(
         "time, s",
         &attitude,
     )?);
-    // The rocks near the tracks, as outlines of their bases (world x, y),
-    // one series broken by NaN between rocks.
+    files.extend(footpad_tracks(dir, name, rec, legs, rocks)?);
+    Ok(files)
+}
+
+/// The footpad tracks in plan view, with the rocks near them as outlines
+/// of their bases (world x, y), one series broken by NaN between rocks.
+fn footpad_tracks(
+    dir: &Path,
+    name: &str,
+    rec: &Recorder,
+    legs: usize,
+    rocks: &[RockOutline],
+) -> crate::Result<Vec<PathBuf>> {
+    let col = |n: &str| rec.column(n).unwrap_or(&[]);
     let (px, py): (Vec<f64>, Vec<f64>) = (0..legs)
         .flat_map(|i| {
             col(&format!("pad{i}_x_m"))
@@ -142,13 +154,12 @@ pub fn landing_figures(
         y_label: "y (m)".into(),
         series,
     }];
-    files.extend(line_figure(
+    line_figure(
         &dir.join("footpad_tracks"),
         &format!("{name}: footpad tracks, plan view"),
         "x (m)",
         &tracks,
-    )?);
-    Ok(files)
+    )
 }
 
 /// The paper's Fig. 9 comparison: normal and longitudinal c.g.

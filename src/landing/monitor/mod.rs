@@ -44,7 +44,8 @@ use nalgebra::{Vector2, Vector3};
 
 use super::state::{book_struts, mechanical_energy, omega_of, LandingState, Surface, Workspace};
 use crate::landing::outcome::{
-    Energy, LandingResult, Margins, Outcome, PadStats, PerMode, PointPeaks, StrutStats,
+    Energy, FailureStage, LandingResult, Margins, Outcome, PadStats, PerMode, PointPeaks,
+    StrutStats,
 };
 use crate::model::Model;
 use crate::physics::clearance::{body_clearance, ClearanceScratch};
@@ -104,7 +105,7 @@ struct TipWatch {
 pub(crate) struct Monitor {
     pub energy: Energy,
     pub struts: Vec<[StrutStats; 3]>,
-    pub failure_stage: Option<&'static str>,
+    pub failure_stage: Option<FailureStage>,
     initial_kinetic_j: f64,
     initial_potential_j: f64,
     energy_scale_j: f64,
@@ -251,7 +252,7 @@ impl Monitor {
     /// A load or state guard tripped at `t` in `stage`. During the
     /// follow-through after a body contact the verdict is already taken,
     /// so the follow-through just ends.
-    pub fn numerical_failure(&mut self, stage: &'static str, t: f64) {
+    pub fn numerical_failure(&mut self, stage: FailureStage, t: f64) {
         if self.following_since.is_none() {
             self.failure_stage = Some(stage);
             self.flag(Outcome::NumericalFailure, t);
@@ -317,7 +318,7 @@ impl Monitor {
                 || t - since >= FOLLOW_MAX_S;
         }
         if !balanced {
-            self.failure_stage = Some("energy_balance");
+            self.failure_stage = Some(FailureStage::EnergyBalance);
             self.flag(Outcome::NumericalFailure, t);
             return true;
         }
