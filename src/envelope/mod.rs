@@ -416,7 +416,7 @@ pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> crate::Result<Aggreg
     if !monte_carlo.is_empty() {
         boundary::write_replacing(
             &dir.join("boundary.parquet"),
-            &["monte_carlo"],
+            &[boundary::PointMethod::MonteCarlo.name()],
             &monte_carlo,
             &meta,
         )?;

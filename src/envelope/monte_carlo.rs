@@ -68,7 +68,7 @@ pub fn monte_carlo_boundaries(rows: &[BinRow], defs: &[Definition]) -> Vec<bound
                 let safe = at(crossing(&c, &hi_p, *level), y_min, f64::NAN);
                 let fail = at(crossing(&c, &lo_p, *level), y_min, y_max);
                 out.push(boundary::Point {
-                    method: "monte_carlo",
+                    method: boundary::PointMethod::MonteCarlo,
                     level: *level,
                     boundary: d.name.clone(),
                     series: String::new(),
@@ -85,7 +85,7 @@ pub fn monte_carlo_boundaries(rows: &[BinRow], defs: &[Definition]) -> Vec<bound
                     non_monotonic: pooled,
                     fails_at_min: cross == Err(true),
                     safe_at_max: cross == Err(false),
-                    criterion: d.criterion.name(),
+                    criterion: d.criterion,
                 });
             }
         }

@@ -326,6 +326,18 @@ impl Criterion {
     }
 }
 
+impl PartialEq<&str> for Criterion {
+    fn eq(&self, name: &&str) -> bool {
+        self.name() == *name
+    }
+}
+
+impl std::fmt::Display for Criterion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// The `failure_stage` values of a `numerical_failure`, each with what
 /// the engineer can do about it. Only the stages where the step is too
 /// coarse for the model are cured by a smaller `simulation.dt_s`; a contact

@@ -153,12 +153,56 @@ impl Others {
     }
 }
 
+/// How a boundary point was found (its `method` in `boundary.parquet`),
+/// in the table's order: by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum PointMethod {
+    /// The classifier-guided design.
+    Adaptive,
+    /// The isotonic fit of a 2-D envelope.
+    MonteCarlo,
+    /// Direct scan and bisection.
+    Sweep,
+}
+
+impl PointMethod {
+    /// The column value.
+    pub fn name(self) -> &'static str {
+        match self {
+            PointMethod::Adaptive => "adaptive",
+            PointMethod::MonteCarlo => "monte_carlo",
+            PointMethod::Sweep => "sweep",
+        }
+    }
+
+    /// The method of a column value (a sweep unless named otherwise).
+    pub fn from_name(name: &str) -> PointMethod {
+        match name {
+            "monte_carlo" => PointMethod::MonteCarlo,
+            "adaptive" => PointMethod::Adaptive,
+            _ => PointMethod::Sweep,
+        }
+    }
+}
+
+impl PartialEq<&str> for PointMethod {
+    fn eq(&self, name: &&str) -> bool {
+        self.name() == *name
+    }
+}
+
+impl std::fmt::Display for PointMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// One point of a boundary curve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Point {
     /// `sweep` (direct bisection), `adaptive` (classifier-guided design)
     /// or `monte_carlo` (from an envelope).
-    pub method: &'static str,
+    pub method: PointMethod,
     /// Failure-probability level of a Monte Carlo or adaptive boundary
     /// (NaN: sweep).
     pub level: f64,
@@ -198,8 +242,8 @@ pub struct Point {
     pub fails_at_min: bool,
     /// Safe up to `y_max`.
     pub safe_at_max: bool,
-    /// Criterion name.
-    pub criterion: &'static str,
+    /// Failure criterion.
+    pub criterion: Criterion,
 }
 
 /// Run every `[[boundary]]` sweep of `doc` on `threads` workers (0: all
@@ -225,7 +269,12 @@ pub fn run_all(
     crate::io::fs::create_dir_all(dir)?;
     let path = dir.join("boundary.parquet");
     let meta = crate::io::parquet::metadata(&doc.to_toml(), &[]);
-    write_replacing(&path, &["sweep", "adaptive"], &points, &meta)?;
+    write_replacing(
+        &path,
+        &[PointMethod::Sweep.name(), PointMethod::Adaptive.name()],
+        &points,
+        &meta,
+    )?;
     crate::io::fault::point("sweeps");
     let mut files = vec![path];
     files.extend(plot_boundaries(doc, dir, &points)?);

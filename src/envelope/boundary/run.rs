@@ -73,7 +73,7 @@ impl Sweep {
             fails_at,
         )?;
         Ok(Point {
-            method: "sweep",
+            method: PointMethod::Sweep,
             level: f64::NAN,
             boundary: self.name.clone(),
             series: self.series.as_ref().map_or(String::new(), |s| s.0.clone()),
@@ -90,7 +90,7 @@ impl Sweep {
             non_monotonic: b.non_monotonic,
             fails_at_min: b.fails_at_min,
             safe_at_max: b.safe_at_max,
-            criterion: self.criterion.name(),
+            criterion: self.criterion,
         })
     }
 
@@ -160,7 +160,7 @@ impl Sweep {
         for (k, (level, crossings)) in found.contours.iter().enumerate() {
             for (j, c) in crossings.iter().enumerate() {
                 out.push(Point {
-                    method: "adaptive",
+                    method: PointMethod::Adaptive,
                     level: *level,
                     boundary: self.name.clone(),
                     series: self.series.as_ref().map_or(String::new(), |s| s.0.clone()),
@@ -177,7 +177,7 @@ impl Sweep {
                     non_monotonic: c.non_monotonic,
                     fails_at_min: c.fails_at_min,
                     safe_at_max: c.safe_at_max,
-                    criterion: self.criterion.name(),
+                    criterion: self.criterion,
                 });
             }
         }

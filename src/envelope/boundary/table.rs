@@ -102,16 +102,10 @@ pub fn read(path: &Path) -> crate::Result<Vec<Point>> {
         );
         let landings = column::<UInt64Array>(&b, "landings", "boundary.parquet")?;
         for i in 0..b.num_rows() {
-            let method = match method.value(i) {
-                "monte_carlo" => "monte_carlo",
-                "adaptive" => "adaptive",
-                _ => "sweep",
-            };
-            let criterion = Criterion::from_name(criterion.value(i))
-                .ok_or_else(|| {
-                    crate::err!("boundary.parquet: unknown criterion {}", criterion.value(i))
-                })?
-                .name();
+            let method = PointMethod::from_name(method.value(i));
+            let criterion = Criterion::from_name(criterion.value(i)).ok_or_else(|| {
+                crate::err!("boundary.parquet: unknown criterion {}", criterion.value(i))
+            })?;
             out.push(Point {
                 method,
                 level: level.value(i),
@@ -153,7 +147,7 @@ pub fn write_replacing(
     let mut all: Vec<Point> = if path.exists() {
         read(path)?
             .into_iter()
-            .filter(|p| !methods.contains(&p.method))
+            .filter(|p| !methods.contains(&p.method.name()))
             .collect()
     } else {
         Vec::new()
@@ -161,6 +155,6 @@ pub fn write_replacing(
     all.extend(points.iter().cloned());
     // One row order whichever method wrote last (a resumed run's table is
     // the uninterrupted run's): by method, stable within it.
-    all.sort_by(|a, b| a.method.cmp(b.method));
+    all.sort_by_key(|p| p.method);
     write(path, &all, metadata)
 }
