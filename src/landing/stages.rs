@@ -1,5 +1,5 @@
 //! The stages of one step, each `inputs ⇒ outputs`, in the order
-//! [`forces`] calls them, then the integrator and the state guards.
+//! `forces` calls them, then the integrator and the state guards.
 //!
 //! Energy bookkeeping uses the trapezoid rule on realised displacements,
 //! `W += ½ (F_{n−1} + F_n) · (x_n − x_{n−1})`, which for symplectic Euler

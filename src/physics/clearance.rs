@@ -1,6 +1,6 @@
 //! The body's clearance over the ground: each clearance point's height
 //! above the soil or a rock under it, and the underside between the points
-//! (their lower convex envelope, [`Underside`]) over rocks and crater rim
+//! (their lower convex envelope, `Underside`) over rocks and crater rim
 //! crests, with the bounds that let a watch skip what cannot lower the
 //! least clearance known ([`body_clearance`]).
 
@@ -20,12 +20,12 @@ pub type Pose<'a> = (&'a Vector3<f64>, &'a Matrix3<f64>);
 ///
 /// * each clearance point's height above the ground under it (the soil's
 ///   surface: the plane, or a crater's bowl or rim; or a rock's top);
-/// * the underside ([`Underside`]: the lower convex envelope of the
+/// * the underside (`Underside`: the lower convex envelope of the
 ///   points) over the apex of every rock within the points' circle about
 ///   the body, so that a rock under the body's centre is found between
 ///   the points;
 /// * the underside over every crater's rim crest under it, at
-///   [`CREST_SAMPLES`] + 1 points of the crest's arc within the points'
+///   `CREST_SAMPLES` + 1 points of the crest's arc within the points'
 ///   circle (the bowl rises to the crest and the rim falls from it, so
 ///   the crest is where the soil stands highest under a level body).
 ///
@@ -40,7 +40,7 @@ pub type Pose<'a> = (&'a Vector3<f64>, &'a Matrix3<f64>);
 /// `known` is a clearance the caller already has (the landing's least so
 /// far): a rock or crest that cannot lower the clearance below it is
 /// skipped too: a rock by the lowest point and the body's base plane
-/// ([`BasePlane`]) over its apex, a crest by the lowest point and each of
+/// (`BasePlane`) over its apex, a crest by the lowest point and each of
 /// its samples by the plane of the underside's face under the sample
 /// before or by the underside there, against the soil's highest. The
 /// clearance returned is exact when it is below `known`; otherwise it is
@@ -242,7 +242,7 @@ pub struct ClearanceScratch {
     underside: Underside,
     near: Vec<usize>,
     /// The clearance points' least body `z`, m (`∞` with none): the
-    /// height of the body's base plane ([`BasePlane`]).
+    /// height of the body's base plane (`BasePlane`).
     base_z: f64,
 }
 
@@ -259,7 +259,7 @@ impl ClearanceScratch {
 }
 
 /// A bound on the round-off of the underside's height against its base
-/// plane's ([`BasePlane`]), m: the heights are of order metres, their
+/// plane's (`BasePlane`), m: the heights are of order metres, their
 /// round-off of order 1e-15 m.
 const ROUNDING_M: f64 = 1e-9;
 
@@ -269,7 +269,7 @@ const ROUNDING_M: f64 = 1e-9;
 /// point is on it or above it along the body's vertical, so while the body
 /// stands upright on the surface (its vertical within 84 deg of the
 /// surface's normal) every point is above it, and so is each triangle of
-/// points ([`Underside`]) between its corners (the plane is affine): a
+/// points (`Underside`) between its corners (the plane is affine): a
 /// rock whose apex stands that far below it can lower no clearance.
 #[derive(Debug, Clone, Copy)]
 struct BasePlane {
@@ -300,7 +300,7 @@ impl BasePlane {
     }
 }
 
-/// The [`CREST_SAMPLES`] + 1 points of a crater's rim crest (centre
+/// The `CREST_SAMPLES` + 1 points of a crater's rim crest (centre
 /// `crater`, radius `radius`) within `reach` of the body's `centre`, end to
 /// end, evenly spaced (plane coordinates).
 struct CrestArc {
@@ -379,7 +379,7 @@ struct Underside {
 /// triangle not to be a face of the underside, m (round-off above).
 const FACE_TOLERANCE_M: f64 = 1e-9;
 
-/// One triangle of clearance points ([`Underside`]).
+/// One triangle of clearance points (`Underside`).
 #[derive(Debug, Clone, Copy)]
 struct Triangle {
     a: Vector2<f64>,

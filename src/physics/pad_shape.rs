@@ -1,7 +1,7 @@
 //! A footpad's shape as the soil meets it: the underside's profile of a
 //! flat, dished or spherical pad, and the area of the outline of a tilted
 //! pad below the undisturbed surface, by one radial integral evaluated
-//! with Gauss–Legendre in a cosine map ([`tilted_area`]).
+//! with Gauss–Legendre in a cosine map (`tilted_area`).
 
 use super::soil::PadShape;
 
@@ -154,7 +154,7 @@ pub(crate) fn tilted_area(shape: PadShape, rim: f64, tau: f64, d: f64) -> f64 {
     area
 }
 
-/// The nodes of [`tilted_area`]'s rule: `((1 − cos θ)/2, w, (π/4) sin θ)`
+/// The nodes of `tilted_area`'s rule: `((1 − cos θ)/2, w, (π/4) sin θ)`
 /// at the six Gauss–Legendre points of `θ ∈ [0, π]` (abscissae
 /// `±0.238619…`, `±0.661209…`, `±0.932470…` on `[−1, 1]`), so that a piece
 /// `[a, b]` sums `w jac (b − a) ring(a + (b − a) u)`.
@@ -185,7 +185,7 @@ const fn gauss_in_theta() -> [(f64, f64, f64); 6] {
 }
 
 /// The least height `Z₀` of a tilted underside over the surface, relative
-/// to its axis point at the base ([`tilted_area`]): `min f(ρ) cos τ − ρ sin
+/// to its axis point at the base (`tilted_area`): `min f(ρ) cos τ − ρ sin
 /// τ` over `ρ ≤ R`, m.
 fn lowest(shape: PadShape, rim: f64, sin: f64, cos: f64) -> f64 {
     match shape {

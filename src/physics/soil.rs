@@ -249,7 +249,7 @@ impl Soil {
 
     /// Bearing area at penetration `d`: the outline of the part of the pad
     /// below the undisturbed surface projected on it, `π r(d)²` for a pad
-    /// lying on the surface, m² (tilted: [`tilted_area`]).
+    /// lying on the surface, m² (tilted: `pad_shape::tilted_area`).
     pub fn bearing_area_m2(&self, d: f64) -> f64 {
         if d <= 0.0 {
             return 0.0;

@@ -7,7 +7,7 @@
 //! `p0 N`-th and the next value), and the `p0 N` points below it seed as
 //! many Markov chains of `1/p0` states each, conditional on `g ≤ b_j`. The
 //! chains propose by adaptive conditional sampling (after Papaioannou et
-//! al. 2015, the default: [`conditional`]) or by Au and Beck's
+//! al. 2015, the default: `conditional`) or by Au and Beck's
 //! modified Metropolis rule (every coordinate proposes `ξ_i = u_i + σ ε`
 //! and keeps it with probability `min(1, φ(ξ_i)/φ(u_i))`); either way the
 //! whole candidate is taken only if `g(ξ) ≤ b_j`, else the chain repeats
@@ -21,7 +21,7 @@
 //! chains; that makes a level's chains a sequence, and a level could not be
 //! split across machines without changing the estimate. Here λ is held
 //! over a level and adapted between levels from the acceptance of the
-//! level before ([`SCALE_GAIN`]), so the chains of a level are independent
+//! level before (`SCALE_GAIN`), so the chains of a level are independent
 //! given its plan ([`LevelPlan`]): any subset of them runs anywhere and
 //! gives the same states. Measured against the within-level adaptation
 //! (1000 seeds): the CoV of `Φ(−3)` 0.242 against 0.225, `Φ(−4)` 0.327
@@ -37,7 +37,7 @@
 //! `k` steps apart within a chain, holds the first and takes the chains as
 //! independent. Here `δ_j²` is instead the cluster-robust variance of
 //! `P_j` over families of siblings (their indicator sums taken as
-//! independent, [`clustered_variance`]), which holds both; `γ_j` is still
+//! independent, `clustered_variance`), which holds both; `γ_j` is still
 //! reported. The levels are taken as independent, `δ² = Σ δ_j²`: this
 //! neglects the correlation between levels, so it is still a lower bound,
 //! right for `Φ(−3)`, about 7 % low for `Φ(−4)` and 21 % low for a
@@ -483,7 +483,7 @@ impl Subset {
 /// Papaioannou et al. start at 0.6 and adapt within the level; adapted
 /// once a level, 0.6 left level 1's chains at an acceptance of 0.77 (steps
 /// too short: the paraboloid's coverage fell to 0.82). 0.8 and the gain
-/// [`SCALE_GAIN`] were chosen from a scan of (0.6, 0.7, 0.8, 1.0) x (1, 2,
+/// `SCALE_GAIN` were chosen from a scan of (0.6, 0.7, 0.8, 1.0) x (1, 2,
 /// 3, 4) over the calibration cases (see the tests).
 const INITIAL_SCALE: f64 = 0.8;
 

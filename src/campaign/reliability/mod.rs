@@ -11,7 +11,7 @@
 //!
 //! **Standard-normal space.** Every dispersion maps its coordinate `u` to
 //! its value by its inverse CDF, `x = F⁻¹(Φ(u))` (choice and truncated
-//! distributions included, through [`Dispersion::quantile`]). Level 0 is
+//! distributions included, through [`crate::config::dispersion::Dispersion::quantile`]). Level 0 is
 //! the campaign's sampler (its unit quantiles `v`, `u = Φ⁻¹(v)`), with
 //! `samples_per_level` points.
 //!

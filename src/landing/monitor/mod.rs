@@ -1,7 +1,7 @@
 //! The monitor of one landing: state ⇒ extremes, energy balance, flags,
 //! margins and the verdict.
 //!
-//! Each step [`Monitor::observe`] runs, in order:
+//! Each step `Monitor::observe` runs, in order:
 //!
 //! 1. **energy balance** — the residual of the balance over the energy
 //!    scale; past `simulation.max_energy_error_fraction` the landing ends as
@@ -34,7 +34,7 @@
 //!    friction cone is stuck) and the body at rest (speed, rate and the
 //!    whole lander's kinetic energy) for `settle_hold_s`.
 //!
-//! At the end ([`Monitor::finish`]) a lander that did not settle and did
+//! At the end (`Monitor::finish`) a lander that did not settle and did
 //! not end on a terminal failure is `unsettled`; the verdict follows the
 //! priority rule of [`crate::landing::outcome`], and every margin is derived from the
 //! physical extremes, independently of the flags (see
