@@ -14,7 +14,7 @@ fn campaign(samples: u64) -> Campaign {
     let doc = Document::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/mars.toml"))
         .expect("mars config");
     Campaign::new(
-        doc,
+        envelope::config::plan::StudyPlan::new(&doc).unwrap(),
         &Overrides {
             samples: Some(samples),
             seed: Some(1),

@@ -13,7 +13,10 @@ fn main() -> anyhow::Result<()> {
     let dispersed = args.next().as_deref() == Some("dispersed");
     let path = std::path::Path::new(&path);
     let models: Vec<envelope::Model> = if dispersed {
-        let campaign = Campaign::new(Document::load(path)?, &Overrides::default())?;
+        let campaign = Campaign::new(
+            envelope::config::plan::StudyPlan::new(&Document::load(path)?)?,
+            &Overrides::default(),
+        )?;
         (0..n as u64)
             .map(|i| campaign.case_model(i).0)
             .collect::<Result<_, _>>()?

@@ -34,7 +34,7 @@ fn adaptive_doc(tolerance: f64, extra: &str) -> (Document, f64) {
 }
 
 fn run(doc: &Document, threads: usize) -> Vec<Point> {
-    let sweeps = boundary::sweeps(doc).unwrap();
+    let sweeps = boundary::sweeps(&envelope::config::plan::StudyPlan::new(doc).unwrap()).unwrap();
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -160,7 +160,8 @@ fn adaptive_settings_errors_name_the_key() {
         ("batch = 0", "boundary.0.batch"),
     ] {
         let (doc, _) = adaptive_doc(0.02, extra);
-        let Err(e) = boundary::sweeps(&doc) else {
+        let Err(e) = boundary::sweeps(&envelope::config::plan::StudyPlan::new(&doc).unwrap())
+        else {
             panic!("{extra} accepted")
         };
         assert_eq!(e.key, key, "{extra}: {e}");
@@ -175,7 +176,10 @@ fn adaptive_settings_errors_name_the_key() {
         .unwrap()
         .insert("budget".into(), 100.into());
     assert_eq!(
-        boundary::sweeps(&doc).err().unwrap().key,
+        boundary::sweeps(&envelope::config::plan::StudyPlan::new(&doc).unwrap())
+            .err()
+            .unwrap()
+            .key,
         "boundary.0.budget"
     );
 }

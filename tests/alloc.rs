@@ -77,7 +77,11 @@ fn a_landing_allocates_nothing_per_step() {
         allocations_do_not_grow_with_steps(config, &model, 0.2);
     }
     let doc = Document::load(Path::new("configs/mars.toml")).unwrap();
-    let campaign = Campaign::new(doc, &Overrides::default()).unwrap();
+    let campaign = Campaign::new(
+        envelope::config::plan::StudyPlan::new(&doc).unwrap(),
+        &Overrides::default(),
+    )
+    .unwrap();
     let mut on_rocks = 0;
     for i in 0..40 {
         let model = campaign.case_model(i).0.unwrap();
@@ -93,7 +97,11 @@ fn a_landing_allocates_nothing_per_step() {
     assert_eq!(on_rocks, 5, "five of the first 40 mars cases land on rocks");
     // The LM among its craters (the clearance watch lists those near it).
     let doc = Document::load(Path::new("configs/apollo-lm-beyond.toml")).unwrap();
-    let campaign = Campaign::new(doc, &Overrides::default()).unwrap();
+    let campaign = Campaign::new(
+        envelope::config::plan::StudyPlan::new(&doc).unwrap(),
+        &Overrides::default(),
+    )
+    .unwrap();
     let among_craters = (0..40)
         .map(|i| (i, campaign.case_model(i).0.unwrap()))
         .filter(|(_, m)| !m.terrain.craters.is_empty())

@@ -313,7 +313,10 @@ fn boundary_sweep_matches_the_rigid_pivot_criterion() {
     .unwrap();
     doc.table
         .insert("boundary".into(), sweep["boundary"].clone());
-    let sweeps = envelope::envelope::boundary::sweeps(&doc).unwrap();
+    let sweeps = envelope::envelope::boundary::sweeps(
+        &envelope::config::plan::StudyPlan::new(&doc).unwrap(),
+    )
+    .unwrap();
     let points = sweeps[0].run().unwrap();
     let p = &points[0];
     assert!(
@@ -402,7 +405,11 @@ criterion = "stroke_exceedance"
         doc.table.insert(k, v);
     }
     let dir = tempfile::tempdir().unwrap();
-    let c = Campaign::new(doc.clone(), &Overrides::default()).unwrap();
+    let c = Campaign::new(
+        envelope::config::plan::StudyPlan::new(&doc).unwrap(),
+        &Overrides::default(),
+    )
+    .unwrap();
     campaign::run(
         &c,
         &RunOptions {
@@ -413,7 +420,10 @@ criterion = "stroke_exceedance"
     )
     .unwrap();
     let agg = envelope::envelope::aggregate(dir.path(), None).unwrap();
-    let sweep = envelope::envelope::boundary::sweeps(&doc).unwrap()[0]
+    let sweep = envelope::envelope::boundary::sweeps(
+        &envelope::config::plan::StudyPlan::new(&doc).unwrap(),
+    )
+    .unwrap()[0]
         .run()
         .unwrap();
     assert_eq!(agg.monte_carlo.len(), 2);

@@ -57,7 +57,11 @@ fn table(text: &str, heading: &str, first: &str) -> Vec<Vec<String>> {
 /// points as `<point>_`; each pattern once, where it first appears.
 fn column_patterns(config: &str) -> Vec<(String, String)> {
     let doc = Document::load(&common::config_path(config)).unwrap();
-    let c = Campaign::new(doc, &Overrides::default()).unwrap();
+    let c = Campaign::new(
+        envelope::config::plan::StudyPlan::new(&doc).unwrap(),
+        &Overrides::default(),
+    )
+    .unwrap();
     let layout = c.layout();
     let schema = rows::schema(&c.spec.dims, &layout);
     let keys: BTreeSet<&str> = c.spec.dims.iter().map(|d| d.key.as_str()).collect();

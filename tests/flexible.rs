@@ -236,7 +236,11 @@ fn struts_held_by_friction_do_not_pump_the_modes() {
     use envelope::campaign::{Campaign, Overrides};
     use envelope::landing::outcome::Outcome;
     let doc = Document::load(&common::config_path("mars-flexible")).unwrap();
-    let campaign = Campaign::new(doc, &Overrides::default()).unwrap();
+    let campaign = Campaign::new(
+        envelope::config::plan::StudyPlan::new(&doc).unwrap(),
+        &Overrides::default(),
+    )
+    .unwrap();
     let m = campaign.case_model(124).0.unwrap();
     let mut rec = Recorder::for_model(&m);
     let r = simulate(&m, Some(&mut rec));

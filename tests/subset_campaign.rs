@@ -47,7 +47,11 @@ max = 15.0
 }
 
 fn subset_run(doc: Document, threads: usize) -> (reliability::Report, tempfile::TempDir) {
-    let c = Campaign::new(doc, &Overrides::default()).unwrap();
+    let c = Campaign::new(
+        envelope::config::plan::StudyPlan::new(&doc).unwrap(),
+        &Overrides::default(),
+    )
+    .unwrap();
     let dir = tempfile::tempdir().unwrap();
     let r = envelope::envelope::report_subset::run(
         &c,
@@ -68,7 +72,11 @@ fn subset_run(doc: Document, threads: usize) -> (reliability::Report, tempfile::
 #[test]
 fn subset_agrees_with_plain_monte_carlo_on_a_cheap_case() {
     let mc_dir = tempfile::tempdir().unwrap();
-    let c = Campaign::new(cheap(&[]), &Overrides::default()).unwrap();
+    let c = Campaign::new(
+        envelope::config::plan::StudyPlan::new(&cheap(&[])).unwrap(),
+        &Overrides::default(),
+    )
+    .unwrap();
     let (_, batches) = common::run_campaign(&c, mc_dir.path(), 0);
     let flags: Vec<bool> = batches
         .iter()
@@ -189,7 +197,9 @@ fn subset_settings_are_checked() {
     let refused = |sets: &[&str]| {
         let mut all = vec!["campaign.method=subset"];
         all.extend_from_slice(sets);
-        match Campaign::new(cheap(&all), &Overrides::default()) {
+        match envelope::config::plan::StudyPlan::new(&cheap(&all))
+            .and_then(|p| Campaign::new(p, &Overrides::default()))
+        {
             Ok(_) => panic!("{sets:?} accepted"),
             Err(e) => format!("{e:#}"),
         }
@@ -200,7 +210,11 @@ fn subset_settings_are_checked() {
     assert!(refused(&["campaign.subset.modes=[]"]).contains("campaign.subset.modes"));
     assert!(refused(&["campaign.subset.max_levels=0"]).contains("max_levels"));
     let shard = envelope::campaign::reliability::run(
-        &Campaign::new(cheap(&["campaign.method=subset"]), &Overrides::default()).unwrap(),
+        &Campaign::new(
+            envelope::config::plan::StudyPlan::new(&cheap(&["campaign.method=subset"])).unwrap(),
+            &Overrides::default(),
+        )
+        .unwrap(),
         &RunOptions {
             out: tempfile::tempdir().unwrap().path().to_path_buf(),
             shard: Some((0, 2)),
@@ -244,7 +258,11 @@ fn subset_levels_split_across_shards_give_the_rows_of_one_job() {
         "campaign.subset.modes=[\"any_failure\", \"stroke_exceedance\"]",
     ]);
     let (one, d1) = subset_run(doc.clone(), 2);
-    let c = Campaign::new(doc, &Overrides::default()).unwrap();
+    let c = Campaign::new(
+        envelope::config::plan::StudyPlan::new(&doc).unwrap(),
+        &Overrides::default(),
+    )
+    .unwrap();
     let dir = tempfile::tempdir().unwrap();
     let opts = |shard: Option<(u64, u64)>| RunOptions {
         out: dir.path().to_path_buf(),
@@ -312,7 +330,11 @@ fn subset_levels_split_across_shards_give_the_rows_of_one_job() {
     );
     // Another seed's run in the folder does not reuse these levels.
     let other = Campaign::new(
-        cheap(&["campaign.method=subset", "campaign.seed=6"]),
+        envelope::config::plan::StudyPlan::new(&cheap(&[
+            "campaign.method=subset",
+            "campaign.seed=6",
+        ]))
+        .unwrap(),
         &Overrides::default(),
     )
     .unwrap();

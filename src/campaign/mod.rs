@@ -34,7 +34,7 @@ use rayon::prelude::*;
 
 use crate::config::case::CaseBuilder;
 use crate::config::error::{ConfigError, ConfigResult};
-use crate::config::Document;
+use crate::config::plan::StudyPlan;
 use crate::io::folder::{self, Digest, Expected, FolderLock, Phase, Progress};
 use crate::io::fs;
 use crate::landing::outcome::{FailureStage, LandingResult};
@@ -73,7 +73,7 @@ pub struct Overrides {
 
 /// A validated campaign ready to run.
 pub struct Campaign {
-    doc: Document,
+    plan: StudyPlan,
     builder: CaseBuilder,
     /// Settings.
     pub spec: Spec,
@@ -119,14 +119,12 @@ impl CaseError {
 }
 
 impl Campaign {
-    /// Validate `[campaign]` and `[dispersions]`, resolve every dispersed
-    /// key to its number in the typed config, and try every dispersion at
-    /// the ends and middle of its range against the model, before any
-    /// landing runs.
-    pub fn new(doc: Document, ov: &Overrides) -> ConfigResult<Campaign> {
-        let raw = doc.raw()?;
-        crate::build_model(&doc)?;
-        let c = &raw.campaign;
+    /// Check the plan's `[campaign]` against the command line's
+    /// overrides, resolve every dispersed key to its number in the typed
+    /// config, and try every dispersion at the ends and middle of its range
+    /// against the model, before any landing runs.
+    pub fn new(plan: StudyPlan, ov: &Overrides) -> ConfigResult<Campaign> {
+        let c = plan.campaign();
         let samples = ov.samples.unwrap_or(c.samples);
         if samples > MAX_SAMPLES {
             return Err(ConfigError::new(
@@ -142,22 +140,12 @@ impl Campaign {
             crate::config::study::CampaignMethod::Subset => subset_n,
             crate::config::study::CampaignMethod::MonteCarlo => samples,
         };
-        if c.chunk_size == 0 {
-            return Err(ConfigError::new(
-                "campaign.chunk_size",
-                "must be at least 1 landing per part (default 1024)",
-            ));
-        }
-        let dims = raw
-            .dispersions
-            .iter()
-            .map(|(k, d)| Dispersion::from_raw(k, d))
-            .collect::<ConfigResult<Vec<_>>>()?;
-        let keys: Vec<String> = dims.iter().map(|d| d.key.clone()).collect();
+        let dims = plan.dispersions().to_vec();
+        let keys = plan.dispersed_keys();
         if !ov.fixed_sets {
-            refuse_dispersed_sets(&doc, &dims)?;
+            plan.refuse_dispersed_sets()?;
         }
-        let builder = CaseBuilder::new(&doc, &keys).map_err(|e| {
+        let builder = plan.case_builder(&keys).map_err(|e| {
             ConfigError::new(
                 format!("dispersions.\"{}\"", e.key),
                 format!("{}: only numeric model keys can be dispersed", e.message),
@@ -200,7 +188,7 @@ impl Campaign {
             chunk: c.chunk_size,
         };
         let campaign = Campaign {
-            doc,
+            plan,
             builder,
             spec,
             sampler,
@@ -308,18 +296,17 @@ impl Campaign {
 
     /// The config name.
     pub fn name(&self) -> String {
-        self.doc.name()
+        self.plan.name()
+    }
+
+    /// The study it runs.
+    pub fn plan(&self) -> &StudyPlan {
+        &self.plan
     }
 
     /// What the dispersions span: `campaign.box`, or their count.
-    pub fn box_description(&self) -> crate::Result<String> {
-        let raw = self.doc.raw()?;
-        Ok(raw.campaign.box_description.clone().unwrap_or_else(|| {
-            format!(
-                "the box of its [dispersions] ({} dispersed inputs)",
-                self.spec.dims.len()
-            )
-        }))
+    pub fn box_description(&self) -> String {
+        self.plan.box_description()
     }
 
     /// Legs and output points of the base model (per-leg and per-point
@@ -330,53 +317,6 @@ impl Campaign {
             .map(|m| rows::Layout::of(&m))
             .unwrap_or_default()
     }
-}
-
-/// A `--set` on a dispersed key (or on a table holding one) would be
-/// overridden by the sampled value in every landing: refuse it, naming the
-/// dispersion. (Replays and sweeps fix dispersed keys on purpose, through
-/// the case builder, and never come here.)
-fn refuse_dispersed_sets(doc: &Document, dims: &[Dispersion]) -> ConfigResult<()> {
-    for set in &doc.overridden {
-        // A table set whole loses only the numbers it names.
-        let hit = dims.iter().find(|d| {
-            d.key == *set
-                || d.key
-                    .strip_prefix(set.as_str())
-                    .is_some_and(|rest| rest.starts_with('.') && names(&doc.table, &d.key))
-        });
-        if let Some(d) = hit {
-            return Err(ConfigError::new(
-                set.clone(),
-                format!(
-                    "dispersed by [dispersions.\"{}\"]: every landing of a campaign takes \
-                     its sampled value, so this --set would be lost. Change the dispersion \
-                     (e.g. --set 'dispersions.\"{}\".max=...'), or use `envelope simulate` \
-                     for one landing at this value",
-                    d.key, d.key
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// Whether the document holds a value at dotted `key` (numeric segments
-/// index arrays).
-fn names(table: &toml::Table, key: &str) -> bool {
-    let mut parts = key.split('.');
-    let Some(first) = parts.next() else {
-        return false;
-    };
-    let mut v = table.get(first);
-    for part in parts {
-        v = match v {
-            Some(toml::Value::Table(t)) => t.get(part),
-            Some(toml::Value::Array(a)) => part.parse::<usize>().ok().and_then(|i| a.get(i)),
-            _ => None,
-        };
-    }
-    v.is_some()
 }
 
 /// Most landings of one campaign: a billion rows of `runs.parquet` is

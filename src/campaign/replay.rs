@@ -6,8 +6,7 @@ use std::path::Path;
 
 use arrow::array::{Float64Array, UInt64Array};
 
-use crate::config::case::CaseBuilder;
-use crate::config::Document;
+use crate::config::plan::StudyPlan;
 use crate::Model;
 
 /// One row to replay.
@@ -15,13 +14,13 @@ use crate::Model;
 pub struct Replay {
     /// The case's model.
     pub model: Model,
-    /// The campaign's document (as embedded).
-    pub doc: Document,
+    /// The campaign's study (as embedded).
+    pub plan: StudyPlan,
     /// The row's dispersed values, by key.
     pub inputs: Vec<(String, f64)>,
 }
 
-/// The model of row `sample_id` of `dir/runs.parquet`, and the document it
+/// The model of row `sample_id` of `dir/runs.parquet`, and the study it
 /// was built from.
 pub fn replay(dir: &Path, sample_id: u64) -> crate::Result<Replay> {
     let path = dir.join("runs.parquet");
@@ -30,12 +29,9 @@ pub fn replay(dir: &Path, sample_id: u64) -> crate::Result<Replay> {
     let text = meta("envelope.config")
         .ok_or_else(|| crate::err!("{}: no embedded config", path.display()))?;
     let seed = meta("envelope.seed").and_then(|v| v.parse::<u64>().ok());
-    let doc = Document::parse(&text, "replay")?;
-    let seed = match seed {
-        Some(s) => s,
-        None => doc.raw()?.campaign.seed,
-    };
-    let keys: Vec<String> = doc.raw()?.dispersions.keys().cloned().collect();
+    let plan = StudyPlan::stored(&text, "replay")?;
+    let seed = seed.unwrap_or(plan.campaign().seed);
+    let keys = plan.dispersed_keys();
     for batch in builder.build()? {
         let batch = batch?;
         let ids = crate::io::parquet::column::<UInt64Array>(&batch, "sample_id", "runs.parquet")?;
@@ -47,12 +43,12 @@ pub fn replay(dir: &Path, sample_id: u64) -> crate::Result<Replay> {
             let c = crate::io::parquet::column::<Float64Array>(&batch, k, "runs.parquet")?;
             values.push(c.value(row));
         }
-        let mut model = CaseBuilder::new(&doc, &keys)?.model(&values)?;
+        let mut model = plan.case_builder(&keys)?.model(&values)?;
         // The row's own rocks, as its campaign sampled them.
         model.place_features(seed, sample_id);
         return Ok(Replay {
             model,
-            doc,
+            plan,
             inputs: keys.into_iter().zip(values).collect(),
         });
     }

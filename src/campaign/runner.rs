@@ -4,6 +4,10 @@
 
 use super::*;
 
+/// Least wall time a rate divides by, s: a run with no landings left to
+/// run (all resumed) reports a rate, not an infinity.
+const MIN_WALL_S: f64 = 1e-9;
+
 /// Rows per row group of the final `runs.parquet` (parts hold one chunk
 /// each): bounded memory while joining, and a small footer.
 pub const RUNS_ROW_GROUP_ROWS: usize = 16_384;
@@ -59,7 +63,7 @@ pub fn shard_range(cases: u64, shard: Option<(u64, u64)>) -> std::ops::Range<u64
 /// Identity of a run: what a resume or a merge must agree on.
 pub(super) fn identity(c: &Campaign, shard: Option<(u64, u64)>) -> serde_json::Value {
     serde_json::json!({
-        "config": c.doc.to_toml(),
+        "config": c.plan.text(),
         "seed": c.spec.seed,
         "samples": c.cases,
         "sampler": c.spec.sampler_name,
@@ -239,7 +243,7 @@ impl Summary {
             landings: counts.values().sum(),
             counts,
             wall_time_s: wall,
-            landings_per_s: ran as f64 / wall.max(1e-9),
+            landings_per_s: ran as f64 / wall.max(MIN_WALL_S),
             threads,
             interrupted,
             write_time_s,
@@ -252,7 +256,7 @@ impl Summary {
 /// seed, sampler and sample count.
 fn table_metadata(campaign: &Campaign) -> Vec<(String, String)> {
     crate::io::parquet::metadata(
-        &campaign.doc.to_toml(),
+        &campaign.plan.text(),
         &[
             ("seed", campaign.spec.seed.to_string()),
             ("sampler", campaign.spec.sampler_name.clone()),
@@ -525,7 +529,7 @@ pub(super) fn write_manifest(
         "landings_per_s": s.landings_per_s,
         "write_time_s": s.write_time_s,
         "runs": "runs.parquet",
-        "config": c.doc.to_toml(),
+        "config": c.plan.text(),
         "identity": id,
         "runs_digest": digest,
     });

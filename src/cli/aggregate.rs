@@ -7,8 +7,11 @@ pub fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
         Some(p) => {
             let mut doc = envelope::config::Document::load(p)?;
             doc.apply_sets(&c.sets)?;
-            envelope::envelope::validate::document(&doc, &Default::default())?;
-            Some(doc.raw()?)
+            match envelope::envelope::validate::document(&doc, &Default::default())?.study {
+                Some(study) => Some(study.campaign.plan().clone()),
+                // A gear analysis only: refused, naming the command for it.
+                None => Some(envelope::config::plan::StudyPlan::new(&doc)?),
+            }
         }
         None => None,
     };

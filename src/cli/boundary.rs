@@ -51,16 +51,17 @@ pub fn cmd_boundary(c: &Common, threads: Option<usize>) -> anyhow::Result<i32> {
         fixed_sets: true,
         ..Default::default()
     };
-    let study = envelope::envelope::validate::study(&doc, &overrides)?;
+    let plan = envelope::config::plan::StudyPlan::new(&doc)?;
+    let study = envelope::envelope::validate::study(&plan, &overrides)?;
     let dir = c
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("envelopes").join(doc.name()));
+        .unwrap_or_else(|| PathBuf::from("envelopes").join(plan.name()));
     if c.dry_run {
         let landings: u64 = study.sweeps.iter().map(|s| s.landings()).sum();
         outln!(
             "{}: {} boundary sweeps, at most {landings} landings, into {} (dry run: nothing runs)",
-            doc.name(),
+            plan.name(),
             study.sweeps.len(),
             dir.display()
         );
@@ -68,7 +69,7 @@ pub fn cmd_boundary(c: &Common, threads: Option<usize>) -> anyhow::Result<i32> {
     }
     let start = std::time::Instant::now();
     let (points, files) =
-        envelope::envelope::boundary::run_all(&doc, &dir, check_threads(threads)?.unwrap_or(0))?;
+        envelope::envelope::boundary::run_all(&plan, &dir, check_threads(threads)?.unwrap_or(0))?;
     print_boundaries(&points)?;
     if !points.is_empty() {
         outln!("  in {:.1} s", start.elapsed().as_secs_f64());

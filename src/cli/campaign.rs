@@ -11,9 +11,9 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
         seed: a.seed,
         fixed_sets: false,
     };
-    let campaign_doc = doc.clone();
     // Every section is checked before any landing runs.
-    let study = envelope::envelope::validate::study(&doc, &overrides)?;
+    let plan = envelope::config::plan::StudyPlan::new(&doc)?;
+    let study = envelope::envelope::validate::study(&plan, &overrides)?;
     let campaign = study.campaign;
     let out = c
         .out
@@ -78,7 +78,7 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
     let mut code = 0;
     if shard.is_none() {
         let Some(done) =
-            envelope::envelope::post::finish(&campaign_doc, &opts.out, opts.threads, Some(&stop))?
+            envelope::envelope::post::finish(&plan, &opts.out, opts.threads, Some(&stop))?
         else {
             eprintln!(
                 "envelope: interrupted after the landings: runs.parquet is complete in {}; rerun \

@@ -9,18 +9,13 @@ pub fn cmd_check(c: &Common, json: bool) -> anyhow::Result<i32> {
     let mut doc = envelope::config::Document::load(config_path(c)?)?;
     doc.apply_sets(&c.sets)?;
     let valid = envelope::envelope::validate::document(&doc, &Default::default())?;
-    if valid.study.is_some() {
-        let model = envelope::build_model(&doc)?;
-        let dims = doc
-            .raw()?
-            .dispersions
-            .iter()
-            .map(|(k, d)| envelope::campaign::dispersion::Dispersion::from_raw(k, d))
-            .collect::<Result<Vec<_>, _>>()?;
-        let report = check_report::report(&model).with_design_limits(&model, &dims);
+    if let Some(study) = &valid.study {
+        let plan = study.campaign.plan();
+        let model = plan.model()?;
+        let report = check_report::report(&model).with_design_limits(&model, plan.dispersions());
         // The digest of the resolved config (overrides applied), as
         // report.html shows it for the run.
-        let digest = envelope::io::folder::hash_text(&doc.to_toml());
+        let digest = envelope::io::folder::hash_text(&plan.text());
         if json {
             let mut v = serde_json::to_value(&report)?;
             v["config_digest"] = digest.into();

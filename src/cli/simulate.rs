@@ -7,7 +7,7 @@ pub fn cmd_simulate(
     compare_rigid: bool,
     replay: Option<(PathBuf, u64)>,
 ) -> anyhow::Result<i32> {
-    let (doc, model, dir) = match &replay {
+    let (config_text, model, dir) = match &replay {
         Some((from, id)) => {
             if c.config.is_some() || !c.sets.is_empty() {
                 anyhow::bail!(
@@ -15,12 +15,12 @@ pub fn cmd_simulate(
                 );
             }
             let r = envelope::campaign::replay::replay(from, *id)?;
-            let (model, doc) = (r.model, r.doc);
+            let (model, text) = (r.model, r.plan.text());
             let dir = c
                 .out
                 .clone()
                 .unwrap_or_else(|| from.join("replay").join(id.to_string()));
-            (doc, model, dir)
+            (text, model, dir)
         }
         None => {
             let (doc, model) = envelope::load_model(config_path(c)?, &c.sets)?;
@@ -29,7 +29,7 @@ pub fn cmd_simulate(
                     .join(&model.name)
                     .join("simulate")
             });
-            (doc, model, dir)
+            (doc.to_toml(), model, dir)
         }
     };
     if c.dry_run {
@@ -55,7 +55,7 @@ pub fn cmd_simulate(
     }
     let result_path = dir.join("result.json");
     envelope::io::fs::write(&result_path, serde_json::to_string_pretty(&json)?)?;
-    let meta = envelope::io::parquet::metadata(&doc.to_toml(), &[]);
+    let meta = envelope::io::parquet::metadata(&config_text, &[]);
     let ts_path = dir.join("timeseries.parquet");
     rec.write_parquet(&ts_path, &meta)?;
     let mut figures = plot::landing_figures(

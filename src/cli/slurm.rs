@@ -45,8 +45,8 @@ pub fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i
             .insert("name".into(), toml::Value::String(doc.stem.clone()));
     }
     // The whole campaign is validated before anything is written.
-    let study =
-        envelope::envelope::validate::study(&doc, &envelope::campaign::Overrides::default())?;
+    let study_plan = envelope::config::plan::StudyPlan::new(&doc)?;
+    let study = envelope::envelope::validate::study(&study_plan, &Default::default())?;
     let campaign = study.campaign;
     let subset = campaign.subset.as_ref().map(|p| p.settings.max_levels);
     check_slurm_args(&s, campaign.cases)?;
@@ -76,7 +76,7 @@ pub fn cmd_slurm(c: &Common, a: &CampaignArgs, s: SlurmArgs) -> anyhow::Result<i
         return Ok(0);
     }
     envelope::io::fs::create_dir_all(&dir.join("logs"))?;
-    envelope::io::fs::write(&plan.config(), doc.to_toml())?;
+    envelope::io::fs::write(&plan.config(), study_plan.text())?;
     if let Some(max_levels) = subset {
         return subset_jobs(&plan, max_levels, s.submit);
     }

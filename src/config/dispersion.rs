@@ -10,6 +10,10 @@ use crate::config::error::{ConfigError, ConfigResult};
 use crate::config::{DistributionKind, RawDispersion};
 use crate::stats::normal::{normal_cdf, normal_quantile};
 
+/// Least distance of a unit quantile from 0 and from 1, dimensionless: an
+/// unbounded distribution's inverse cdf stays finite.
+const QUANTILE_EDGE: f64 = 1e-12;
+
 /// A distribution of one dispersed value.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Distribution {
@@ -252,7 +256,7 @@ impl Dispersion {
 
     /// Value at unit quantile `u` in (0, 1) (inverse CDF).
     pub fn quantile(&self, u: f64) -> f64 {
-        let u = u.clamp(1e-12, 1.0 - 1e-12);
+        let u = u.clamp(QUANTILE_EDGE, 1.0 - QUANTILE_EDGE);
         match &self.distribution {
             Distribution::Fixed(v) => *v,
             Distribution::Uniform { min, max } => min + u * (max - min),

@@ -14,6 +14,7 @@ pub mod error;
 pub mod flexible;
 pub mod gear;
 pub mod model;
+pub mod plan;
 pub mod raw;
 pub mod raw_gear;
 pub mod raw_ground;

@@ -13,6 +13,15 @@ pub use crate::model::*;
 
 pub use super::gear::{is_cantilever, leg, pad_crush_law, strut_law};
 
+/// Relative slack, dimensionless, of the principal moments' triangle
+/// inequality: a thin plate (I3 = I1 + I2 exactly) passes despite the
+/// eigen-solve's round-off.
+const TRIANGLE_ROUND_OFF: f64 = 1e-9;
+
+/// Least step, s, the flexible body's modes are discretised with: the
+/// step itself is judged (and a bad one refused, naming its key) apart.
+const MIN_MODAL_DT_S: f64 = 1e-12;
+
 /// Input checks that tests of the integrator itself may switch off; every
 /// command runs with all of them ([`Checks::default`]).
 #[derive(Debug, Clone, Copy)]
@@ -187,7 +196,7 @@ fn build_lander(raw: &RawConfig, g: f64) -> ConfigResult<Lander> {
     }
     let eig = inertia.symmetric_eigenvalues();
     let (emin, emax) = (eig.min(), eig.max());
-    let tri = emax <= (eig.sum() - emax) * (1.0 + 1e-9);
+    let tri = emax <= (eig.sum() - emax) * (1.0 + TRIANGLE_ROUND_OFF);
     if emin.is_nan() || emin <= 0.0 || !tri {
         return Err(ConfigError::new(
             "body.inertia_kgm2",
@@ -218,7 +227,7 @@ fn build_lander(raw: &RawConfig, g: f64) -> ConfigResult<Lander> {
     };
     let legs = build_legs(raw)?;
     let (output_points, flexible) =
-        crate::config::flexible::build(b, legs.len(), raw.simulation.dt_s.max(1e-12))?;
+        crate::config::flexible::build(b, legs.len(), raw.simulation.dt_s.max(MIN_MODAL_DT_S))?;
     let clearance_points_m: Vec<Vector3<f64>> =
         b.clearance_points_m.iter().map(|p| v3(*p)).collect();
     if clearance_points_m.len() > MAX_CLEARANCE_POINTS {

@@ -35,6 +35,17 @@ pub struct RawCampaign {
     pub subset: RawSubset,
 }
 
+impl RawCampaign {
+    /// What the dispersions span, in words: `box`, or the count of the
+    /// `dispersed` inputs (the summary, the report and the subset page say
+    /// which box their probabilities refer to).
+    pub fn box_text(&self, dispersed: usize) -> String {
+        self.box_description.clone().unwrap_or_else(|| {
+            format!("the box of its [dispersions] ({dispersed} dispersed inputs)")
+        })
+    }
+}
+
 /// `campaign.method`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]

@@ -4,6 +4,9 @@
 //! and by `envelope aggregate DIR`), plus the overall P(safe) with its
 //! one-sided 95 % lower bound.
 
+/// Slack, in probability, when a boundary's level is matched to 50 %.
+const LEVEL_MATCH: f64 = 1e-9;
+
 pub mod boundary;
 pub mod definition;
 pub mod derived;
@@ -30,7 +33,7 @@ use std::sync::Arc;
 use arrow::array::{ArrayRef, Float64Array, StringArray, UInt64Array};
 use arrow::datatypes::{DataType, Field, Schema};
 
-use crate::config::RawConfig;
+use crate::config::plan::StudyPlan;
 use crate::io::parquet::with_unit;
 use crate::landing::outcome::{Outcome, PerMode};
 use crate::stats::interval;
@@ -367,10 +370,10 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> cra
 }
 
 /// Recompute `envelope.parquet` in `dir` from its `runs.parquet`, with the
-/// envelope definitions of `config` (a TOML table) or, without one, of the
-/// config stored in the runs; rank the worst landings per mode on the way
-/// (`worst.parquet`).
-pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> crate::Result<Aggregate> {
+/// envelope definitions and requirements of the study `config` or, without
+/// one, of the config stored in the runs; rank the worst landings per mode
+/// on the way (`worst.parquet`).
+pub fn aggregate(dir: &Path, config: Option<&StudyPlan>) -> crate::Result<Aggregate> {
     let _lock = crate::io::folder::FolderLock::acquire(dir)?;
     let manifest = crate::io::folder::verified_manifest(dir)?;
     let runs_path = dir.join("runs.parquet");
@@ -381,17 +384,15 @@ pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> crate::Result<Aggreg
             runs_path.display()
         )
     })?;
-    let stored = crate::config::Document::parse(text, "runs")
-        .and_then(|d| Ok(d.raw()?))
-        .map_err(|e| {
-            crate::err!(
-                "{} holds a config this version cannot read: {e}",
-                runs_path.display()
-            )
-        })?;
+    let stored = StudyPlan::stored(text, "runs").map_err(|e| {
+        crate::err!(
+            "{} holds a config this version cannot read: {e}",
+            runs_path.display()
+        )
+    })?;
     let chosen = config.unwrap_or(&stored);
-    let dispersed: Vec<String> = stored.dispersions.keys().cloned().collect();
-    let defs = definitions(chosen.envelope.as_deref(), &dispersed, &info.numeric_names)?;
+    let dispersed = stored.dispersed_keys();
+    let defs = definitions(chosen.envelopes(), &dispersed, &info.numeric_names)?;
     let mut extra = dispersed.clone();
     extra.extend(worst::columns());
     let mut ranking = worst::Ranking::new();
@@ -421,21 +422,16 @@ pub fn aggregate(dir: &Path, config: Option<&RawConfig>) -> crate::Result<Aggreg
             &meta,
         )?;
     }
-    let geometry = derived::Geometry::of(&stored, &dispersed);
+    let geometry = derived::Geometry::of(stored.lander(), &dispersed);
     let sens = sensitivity::analyse(&runs_path, &dispersed, &geometry, info.rows)?;
     let sensitivity_path = dir.join("sensitivity.parquet");
     sensitivity::write(&sensitivity_path, &sens, &meta)?;
     let worst_path = dir.join("worst.parquet");
     worst::write(&worst_path, &ranking, &meta)?;
-    let box_description = stored.campaign.box_description.clone().unwrap_or_else(|| {
-        format!(
-            "the box of its [dispersions] ({} dispersed inputs)",
-            dispersed.len()
-        )
-    });
+    let box_description = stored.box_description();
     Ok(Aggregate {
         box_description,
-        requirements: chosen.requirements.clone(),
+        requirements: chosen.requirements().clone(),
         landings: info.rows,
         rows,
         worst: ranking,
@@ -554,13 +550,13 @@ pub fn plot(
         let monte_carlo: Vec<(f64, f64, f64, f64)> = agg
             .monte_carlo
             .iter()
-            .filter(|p| p.boundary == **env && (p.level - 0.5).abs() < 1e-9)
+            .filter(|p| p.boundary == **env && (p.level - 0.5).abs() < LEVEL_MATCH)
             .map(|p| (p.x_value, p.y_critical, p.y_safe, p.y_fail))
             .collect();
         // The adaptive contour at P = 50 % on the same inputs and
         // criterion, with its band (the first curve of its series).
         let adaptive: Vec<(f64, f64, f64, f64)> = drawn(boundary, "adaptive", (x, y), criterion)
-            .filter(|p| (p.level - 0.5).abs() < 1e-9)
+            .filter(|p| (p.level - 0.5).abs() < LEVEL_MATCH)
             .map(|p| {
                 let y = if p.safe_at_max {
                     p.y_safe

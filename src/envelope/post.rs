@@ -16,7 +16,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::boundary::{self, Point};
 use super::{aggregate, plot, summary, Aggregate};
-use crate::config::Document;
+use crate::config::plan::StudyPlan;
 use crate::io::folder::{self, FolderLock, Phase, Progress};
 
 /// What the post-processing made.
@@ -35,7 +35,7 @@ pub struct Finished {
 /// Run the phases of `dir` not yet done, on `threads` workers; `None` when
 /// `stop` was raised (between phases; `--resume` goes on from there).
 pub fn finish(
-    doc: &Document,
+    plan: &StudyPlan,
     dir: &Path,
     threads: usize,
     stop: Option<&AtomicBool>,
@@ -76,7 +76,7 @@ pub fn finish(
             Vec::new()
         }
     } else {
-        let (points, files) = boundary::run_all(doc, dir, threads)?;
+        let (points, files) = boundary::run_all(plan, dir, threads)?;
         progress.mark(dir, Phase::Sweeps, &files)?;
         points
     };
@@ -84,13 +84,13 @@ pub fn finish(
         return Ok(None);
     }
     if !progress.is_done(Phase::Plots) {
-        let files = plot(dir, &doc.name(), &agg, &points)?;
+        let files = plot(dir, &plan.name(), &agg, &points)?;
         progress.mark(dir, Phase::Plots, &files)?;
     }
     if stopped() {
         return Ok(None);
     }
-    let summary = report(dir, &doc.name(), &agg)?;
+    let summary = report(dir, &plan.name(), &agg)?;
     if !progress.is_done(Phase::Report) {
         crate::io::fault::point("report");
         let mut files = vec![summary::write(dir, &summary)?];
@@ -120,14 +120,8 @@ pub fn page(
     let profiles = super::report::input_profiles(dir)?;
     let mut written = super::report::probability_figures(dir, &profiles)?;
     let config = manifest["config"].as_str().unwrap_or("");
-    let doc = Document::parse(config, "manifest")?;
-    let raw = doc.raw()?;
-    let sweeps = boundary::sweeps(&doc)?;
-    let dispersions = raw
-        .dispersions
-        .iter()
-        .map(|(k, d)| crate::campaign::dispersion::Dispersion::from_raw(k, d))
-        .collect::<crate::config::error::ConfigResult<Vec<_>>>()?;
+    let plan = StudyPlan::stored(config, "manifest")?;
+    let sweeps = boundary::sweeps(&plan)?;
     let mut figures: Vec<PathBuf> = written
         .iter()
         .chain(files.iter().map(|f| dir.join(f)).collect::<Vec<_>>().iter())
@@ -144,7 +138,7 @@ pub fn page(
         })
         .collect();
     let info = super::report::RunInfo {
-        dispersions: &dispersions,
+        dispersions: plan.dispersions(),
         manifest,
     };
     written.push(super::report::write(dir, summary, &info, &figures)?);

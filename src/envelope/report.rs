@@ -25,6 +25,10 @@ use super::BinRow;
 use crate::campaign::dispersion::Dispersion;
 use crate::stats::interval::wilson;
 
+/// Least scale, log-odds per standard deviation, of the sensitivity bars:
+/// inputs with no effect at all draw empty bars, not a division by zero.
+const MIN_BAR_SCALE: f64 = 1e-12;
+
 /// What the report says of the run besides the summary.
 pub struct RunInfo<'a> {
     /// The dispersed keys and their distributions.
@@ -74,8 +78,7 @@ pub fn input_profiles(dir: &Path) -> crate::Result<Vec<BinRow>> {
         .metadata
         .get("envelope.config")
         .ok_or_else(|| crate::err!("{} holds no envelope config", runs.display()))?;
-    let raw = crate::config::Document::parse(config, "runs")?.raw()?;
-    let dispersed: Vec<String> = raw.dispersions.keys().cloned().collect();
+    let dispersed = crate::config::plan::StudyPlan::stored(config, "runs")?.dispersed_keys();
     let defs = super::definitions(None, &dispersed, &info.numeric_names)?;
     Ok(super::tables(&runs, &defs, &[], |_| {})?
         .into_iter()
@@ -276,7 +279,7 @@ fn section_drivers(h: &mut String, summary: &Summary) {
         let scale = list
             .iter()
             .map(|d| d.log_odds_per_std.abs())
-            .fold(1e-12, f64::max);
+            .fold(MIN_BAR_SCALE, f64::max);
         let caveat = summary
             .driver_basis
             .get(mode)

@@ -19,7 +19,7 @@ use crate::stats::subset::Estimate;
 /// `report.html`; the page's files follow the tables in the report's list.
 pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
     let mut r = reliability::run(c, opts)?;
-    let box_description = c.box_description()?;
+    let box_description = c.box_description();
     let page = Run {
         name: &c.name(),
         seed: c.spec.seed,

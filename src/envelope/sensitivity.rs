@@ -35,6 +35,11 @@ use super::derived::Geometry;
 use super::{scan, Criterion};
 use crate::landing::outcome::Outcome;
 
+/// Least weight `p (1 - p)`, dimensionless, of the logistic fit's
+/// iteratively reweighted steps: a separated sample keeps an invertible
+/// Hessian.
+const MIN_IRLS_WEIGHT: f64 = 1e-12;
+
 /// Most landings a sensitivity analysis reads.
 pub const MAX_ROWS: u64 = 20_000;
 
@@ -151,7 +156,7 @@ pub fn logistic(x: &[Vec<f64>], y: &[bool]) -> (Vec<f64>, bool) {
     for _ in 0..50 {
         let eta = &m * &beta;
         let p = eta.map(|e| 1.0 / (1.0 + (-e).exp()));
-        let w = p.map(|q| (q * (1.0 - q)).max(1e-12));
+        let w = p.map(|q| (q * (1.0 - q)).max(MIN_IRLS_WEIGHT));
         let grad = m.transpose() * (&yv - &p) - beta.component_mul(&precision);
         // Mᵀ W M without forming the n × n diagonal.
         let mut wm = m.clone();

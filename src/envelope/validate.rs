@@ -11,6 +11,7 @@ use super::definition::{definitions, Definition};
 use super::requirements::{self, Requirement};
 use crate::campaign::{rows, Campaign, Overrides};
 use crate::config::error::ConfigResult;
+use crate::config::plan::StudyPlan;
 use crate::config::Document;
 use crate::gear_analysis::Analysis;
 
@@ -39,7 +40,7 @@ pub struct Validated {
 /// line's overrides).
 pub fn document(doc: &Document, overrides: &Overrides) -> ConfigResult<Validated> {
     let study = if doc.is_lander() {
-        Some(study(doc, overrides)?)
+        Some(study(&StudyPlan::new(doc)?, overrides)?)
     } else {
         None
     };
@@ -51,11 +52,10 @@ pub fn document(doc: &Document, overrides: &Overrides) -> ConfigResult<Validated
     Ok(Validated { study, gear })
 }
 
-/// Validate the lander's sections of `doc` (with the command line's
+/// Validate the lander's study `plan` (with the command line's
 /// overrides).
-pub fn study(doc: &Document, overrides: &Overrides) -> ConfigResult<Study> {
-    let raw = doc.raw()?;
-    let campaign = Campaign::new(doc.clone(), overrides)?;
+pub fn study(plan: &StudyPlan, overrides: &Overrides) -> ConfigResult<Study> {
+    let campaign = Campaign::new(plan.clone(), overrides)?;
     let schema = rows::schema(&campaign.spec.dims, &campaign.layout());
     let columns: Vec<String> = schema
         .fields()
@@ -64,9 +64,9 @@ pub fn study(doc: &Document, overrides: &Overrides) -> ConfigResult<Study> {
         .map(|f| f.name().clone())
         .collect();
     let dispersed: Vec<String> = campaign.spec.dims.iter().map(|d| d.key.clone()).collect();
-    let envelopes = definitions(raw.envelope.as_deref(), &dispersed, &columns)?;
-    let sweeps = boundary::sweeps(doc)?;
-    let requirements = requirements::parse(&raw.requirements)?;
+    let envelopes = definitions(plan.envelopes(), &dispersed, &columns)?;
+    let sweeps = boundary::sweeps(plan)?;
+    let requirements = requirements::parse(plan.requirements())?;
     Ok(Study {
         campaign,
         envelopes,

@@ -26,6 +26,13 @@
 //! the lander's center: the leg on the uphill side of a slope) the normal
 //! swings onto the main strut as `θ` approaches the strut's inclination.
 
+/// Least slide of the pad, m, in one step that marks the case as slid.
+const SLID_M: f64 = 1e-9;
+
+/// Slack, m, at which a displacement walk has reached its end (a sum of
+/// steps falls short of it by round-off).
+const DISPLACEMENT_ROUND_OFF_M: f64 = 1e-12;
+
 pub mod element;
 pub mod output;
 pub mod settings;
@@ -154,7 +161,7 @@ impl Walk {
         t.energy += d_energy;
         t.friction += d_friction;
         t.slide += du.norm();
-        t.slid |= sliding && du.norm() > 1e-9;
+        t.slid |= sliding && du.norm() > SLID_M;
         t.iterations += step.iterations as u64;
         t.max_iterations = t.max_iterations.max(step.iterations as u64);
         let n = self.history.len() as u64;
@@ -431,7 +438,7 @@ impl Analysis {
             limiting: "none".to_string(),
             at_limit: None,
         };
-        'outer: while walk.state.d < self.max_displacement_m - 1e-12 {
+        'outer: while walk.state.d < self.max_displacement_m - DISPLACEMENT_ROUND_OFF_M {
             let dd = self.step_m.min(self.max_displacement_m - walk.state.d);
             let mut steps = Vec::new();
             let failed = self.advance(&st, &walk.state, dd, 0, &mut steps).is_err();

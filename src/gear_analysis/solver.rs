@@ -34,6 +34,11 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x2, Vector2, Vector3};
 use super::element::{self, Axial};
 use crate::physics::strut::{StrutLaw, StrutState};
 
+/// Relative slack, dimensionless, and absolute slack, N, of the friction
+/// limit a sticking pad's force may reach before it slides (round-off).
+const STICK_ROUND_OFF: f64 = 1e-9;
+const STICK_ROUND_OFF_N: f64 = 1e-12;
+
 /// A member of the gear.
 #[derive(Debug, Clone)]
 pub struct Member {
@@ -505,7 +510,7 @@ impl Structure {
                 Contact::Stick => {
                     let limit = self.friction * e.normal.max(0.0);
                     let t = e.tangential;
-                    if t.norm() > limit * (1.0 + 1e-9) + 1e-12 {
+                    if t.norm() > limit * (1.0 + STICK_ROUND_OFF) + STICK_ROUND_OFF_N {
                         Some(Contact::Slide(-t / t.norm()))
                     } else {
                         None

@@ -54,6 +54,11 @@ use nalgebra::{SMatrix, SVector, Vector3};
 use super::state::{BodyMotion, LegScratch, PadResponse, Workspace};
 use crate::model::{Model, MAX_LEGS};
 
+/// Relative slack, dimensionless, of the friction cone: an impulse within
+/// round-off of the cone's surface counts as on it (neither outside nor
+/// strictly inside).
+pub(super) const CONE_ROUND_OFF: f64 = 1e-9;
+
 /// Rows of a direct solve: the held struts, and the touching pads' ground
 /// contact rows, compacted (a four-legged lander uses at most 24).
 const ROWS: usize = 3 * MAX_LEGS;
@@ -70,7 +75,8 @@ const NULL_FRACTION: f64 = 1e-10;
 fn outside_cone(l: &super::state::LegScratch) -> bool {
     let p = l.ground_impulse_with_friction();
     let normal = l.ground.n.dot(&p);
-    normal < 0.0 || (p - l.ground.n * normal).norm() > l.cone_impulse(normal) * (1.0 + 1e-9)
+    normal < 0.0
+        || (p - l.ground.n * normal).norm() > l.cone_impulse(normal) * (1.0 + CONE_ROUND_OFF)
 }
 
 /// A touching pad's normal velocity past what the rigid ground allows,
@@ -118,7 +124,7 @@ pub(crate) fn residual(model: &Model, ws: &Workspace, body: &BodyMotion) -> f64 
             if normal > 0.0 {
                 worst = worst.max(gap.abs());
                 let tangential = l.engage_impulse - n * normal;
-                if tangential.norm() < l.cone_impulse(normal) * (1.0 - 1e-9) {
+                if tangential.norm() < l.cone_impulse(normal) * (1.0 - CONE_ROUND_OFF) {
                     worst = worst.max((l.pad_vel - n * n.dot(&l.pad_vel)).norm());
                 }
             } else {
@@ -202,7 +208,9 @@ impl Rows {
                 }
                 let n = l.ground.n;
                 let tangential = l.engage_impulse - n * normal;
-                if normal <= 0.0 || tangential.norm() < l.cone_impulse(normal) * (1.0 - 1e-9) {
+                if normal <= 0.0
+                    || tangential.norm() < l.cone_impulse(normal) * (1.0 - CONE_ROUND_OFF)
+                {
                     push(Row::Touch(l_i, n, n));
                     push(Row::Touch(l_i, l.ground.t1, l.ground.t1));
                     push(Row::Touch(l_i, l.ground.t2, l.ground.t2));

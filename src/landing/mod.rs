@@ -28,6 +28,10 @@
 //! the step allocates: per-leg scratch lives in [`Workspace`], sized once
 //! and reusable across landings ([`Workspace::reset`]).
 
+/// Slack, s, when a step's time reaches the next record time: a sum of
+/// steps falls short of it by round-off.
+const RECORD_TIME_SLACK_S: f64 = 1e-12;
+
 mod friction;
 mod internal_forces;
 pub mod monitor;
@@ -99,7 +103,7 @@ pub fn run(
         }
         let done = mon.observe(model, s, ws, &surface);
         if let Some(obs) = observer.as_deref_mut() {
-            if s.t + 1e-12 >= next_record {
+            if s.t + RECORD_TIME_SLACK_S >= next_record {
                 obs.sample(model, s, ws, &mon.view());
                 next_record += model.sim.record_interval_s;
             }

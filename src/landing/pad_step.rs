@@ -15,6 +15,22 @@ use crate::physics::gear::{self, LegKinematics};
 use crate::physics::soil::{ContactState, NormalLaw, Soil};
 use crate::physics::strut::StrutLaw;
 
+/// Margin, m, above the floor depth at which the crush bisection's upper
+/// end starts, so its bracket holds a root that lies on the floor.
+const CRUSH_BRACKET_M: f64 = 1e-9;
+
+/// Bracket width, m, at which the crush-stroke bisection stops (the
+/// round-off of strokes of metres).
+const CRUSH_BISECTION_M: f64 = 1e-12;
+
+/// Relative change of the struts' secant slopes, beyond their round-off,
+/// at which the pad's secant rounds stop.
+const SECANT_CONVERGED: f64 = 1e-9;
+
+/// Least stroke-rate change, m/s, a secant is differenced over; below it
+/// the tangents stand in (and the noise estimate divides by it).
+const MIN_SECANT_RATE_MPS: f64 = 1e-9;
+
 /// Stage 4: strut loads and slopes, pad points ⇒ each free pad's step
 /// (`physics::footpad`): its end-of-step velocity, the ground's normal and
 /// friction forces over the step, and the strut loads at the end of the
@@ -143,7 +159,7 @@ pub(super) fn honeycomb_on_soil(
     let dt = model.sim.dt_s;
     let c_prev = pad.crush_stroke_m;
     let lo0 = pad.crush.crushed_compression_m;
-    let hi0 = depth - soil.floor_depth(&pad.contact) + 1e-9;
+    let hi0 = depth - soil.floor_depth(&pad.contact) + CRUSH_BRACKET_M;
     let eval = |c: f64| {
         let (mut h, mut contact) = (pad.crush, pad.contact);
         let fh = law.law_load(&mut h, c);
@@ -171,7 +187,7 @@ pub(super) fn honeycomb_on_soil(
             } else {
                 lo = mid;
             }
-            if hi - lo < 1e-12 {
+            if hi - lo < CRUSH_BISECTION_M {
                 break;
             }
         }
@@ -306,7 +322,7 @@ fn pad_rounds(
             rate_slopes[j] = rate;
         }
         step = Some(solved);
-        if change < 1e-9 {
+        if change < SECANT_CONVERGED {
             break;
         }
     }
@@ -390,7 +406,7 @@ fn strut_secant(
     dt: f64,
 ) -> (f64, f64) {
     let rates = scratch.kin.rate_mps;
-    if dr.abs() > 1e-9 {
+    if dr.abs() > MIN_SECANT_RATE_MPS {
         let mut memory = pad.struts[j];
         let law =
             strut.law_load(&mut memory, scratch.kin.stroke_m[j] + dt * dr) - scratch.loads[j].law_n;
@@ -413,5 +429,5 @@ fn secant_noise(scratch: &LegScratch, j: usize, (law, rate): (f64, f64), dr: f64
             + load.rate_n.abs()
             + law.abs() * scratch.kin.stroke_m[j].abs() / dt
             + rate.abs() * scratch.kin.rate_mps[j].abs())
-        / dr.abs().max(1e-9)
+        / dr.abs().max(MIN_SECANT_RATE_MPS)
 }

@@ -22,6 +22,10 @@ use crate::physics::gear::{self, LegPoints};
 use crate::physics::soil::{ContactState, NormalLaw, Soil};
 use crate::physics::strut::StrutLoad;
 
+/// Largest move of the c.g., m, that re-expressing the body about a new
+/// origin may show (round-off only; checked in debug builds).
+const REORIGIN_ROUND_OFF_M: f64 = 1e-9;
+
 /// Stage 0: (q, h) ⇒ rotation, angular velocity, body reference point.
 fn body_frame(s: &LandingState, ws: &mut Workspace) {
     ws.rot = s.q.to_rotation_matrix().into_inner();
@@ -155,7 +159,7 @@ fn attach(
     s.pads[i].rel_b = rot.transpose() * (pad.pos - origin);
     s.props = props_of(model, s);
     s.pos = origin + rot * s.props.cg_m;
-    debug_assert!((s.pos - pos1).norm() < 1e-9);
+    debug_assert!((s.pos - pos1).norm() < REORIGIN_ROUND_OFF_M);
     s.vel = vel1;
     s.h = h1;
     *omega = omega_of(s, &rot);
@@ -618,7 +622,8 @@ fn commit_pads(model: &Model, s: &mut LandingState, ws: &Workspace) {
                 c.slide_m = slide + anchor.map_or(0.0, |a| (end - a).norm());
                 c.anchor_m = end;
                 c.anchored = true;
-                c.slipping = friction >= l.cone_impulse(normal) * (1.0 - 1e-9);
+                c.slipping = friction
+                    >= l.cone_impulse(normal) * (1.0 - super::internal_forces::CONE_ROUND_OFF);
             } else {
                 c.slide_m = slide;
                 c.anchored = false;

@@ -8,6 +8,14 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 
 use super::terrain::{Crater, Surface, Terrain};
 
+/// Least `2 d r`, m^2, the law of cosines divides by (a point over a
+/// crater's centre).
+const MIN_COSINE_DENOMINATOR_M2: f64 = 1e-12;
+
+/// Twice a triangle's area, m^2, below which its three points are in a
+/// line and span no plane.
+const DEGENERATE_TRIANGLE_M2: f64 = 1e-12;
+
 /// Most body clearance points (the watch keeps them on the stack).
 pub const MAX_CLEARANCE_POINTS: usize = 32;
 
@@ -326,7 +334,7 @@ impl CrestArc {
         // The crest points within `reach` of the centre are those at most
         // `ψ` from the direction to it (law of cosines).
         let cos_psi = (distance * distance + radius * radius - reach * reach)
-            / (2.0 * distance * radius).max(1e-12);
+            / (2.0 * distance * radius).max(MIN_COSINE_DENOMINATOR_M2);
         if cos_psi > 1.0 {
             return None;
         }
@@ -409,7 +417,7 @@ impl Underside {
                     let ((a, za), (b, zb), (c, zc)) = (at[i], at[j], at[k]);
                     let (ab, ac) = (b - a, c - a);
                     let det = ab.perp(&ac);
-                    if det.abs() < 1e-12 {
+                    if det.abs() < DEGENERATE_TRIANGLE_M2 {
                         continue;
                     }
                     let p1 = Vector2::new(ac.y, -ac.x) / det;

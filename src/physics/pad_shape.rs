@@ -5,6 +5,10 @@
 
 use super::soil::PadShape;
 
+/// Least `sqrt(R^2 - rho^2)`, a fraction of the sphere's radius `R`, the
+/// spherical pad's slope divides by: at the rim the slope is vertical.
+const RIM_FRACTION: f64 = 1e-12;
+
 /// The underside's height above its lowest point at radius `ρ` from the
 /// axis, and its slope `dz/dρ`, of a pad of rim radius `rim`.
 fn profile(shape: PadShape, rim: f64, rho: f64) -> (f64, f64) {
@@ -25,7 +29,7 @@ fn profile(shape: PadShape, rim: f64, rho: f64) -> (f64, f64) {
             sphere_radius_m: rs,
         } => {
             let q = (rs * rs - rho * rho).max(0.0).sqrt();
-            (rs - q, rho / q.max(1e-12 * rs))
+            (rs - q, rho / q.max(RIM_FRACTION * rs))
         }
     }
 }

@@ -8,6 +8,10 @@
 
 use nalgebra::Vector2;
 
+/// Slack, m, when a depth is compared with the crater depth it was
+/// computed from (round-off only).
+const DEPTH_ROUND_OFF_M: f64 = 1e-12;
+
 /// Normal law of one soil model (immutable).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum NormalLaw {
@@ -371,7 +375,7 @@ impl Soil {
                 drag_coefficient,
                 rate_coefficient,
                 ..
-            } if d > 0.0 && r > 0.0 && d >= st.crater_depth_m - 1e-12 => {
+            } if d > 0.0 && r > 0.0 && d >= st.crater_depth_m - DEPTH_ROUND_OFF_M => {
                 let (rate, area) = if r > REFERENCE_RATE_MPS {
                     let (f, area) = virgin.unwrap_or_else(|| self.loading(d));
                     (

@@ -25,6 +25,10 @@
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 
+/// Slack, a fraction of an edge, when a ray meets a support polygon's
+/// edge at one of its ends (a vertex is on both edges).
+const EDGE_ROUND_OFF: f64 = 1e-12;
+
 /// The lander about its support polygon at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pivot {
@@ -145,7 +149,7 @@ pub fn ray_to_boundary(
         let w = a - origin;
         let t = (w.x * e.y - w.y * e.x) / denom;
         let s = (w.x * dir.y - w.y * dir.x) / denom;
-        if t > 0.0 && (-1e-12..=1.0 + 1e-12).contains(&s) {
+        if t > 0.0 && (-EDGE_ROUND_OFF..=1.0 + EDGE_ROUND_OFF).contains(&s) {
             best = Some(best.map_or(t, |b: f64| b.min(t)));
         }
     }

@@ -33,6 +33,10 @@ use super::lander::Lander;
 use crate::physics::body::composite;
 use crate::physics::gear::{self, LegPoints};
 
+/// Relative difference, dimensionless, below which two struts' stiffnesses
+/// are the same (legs built alike differ by round-off only).
+const ALIKE_ROUND_OFF: f64 = 1e-9;
+
 /// The largest stable step of a lander, and what sets it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StepLimit {
@@ -147,7 +151,7 @@ pub fn explicit_limit(lander: &Lander) -> StepLimit {
             c += outer * (s.damping_n_s_per_m + s.elastic_damping_n_s_per_m);
             let kj = s.stiffness_n_per_m * wg.norm_squared();
             // Legs built alike differ only by round-off: keep the first.
-            if kj > stiffest.2 * (1.0 + 1e-9) {
+            if kj > stiffest.2 * (1.0 + ALIKE_ROUND_OFF) {
                 stiffest = (i, j, kj);
             }
         }

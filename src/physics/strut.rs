@@ -28,6 +28,10 @@
 //! load up to `friction_n` and opposes stroking with it otherwise, decided
 //! within the step by the landing (`landing::stages`).
 
+/// Relative slack, dimensionless, at which a strut's force counts as at
+/// its stage's crush load.
+const CRUSH_LOAD_ROUND_OFF: f64 = 1e-9;
+
 /// One honeycomb stage: constant crush load until the consumed plastic stroke
 /// reaches `end_stroke_m`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -292,7 +296,7 @@ fn on_plateau(stages: &[Stage], consumed: f64, f: f64) -> bool {
     let mut start = 0.0;
     for stage in stages {
         if consumed >= start && consumed < stage.end_stroke_m {
-            return (f - stage.crush_load_n).abs() <= 1e-9 * stage.crush_load_n;
+            return (f - stage.crush_load_n).abs() <= CRUSH_LOAD_ROUND_OFF * stage.crush_load_n;
         }
         start = stage.end_stroke_m;
     }

@@ -19,6 +19,10 @@
 //! normal ([`Terrain::soil_surface`]); sampled populations follow a
 //! cumulative size-frequency law, see [`craters`].
 
+/// Distance, m, from a rock's or a crater's centre within which its radial
+/// direction is undefined (the normal or gradient there is taken as none).
+const AT_CENTRE_M: f64 = 1e-12;
+
 pub mod craters;
 pub mod rocks;
 
@@ -138,7 +142,7 @@ impl Rock {
         let centre_z = self.height_m - rho;
         let rel = Vector3::new(xy.x - self.xy_m.x, xy.y - self.xy_m.y, z - centre_z);
         let dist = rel.norm();
-        if dist <= 1e-12 {
+        if dist <= AT_CENTRE_M {
             return None;
         }
         let n = rel / dist;
@@ -239,7 +243,7 @@ impl Terrain {
             let r = r2.sqrt();
             let (h, slope) = c.profile(r);
             z += h;
-            if r > 1e-12 {
+            if r > AT_CENTRE_M {
                 grad += d * (slope / r);
             }
         }

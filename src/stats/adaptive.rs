@@ -55,6 +55,10 @@
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
+/// Kernel weight, dimensionless, below which a landing is left out of a
+/// local fit (it would add round-off only).
+const NEGLIGIBLE_WEIGHT: f64 = 1e-12;
+
 /// Landings whose distance sets the kernel bandwidth.
 pub const NEIGHBOURS: usize = 3;
 /// Prior standard deviation of the intercept (log-odds).
@@ -115,7 +119,7 @@ pub fn fit(design: &[Landed], q: [f64; 2], neighbours: usize) -> Fit {
         .iter()
         .filter_map(|l| {
             let w = (-0.5 * d2(l) / (h * h)).exp();
-            (w > 1e-12).then(|| {
+            (w > NEGLIGIBLE_WEIGHT).then(|| {
                 let phi = Vector3::new(1.0, (l.z[0] - q[0]) / h, (l.z[1] - q[1]) / h);
                 (phi, w, if l.failed { 1.0 } else { 0.0 })
             })

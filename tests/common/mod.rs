@@ -96,7 +96,7 @@ pub fn planar_critical_velocity(m: &Model, theta_deg: f64, vv: f64) -> f64 {
 /// (as `--samples` and `--seed` set them).
 pub fn campaign(doc: Document, samples: u64, seed: Option<u64>) -> envelope::campaign::Campaign {
     envelope::campaign::Campaign::new(
-        doc,
+        envelope::config::plan::StudyPlan::new(&doc).unwrap(),
         &envelope::campaign::Overrides {
             samples: Some(samples),
             seed,

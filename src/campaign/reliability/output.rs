@@ -31,7 +31,7 @@ pub(super) fn subset_writer(
     schema: SchemaRef,
 ) -> crate::Result<crate::io::parquet::Writer> {
     let meta = crate::io::parquet::metadata(
-        &c.doc.to_toml(),
+        &c.plan.text(),
         &[
             ("method", "subset".to_string()),
             ("seed", c.spec.seed.to_string()),
@@ -163,6 +163,6 @@ pub(super) fn write_reliability(
         )),
         f(|m| m.estimate.bound()),
     ];
-    let meta = crate::io::parquet::metadata(&c.doc.to_toml(), &[("method", "subset".into())]);
+    let meta = crate::io::parquet::metadata(&c.plan.text(), &[("method", "subset".into())]);
     crate::io::parquet::write_table(path, schema, cols, &meta)
 }

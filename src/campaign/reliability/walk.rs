@@ -223,7 +223,7 @@ pub(super) fn stored(
     };
     let files: Vec<PathBuf> = (0..n).map(|k| shard_file(dir, (k, n))).collect();
     let mut evals = Evaluations::new();
-    let config = c.doc.to_toml();
+    let config = c.plan.text();
     let seed = c.spec.seed.to_string();
     for f in &files {
         let builder = crate::io::parquet::reader(f)?;

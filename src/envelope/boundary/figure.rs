@@ -68,7 +68,7 @@ pub fn caption(s: &Sweep) -> String {
 
 /// Critical y against x, one line per series value, per sweep.
 pub(super) fn plot_boundaries(
-    doc: &Document,
+    config: &str,
     dir: &Path,
     points: &[Point],
 ) -> crate::Result<Vec<std::path::PathBuf>> {
@@ -156,7 +156,7 @@ pub(super) fn plot_boundaries(
         };
         files.extend(crate::io::plot::line_figure(
             &dir.join(format!("boundary_{}", crate::io::plot::slug(name))),
-            &format!("{}: {name} ({})", doc.name(), pts[0].criterion),
+            &format!("{config}: {name} ({})", pts[0].criterion),
             &crate::io::plot::label(&pts[0].x),
             &[panel],
         )?);

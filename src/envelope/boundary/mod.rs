@@ -25,7 +25,8 @@ use rayon::prelude::*;
 use super::Criterion;
 use crate::config::case::CaseBuilder;
 use crate::config::error::{ConfigError, ConfigResult};
-use crate::config::{self, Document, RawBoundary};
+use crate::config::plan::StudyPlan;
+use crate::config::RawBoundary;
 use crate::io::parquet::with_unit;
 use crate::landing::outcome::LandingResult;
 use crate::landing::simulate;
@@ -64,8 +65,8 @@ pub struct Sweep {
     /// The config with `set` applied, and the x, y (and series) keys
     /// resolved to their numbers.
     builder: CaseBuilder,
-    /// The config with `set` applied.
-    doc: Document,
+    /// The study with `set` applied.
+    plan: StudyPlan,
     /// The x, y (and series) keys.
     keys: Vec<String>,
     /// The campaign's other dispersed keys and the configured values the
@@ -105,23 +106,14 @@ struct Others {
 }
 
 impl Others {
-    fn new(doc: &Document, keys: &[String], budget: usize, path: &str) -> ConfigResult<Others> {
-        let mut doc = doc.clone();
-        if let Some(t) = doc
-            .table
-            .get_mut("dispersions")
-            .and_then(|v| v.as_table_mut())
-        {
-            for k in keys {
-                t.remove(k);
-            }
-        }
+    fn new(plan: &StudyPlan, keys: &[String], budget: usize, path: &str) -> ConfigResult<Others> {
+        let plan = plan.without_dispersions(keys)?;
         let ov = crate::campaign::Overrides {
             samples: Some(budget as u64),
             fixed_sets: true,
             ..Default::default()
         };
-        let campaign = crate::campaign::Campaign::new(doc.clone(), &ov)?;
+        let campaign = crate::campaign::Campaign::new(plan.clone(), &ov)?;
         if campaign.cases < budget as u64 {
             return Err(ConfigError::new(
                 format!("{path}.others"),
@@ -134,7 +126,7 @@ impl Others {
         }
         let mut all = keys.to_vec();
         all.extend(campaign.spec.dims.iter().map(|d| d.key.clone()));
-        let builder = CaseBuilder::new(&doc, &all)?;
+        let builder = plan.case_builder(&all)?;
         Ok(Others {
             campaign,
             builder,
@@ -246,15 +238,15 @@ pub struct Point {
     pub criterion: Criterion,
 }
 
-/// Run every `[[boundary]]` sweep of `doc` on `threads` workers (0: all
+/// Run every `[[boundary]]` sweep of `plan` on `threads` workers (0: all
 /// cores) and write their rows to `dir/boundary.parquet` (keeping its Monte
 /// Carlo rows) with a plot per sweep; returns the points and the files.
 pub fn run_all(
-    doc: &Document,
+    plan: &StudyPlan,
     dir: &Path,
     threads: usize,
 ) -> crate::Result<(Vec<Point>, Vec<std::path::PathBuf>)> {
-    let sweeps = sweeps(doc)?;
+    let sweeps = sweeps(plan)?;
     if sweeps.is_empty() {
         return Ok((Vec::new(), Vec::new()));
     }
@@ -268,7 +260,7 @@ pub fn run_all(
     }
     crate::io::fs::create_dir_all(dir)?;
     let path = dir.join("boundary.parquet");
-    let meta = crate::io::parquet::metadata(&doc.to_toml(), &[]);
+    let meta = crate::io::parquet::metadata(&plan.text(), &[]);
     write_replacing(
         &path,
         &[PointMethod::Sweep.name(), PointMethod::Adaptive.name()],
@@ -277,7 +269,7 @@ pub fn run_all(
     )?;
     crate::io::fault::point("sweeps");
     let mut files = vec![path];
-    files.extend(plot_boundaries(doc, dir, &points)?);
+    files.extend(plot_boundaries(&plan.name(), dir, &points)?);
     Ok((points, files))
 }
 

@@ -12,18 +12,17 @@ fn non_empty(v: &[f64], path: &str, key: &str) -> ConfigResult<Vec<f64>> {
     Ok(v.to_vec())
 }
 
-/// Check and resolve the `[[boundary]]` tables of `doc` (each named key
+/// Check and resolve the `[[boundary]]` tables of `plan` (each named key
 /// must be a number of the model, and the sweep's corners valid models).
-pub fn sweeps(doc: &Document) -> ConfigResult<Vec<Sweep>> {
-    let raw = doc.raw()?;
+pub fn sweeps(plan: &StudyPlan) -> ConfigResult<Vec<Sweep>> {
     let mut out = Vec::new();
-    for (k, b) in raw.boundary.iter().enumerate() {
-        out.push(sweep(doc, &format!("boundary.{k}"), b)?);
+    for (k, b) in plan.boundaries().iter().enumerate() {
+        out.push(sweep(plan, &format!("boundary.{k}"), b)?);
     }
     Ok(out)
 }
 
-fn sweep(doc: &Document, path: &str, b: &RawBoundary) -> ConfigResult<Sweep> {
+fn sweep(plan: &StudyPlan, path: &str, b: &RawBoundary) -> ConfigResult<Sweep> {
     let x = (b.x.clone(), non_empty(&b.x_values, path, "x_values")?);
     let y = (b.y.clone(), b.y_min, b.y_max);
     if !(y.1.is_finite() && y.2.is_finite()) || y.2 <= y.1 {
@@ -50,24 +49,20 @@ fn sweep(doc: &Document, path: &str, b: &RawBoundary) -> ConfigResult<Sweep> {
         .clone()
         .unwrap_or_else(|| format!("critical {} vs {}", y.0, x.0));
     // `set` may hold any config value (a soil model, a list): applied once
-    // to the document; the swept keys are numbers set per point.
-    let mut fixed = doc.clone();
-    for (k, v) in &b.set {
-        config::set_path(&mut fixed.table, k, v.clone())
-            .map_err(|e| ConfigError::new(format!("{path}.set.{k}"), e.message))?;
-    }
+    // to the plan; the swept keys are numbers set per point.
+    let fixed = plan.with_set(&b.set, &format!("{path}.set"))?;
     let mut keys = vec![x.0.clone(), y.0.clone()];
     if let Some((k, _)) = &series {
         keys.push(k.clone());
     }
-    let builder = CaseBuilder::new(&fixed, &keys)
+    let builder = fixed
+        .case_builder(&keys)
         .map_err(|e| ConfigError::new(path, format!("`{}`: {}", e.key, e.message)))?;
-    let raw = fixed.raw()?;
-    let held: Vec<(String, f64)> = raw
-        .dispersions
-        .keys()
+    let held: Vec<(String, f64)> = fixed
+        .dispersed_keys()
+        .into_iter()
         .filter(|k| !keys.contains(k))
-        .filter_map(|k| raw.number(k).map(|v| (k.clone(), v)))
+        .filter_map(|k| fixed.number(&k).map(|v| (k, v)))
         .collect();
     let sweep = Sweep {
         name,
@@ -79,7 +74,7 @@ fn sweep(doc: &Document, path: &str, b: &RawBoundary) -> ConfigResult<Sweep> {
         criterion,
         method,
         builder,
-        doc: fixed,
+        plan: fixed,
         keys,
         fixed: held,
     };
@@ -90,7 +85,7 @@ fn sweep(doc: &Document, path: &str, b: &RawBoundary) -> ConfigResult<Sweep> {
         ..
     } = &sweep.method
     {
-        Others::new(&sweep.doc, &sweep.keys, *budget, path)
+        Others::new(&sweep.plan, &sweep.keys, *budget, path)
             .map_err(|e| ConfigError::new(path, format!("`{}`: {}", e.key, e.message)))?;
     }
     Ok(sweep)

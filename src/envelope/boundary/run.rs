@@ -120,7 +120,7 @@ impl Sweep {
             noisy: *dispersed,
         };
         let others = if *dispersed {
-            Some(Others::new(&self.doc, &self.keys, *budget, &self.name)?)
+            Some(Others::new(&self.plan, &self.keys, *budget, &self.name)?)
         } else {
             None
         };

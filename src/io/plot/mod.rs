@@ -9,6 +9,17 @@ use plotters::prelude::*;
 
 use crate::io::timeseries::Recorder;
 
+/// Data range, in the data's unit, below which an axis spans +-0.5 around
+/// it (a constant series).
+const FLAT_RANGE: f64 = 1e-12;
+
+/// A tick value below which its label reads 0 (never `-0` or `1e-17`).
+const ZERO_TICK: f64 = 1e-12;
+
+/// Slack, in probability, when a value is rounded up to 1, 2 or 5 of its
+/// decade (a value already on one stays).
+const DECADE_ROUND_OFF: f64 = 1e-12;
+
 mod landing;
 
 pub use landing::{compare_rigid, landing_figures, RockOutline};
@@ -110,7 +121,7 @@ fn bounds<'a>(it: impl Iterator<Item = &'a f64>) -> (f64, f64) {
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
-    if hi - lo < 1e-12 {
+    if hi - lo < FLAT_RANGE {
         return (lo - 0.5, hi + 0.5);
     }
     let pad = 0.05 * (hi - lo);
@@ -123,7 +134,7 @@ const MARKED_POINTS: usize = 60;
 
 /// A tick label with the digits it needs: `1800`, `0.25`, never `-0`.
 fn tick(v: f64) -> String {
-    let v = if v.abs() < 1e-12 { 0.0 } else { v };
+    let v = if v.abs() < ZERO_TICK { 0.0 } else { v };
     let s = format!("{v:.4}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s == "-0" {
@@ -502,7 +513,7 @@ fn nice_ceiling(p: f64) -> f64 {
     let p = p.clamp(0.01, 1.0);
     let decade = 10f64.powf(p.log10().floor());
     for m in [1.0, 2.0, 5.0, 10.0] {
-        if m * decade >= p - 1e-12 {
+        if m * decade >= p - DECADE_ROUND_OFF {
             return (m * decade).min(1.0);
         }
     }
