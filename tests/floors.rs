@@ -335,3 +335,62 @@ fn the_floor_table_names_every_source_file() {
         "ARCHITECTURE.md's floor table does not name: {missing:?}"
     );
 }
+
+/// Library code names its tolerances: a bare `1e-12` or `1e-9` outside a
+/// `const` item and `#[cfg(test)]` fails, naming file:line (give it a
+/// name, its unit and a one-line reason in the module that owns it).
+#[test]
+fn no_bare_tolerance_in_library_code() {
+    let mut bare = Vec::new();
+    for path in rust_files(&root().join("src")) {
+        let rel = path.strip_prefix(root()).unwrap().display().to_string();
+        let code = code_of(&std::fs::read_to_string(&path).unwrap());
+        for (k, line) in code.lines().enumerate() {
+            let named = line.trim_start().split_whitespace().any(|w| w == "const");
+            let tolerance = ["1e-12", "1e-9", "1.0e-12", "1.0e-9"].iter().any(|t| {
+                line.match_indices(t).any(|(i, _)| {
+                    let after = line[i + t.len()..].chars().next();
+                    !after.is_some_and(|c| c.is_ascii_digit())
+                })
+            });
+            if tolerance && !named {
+                bare.push(format!("{rel}:{}: {}", k + 1, line.trim()));
+            }
+        }
+    }
+    assert!(bare.is_empty(), "bare tolerances:\n{}", bare.join("\n"));
+}
+
+/// Drivers take the typed study plan: the TOML document (`Document`,
+/// `.raw()`) is read only by `config/`, the command line that loads it,
+/// the validator that turns it into plans (`envelope/validate.rs`) and the
+/// gear analysis's own reader (`gear_analysis/settings.rs`).
+#[test]
+fn only_config_reads_the_document() {
+    let allowed = |rel: &str| {
+        rel.starts_with("src/config/")
+            || rel.starts_with("src/cli/")
+            || rel == "src/main.rs"
+            || rel == "src/lib.rs"
+            || rel == "src/envelope/validate.rs"
+            || rel == "src/gear_analysis/settings.rs"
+    };
+    let mut found = Vec::new();
+    for path in rust_files(&root().join("src")) {
+        let rel = path.strip_prefix(root()).unwrap().display().to_string();
+        if allowed(&rel) {
+            continue;
+        }
+        let code = code_of(&std::fs::read_to_string(&path).unwrap());
+        for (k, line) in code.lines().enumerate() {
+            if line.contains(".raw()") || line.contains("Document") {
+                found.push(format!("{rel}:{}: {}", k + 1, line.trim()));
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "the document read outside config/ (take a config::plan::StudyPlan):\n{}",
+        found.join("\n")
+    );
+}

@@ -252,7 +252,9 @@ mod tests {
             .unwrap()
             .refuse_dispersed_sets()
             .unwrap();
-        let fewer = plan.without_dispersions(std::slice::from_ref(&key)).unwrap();
+        let fewer = plan
+            .without_dispersions(std::slice::from_ref(&key))
+            .unwrap();
         assert!(!fewer.dispersed_keys().contains(&key));
         assert_eq!(fewer.dispersions().len() + 1, plan.dispersions().len());
     }
