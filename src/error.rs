@@ -32,7 +32,29 @@ pub enum Error {
     /// A worker pool that could not start.
     #[error(transparent)]
     Threads(#[from] rayon::ThreadPoolBuildError),
-    /// Anything else, said in words.
+    /// A config file that cannot be read, parsed or extended (naming the
+    /// file; a key's problem is a [`Error::Config`]).
+    #[error("{0}")]
+    ConfigFile(String),
+    /// Flags that do not go together (naming them and the way that works).
+    #[error("{0}")]
+    Usage(String),
+    /// An output folder in a state the command cannot go on from: in use,
+    /// another run's, unfinished, or changed since (naming the fix).
+    #[error("{0}")]
+    Folder(String),
+    /// A file of a run that does not hold what this tool writes (no
+    /// embedded config, a missing column or row, an unknown value).
+    #[error("{0}")]
+    Stored(String),
+    /// An output file that cannot be written (naming it).
+    #[error("{0}")]
+    Write(String),
+    /// A figure the plotting backend cannot draw.
+    #[error("{0}")]
+    Plot(String),
+    /// Anything else, said in words (a worker pool's start, a broken
+    /// invariant of the tool itself).
     #[error("{0}")]
     Msg(String),
 }
@@ -40,14 +62,18 @@ pub enum Error {
 /// Result of library operations.
 pub type Result<T> = std::result::Result<T, Error>;
 
-/// An [`Error::Msg`] from a format string.
+/// An [`Error`] of kind `Kind` (`err!(Folder, "...", ...)`), or an
+/// [`Error::Msg`], from a format string.
 #[macro_export]
 #[doc(hidden)]
 macro_rules! err {
+    ($kind:ident, $fmt:literal $($arg:tt)*) => {
+        $crate::error::Error::$kind(format!($fmt $($arg)*))
+    };
     ($($arg:tt)*) => { $crate::error::Error::Msg(format!($($arg)*)) };
 }
 
-/// Return an [`Error::Msg`] from a format string.
+/// Return an [`Error`] from a format string (kinds as [`err!`]).
 #[macro_export]
 #[doc(hidden)]
 macro_rules! bail {

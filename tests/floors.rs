@@ -346,7 +346,7 @@ fn no_bare_tolerance_in_library_code() {
         let rel = path.strip_prefix(root()).unwrap().display().to_string();
         let code = code_of(&std::fs::read_to_string(&path).unwrap());
         for (k, line) in code.lines().enumerate() {
-            let named = line.trim_start().split_whitespace().any(|w| w == "const");
+            let named = line.split_whitespace().any(|w| w == "const");
             let tolerance = ["1e-12", "1e-9", "1.0e-12", "1.0e-9"].iter().any(|t| {
                 line.match_indices(t).any(|(i, _)| {
                     let after = line[i + t.len()..].chars().next();

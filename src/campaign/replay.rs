@@ -27,7 +27,7 @@ pub fn replay(dir: &Path, sample_id: u64) -> crate::Result<Replay> {
     let builder = crate::io::parquet::reader(&path)?;
     let meta = |key: &str| crate::io::parquet::footer_value(&builder, key);
     let text = meta("envelope.config")
-        .ok_or_else(|| crate::err!("{}: no embedded config", path.display()))?;
+        .ok_or_else(|| crate::err!(Stored, "{}: no embedded config", path.display()))?;
     let seed = meta("envelope.seed").and_then(|v| v.parse::<u64>().ok());
     let plan = StudyPlan::stored(&text, "replay")?;
     let seed = seed.unwrap_or(plan.campaign().seed);
@@ -52,5 +52,9 @@ pub fn replay(dir: &Path, sample_id: u64) -> crate::Result<Replay> {
             inputs: keys.into_iter().zip(values).collect(),
         });
     }
-    crate::bail!("{}: no row with sample_id {sample_id}", path.display())
+    crate::bail!(
+        Stored,
+        "{}: no row with sample_id {sample_id}",
+        path.display()
+    )
 }

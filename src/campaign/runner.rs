@@ -84,7 +84,7 @@ pub(super) fn count_outcomes(
     for b in batches {
         let col = b
             .column_by_name("outcome")
-            .ok_or_else(|| crate::err!("a part has no outcome column"))?;
+            .ok_or_else(|| crate::err!(Stored, "a part has no outcome column"))?;
         let strings = arrow::compute::cast(col, &arrow::datatypes::DataType::Utf8)?;
         let strings = crate::io::parquet::typed::<arrow::array::StringArray>(&strings, "outcome")?;
         for v in strings.iter().flatten() {
@@ -371,12 +371,14 @@ pub(super) fn prepare_folder(opts: &RunOptions, id: &serde_json::Value) -> crate
     if opts.resume {
         let progress = Progress::read(out)?.ok_or_else(|| {
             crate::err!(
+                Folder,
                 "nothing to resume in {}: no unfinished run there (run without --resume)",
                 out.display()
             )
         })?;
         if progress.identity != *id {
             crate::bail!(
+                Folder,
                 "cannot resume {}: it was started with another run (it differs in {})",
                 out.display(),
                 differences(&progress.identity, id)
@@ -388,17 +390,19 @@ pub(super) fn prepare_folder(opts: &RunOptions, id: &serde_json::Value) -> crate
         Ok(None) => {}
         Ok(Some(prior)) if prior == *id => {}
         _ if opts.force => {}
-        Ok(Some(prior)) => crate::bail!(
+        Ok(Some(prior)) => crate::bail!(Folder,
             "{} holds the outputs of another run (it differs in {}): use another --out, or --force \
              to replace them (only envelope's own files are removed)",
             out.display(),
             differences(&prior, id)
         ),
-        Err(what) => crate::bail!(
+        Err(what) => {
+            crate::bail!(Folder,
             "{} holds {what}: use another --out, or --force to replace them (only envelope's own \
              files are removed)",
             out.display()
-        ),
+        )
+        }
     }
     folder::clear_owned(out)?;
     let progress = Progress {

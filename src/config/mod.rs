@@ -64,6 +64,7 @@ impl Document {
         let table: toml::Table = text.parse()?;
         if table.contains_key("extends") {
             crate::bail!(
+                ConfigFile,
                 "extends: a config read from text cannot extend a file; load it from its file"
             );
         }
@@ -129,14 +130,14 @@ impl Document {
 /// being read, to refuse a cycle. `--set` overrides apply after the merge.
 fn load_extended(path: &Path, chain: &mut Vec<std::path::PathBuf>) -> crate::Result<toml::Table> {
     let text = std::fs::read_to_string(path)
-        .map_err(|e| crate::err!("cannot read config {}: {e}", path.display()))?;
+        .map_err(|e| crate::err!(ConfigFile, "cannot read config {}: {e}", path.display()))?;
     let mut table: toml::Table = text
         .parse()
-        .map_err(|e| crate::err!("{} is not valid TOML: {e}", path.display()))?;
+        .map_err(|e| crate::err!(ConfigFile, "{} is not valid TOML: {e}", path.display()))?;
     let Some(base) = table.remove("extends") else {
         return Ok(table);
     };
-    let at = |m: String| crate::err!("{}: extends: {m}", path.display());
+    let at = |m: String| crate::err!(ConfigFile, "{}: extends: {m}", path.display());
     let name = base
         .as_str()
         .ok_or_else(|| at("expected a file name, e.g. extends = \"viking.toml\"".into()))?;

@@ -174,12 +174,12 @@ impl Table {
         let xv = runs
             .numeric
             .get(&self.def.x.0)
-            .ok_or_else(|| crate::err!("no column {}", self.def.x.0))?;
+            .ok_or_else(|| crate::err!(Stored, "no column {}", self.def.x.0))?;
         let yv = match &self.def.y {
             Some((y, _)) => Some(
                 runs.numeric
                     .get(y)
-                    .ok_or_else(|| crate::err!("no column {y}"))?,
+                    .ok_or_else(|| crate::err!(Stored, "no column {y}"))?,
             ),
             None => None,
         };
@@ -380,12 +380,14 @@ pub fn aggregate(dir: &Path, config: Option<&StudyPlan>) -> crate::Result<Aggreg
     let info = inspect(&runs_path)?;
     let text = info.metadata.get("envelope.config").ok_or_else(|| {
         crate::err!(
+            Stored,
             "{} holds no envelope config: not a runs.parquet of this tool",
             runs_path.display()
         )
     })?;
     let stored = StudyPlan::stored(text, "runs").map_err(|e| {
         crate::err!(
+            Stored,
             "{} holds a config this version cannot read: {e}",
             runs_path.display()
         )

@@ -43,13 +43,14 @@ pub fn finish(
     let _lock = FolderLock::acquire(dir)?;
     let mut progress = Progress::read(dir)?.ok_or_else(|| {
         crate::err!(
+            Folder,
             "{}: no unfinished run to post-process (its {} is gone)",
             dir.display(),
             folder::PROGRESS
         )
     })?;
     if !progress.is_done(Phase::Join) {
-        crate::bail!("{}: the landings are not joined yet", dir.display());
+        crate::bail!(Folder, "{}: the landings are not joined yet", dir.display());
     }
     let stopped = || stop.is_some_and(|s| s.load(Ordering::Relaxed));
     if stopped() {

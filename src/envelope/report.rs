@@ -77,7 +77,7 @@ pub fn input_profiles(dir: &Path) -> crate::Result<Vec<BinRow>> {
     let config = info
         .metadata
         .get("envelope.config")
-        .ok_or_else(|| crate::err!("{} holds no envelope config", runs.display()))?;
+        .ok_or_else(|| crate::err!(Stored, "{} holds no envelope config", runs.display()))?;
     let dispersed = crate::config::plan::StudyPlan::stored(config, "runs")?.dispersed_keys();
     let defs = super::definitions(None, &dispersed, &info.numeric_names)?;
     Ok(super::tables(&runs, &defs, &[], |_| {})?

@@ -83,6 +83,7 @@ impl FolderLock {
             Err(std::fs::TryLockError::WouldBlock) => {
                 let pid = std::fs::read_to_string(&path).unwrap_or_default();
                 crate::bail!(
+                    Folder,
                     "{} is in use by another envelope run (pid {}): wait for it to finish, \
                      stop it, or use another --out",
                     dir.display(),
@@ -329,6 +330,7 @@ impl Progress {
         let text = fs::read_to_string(&path)?;
         serde_json::from_str(&text).map(Some).map_err(|e| {
             crate::err!(
+                Folder,
                 "{} is not a progress file of this version ({e}): rerun with --force",
                 path.display()
             )
@@ -453,19 +455,19 @@ pub fn verified_manifest(dir: &Path) -> crate::Result<serde_json::Value> {
     let path = dir.join(MANIFEST);
     let runs = dir.join("runs.parquet");
     if !path.exists() {
-        crate::bail!(
+        crate::bail!(Folder,
             "{}: no {MANIFEST}: not the folder of a finished envelope run (run the campaign there, \
              or finish it with --resume)",
             dir.display()
         );
     }
     let m: serde_json::Value = serde_json::from_str(&fs::read_to_string(&path)?)
-        .map_err(|e| crate::err!("{} is not a manifest: {e}", path.display()))?;
+        .map_err(|e| crate::err!(Stored, "{} is not a manifest: {e}", path.display()))?;
     let digest: Digest = m
         .get("runs_digest")
         .and_then(|d| serde_json::from_value(d.clone()).ok())
         .ok_or_else(|| {
-            crate::err!(
+            crate::err!(Folder,
                 "{} records no digest of runs.parquet (written by another version): rerun the campaign",
                 path.display()
             )
@@ -478,6 +480,7 @@ pub fn verified_manifest(dir: &Path) -> crate::Result<serde_json::Value> {
     };
     digest.verify(&runs, &expected).map_err(|why| {
         crate::err!(
+            Folder,
             "{} does not match {}: {why}",
             runs.display(),
             path.display()

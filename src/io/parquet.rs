@@ -111,6 +111,7 @@ pub fn typed<'a, T: arrow::array::Array + 'static>(
 ) -> crate::Result<&'a T> {
     array.as_any().downcast_ref::<T>().ok_or_else(|| {
         crate::err!(
+            Stored,
             "column {name} is {}, expected {}",
             array.data_type(),
             std::any::type_name::<T>().rsplit("::").next().unwrap_or("")
@@ -127,7 +128,7 @@ pub fn column<'a, T: arrow::array::Array + 'static>(
 ) -> crate::Result<&'a T> {
     let c = batch
         .column_by_name(name)
-        .ok_or_else(|| crate::err!("{file} has no column {name}"))?;
+        .ok_or_else(|| crate::err!(Stored, "{file} has no column {name}"))?;
     typed(c.as_ref(), name)
 }
 
@@ -143,7 +144,7 @@ pub fn with_unit(field: Field, name: &str) -> Field {
 pub fn reader(path: &Path) -> crate::Result<ParquetRecordBatchReaderBuilder<File>> {
     let file = crate::io::fs::open(path)?;
     ParquetRecordBatchReaderBuilder::try_new(file)
-        .map_err(|e| crate::err!("cannot read {} as Parquet: {e}", path.display()))
+        .map_err(|e| crate::err!(Stored, "cannot read {} as Parquet: {e}", path.display()))
 }
 
 /// The value of key-value metadata `key` in an opened file's footer.
@@ -158,7 +159,8 @@ pub fn footer_value(builder: &ParquetRecordBatchReaderBuilder<File>, key: &str) 
 
 /// Every batch of a Parquet file (errors name the file).
 pub fn read_all(path: &Path) -> crate::Result<Vec<RecordBatch>> {
-    let named = |e: &dyn std::fmt::Display| crate::err!("cannot read {}: {e}", path.display());
+    let named =
+        |e: &dyn std::fmt::Display| crate::err!(Stored, "cannot read {}: {e}", path.display());
     let batches = reader(path)?.build().map_err(|e| named(&e))?;
     batches
         .collect::<Result<Vec<_>, _>>()
@@ -234,7 +236,7 @@ impl Writer {
             props = props.set_column_dictionary_enabled(ColumnPath::from(*c), true);
         }
         let inner = ArrowWriter::try_new(file, Arc::clone(&schema), Some(props.build()))
-            .map_err(|e| crate::err!("cannot write {}: {e}", tmp.display()))?;
+            .map_err(|e| crate::err!(Write, "cannot write {}: {e}", tmp.display()))?;
         Ok(Writer {
             inner: Some(inner),
             tmp,
@@ -269,16 +271,20 @@ impl Writer {
     fn writer(&mut self) -> crate::Result<&mut ArrowWriter<File>> {
         match self.inner.as_mut() {
             Some(w) => Ok(w),
-            None => Err(crate::err!("{} is already closed", self.tmp.display())),
+            None => Err(crate::err!(
+                Write,
+                "{} is already closed",
+                self.tmp.display()
+            )),
         }
     }
 
     fn closed(&self) -> crate::Error {
-        crate::err!("{} is already closed", self.tmp.display())
+        crate::err!(Write, "{} is already closed", self.tmp.display())
     }
 
     /// A write error, naming the file.
     fn failed(&self, e: parquet::errors::ParquetError) -> crate::Error {
-        crate::err!("cannot write {}: {e}", self.tmp.display())
+        crate::err!(Write, "cannot write {}: {e}", self.tmp.display())
     }
 }

@@ -201,12 +201,14 @@ pub fn run_level(c: &Campaign, opts: &RunOptions, level: usize) -> crate::Result
     let plan = plan_of(c)?;
     let Some(shard) = opts.shard else {
         crate::bail!(
+            Usage,
             "--level {level} runs one shard of a level: give --shard K/N too (or run without \
              --level to run every level in this job)"
         );
     };
     if level > plan.settings.max_levels {
         crate::bail!(
+            Usage,
             "--level {level}: campaign.subset.max_levels is {}, so the levels are 0 to {}",
             plan.settings.max_levels,
             plan.settings.max_levels
@@ -214,6 +216,7 @@ pub fn run_level(c: &Campaign, opts: &RunOptions, level: usize) -> crate::Result
     }
     if opts.force {
         crate::bail!(
+            Usage,
             "--force with --shard would remove the other shards' levels: rerun the whole \
              campaign without --shard with --force, or use another --out"
         );
@@ -239,6 +242,7 @@ pub fn run_level(c: &Campaign, opts: &RunOptions, level: usize) -> crate::Result
             |work, dir| {
                 if work.level() < level {
                     crate::bail!(
+                        Folder,
                         "level {} of {} is not complete in {}: run every --shard K/N of \
                          --level {} first",
                         work.level(),
@@ -272,6 +276,7 @@ pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
     let plan = plan_of(c)?;
     if opts.shard.is_some() {
         crate::bail!(
+            Usage,
             "a subset campaign's shards run one level at a time (each level waits for the one \
              before): give --level J with --shard K/N for J = 0, 1, ... in turn, then run \
              without --shard to close the estimates (envelope slurm writes these jobs)"
@@ -283,7 +288,7 @@ pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
         let levels = opts.out.join("levels");
         if levels.exists() {
             std::fs::remove_dir_all(&levels)
-                .map_err(|e| crate::err!("cannot remove {}: {e}", levels.display()))?;
+                .map_err(|e| crate::err!(Folder, "cannot remove {}: {e}", levels.display()))?;
         }
     }
     let pool = pool(opts.threads)?;

@@ -90,7 +90,7 @@ pub(super) fn join_levels(c: &Campaign, path: &Path, files: &[Vec<PathBuf>]) -> 
         for b in crate::io::parquet::read_all(f)? {
             rows += b.num_rows() as u64;
             let b = RecordBatch::try_new(schema.clone(), b.columns().to_vec())
-                .map_err(|e| crate::err!("{}: {e}", f.display()))?;
+                .map_err(|e| crate::err!(Stored, "{}: {e}", f.display()))?;
             w.write(&b)?;
         }
     }

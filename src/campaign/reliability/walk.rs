@@ -171,6 +171,7 @@ impl ModeRun<'_> {
             };
             let (chains, accepted) = self.replay(&work, &evals).map_err(|e| {
                 crate::err!(
+                    Folder,
                     "{}: {e}: these files are not this campaign's level {} (another config, seed \
                      or version): rerun without --shard with --force to replace {}",
                     dir.display(),
@@ -232,6 +233,7 @@ pub(super) fn stored(
             || meta("envelope.seed").as_deref() != Some(seed.as_str())
         {
             crate::bail!(
+                Folder,
                 "{} is from another config or seed: rerun without --shard with --force to replace \
                  its folder's levels, or use another --out",
                 f.display()

@@ -104,7 +104,11 @@ pub fn read(path: &Path) -> crate::Result<Vec<Point>> {
         for i in 0..b.num_rows() {
             let method = PointMethod::from_name(method.value(i));
             let criterion = Criterion::from_name(criterion.value(i)).ok_or_else(|| {
-                crate::err!("boundary.parquet: unknown criterion {}", criterion.value(i))
+                crate::err!(
+                    Stored,
+                    "boundary.parquet: unknown criterion {}",
+                    criterion.value(i)
+                )
             })?;
             out.push(Point {
                 method,
