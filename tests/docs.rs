@@ -102,14 +102,15 @@ fn the_runs_columns_page_is_the_writers_schema() {
             .into_iter()
             .map(|r| (r[0].clone(), r[1].clone()))
             .collect();
-    // mars-flexible has an output point; mars has the shipped dispersions.
-    for config in ["mars-flexible", "mars"] {
-        let mut written = column_patterns(config);
-        if config == "mars" {
-            let points = documented.iter().filter(|(c, _)| c.starts_with("<point>"));
-            let at = written.len() - 2; // before contact_changes and steps
-            written.splice(at..at, points.cloned());
-        }
+    // mars-flexible has an output point and writes every documented
+    // column; mars, with no output point, every one but the `<point>_`.
+    for (config, points) in [("mars-flexible", true), ("mars", false)] {
+        let written = column_patterns(config);
+        let documented: Vec<(String, String)> = documented
+            .iter()
+            .filter(|(c, _)| points || !c.starts_with("<point>"))
+            .cloned()
+            .collect();
         let show = |v: &[(String, String)]| {
             v.iter()
                 .map(|(c, u)| format!("| `{c}` | {u} |"))
@@ -286,4 +287,59 @@ fn the_commands_page_names_every_flag_of_every_command() {
             "docs/commands.md's usage lines of `envelope {command}` against its --help"
         );
     }
+}
+
+/// Every repository path the docs and the module docs name (`src/...rs`,
+/// `docs/...md`, `tests/...rs`, `configs/...toml`) exists: a page moved or
+/// a module split updates the pages that point at it.
+#[test]
+fn named_paths_exist() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut texts: Vec<(String, String)> = Vec::new();
+    let mut pages = vec![root.join("README.md"), root.join("ARCHITECTURE.md")];
+    for dir in ["docs", "docs/physics"] {
+        for e in std::fs::read_dir(root.join(dir)).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "md") {
+                pages.push(p);
+            }
+        }
+    }
+    for p in pages {
+        texts.push((
+            p.display().to_string(),
+            std::fs::read_to_string(&p).unwrap(),
+        ));
+    }
+    for p in common::source::rust_files(&root.join("src")) {
+        let docs: String = std::fs::read_to_string(&p)
+            .unwrap()
+            .lines()
+            .filter(|l| l.trim_start().starts_with("//!") || l.trim_start().starts_with("///"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        texts.push((p.display().to_string(), docs));
+    }
+    let mut missing = BTreeSet::new();
+    for (from, text) in &texts {
+        for word in text.split(|c: char| c.is_whitespace() || "`()[],;:'\"".contains(c)) {
+            let word = word.trim_end_matches('.');
+            let named = [
+                ("src/", ".rs"),
+                ("docs/", ".md"),
+                ("tests/", ".rs"),
+                ("configs/", ".toml"),
+            ]
+            .iter()
+            .any(|(head, tail)| word.starts_with(head) && word.ends_with(tail));
+            if named && !word.contains('*') && !root.join(word).exists() {
+                missing.insert(format!("{from}: {word}"));
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "named but missing:\n{}",
+        missing.iter().cloned().collect::<Vec<_>>().join("\n")
+    );
 }

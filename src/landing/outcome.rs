@@ -438,6 +438,11 @@ impl FailureStage {
     pub fn advice(self) -> &'static str {
         FAILURE_STAGES[self as usize].1
     }
+
+    /// The stage a `failure_stage` column value names.
+    pub fn from_name(name: &str) -> Option<FailureStage> {
+        FailureStage::ALL.into_iter().find(|s| s.name() == name)
+    }
 }
 
 impl std::fmt::Display for FailureStage {
@@ -452,15 +457,13 @@ impl Serialize for FailureStage {
     }
 }
 
-/// What to do about a `numerical_failure` in `stage` ([`FAILURE_STAGES`]).
+/// What to do about a `numerical_failure` in the stage a `failure_stage`
+/// column value names (one this version does not know: its replay).
 pub fn failure_stage_advice(stage: &str) -> &'static str {
-    FAILURE_STAGES
-        .iter()
-        .find(|(name, _)| *name == stage)
-        .map_or(
-            "see the replay's timeseries.parquet up to the failure",
-            |(_, advice)| advice,
-        )
+    FailureStage::from_name(stage).map_or(
+        "see the replay's timeseries.parquet up to the failure",
+        FailureStage::advice,
+    )
 }
 
 /// Everything one landing reports.
@@ -602,6 +605,7 @@ mod tests {
         for (k, stage) in FailureStage::ALL.iter().enumerate() {
             assert_eq!(stage.name(), FAILURE_STAGES[k].0);
             assert_eq!(failure_stage_advice(stage.name()), stage.advice());
+            assert_eq!(FailureStage::from_name(stage.name()), Some(*stage));
         }
     }
 }

@@ -1,93 +1,9 @@
-//! One footpad's step on the ground, solved implicitly: the contact and
-//! friction formulation of the landing step.
-//!
-//! The pad (mass `m`, the lightest body of the lander and the one the stiff
-//! elements act on) is advanced with its end-of-step velocity solved
-//! implicitly, the center body's motion held over the step, and its
-//! position then moved at that velocity (symplectic Euler, as the body:
-//! the body, hundreds of times heavier, is advanced explicitly with the
-//! same strut forces, so momentum is exchanged exactly). Each stiff
-//! elastic element's load is its law at the start of the step plus its
-//! slope times what the step's velocity change does to it, so the implicit
-//! part stabilises it without adding numerical damping; rate terms are
-//! taken at the end-of-step rate. What is implicit, what is decided within
-//! the step:
-//!
-//! * **Struts**, linearly implicit: each strut load is taken at the end of
-//!   the step, `F⁺ = F + κ (ṡ⁺ − ṡ)` with `κ = k_t dt + ∂F/∂ṡ` (the law's
-//!   tangent slope, zero on a crush plateau, and the slope of the viscous,
-//!   cubic and regularised friction terms), and `ṡ⁺ − ṡ = −g·(v⁺ − v)`
-//!   with `g` the strut's length gradient at the pad ([`gear`]). The pad
-//!   then obeys `A v⁺ = b + P`, `A = m I + dt Σ κ g gᵀ` (symmetric positive
-//!   definite), `b = m v + dt (F_pad + m g) + dt Σ κ g gᵀ v`, with `P` the
-//!   ground's impulse over the step.
-//! * **Normal contact**, exact: on rigid ground the impulse `Pₙ ≥ 0` keeps
-//!   the pad from passing the surface at the end of the step
-//!   (`d⁺ = d − dt vₙ⁺ ≤ max(d, 0)`, complementary to `Pₙ`): a plastic
-//!   impact, no rebound and no penalty spring. On soil the impulse is the
-//!   soil law linearly implicit as the struts are, `Pₙ = dt N(d + dt (ṙ⁺ −
-//!   ṙ), ṙ⁺)`: its static part at the start-of-step depth moved by the
-//!   step's change of rate (`ṙ = −vₙ`), its rate terms at the end of the
-//!   step; a scalar root (the law falls as `Pₙ` lifts the pad, so the root
-//!   is unique). This is symplectic Euler, like the body's update, made
-//!   unconditionally stable by the stiffness it sees in the velocity
-//!   change, `(m + k dt²) Δv = dt N(d)`, and it keeps a shadow energy: an
-//!   elastic reload returns the impact's energy to `O(dt²)` at lift-off.
-//!   The law taken at the end-of-step depth `d⁺ = d + dt ṙ⁺` (backward
-//!   Euler) adds a numerical damper `k dt`, a damping ratio `ω dt / 2`,
-//!   about 2 % of critical for a lander on its struts and soil at 1 ms, as
-//!   much as its structural damping: the elastic hops after an impact then
-//!   lost an `O(dt)` share of their energy and the settle time moved 7–10 %
-//!   when the step was halved. The soil's memory (crater, hysteresis turns)
-//!   is moved along the depths the law was taken at.
-//! * **Friction**, exact Coulomb within the step: the pad sticks to its
-//!   anchor (`v_t⁺ = (a − x)/dt`: no stick spring, no scrub) while the impulse
-//!   that holds it lies in the cone `|P_t| ≤ μ Pₙ + dt R_passive`; outside
-//!   it slips, with the friction impulse on the cone exactly opposite its
-//!   slip velocity at the end of the step, `v_t⁺ = −σ P_t` (`σ > 0`), and
-//!   the anchor moves to where the pad ends the step.
-//!
-//! Normal and tangential rows are coupled through the Delassus matrix
-//! `W = A⁻¹` (inclined struts). For a given `σ` the tangential rows give
-//! `P_t` linear in `Pₙ` and the normal row is then one scalar equation in
-//! `Pₙ` (its slope a Schur complement of `W`, positive): so stick (`σ = 0`)
-//! and slip are decided in one unknown, the slip being the root in `σ` of
-//! "the impulse lies on the cone" (`coulomb`, the maximum-dissipation
-//! impulse; no alternation of rows that could cycle, no regularisation).
-//! Roots start from the last step's unknowns ([`Hint`]) and are taken to a
-//! relative 1e-12. A solve that does not converge is reported, and the
-//! landing becomes a `numerical_failure` rather than take a guessed force.
-//!
-//! The strut Coulomb friction acting on the pad is solved one level up
-//! (`landing::stages::friction_locks`): a strut holds any load below its
-//! friction force with no creep, or slides at it. The pad's step takes the
-//! struts' friction as a known load; the friction solve moves the pad
-//! along its linear response (this step's `W`, with the soil law's slope
-//! on the normal row), and the step is taken again with the friction found
-//! until the two agree within 1 % of `F dt`, or, for a pad on soil, until
-//! the linear response meets the soil law at the pad's end-of-step
-//! velocity (and, sliding, the cone exactly opposite its slip) within that
-//! impulse. Where the held struts
-//! and held pads make the support statically indeterminate (two or more
-//! pads on locked legs), the friction solve takes the least-ground-impulse
-//! solution and solves the held rows at once (`landing::internal_forces`).
-//! A pad free or sliding on rigid ground is held on it within that solve
-//! by a contact row of its own (normal impulse complementary to the gap,
-//! friction stuck in the cone or on it opposite the slip), solved with the
-//! held struts: the rigid impact's impulse may exceed the struts' friction
-//! caps in one step, and the struts then slide while the ground holds.
-//! Tests holding the engine to this: this module's (plastic hard contact,
-//! stick and slip opposite the slip with an anisotropic `W`, the soil law
-//! met at the moved depth, an elastic soil returning the impact speed) and `tests/contact.rs` (a friction strut
-//! under load does not creep, a stuck pad does not scrub, a dropped lander
-//! does not rebound or chatter, step halving on every shipped config, and
-//! two pads striking a 25° slope together while sliding obliquely, held to
-//! an impulse-level Coulomb reference for the rigid lander with its legs
-//! locked: Gauss–Seidel over the two contacts, each solved exactly, no
-//! regularisation; the engine's pitch rate 5 ms after the impact is within
-//! 5 % of the reference's post-impact rate).
-//!
-//! [`gear`]: crate::physics::gear
+//! One footpad's step on the ground, solved implicitly: the struts linearly
+//! implicit, the normal contact exact (a plastic impact on rigid ground, the
+//! soil law linearly implicit), Coulomb friction exact within the step
+//! (stick to an anchor inside the cone, slip on it opposite the slip), all
+//! decided in one unknown through the Delassus matrix. The formulation,
+//! its choices and the tests that hold it are in `docs/physics/footpad.md`.
 
 use std::cell::Cell;
 

@@ -1,56 +1,10 @@
 //! Adaptive boundary sampling: the boundary between safe and failed landings
-//! in two inputs, found by landing where a classifier of failure is least
-//! sure of the side.
-//!
-//! Both inputs are scaled to the unit square (`z = (v − min)/(max − min)`).
-//!
-//! **The classifier: local logistic regression.** At a point `q` the log-odds
-//! of failure are fitted as a plane, `logit P(fail | z) = a + bᵀ(z − q)/h`,
-//! to the landings weighted by a Gaussian kernel
-//! `w_i = exp(−|z_i − q|² / 2h²)`. The bandwidth `h` is the radius of the
-//! smallest circle around `q` that holds a landing of each outcome and at
-//! least `k` landings, so the fit is as local as the design is dense and
-//! always sees both sides; the slope `b` is in log-odds per bandwidth.
-//! With every other input fixed the outcome is a deterministic function of
-//! the two, and `k` = [`NEIGHBOURS`]. With the others dispersed each landing
-//! is a Bernoulli draw of `P(fail | x, y)`, and the kernel must average
-//! many: `k = max(NEIGHBOURS, ⌈n^{2/3}⌉)` of the `n` landings, the k-nearest
-//! rule's rate for a smooth probability in two dimensions (the kernel's
-//! variance and bias balance at `k ∝ n^{4/(4+d)}`, `d = 2`). A
-//! Gaussian prior, `a ~ N(0, TAU_A²)` and `b ~ N(0, TAU_B² I)`, keeps the
-//! fit finite where the neighbourhood is perfectly separated (a
-//! deterministic boundary, every other input fixed). The maximum a
-//! posteriori fit is found by Newton's method with backtracking (the
-//! objective is strictly convex), and its Laplace approximation gives the
-//! intercept's standard error `s(q) = √(H⁻¹)₀₀`. So the classifier returns,
-//! at any `q`, `a(q) = logit P(fail)` and `s(q)`.
-//!
-//! **The contour** at column `x` is the first crossing from below of
-//! `a = logit L` for the level `L` (0.5: as likely to fail as not), on a scan
-//! of [`SCAN`] points in `y` with linear interpolation. **Its band** is the
-//! interval around that crossing in which `|a − logit L| < 1.96 s`: where the
-//! classifier cannot tell the side at 95 %. With the others fixed the
-//! boundary is certainly between the highest safe and the lowest failing
-//! landing on the column when those are monotonic, and the band is narrowed
-//! to that bracket (with dispersed others a bracket means nothing).
-//!
-//! **Where to land next**: at the crossing of the column whose band is widest
-//! (`batch` columns per round, widest first). The crossing is where
-//! `|a − logit L| / s` is least — zero — the "U" learning function of AK-MCS
-//! (Echard, Gayton and Lemaire 2011) restricted to the columns the contour is
-//! reported at; the widest band breaks the tie. A new landing there either
-//! pulls the contour or narrows its band, like a bisection step that also
-//! informs the neighbouring columns. With the others fixed the landing is
-//! kept an eighth of the band from its ends, and a column whose last two
-//! landings fell on one side is bisected, so that every landing narrows the
-//! band (the safeguard of regula falsi).
-//!
-//! **The start** is a space-filling design of `initial` Owen-scrambled Sobol
-//! points. **The stop**: every column's band narrower than `tolerance` of the
-//! `y` range (`converged`), or the landing budget spent.
-//!
-//! The sequence of landings depends only on their outcomes, so the design is
-//! the same on any number of threads (a round's batch runs in parallel).
+//! in two inputs, found by landing where a classifier of failure (a local
+//! logistic regression with a Gaussian prior) is least sure of the side.
+//! The classifier, the contour and its band, where to land next, the start
+//! and the stop are in `docs/physics/adaptive.md`; the sequence of landings
+//! depends only on their outcomes, so the design is the same on any number
+//! of threads.
 
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;

@@ -1,54 +1,11 @@
 //! Subset simulation (Au and Beck, 2001): small failure probabilities from a
 //! continuous limit-state function `g(u)` (failure when `g ≤ 0`) in
-//! standard-normal space, through nested conditional levels.
-//!
-//! Level 0 draws `N` independent standard-normal points. At each level the
-//! threshold `b_j` is the `p0`-quantile of `g` (midway between the
-//! `p0 N`-th and the next value), and the `p0 N` points below it seed as
-//! many Markov chains of `1/p0` states each, conditional on `g ≤ b_j`. The
-//! chains propose by adaptive conditional sampling (after Papaioannou et
-//! al. 2015, the default: `conditional`) or by Au and Beck's
-//! modified Metropolis rule (every coordinate proposes `ξ_i = u_i + σ ε`
-//! and keeps it with probability `min(1, φ(ξ_i)/φ(u_i))`); either way the
-//! whole candidate is taken only if `g(ξ) ≤ b_j`, else the chain repeats
-//! its state. When the quantile falls below zero, the last level's failure
-//! fraction closes the estimate `P = Π_j P_j`. Conditional sampling pulls
-//! candidates toward the origin, so a failure domain all around it (a
-//! sphere) takes the modified Metropolis proposal (see the tests).
-//!
-//! **One proposal scale a level.** Papaioannou et al. adapt the scale λ
-//! of the conditional proposal within a level, after each tenth of its
-//! chains; that makes a level's chains a sequence, and a level could not be
-//! split across machines without changing the estimate. Here λ is held
-//! over a level and adapted between levels from the acceptance of the
-//! level before (`SCALE_GAIN`), so the chains of a level are independent
-//! given its plan ([`LevelPlan`]): any subset of them runs anywhere and
-//! gives the same states. Measured against the within-level adaptation
-//! (1000 seeds): the CoV of `Φ(−3)` 0.242 against 0.225, `Φ(−4)` 0.327
-//! against 0.305, the paraboloid 0.294 against 0.269; coverage 0.941,
-//! 0.932 and 0.901 against 0.943, 0.923 and 0.904.
-//!
-//! Coefficient of variation: level 0 is a plain Monte Carlo fraction,
-//! `δ_0² = (1 − P_0)/(P_0 N)`. A conditional level's states are correlated
-//! along their chains, and chains whose seeds came from one chain of the
-//! level before (siblings) are correlated with each other. Au and Beck's
-//! `δ_j² = (1 − P_j)/(P_j N) (1 + γ_j)`, `γ_j = 2 Σ_{k=1}^{N_s−1} (1 −
-//! k/N_s) ρ_j(k)` with `ρ_j(k)` the correlation of the failure indicators
-//! `k` steps apart within a chain, holds the first and takes the chains as
-//! independent. Here `δ_j²` is instead the cluster-robust variance of
-//! `P_j` over families of siblings (their indicator sums taken as
-//! independent, `clustered_variance`), which holds both; `γ_j` is still
-//! reported. The levels are taken as independent, `δ² = Σ δ_j²`: this
-//! neglects the correlation between levels, so it is still a lower bound,
-//! right for `Φ(−3)`, about 7 % low for `Φ(−4)` and 21 % low for a
-//! paraboloid with adaptive conditional sampling, and about 20 % low with
-//! the modified Metropolis rule; see the tests. The 95 % interval is lognormal:
-//! `P exp(±1.96 √ln(1 + δ²))`.
-//!
-//! Every random number comes from a ChaCha8 stream named by (seed, level,
-//! chain), and the chains of one level run in parallel with their results
-//! kept in chain order, so the estimate depends on the seed only, not on
-//! the thread count or on how a level's chains were split.
+//! standard-normal space, through nested conditional levels, with one
+//! proposal scale a level (so a level's chains run anywhere), a
+//! cluster-robust coefficient of variation and a lognormal 95 % interval.
+//! The estimator, its proposals and its measured coverage are in
+//! `docs/physics/subset.md`; every random number comes from a stream named
+//! by (seed, level, chain).
 
 use rand::rngs::ChaCha8Rng;
 use rand::{RngExt as _, SeedableRng};
