@@ -181,6 +181,44 @@ fn shards_merged_equal_a_single_run() {
         stderr.contains("other") && stderr.contains("seed"),
         "{stderr}"
     );
+    // A merge into another run's folder is refused without --force and,
+    // with it, replaces only envelope's own files there (a user's file in
+    // parts/ and beside it survive).
+    std::fs::write(p("other").join("notes.txt"), "mine").unwrap();
+    std::fs::create_dir_all(p("other").join("parts")).unwrap();
+    std::fs::write(p("other").join("parts").join("mine.txt"), "mine").unwrap();
+    let before = std::fs::read(p("other").join("runs.parquet")).unwrap();
+    let into_other = merge("other", &["s1", "s2", "s3"]);
+    assert_eq!(into_other.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&into_other.stderr);
+    assert!(
+        stderr.contains("another run") && stderr.contains("--force"),
+        "{stderr}"
+    );
+    assert_eq!(
+        std::fs::read(p("other").join("runs.parquet")).unwrap(),
+        before
+    );
+    let mut forced = common::envelope_bin();
+    forced.args(["merge", "--force", "--out"]).arg(p("other"));
+    forced.args(["s1", "s2", "s3"].map(p));
+    let forced = forced.output().unwrap();
+    assert!(
+        forced.status.success(),
+        "{}",
+        String::from_utf8_lossy(&forced.stderr)
+    );
+    let (_, remerged) = read(&p("other").join("runs.parquet"));
+    assert_eq!(columns(&single), columns(&remerged));
+    assert!(p("other").join("notes.txt").exists());
+    assert!(p("other").join("parts").join("mine.txt").exists());
+    // The same campaign merged again needs no --force; a shard that is
+    // also the --out folder is named as such, not as a run writing it.
+    assert!(merge("merged", &["s1", "s2", "s3"]).status.success());
+    let own = merge("s1", &["s1", "s2", "s3"]);
+    assert_eq!(own.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&own.stderr);
+    assert!(stderr.contains("--out folder of this merge"), "{stderr}");
 }
 
 #[test]

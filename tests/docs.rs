@@ -343,3 +343,35 @@ fn named_paths_exist() {
         missing.iter().cloned().collect::<Vec<_>>().join("\n")
     );
 }
+
+/// The bounds table of config.md states the code's limits.
+#[test]
+fn the_config_page_states_the_bounds() {
+    let rows = table(&page("config.md"), "## Bounds", "what");
+    let limit = |what: &str| -> String {
+        rows.iter()
+            .find(|r| r[0].contains(what))
+            .unwrap_or_else(|| panic!("no bound row for {what}"))[1]
+            .clone()
+    };
+    let number = |s: String| -> f64 {
+        s.split_whitespace()
+            .find_map(|w| w.parse::<f64>().ok())
+            .unwrap_or_else(|| panic!("no number in {s}"))
+    };
+    use envelope::config::model::{MAX_RECORDED_ROWS, MAX_STEPS};
+    assert_eq!(number(limit("steps of one landing")), MAX_STEPS);
+    assert_eq!(number(limit("recorded rows")), MAX_RECORDED_ROWS);
+    let cells = envelope::envelope::definition::MAX_CELLS as f64;
+    assert_eq!(number(limit("cells of one envelope")), cells);
+    let total = envelope::envelope::definition::MAX_TOTAL_CELLS as f64;
+    assert_eq!(number(limit("cells of all envelopes")), total);
+    let tolerance = envelope::envelope::boundary::plan::MIN_TOLERANCE;
+    assert_eq!(number(limit("tolerance")), tolerance);
+    let gear = envelope::gear_analysis::settings::MAX_STEPS;
+    assert_eq!(number(limit("gear-analysis case")), gear);
+    let extends = envelope::config::MAX_EXTENDS as f64;
+    assert_eq!(number(limit("files in a chain of")), extends);
+    let mib = (envelope::config::MAX_CONFIG_BYTES >> 20) as f64;
+    assert_eq!(number(limit("config file's size")), mib);
+}

@@ -14,12 +14,42 @@ fn pointer(key: &str) -> String {
 }
 
 /// `envelope merge`: join shard folders into one `runs.parquet`, refusing
-/// shards of different campaigns, missing shards and duplicates. Returns the
-/// merged counts.
-pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Summary, MergeError> {
+/// shards of different campaigns, missing shards and duplicates, and an
+/// `out` holding another run's outputs unless `force` (then only the
+/// tool's own files there are removed). Returns the merged counts.
+pub fn merge(out: &Path, shards: &[PathBuf], force: bool) -> Result<Summary, MergeError> {
     let _lock = FolderLock::acquire(out).map_err(MergeError::Io)?;
     let seen = shard_manifests(shards)?;
+    make_room(out, &seen, force)?;
     join_shards(out, shards, &seen)
+}
+
+/// The merged run's identity: its shards' without the shard.
+fn merged_identity(seen: &Shards) -> serde_json::Value {
+    let mut identity = seen[&0].1["identity"].clone();
+    identity["shard"] = serde_json::Value::Null;
+    identity
+}
+
+/// Clear `out` for the merged table: nothing there, or this campaign's
+/// merge again (its own files replaced), or `force`; another run's outputs
+/// are refused.
+fn make_room(out: &Path, seen: &Shards, force: bool) -> Result<(), MergeError> {
+    let refuse = |what: String| {
+        MergeError::Input(format!(
+            "{} holds {what}: use another --out, or --force to replace them (only envelope's \
+             own files are removed)",
+            out.display()
+        ))
+    };
+    match folder::prior_identity(out) {
+        Ok(None) => return Ok(()),
+        Ok(Some(prior)) if prior == merged_identity(seen) || force => {}
+        Err(_) if force => {}
+        Ok(Some(_)) => return Err(refuse("the outputs of another run".into())),
+        Err(what) => return Err(refuse(what)),
+    }
+    folder::clear_owned(out).map_err(MergeError::Io)
 }
 
 /// The verified manifest of one finished shard folder: not in progress
@@ -27,6 +57,13 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Summary, MergeError> {
 /// wrote.
 fn finished_shard(dir: &Path) -> Result<serde_json::Value, MergeError> {
     if let Some(pid) = FolderLock::holder(dir) {
+        if pid.trim() == std::process::id().to_string() {
+            return Err(MergeError::Input(format!(
+                "{}: the --out folder of this merge is also given as a shard: merge into \
+                 another folder",
+                dir.display()
+            )));
+        }
         return Err(MergeError::Input(format!(
             "{}: a run is writing it (pid {pid}); merge when it has finished",
             dir.display()
@@ -169,8 +206,7 @@ fn join_shards(out: &Path, shards: &[PathBuf], seen: &Shards) -> Result<Summary,
     let mut manifest = m0.clone();
     let landings: u64 = counts.values().sum();
     // The merged table is the unsharded run's: its identity has no shard.
-    let mut identity = m0["identity"].clone();
-    identity["shard"] = serde_json::Value::Null;
+    let identity = merged_identity(seen);
     let runs = out.join("runs.parquet");
     let expected = folder::Expected {
         range: 0..next_id,

@@ -178,6 +178,10 @@ enum Command {
         /// Shard output folders.
         #[arg(required = true)]
         shards: Vec<PathBuf>,
+        /// Replace another run's outputs in --out (only envelope's own
+        /// files are removed).
+        #[arg(long)]
+        force: bool,
     },
 }
 
@@ -245,7 +249,7 @@ pub fn run() -> anyhow::Result<i32> {
         }) => cmd_simulate(&cli.common, compare_rigid, from.zip(sample)),
         Some(Command::Gear) => cmd_gear(&cli.common),
         Some(Command::Slurm(s)) => cmd_slurm(&cli.common, &cli.campaign, s),
-        Some(Command::Merge { shards }) => cmd_merge(&cli.common, &shards),
+        Some(Command::Merge { shards, force }) => cmd_merge(&cli.common, &shards, force),
         Some(Command::Aggregate { dir }) => cmd_aggregate(&cli.common, &dir),
         Some(Command::Boundary { threads }) => cmd_boundary(&cli.common, threads),
         Some(Command::Run(a)) => cmd_campaign(&cli.common, &a),

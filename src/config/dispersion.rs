@@ -102,6 +102,71 @@ fn truncation(mean: f64, std: f64, min: f64, max: f64) -> (f64, f64) {
     )
 }
 
+/// The fields each distribution reads (besides `relative`, `levels` and
+/// `unit`, which every one takes).
+fn own_fields(kind: DistributionKind) -> &'static [&'static str] {
+    match kind {
+        DistributionKind::Fixed => &["value"],
+        DistributionKind::Uniform => &["min", "max"],
+        DistributionKind::Normal => &["mean", "std"],
+        DistributionKind::TruncatedNormal => &["mean", "std", "min", "max"],
+        DistributionKind::Lognormal => &["mu", "sigma"],
+        DistributionKind::Choice => &["values", "weights"],
+    }
+}
+
+/// A field that does not belong to the distribution would be ignored (a
+/// `normal` with `min` and `max` would run untruncated): refuse it, naming
+/// the distribution's own fields.
+fn refuse_foreign_fields(path: &str, name: &str, raw: &RawDispersion) -> ConfigResult<()> {
+    let present = [
+        ("value", raw.value.is_some()),
+        ("min", raw.min.is_some()),
+        ("max", raw.max.is_some()),
+        ("mean", raw.mean.is_some()),
+        ("std", raw.std.is_some()),
+        ("mu", raw.mu.is_some()),
+        ("sigma", raw.sigma.is_some()),
+        ("values", raw.values.is_some()),
+        ("weights", raw.weights.is_some()),
+    ];
+    let own = own_fields(raw.distribution);
+    let Some((field, _)) = present.iter().find(|(f, set)| *set && !own.contains(f)) else {
+        return Ok(());
+    };
+    let hint = match (raw.distribution, *field) {
+        (DistributionKind::Normal, "min" | "max") => {
+            ": a normal bounded by min and max is distribution = \"truncated_normal\""
+        }
+        _ => "",
+    };
+    Err(ConfigError::new(
+        format!("{path}.{field}"),
+        format!(
+            "not a field of distribution = \"{name}\" (its fields: {}){hint}",
+            own.join(", ")
+        ),
+    ))
+}
+
+/// The quantile `u` of the normal (`mean`, `std`) truncated to
+/// `[min, max]`: `Φ⁻¹(Φ(α) + u (Φ(β) − Φ(α)))` with `α`, `β` the window's
+/// ends in standard units. A window above the mean (`α > 0`) is taken by
+/// its mirror, `−Φ⁻¹(Φ(−α) − u (Φ(−α) − Φ(−β)))`: `Φ(α)` rounds to 1
+/// past about 8.3 sigma, where `Φ(−α)` (through `erfc`) keeps its digits
+/// to about 37 sigma.
+fn truncated_quantile(mean: f64, std: f64, min: f64, max: f64, u: f64) -> f64 {
+    let (alpha, beta) = ((min - mean) / std, (max - mean) / std);
+    let z = if alpha > 0.0 {
+        let (ta, tb) = (normal_cdf(-alpha), normal_cdf(-beta));
+        -normal_quantile(ta - u * (ta - tb))
+    } else {
+        let (a, b) = (normal_cdf(alpha), normal_cdf(beta));
+        normal_quantile(a + u * (b - a))
+    };
+    (mean + std * z).clamp(min, max)
+}
+
 /// The distribution of `[dispersions."key"]` (at `path`), each kind
 /// reading and checking its own keys.
 fn distribution(path: &str, raw: &RawDispersion) -> ConfigResult<Distribution> {
@@ -151,6 +216,7 @@ fn distribution(path: &str, raw: &RawDispersion) -> ConfigResult<Distribution> {
             ))
         }
     };
+    refuse_foreign_fields(&path, name, raw)?;
     let d = match dist {
         DistributionKind::Fixed => Distribution::Fixed(need("value", raw.value)?),
         DistributionKind::Uniform => {
@@ -266,10 +332,7 @@ impl Dispersion {
                 std,
                 min,
                 max,
-            } => {
-                let (a, b) = truncation(*mean, *std, *min, *max);
-                (mean + std * normal_quantile(a + u * (b - a))).clamp(*min, *max)
-            }
+            } => truncated_quantile(*mean, *std, *min, *max, u),
             Distribution::LogNormal { mu, sigma } => (mu + sigma * normal_quantile(u)).exp(),
             Distribution::Choice { values, cumulative } => {
                 let k = cumulative
@@ -409,6 +472,53 @@ mod tests {
         );
         let twos = (0..n).filter(|_| c.draw(&mut rng) == 2.0).count() as f64 / n as f64;
         assert!((twos - 0.5).abs() < 0.01);
+    }
+
+    /// A window 10 to 11 sigma above the mean (and its mirror below):
+    /// draws and quantiles have the closed-form mean
+    /// `μ + σ (φ(α) − φ(β)) / (Φ(−α) − Φ(−β))`, about 10.098 sigma, and
+    /// stay inside (they were all `max` when `Φ(α)` rounded to 1).
+    #[test]
+    fn truncated_normal_far_in_the_tail() {
+        let phi = |z: f64| (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+        let (alpha, beta) = (10.0, 11.0);
+        let z_mean = (phi(alpha) - phi(beta)) / (normal_cdf(-alpha) - normal_cdf(-beta));
+        assert!((z_mean - 10.098).abs() < 1e-3, "{z_mean}");
+        let mut rng = rand::rngs::ChaCha8Rng::seed_from_u64(3);
+        for sign in [1.0, -1.0] {
+            let (lo, hi) = if sign > 0.0 { (5.0, 5.5) } else { (-5.5, -5.0) };
+            let d = parse(&format!(
+                "{{ distribution = \"truncated_normal\", mean = 0.0, std = 0.5, min = {lo}, max = {hi} }}"
+            ));
+            let n = 20_000;
+            let q: Vec<f64> = (0..n)
+                .map(|i| d.quantile((i as f64 + 0.5) / n as f64))
+                .collect();
+            let x: Vec<f64> = (0..n).map(|_| d.draw(&mut rng)).collect();
+            for v in [&q, &x] {
+                assert!(v.iter().all(|x| (lo..=hi).contains(x)));
+                let mean = v.iter().sum::<f64>() / n as f64;
+                assert!((mean - sign * 0.5 * z_mean).abs() < 2e-3, "{sign}: {mean}");
+            }
+        }
+    }
+
+    /// A field of another distribution is refused naming it, and a normal
+    /// with bounds points at `truncated_normal`.
+    #[test]
+    fn foreign_fields_are_refused() {
+        let t: toml::Table = "n = { distribution = \"normal\", mean = 2.4, std = 0.4, min = 2.0, max = 2.8 }\n\
+             u = { distribution = \"uniform\", min = 0.0, max = 1.0, mean = 0.5 }\n\
+             l = { distribution = \"uniform\", min = 0.0, max = 1.0, levels = [0.5], relative = true, unit = \"m\" }"
+            .parse()
+            .unwrap();
+        let e = Dispersion::parse("k", &t["n"]).unwrap_err();
+        assert_eq!(e.key, "dispersions.\"k\".min");
+        assert!(e.message.contains("truncated_normal"), "{e}");
+        let e = Dispersion::parse("k", &t["u"]).unwrap_err();
+        assert_eq!(e.key, "dispersions.\"k\".mean");
+        assert!(e.message.contains("its fields: min, max"), "{e}");
+        Dispersion::parse("k", &t["l"]).unwrap();
     }
 
     #[test]

@@ -129,8 +129,15 @@ impl Document {
 /// the base's whole. A base may extend another; `chain` holds the files
 /// being read, to refuse a cycle. `--set` overrides apply after the merge.
 fn load_extended(path: &Path, chain: &mut Vec<std::path::PathBuf>) -> crate::Result<toml::Table> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| crate::err!(ConfigFile, "cannot read config {}: {e}", path.display()))?;
+    if chain.len() >= MAX_EXTENDS {
+        crate::bail!(
+            ConfigFile,
+            "{}: {TOO_DEEP} {MAX_EXTENDS} files: a config extends a base that extends \
+             another, at most {MAX_EXTENDS} in a row",
+            path.display()
+        );
+    }
+    let text = read_capped(path)?;
     let mut table: toml::Table = text
         .parse()
         .map_err(|e| crate::err!(ConfigFile, "{} is not valid TOML: {e}", path.display()))?;
@@ -152,6 +159,10 @@ fn load_extended(path: &Path, chain: &mut Vec<std::path::PathBuf>) -> crate::Res
         )));
     }
     let mut merged = load_extended(&base_path, chain).map_err(|e| {
+        // The depth refusal is said once, by the file past the limit.
+        if e.to_string().contains(TOO_DEEP) {
+            return e;
+        }
         at(format!(
             "cannot read the base file {}: {e}",
             base_path.display()
@@ -160,6 +171,44 @@ fn load_extended(path: &Path, chain: &mut Vec<std::path::PathBuf>) -> crate::Res
     chain.pop();
     merge_into(&mut merged, table, "");
     Ok(merged)
+}
+
+/// Most files in a chain of `extends` (a config, its base, the base's
+/// base...): 14,000 overflowed the stack.
+pub const MAX_EXTENDS: usize = 64;
+
+/// The words of the depth refusal (passed up the chain unwrapped).
+const TOO_DEEP: &str = "a chain of extends longer than";
+
+/// Largest config file read, bytes: the shipped ones are under 20 kB.
+pub const MAX_CONFIG_BYTES: u64 = 4 << 20;
+
+/// A config file's text, read only from a regular file and only up to
+/// [`MAX_CONFIG_BYTES`] (an endless device read 9 GB in 5 s).
+fn read_capped(path: &Path) -> crate::Result<String> {
+    use std::io::Read as _;
+    let cannot = |e: &dyn std::fmt::Display| {
+        crate::err!(ConfigFile, "cannot read config {}: {e}", path.display())
+    };
+    let meta = std::fs::metadata(path).map_err(|e| cannot(&e))?;
+    if !meta.is_file() {
+        return Err(cannot(
+            &"not a regular file (a folder, a device or a pipe): give a .toml file",
+        ));
+    }
+    let mut text = String::new();
+    std::fs::File::open(path)
+        .map_err(|e| cannot(&e))?
+        .take(MAX_CONFIG_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(|e| cannot(&e))?;
+    if text.len() as u64 > MAX_CONFIG_BYTES {
+        return Err(cannot(&format!(
+            "larger than {} MiB: a config is a page of TOML",
+            MAX_CONFIG_BYTES >> 20
+        )));
+    }
+    Ok(text)
 }
 
 /// Merge `over` into `base`: tables key by key, other values whole. A
@@ -300,11 +349,11 @@ fn set_in_value(
 }
 
 /// Deserialize with the failing key path in the error.
-pub fn from_value<T: serde::de::DeserializeOwned>(
+pub fn from_value<T: serde::de::DeserializeOwned + serde::Serialize>(
     value: toml::Value,
     prefix: &str,
 ) -> ConfigResult<T> {
-    serde_path_to_error::deserialize(value).map_err(|e| {
+    let typed: T = serde_path_to_error::deserialize(value.clone()).map_err(|e| {
         // `a[0].b` as the `--set` path `a.0.b`.
         let path = e.path().to_string().replace('[', ".").replace(']', "");
         let key = match (prefix.is_empty(), path == ".") {
@@ -318,7 +367,47 @@ pub fn from_value<T: serde::de::DeserializeOwned>(
             key,
             message.lines().next().unwrap_or("invalid value").trim(),
         )
-    })
+    })?;
+    // serde reads a struct from an array by position (`campaign = [300,
+    // 1]` as samples and seed, the rest silently default): a table given
+    // as an array is refused where its typed value is a table.
+    if let Ok(shape) = toml::Value::try_from(&typed) {
+        refuse_array_for_table(&value, &shape, prefix)?;
+    }
+    Ok(typed)
+}
+
+/// The first place where `given` holds an array and the typed value a
+/// table (a section or an inline table written as a list), as a key path.
+fn refuse_array_for_table(
+    given: &toml::Value,
+    typed: &toml::Value,
+    path: &str,
+) -> ConfigResult<()> {
+    let at = |k: &str| {
+        if path.is_empty() {
+            k.to_owned()
+        } else {
+            format!("{path}.{k}")
+        }
+    };
+    match (given, typed) {
+        (toml::Value::Array(_), toml::Value::Table(_)) => Err(ConfigError::new(
+            path,
+            "expected a table of named keys (`[section]` or `{ key = value }`), found an array: \
+             its values would be read by position",
+        )),
+        (toml::Value::Table(g), toml::Value::Table(t)) => g.iter().try_for_each(|(k, v)| {
+            t.get(k)
+                .map_or(Ok(()), |tv| refuse_array_for_table(v, tv, &at(k)))
+        }),
+        (toml::Value::Array(g), toml::Value::Array(t)) => g
+            .iter()
+            .zip(t)
+            .enumerate()
+            .try_for_each(|(i, (v, tv))| refuse_array_for_table(v, tv, &at(&i.to_string()))),
+        _ => Ok(()),
+    }
 }
 
 /// Load a config file, apply `--set` overrides and build the model.

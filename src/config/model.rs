@@ -13,6 +13,16 @@ pub use crate::model::*;
 
 pub use super::gear::{is_cantilever, leg, pad_crush_law, strut_law};
 
+/// Most steps of one landing (`max_time_s / dt_s`): 100 times the 1e5 of
+/// the finest shipped step over its landing (1e-4 s for 10 s), about ten
+/// seconds of one core.
+pub const MAX_STEPS: f64 = 1e7;
+
+/// Most rows of a landing's recorded time history (`max_time_s /
+/// record_interval_s`; at most a row a step): 25 times the default's 1e4,
+/// about 100 MB for a four-legged lander's columns.
+pub const MAX_RECORDED_ROWS: f64 = 2.5e5;
+
 /// Relative slack, dimensionless, of the principal moments' triangle
 /// inequality: a thin plate (I3 = I1 + I2 exactly) passes despite the
 /// eigen-solve's round-off.
@@ -62,6 +72,9 @@ impl TryFrom<&RawConfig> for Model {
 impl Model {
     /// Validate `raw` into a model with the given checks.
     pub fn build(raw: &RawConfig, checks: Checks) -> ConfigResult<Model> {
+        if let Some(name) = &raw.name {
+            super::validate::plain_name("name", name)?;
+        }
         let g = positive("environment.gravity_mps2", raw.environment.gravity_mps2)?;
         let lander = build_lander(raw, g)?;
         let soils = build_soils(raw, g, &lander)?;
@@ -163,17 +176,43 @@ fn build_thrust_and_limits(raw: &RawConfig) -> ConfigResult<(Thrust, Limits)> {
 fn build_sim(raw: &RawConfig, dt: f64) -> ConfigResult<SimOptions> {
     let s = &raw.simulation;
     let max_time = positive("simulation.max_time_s", s.max_time_s)?;
-    if max_time / dt > 1e9 {
+    let steps = max_time / dt;
+    if steps > MAX_STEPS {
         return Err(ConfigError::new(
             "simulation.max_time_s",
-            "more than 1e9 steps; raise dt_s or lower max_time_s",
+            format!(
+                "{steps:.3e} steps of {dt:e} s: at most {MAX_STEPS:e} a landing (each landing \
+                 of a campaign may take them all); raise dt_s or lower max_time_s"
+            ),
+        ));
+    }
+    let hold = positive("simulation.settle_hold_s", s.settle_hold_s)?;
+    if hold > max_time {
+        return Err(ConfigError::new(
+            "simulation.settle_hold_s",
+            format!(
+                "{hold} s is longer than the landing's max_time_s ({max_time} s): no landing \
+                 could be judged settled; lower it (default 0.5 s)"
+            ),
+        ));
+    }
+    let record = positive("simulation.record_interval_s", s.record_interval_s)?;
+    let rows = max_time / record.max(dt);
+    if rows > MAX_RECORDED_ROWS {
+        return Err(ConfigError::new(
+            "simulation.record_interval_s",
+            format!(
+                "{rows:.3e} recorded rows over max_time_s: at most {MAX_RECORDED_ROWS:e} (the \
+                 time history of `envelope simulate` is held in memory); raise \
+                 record_interval_s"
+            ),
         ));
     }
     let sim = SimOptions {
         dt_s: dt,
         max_time_s: max_time,
         accel_filter_hz: non_negative("simulation.accel_filter_hz", s.accel_filter_hz)?,
-        settle_hold_s: positive("simulation.settle_hold_s", s.settle_hold_s)?,
+        settle_hold_s: hold,
         settle_speed_mps: positive("simulation.settle_speed_mps", s.settle_speed_mps)?,
         settle_rate_radps: positive("simulation.settle_rate_dps", s.settle_rate_dps)?.to_radians(),
         tip_confirm_rad: positive("simulation.tip_confirm_deg", s.tip_confirm_deg)?.to_radians(),
@@ -181,7 +220,7 @@ fn build_sim(raw: &RawConfig, dt: f64) -> ConfigResult<SimOptions> {
             "simulation.max_energy_error_fraction",
             s.max_energy_error_fraction,
         )?,
-        record_interval_s: positive("simulation.record_interval_s", s.record_interval_s)?,
+        record_interval_s: record,
     };
     Ok(sim)
 }

@@ -44,3 +44,25 @@ pub(super) fn require(key: &str, v: Option<f64>, model: &str) -> ConfigResult<f6
 pub(super) fn v3(a: [f64; 3]) -> Vector3<f64> {
     Vector3::new(a[0], a[1], a[2])
 }
+
+/// A config's `name` names its output folder (`envelopes/<name>`): a plain
+/// file name, so a run never writes outside the folder it was given.
+pub fn plain_name(key: &str, name: &str) -> ConfigResult<()> {
+    let plain = !name.is_empty()
+        && name != "."
+        && name != ".."
+        && !name.contains(['/', '\\', '\0'])
+        && name.trim() == name;
+    if plain {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            key,
+            format!(
+                "{name:?} is not a plain file name: it names the output folder \
+                 envelopes/<name>, so it takes no path separator, no `..` and no \
+                 surrounding spaces (e.g. name = \"mars-lander\"; --out sets another folder)"
+            ),
+        ))
+    }
+}

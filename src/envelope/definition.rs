@@ -73,6 +73,53 @@ fn bins(b: &Option<RawBins>, key: &str, path: &str) -> ConfigResult<Bins> {
 /// about 100 MB of rows, the most an envelope table should hold.
 pub const MAX_BINS: u64 = 1000;
 
+/// Most cells of one envelope (x bins times y bins): a 200 × 200 table is
+/// a readable heat map; a 1000 × 1000 one took 600 MB to build and wrote
+/// an 86 MB figure, twice (its SVG and `report.html`).
+pub const MAX_CELLS: usize = 40_000;
+
+/// Most cells of all a config's envelopes together.
+pub const MAX_TOTAL_CELLS: usize = 200_000;
+
+impl Bins {
+    /// How many bins.
+    fn count(&self) -> usize {
+        match self {
+            Bins::Count(n) => *n,
+            Bins::Edges(e) => e.len() - 1,
+        }
+    }
+}
+
+/// Refuse an envelope of more than [`MAX_CELLS`] cells, or envelopes of
+/// more than [`MAX_TOTAL_CELLS`] together, naming the table.
+fn bounded(defs: &[Definition]) -> ConfigResult<()> {
+    let mut total = 0;
+    for (k, d) in defs.iter().enumerate() {
+        let cells = d.x.1.count() * d.y.as_ref().map_or(1, |y| y.1.count());
+        if cells > MAX_CELLS {
+            return Err(ConfigError::new(
+                format!("envelope.{k}"),
+                format!(
+                    "{cells} cells (x_bins times y_bins): at most {MAX_CELLS} an envelope; \
+                     use fewer bins (e.g. 50 x 50)"
+                ),
+            ));
+        }
+        total += cells;
+        if total > MAX_TOTAL_CELLS {
+            return Err(ConfigError::new(
+                format!("envelope.{k}"),
+                format!(
+                    "the envelopes up to this one hold {total} cells: at most \
+                     {MAX_TOTAL_CELLS} together; drop envelopes or use fewer bins"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Envelope definitions of a config: its `[[envelope]]` tables, or, with
 /// none, one 10-bin table per dispersed key. `columns` are the numeric
 /// columns of the runs, to check names against.
@@ -135,5 +182,6 @@ pub fn definitions(
             levels,
         });
     }
+    bounded(&out)?;
     Ok(out)
 }

@@ -63,8 +63,13 @@ fn default_iterations() -> usize {
     30
 }
 
+/// Most displacement steps of one gear-analysis case (`max displacement /
+/// step_m`): about 70 times the shipped gear's 1.4e3 (0.5 mm steps along
+/// its 0.71 m main strut); a 1e-12 m step grew past 3 GB in a minute.
+pub const MAX_STEPS: f64 = 1e5;
+
 /// `[gear]` as the gear analysis reads it: the kind and the leg template.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawGearOnly {
     kind: config::GearKind,
@@ -81,7 +86,7 @@ pub(super) struct RawGearOnly {
 
 /// A gear-analysis file: `[gear]` and `[gear_analysis]`; a full lander
 /// config's other sections may be present and are not read.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 #[allow(dead_code)]
 pub(super) struct RawGearFile {
@@ -121,6 +126,37 @@ pub(super) struct RawGearFile {
     requirements: Option<toml::Value>,
 }
 
+/// `gear_analysis.step_m`: positive, at most 5 % of the main strut's
+/// `main_length` and at most [`MAX_STEPS`] over `max_displacement`.
+fn step(step_m: f64, main_length: f64, max_displacement: f64) -> ConfigResult<f64> {
+    let key = "gear_analysis.step_m";
+    if !(step_m.is_finite() && step_m > 0.0) {
+        return Err(ConfigError::new(
+            key,
+            format!("must be a positive number, got {step_m}"),
+        ));
+    }
+    let too = |what: String| {
+        Err(ConfigError::new(
+            key,
+            format!("{step_m} m {what} (e.g. {:.4})", 0.005 * main_length),
+        ))
+    };
+    if step_m > 0.05 * main_length {
+        return too(format!(
+            "is over 5 % of the main strut's {main_length:.3} m: use a smaller step"
+        ));
+    }
+    let steps = max_displacement / step_m;
+    if steps > MAX_STEPS {
+        return too(format!(
+            "takes {steps:.3e} steps over the {max_displacement} m displacement: at most \
+             {MAX_STEPS:e}; use a larger step"
+        ));
+    }
+    Ok(step_m)
+}
+
 impl Analysis {
     /// Validate a parsed document.
     pub fn from_document(doc: &config::Document) -> ConfigResult<Analysis> {
@@ -148,17 +184,6 @@ impl Analysis {
             }
         };
         let main_length = leg.lengths_m[0];
-        let step_m = positive("step_m", a.step_m)?;
-        if step_m > 0.05 * main_length {
-            return Err(ConfigError::new(
-                key("step_m"),
-                format!(
-                    "{step_m} m is over 5 % of the main strut's {main_length:.3} m: \
-                     use a smaller step (e.g. {:.4})",
-                    0.005 * main_length
-                ),
-            ));
-        }
         let tolerance_n = positive("tolerance_n", a.tolerance_n)?;
         if a.max_iterations == 0 {
             return Err(ConfigError::new(
@@ -170,6 +195,7 @@ impl Analysis {
             Some(v) => positive("max_surface_displacement_m", v)?,
             None => main_length,
         };
+        let step_m = step(a.step_m, main_length, max_displacement_m)?;
         let upper_axial = match a.main_upper_axial_stiffness_n_per_m {
             Some(v) => positive("main_upper_axial_stiffness_n_per_m", v)?,
             None => leg.struts[0].stiffness_n_per_m,

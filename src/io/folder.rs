@@ -427,8 +427,20 @@ pub fn clear_owned(out: &Path) -> crate::Result<()> {
     for f in OWNED {
         fs::remove_file(&out.join(f))?;
     }
-    fs::remove_dir_all(&out.join("parts"))?;
-    fs::remove_dir_all(&out.join(REJECTED))?;
+    for dir in [out.join("parts"), out.join(REJECTED)] {
+        if !dir.is_dir() {
+            continue;
+        }
+        for p in fs::list(&dir)? {
+            if p.file_name()
+                .is_some_and(|n| is_part_name(&n.to_string_lossy()))
+            {
+                fs::remove_file(&p)?;
+            }
+        }
+        // A user's own file in it keeps the folder.
+        let _ = std::fs::remove_dir(&dir);
+    }
     for p in fs::list(out)? {
         let name = p.file_name().map(|n| n.to_string_lossy().into_owned());
         if name.is_some_and(|n| n.ends_with(".parquet.tmp") || n.ends_with(".json.tmp")) {
@@ -436,6 +448,13 @@ pub fn clear_owned(out: &Path) -> crate::Result<()> {
         }
     }
     Ok(())
+}
+
+/// Whether `name` is one the tool gives a part, its digest or their
+/// temporary files (`000000000150.parquet`, `.json`, `.parquet.tmp`).
+fn is_part_name(name: &str) -> bool {
+    let digits = name.chars().take_while(char::is_ascii_digit).count();
+    digits == 12 && [".parquet", ".json", ".parquet.tmp", ".json.tmp"].contains(&&name[digits..])
 }
 
 /// The digest of a run's identity without its shard: every part and every

@@ -32,7 +32,7 @@ use crate::landing::outcome::LandingResult;
 use crate::landing::simulate;
 
 mod figure;
-mod plan;
+pub mod plan;
 mod run;
 mod search;
 mod table;

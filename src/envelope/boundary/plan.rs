@@ -91,6 +91,11 @@ fn sweep(plan: &StudyPlan, path: &str, b: &RawBoundary) -> ConfigResult<Sweep> {
     Ok(sweep)
 }
 
+/// Finest bisection tolerance, a fraction of the y range: 20 halvings
+/// past the scan; at 1e-16 the bracket could never close (the numbers
+/// between its ends run out) and the sweep ran for ever.
+pub const MIN_TOLERANCE: f64 = 1e-6;
+
 /// A sweep's bisection settings: its tolerance (a fraction of the y
 /// range, default 0.01), its scan points (default 4) and its series.
 type Bisection = (f64, usize, Option<(String, Vec<f64>)>);
@@ -100,11 +105,14 @@ type Bisection = (f64, usize, Option<(String, Vec<f64>)>);
 fn bisection(b: &RawBoundary, path: &str) -> ConfigResult<Bisection> {
     let tolerance = match b.tolerance {
         None => 0.01,
-        Some(t) if t > 0.0 && t < 1.0 => t,
+        Some(t) if (MIN_TOLERANCE..1.0).contains(&t) => t,
         Some(_) => {
             return Err(ConfigError::new(
                 format!("{path}.tolerance"),
-                "expected a fraction of the y range in (0, 1), e.g. 0.01",
+                format!(
+                    "expected a fraction of the y range in [{MIN_TOLERANCE:e}, 1), e.g. 0.01 \
+                     (a finer one the bisection cannot reach in double precision)"
+                ),
             ))
         }
     };
