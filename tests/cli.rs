@@ -254,6 +254,32 @@ fn requirements_exit_1_and_rows_replay_by_id() {
             "{column} of row 7"
         );
     }
+    // A runs.parquet whose embedded config was changed (one digit of the
+    // body mass) is refused, naming it, not replayed as another lander.
+    let runs = dir.path().join("runs.parquet");
+    let mut bytes = std::fs::read(&runs).unwrap();
+    let at = bytes
+        .windows(8)
+        .position(|w| w == b"mass_kg ")
+        .expect("the embedded config names mass_kg");
+    let digit = at + bytes[at..].iter().position(u8::is_ascii_digit).unwrap();
+    bytes[digit] = if bytes[digit] == b'9' {
+        b'8'
+    } else {
+        bytes[digit] + 1
+    };
+    std::fs::write(&runs, bytes).unwrap();
+    let tampered = envelope()
+        .args(["simulate", "--from"])
+        .arg(dir.path())
+        .args(["--sample", "7", "--out"])
+        .arg(dir.path().join("two"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&tampered.stderr);
+    assert_eq!(tampered.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("runs.parquet does not match"), "{stderr}");
+    assert!(!dir.path().join("two").join("result.json").exists());
 }
 
 /// `check` refuses what the campaign would refuse before its first landing

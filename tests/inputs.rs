@@ -170,3 +170,31 @@ fn config_files_are_bounded() {
         &["not a regular file"],
     );
 }
+
+/// Two envelopes whose names give one figure file would overwrite each
+/// other's figure: refused, naming both.
+#[test]
+fn colliding_figure_names_are_refused() {
+    let mars = common::config_path("mars");
+    refused(
+        &mars,
+        &["envelope=[{name=\"tip-over!\", x=\"touchdown.vertical_velocity_mps\"}, {name=\"tip over?\", x=\"touchdown.vertical_velocity_mps\"}]"],
+        "envelope.1.name",
+        &["tip-over!", "envelope_tip_over.svg"],
+    );
+}
+
+/// `aggregate` on a folder that is not there says so and creates nothing.
+#[test]
+fn aggregate_of_a_missing_folder_creates_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("nothing");
+    let out = common::envelope_bin()
+        .arg("aggregate")
+        .arg(&missing)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no manifest.json"));
+    assert!(!missing.exists());
+}

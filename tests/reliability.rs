@@ -144,6 +144,29 @@ fn bad_parts_are_named_moved_aside_and_redone() {
     same_tables(&base, &cut, "resumed over bad parts");
 }
 
+/// A part whose `.parquet` is gone while its digest stays is named as
+/// missing (not the `rejected/` destination), its digest set aside, and
+/// the resume recovers to the uninterrupted run's tables.
+#[test]
+fn a_missing_part_is_named_and_redone() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = dir.path().join("base");
+    ok(run(&base, &[]).output().unwrap());
+    let cut = dir.path().join("cut");
+    run_until(&cut, "part:12", &[]);
+    assert!(part(&cut, 6).with_extension("json").exists());
+    std::fs::remove_file(part(&cut, 6)).unwrap();
+    let resumed = ok(run(&cut, &["--resume"]).output().unwrap());
+    let err = stderr(&resumed);
+    assert!(
+        err.lines()
+            .any(|l| l.contains("000000000006.parquet is missing")),
+        "{err}"
+    );
+    assert!(cut.join("rejected").join("000000000006.json").exists());
+    same_tables(&base, &cut, "resumed over a missing part");
+}
+
 #[test]
 fn a_second_run_into_a_held_folder_exits_2_and_the_first_is_exact() {
     let dir = tempfile::tempdir().unwrap();
@@ -270,6 +293,24 @@ fn a_folder_of_another_run_needs_force_and_the_same_run_replaces_itself() {
         std::fs::read_to_string(out.join("notes.txt")).unwrap(),
         "mine"
     );
+    // A truncated manifest is named as corrupt, not as another version's;
+    // --force over it removes the figures the manifest listed (named as
+    // the tool names them) and a file of the user's in parts/ stays.
+    std::fs::write(out.join("manifest.json"), "{\"config\": \"trunc").unwrap();
+    std::fs::write(out.join("boundary_stale_sweep.svg"), "<svg/>").unwrap();
+    std::fs::create_dir_all(out.join("parts")).unwrap();
+    std::fs::write(out.join("parts").join("mine.txt"), "mine").unwrap();
+    let corrupt = run(&out, &[]).output().unwrap();
+    assert_eq!(corrupt.status.code(), Some(2));
+    let err = stderr(&corrupt);
+    assert!(
+        err.contains("corrupt") && !err.contains("another version"),
+        "{err}"
+    );
+    ok(run(&out, &["--force"]).output().unwrap());
+    assert!(!out.join("boundary_stale_sweep.svg").exists());
+    assert!(out.join("parts").join("mine.txt").exists());
+    assert_eq!(digest(&out), first, "the run again over the corrupt folder");
 }
 
 #[test]

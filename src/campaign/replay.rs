@@ -23,6 +23,14 @@ pub struct Replay {
 /// The model of row `sample_id` of `dir/runs.parquet`, and the study it
 /// was built from.
 pub fn replay(dir: &Path, sample_id: u64) -> crate::Result<Replay> {
+    // The table is the one its run wrote (a changed config or row would
+    // land another lander): verified against the manifest's digest, as
+    // `aggregate` does. A subset run's folder has no manifest: its level
+    // files are verified as they are read back.
+    let subset = dir.join("reliability.parquet").exists();
+    if dir.join(crate::io::folder::MANIFEST).exists() || !subset {
+        crate::io::folder::verified_manifest(dir)?;
+    }
     let path = dir.join("runs.parquet");
     let builder = crate::io::parquet::reader(&path)?;
     let meta = |key: &str| crate::io::parquet::footer_value(&builder, key);

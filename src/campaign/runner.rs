@@ -121,7 +121,7 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
     let mut progress = prepare_folder(opts, &id)?;
     let range = shard_range(campaign.cases, opts.shard);
     if progress.is_done(Phase::Join) {
-        fs::remove_dir_all(&parts)?;
+        folder::remove_parts(&parts)?;
         return joined_summary(out, threads);
     }
     fs::create_dir_all(&parts)?;
@@ -195,7 +195,7 @@ pub fn run(campaign: &Campaign, opts: &RunOptions) -> crate::Result<Summary> {
         (&id, &expected),
     )?;
     progress.mark(out, Phase::Join, &summary.files)?;
-    fs::remove_dir_all(&parts)?;
+    folder::remove_parts(&parts)?;
     if opts.shard.is_some() {
         // A shard's run ends with its table: merge takes it from here.
         fs::remove_file(&out.join(folder::PROGRESS))?;

@@ -374,6 +374,11 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> cra
 /// one, of the config stored in the runs; rank the worst landings per mode
 /// on the way (`worst.parquet`).
 pub fn aggregate(dir: &Path, config: Option<&StudyPlan>) -> crate::Result<Aggregate> {
+    // A folder that is not there is not made (with a lock) on the way to
+    // saying so.
+    if !dir.join(crate::io::folder::MANIFEST).exists() {
+        crate::io::folder::verified_manifest(dir)?;
+    }
     let _lock = crate::io::folder::FolderLock::acquire(dir)?;
     let manifest = crate::io::folder::verified_manifest(dir)?;
     let runs_path = dir.join("runs.parquet");

@@ -10,7 +10,7 @@ use super::boundary::{self, Sweep};
 use super::definition::{definitions, Definition};
 use super::requirements::{self, Requirement};
 use crate::campaign::{rows, Campaign, Overrides};
-use crate::config::error::ConfigResult;
+use crate::config::error::{ConfigError, ConfigResult};
 use crate::config::plan::StudyPlan;
 use crate::config::Document;
 use crate::gear_analysis::Analysis;
@@ -66,6 +66,8 @@ pub fn study(plan: &StudyPlan, overrides: &Overrides) -> ConfigResult<Study> {
     let dispersed: Vec<String> = campaign.spec.dims.iter().map(|d| d.key.clone()).collect();
     let envelopes = definitions(plan.envelopes(), &dispersed, &columns)?;
     let sweeps = boundary::sweeps(plan)?;
+    unique_figures("envelope", envelopes.iter().map(|d| d.name.as_str()))?;
+    unique_figures("boundary", sweeps.iter().map(|s| s.name.as_str()))?;
     let requirements = requirements::parse(plan.requirements())?;
     Ok(Study {
         campaign,
@@ -73,4 +75,26 @@ pub fn study(plan: &StudyPlan, overrides: &Overrides) -> ConfigResult<Study> {
         sweeps,
         requirements,
     })
+}
+
+/// Two envelopes (or two boundaries) whose names give one figure file
+/// (`tip-over!` and `tip over?` both draw `envelope_tip_over.svg`) would
+/// overwrite each other: refused, naming both.
+fn unique_figures<'a>(kind: &str, names: impl Iterator<Item = &'a str>) -> ConfigResult<()> {
+    let mut seen: Vec<(String, &str)> = Vec::new();
+    for (j, name) in names.enumerate() {
+        let file = format!("{kind}_{}.svg", crate::io::plot::slug(name));
+        if let Some(i) = seen.iter().position(|(f, _)| *f == file) {
+            return Err(ConfigError::new(
+                format!("{kind}.{j}.name"),
+                format!(
+                    "{name:?} and {:?} ({kind}.{i}) both draw {file}: give them names that \
+                     differ in their letters or digits",
+                    seen[i].1
+                ),
+            ));
+        }
+        seen.push((file, name));
+    }
+    Ok(())
 }

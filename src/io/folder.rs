@@ -272,13 +272,28 @@ pub fn read_digest(part: &Path) -> Result<Digest, String> {
 }
 
 /// Move a bad part (and its digest) aside into `rejected/`, and say so.
+/// A part that is gone while its digest stays is named as missing, and
+/// its digest moved aside in its place.
 pub fn reject(out: &Path, part: &Path, why: &str) -> crate::Result<PathBuf> {
     let dir = out.join(REJECTED);
     fs::create_dir_all(&dir)?;
     let name = part.file_name().map(PathBuf::from).unwrap_or_default();
     let to = dir.join(&name);
-    fs::rename(part, &to)?;
     let digest = digest_path(part);
+    if !part.exists() {
+        if digest.exists() {
+            fs::rename(&digest, &digest_path(&to))?;
+        }
+        eprintln!(
+            "envelope: {} is missing (its digest {} is there); its digest moved to {} and the \
+             part redone",
+            part.display(),
+            digest.display(),
+            dir.display()
+        );
+        return Ok(to);
+    }
+    fs::rename(part, &to)?;
     if digest.exists() {
         fs::rename(&digest, &digest_path(&to))?;
     }
@@ -329,9 +344,16 @@ impl Progress {
         }
         let text = fs::read_to_string(&path)?;
         serde_json::from_str(&text).map(Some).map_err(|e| {
+            // Truncated or not JSON is corrupt; JSON of other fields is
+            // another version's.
+            let what = if e.is_data() {
+                "not a progress file of this version"
+            } else {
+                "corrupt (truncated or not JSON)"
+            };
             crate::err!(
                 Folder,
-                "{} is not a progress file of this version ({e}): rerun with --force",
+                "{} is {what} ({e}): rerun with --force",
                 path.display()
             )
         })
@@ -379,9 +401,16 @@ pub fn prior_identity(out: &Path) -> Result<Option<serde_json::Value>, String> {
     }
     let manifest = out.join(MANIFEST);
     if manifest.exists() {
-        return match manifest_value(out).get("identity") {
-            Some(id) => Ok(Some(id.clone())),
-            None => Err(format!("{} of another version", manifest.display())),
+        let text = std::fs::read_to_string(&manifest).unwrap_or_default();
+        return match serde_json::from_str::<serde_json::Value>(&text) {
+            Err(e) => Err(format!(
+                "a corrupt {} (truncated or not JSON: {e})",
+                manifest.display()
+            )),
+            Ok(m) => match m.get("identity") {
+                Some(id) => Ok(Some(id.clone())),
+                None => Err(format!("{} of another version", manifest.display())),
+            },
         };
     }
     if out.join("runs.parquet").exists() || out.join("parts").exists() {
@@ -427,26 +456,47 @@ pub fn clear_owned(out: &Path) -> crate::Result<()> {
     for f in OWNED {
         fs::remove_file(&out.join(f))?;
     }
-    for dir in [out.join("parts"), out.join(REJECTED)] {
-        if !dir.is_dir() {
-            continue;
-        }
-        for p in fs::list(&dir)? {
-            if p.file_name()
-                .is_some_and(|n| is_part_name(&n.to_string_lossy()))
-            {
-                fs::remove_file(&p)?;
-            }
-        }
-        // A user's own file in it keeps the folder.
-        let _ = std::fs::remove_dir(&dir);
-    }
+    remove_parts(&out.join("parts"))?;
+    remove_parts(&out.join(REJECTED))?;
     for p in fs::list(out)? {
         let name = p.file_name().map(|n| n.to_string_lossy().into_owned());
-        if name.is_some_and(|n| n.ends_with(".parquet.tmp") || n.ends_with(".json.tmp")) {
+        if name.is_some_and(|n| {
+            n.ends_with(".parquet.tmp") || n.ends_with(".json.tmp") || is_figure_name(&n)
+        }) {
             fs::remove_file(&p)?;
         }
     }
+    Ok(())
+}
+
+/// Whether `name` is one the tool gives a campaign's figures (removed with
+/// its outputs even when the manifest that lists them is unreadable).
+fn is_figure_name(name: &str) -> bool {
+    let Some((stem, ext)) = name.rsplit_once('.') else {
+        return false;
+    };
+    matches!(ext, "svg" | "png")
+        && (matches!(stem, "margins" | "reliability_tail")
+            || ["envelope_", "boundary_", "p_failure_"]
+                .iter()
+                .any(|p| stem.starts_with(p)))
+}
+
+/// Remove the parts, digests and their temporary files in `dir` (`parts/`
+/// or `rejected/`), then the folder if nothing else is in it: a user's own
+/// file there keeps it.
+pub fn remove_parts(dir: &Path) -> crate::Result<()> {
+    if !dir.is_dir() {
+        return Ok(());
+    }
+    for p in fs::list(dir)? {
+        if p.file_name()
+            .is_some_and(|n| is_part_name(&n.to_string_lossy()))
+        {
+            fs::remove_file(&p)?;
+        }
+    }
+    let _ = std::fs::remove_dir(dir);
     Ok(())
 }
 

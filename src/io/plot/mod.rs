@@ -74,7 +74,7 @@ where
         .y_label_formatter(&|v| tick(*v))
         .label_style(("sans-serif", 14))
         .draw()
-        .map_err(|e| crate::err!(Plot, "{e:?}"))
+        .map_err(|e| crate::err!(Plot, "{e}"))
 }
 
 /// One line of a panel.
@@ -153,10 +153,10 @@ fn draw<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| crate::err!(Plot, "{e:?}"))?;
+    root.fill(&WHITE).map_err(|e| crate::err!(Plot, "{e}"))?;
     let root = root
         .titled(title, ("sans-serif", 22))
-        .map_err(|e| crate::err!(Plot, "{e:?}"))?;
+        .map_err(|e| crate::err!(Plot, "{e}"))?;
     let areas = root.split_evenly((panels.len(), 1));
     for (area, panel) in areas.into_iter().zip(panels) {
         let (x0, x1) = bounds(panel.series.iter().flat_map(|s| s.x.iter()));
@@ -167,7 +167,7 @@ where
             .x_label_area_size(40)
             .y_label_area_size(70)
             .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| crate::err!(Plot, "{e:?}"))?;
+            .map_err(|e| crate::err!(Plot, "{e}"))?;
         mesh(&mut chart, x_label, &panel.y_label)?;
         let count = panel.series.len();
         for (k, s) in panel.series.iter().enumerate() {
@@ -183,7 +183,7 @@ where
             if s.x.len() <= MARKED_POINTS {
                 chart
                     .draw_series(points.map(|p| Circle::new(p, 4, color.filled())))
-                    .map_err(|e| crate::err!(Plot, "{e:?}"))?;
+                    .map_err(|e| crate::err!(Plot, "{e}"))?;
             }
             // A non-finite value breaks the line (several outlines in one
             // series).
@@ -198,11 +198,11 @@ where
                         segment.drain(..),
                         color.stroke_width(width),
                     ))
-                    .map_err(|e| crate::err!(Plot, "{e:?}"))?;
+                    .map_err(|e| crate::err!(Plot, "{e}"))?;
             }
             chart
                 .draw_series(LineSeries::new(segment, color.stroke_width(width)))
-                .map_err(|e| crate::err!(Plot, "{e:?}"))?;
+                .map_err(|e| crate::err!(Plot, "{e}"))?;
             // The legend sits in the margin right of the data, never on it.
             let (w, _) = area.dim_in_pixel();
             let (x, y) = (w as i32 - LEGEND_WIDTH as i32 + 16, 24 + 20 * k as i32);
@@ -210,16 +210,16 @@ where
                 vec![(x, y), (x + 24, y)],
                 color.stroke_width(width),
             ))
-            .map_err(|e| crate::err!(Plot, "{e:?}"))?;
+            .map_err(|e| crate::err!(Plot, "{e}"))?;
             area.draw(&Text::new(
                 s.label.clone(),
                 (x + 32, y - 7),
                 ("sans-serif", 13),
             ))
-            .map_err(|e| crate::err!(Plot, "{e:?}"))?;
+            .map_err(|e| crate::err!(Plot, "{e}"))?;
         }
     }
-    root.present().map_err(|e| crate::err!(Plot, "{e:?}"))?;
+    root.present().map_err(|e| crate::err!(Plot, "{e}"))?;
     Ok(())
 }
 
@@ -402,11 +402,11 @@ where
                     line.iter().copied(),
                     colour.stroke_width(width),
                 ))
-                .map_err(|e| crate::err!(Plot, "{e:?}"))?;
+                .map_err(|e| crate::err!(Plot, "{e}"))?;
             if k == 1 {
                 chart
                     .draw_series(line.iter().map(|p| Circle::new(*p, 3, colour.filled())))
-                    .map_err(|e| crate::err!(Plot, "{e:?}"))?;
+                    .map_err(|e| crate::err!(Plot, "{e}"))?;
             }
         }
     }
@@ -425,7 +425,7 @@ where
         monte_carlo,
         adaptive,
     } = *map;
-    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| crate::err!(Plot, "{e:?}");
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| crate::err!(Plot, "{e}");
     root.fill(&WHITE).map_err(e)?;
     // The colour scale runs to the largest cell probability (rounded up
     // to a 1-2-5 step), so that a few per cent of tip-over shows.
@@ -571,7 +571,7 @@ pub fn histograms(
     where
         DB::ErrorType: 'static,
     {
-        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| crate::err!(Plot, "{e:?}");
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| crate::err!(Plot, "{e}");
         root.fill(&WHITE).map_err(e)?;
         let root = root.titled(title, ("sans-serif", 22)).map_err(e)?;
         for (area, (label, edges, counts, limit)) in
@@ -613,4 +613,33 @@ pub fn histograms(
     }
     let height = 320 * panels.len() as u32 + 40;
     svg_and_png!(stem, (900, height), draw_h(title, panels))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A figure that cannot be written is a sentence naming its file, not
+    /// the backend's debug dump.
+    #[test]
+    fn a_figure_that_cannot_be_written_names_its_file() {
+        let (x, y) = ([0.0, 1.0], [1.0, 2.0]);
+        let panels = [Panel {
+            y_label: "y".into(),
+            series: vec![Series {
+                label: "s".into(),
+                x: &x,
+                y: &y,
+            }],
+        }];
+        let stem = Path::new("/nonexistent-folder-of-envelope/figure");
+        let e = line_figure(stem, "t", "x", &panels)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("cannot draw /nonexistent-folder-of-envelope/figure.svg: "),
+            "{e}"
+        );
+        assert!(!e.contains("BackendError("), "{e}");
+    }
 }
