@@ -359,7 +359,8 @@ fn the_config_page_states_the_bounds() {
             .find_map(|w| w.parse::<f64>().ok())
             .unwrap_or_else(|| panic!("no number in {s}"))
     };
-    use envelope::config::model::{MAX_RECORDED_ROWS, MAX_STEPS};
+    use envelope::config::model::{MAX_RECORDED_ROWS, MAX_SETTLE_HOLD_S, MAX_STEPS};
+    assert_eq!(number(limit("settle_hold_s")), MAX_SETTLE_HOLD_S);
     assert_eq!(number(limit("steps of one landing")), MAX_STEPS);
     assert_eq!(number(limit("recorded rows")), MAX_RECORDED_ROWS);
     let cells = envelope::envelope::definition::MAX_CELLS as f64;

@@ -91,7 +91,7 @@ fn a_landing_is_bounded() {
         &mars,
         &["simulation.settle_hold_s=1e300"],
         "simulation.settle_hold_s",
-        &["max_time_s"],
+        &["at most 60 s"],
     );
     refused(
         &mars,
@@ -197,4 +197,21 @@ fn aggregate_of_a_missing_folder_creates_nothing() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no manifest.json"));
     assert!(!missing.exists());
+}
+
+/// A soil whose forces would overflow the step (a cohesion or density of
+/// 1e250 sank the pads with no force and no flag) is refused up front,
+/// naming the key that makes it; a rock-hard but real one is not.
+#[test]
+fn an_overflowing_soil_is_refused() {
+    let mars = common::config_path("mars");
+    for key in ["cohesion_pa", "density_kg_m3"] {
+        refused(
+            &mars,
+            &[&format!("soil.{key}=1e250")],
+            &format!("`soil.{key}`"),
+            &["no soil holds", "rigid"],
+        );
+    }
+    assert_eq!(check(&mars, &["soil.cohesion_pa=1e6"]).0, Some(0));
 }

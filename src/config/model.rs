@@ -18,6 +18,11 @@ pub use super::gear::{is_cantilever, leg, pad_crush_law, strut_law};
 /// seconds of one core.
 pub const MAX_STEPS: f64 = 1e7;
 
+/// Longest settle hold, s: a lander still for a minute has settled (the
+/// shipped ones hold 0.5 s). A hold longer than `max_time_s` is allowed:
+/// a short landing of the impact alone never settles, by design.
+pub const MAX_SETTLE_HOLD_S: f64 = 60.0;
+
 /// Most rows of a landing's recorded time history (`max_time_s /
 /// record_interval_s`; at most a row a step): 25 times the default's 1e4,
 /// about 100 MB for a four-legged lander's columns.
@@ -187,12 +192,12 @@ fn build_sim(raw: &RawConfig, dt: f64) -> ConfigResult<SimOptions> {
         ));
     }
     let hold = positive("simulation.settle_hold_s", s.settle_hold_s)?;
-    if hold > max_time {
+    if hold > MAX_SETTLE_HOLD_S {
         return Err(ConfigError::new(
             "simulation.settle_hold_s",
             format!(
-                "{hold} s is longer than the landing's max_time_s ({max_time} s): no landing \
-                 could be judged settled; lower it (default 0.5 s)"
+                "{hold} s: at most {MAX_SETTLE_HOLD_S} s (a lander still for that long has \
+                 settled; default 0.5 s)"
             ),
         ));
     }

@@ -102,6 +102,47 @@ fn shape_name(k: config::PadShapeKind) -> &'static str {
     }
 }
 
+/// Largest soil stiffness, N/m, and largest bearing force under one pad,
+/// N, that are still a soil: a million tonnes-force, and a pad that sinks
+/// a micrometre under it. Past them the step's forces overflow (a
+/// cohesion of 1e250 Pa sank the pads with no force at all); a ground
+/// that does not give is `soil.model = "rigid"`.
+pub const ABSURD_SOIL: (f64, f64) = (1e12, 1e12);
+
+/// Refuse a soil law whose loading slope or bearing force (at a pad
+/// diameter's penetration) is past [`ABSURD_SOIL`], naming `key`.
+fn not_absurd(
+    key: &str,
+    law: &NormalLaw,
+    slope: f64,
+    diameter: f64,
+    shape: PadShape,
+    mu: f64,
+) -> ConfigResult<()> {
+    let probe = Soil {
+        normal: *law,
+        pad_diameter_m: diameter,
+        shape,
+        unloading_stiffness_n_per_m: 1.0,
+        friction_coefficient: mu,
+        tilt_rad: 0.0,
+    };
+    let force = probe.loading_force(diameter);
+    let (max_slope, max_force) = ABSURD_SOIL;
+    if slope.is_finite() && slope <= max_slope && force.is_finite() && force <= max_force {
+        return Ok(());
+    }
+    Err(ConfigError::new(
+        key,
+        format!(
+            "the soil bears {force:.3e} N under a pad at {diameter} m penetration, with a \
+             loading slope of {slope:.3e} N/m: beyond {max_force:e} N and {max_slope:e} N/m no \
+             soil holds, and the step's forces would overflow; for ground that does not give \
+             use soil.model = \"rigid\""
+        ),
+    ))
+}
+
 /// One soil table (`key` names it in messages) ⇒ its law.
 fn build_soil(
     s: &config::RawSoil,
@@ -136,6 +177,16 @@ fn build_soil(
         config::SoilModel::BearingCapacity => bearing_capacity(s, key, g, diameter, shape, mu)?,
         config::SoilModel::Rigid => (NormalLaw::Rigid, f64::INFINITY),
     };
+    if s.model != config::SoilModel::Rigid {
+        let strength_key = match s.model {
+            config::SoilModel::PressureCutoff => k("cutoff_pressure_pa"),
+            // The larger of the cohesive and the weight term of the
+            // bearing capacity (c against γB, their factors alike).
+            _ if s.cohesion_pa > s.density_kg_m3.unwrap_or(0.0) * g * diameter => k("cohesion_pa"),
+            _ => k("density_kg_m3"),
+        };
+        not_absurd(&strength_key, &normal, loading_slope, diameter, shape, mu)?;
+    }
     let unloading = match s.unloading_stiffness_n_per_m {
         Some(u) => positive(&k("unloading_stiffness_n_per_m"), u)?,
         None => 5.0 * loading_slope,
