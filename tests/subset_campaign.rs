@@ -318,6 +318,7 @@ fn subset_levels_split_across_shards_give_the_rows_of_one_job() {
     let mut names: Vec<String> = std::fs::read_dir(&level0)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".parquet"))
         .collect();
     names.sort();
     assert_eq!(
@@ -345,4 +346,47 @@ fn subset_levels_split_across_shards_give_the_rows_of_one_job() {
         refused.contains("another config or seed") && refused.contains("--force"),
         "{refused}"
     );
+}
+
+/// A level file changed on disk (one byte flipped) is found by its digest
+/// before it is read, named, moved aside into the level's `rejected/`,
+/// and the level redone: the rows and the estimates are the untouched
+/// run's. (Without digests 44 of 80 flips were read back as data.)
+#[test]
+fn a_changed_level_file_is_named_and_redone() {
+    let doc = cheap(&[
+        "campaign.method=subset",
+        "campaign.subset.samples_per_level=200",
+        "campaign.subset.modes=[\"any_failure\"]",
+    ]);
+    let c = Campaign::new(
+        envelope::config::plan::StudyPlan::new(&doc).unwrap(),
+        &Overrides::default(),
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        out: dir.path().to_path_buf(),
+        threads: 2,
+        quiet: true,
+        ..Default::default()
+    };
+    let first = reliability::run(&c, &opts).unwrap();
+    let (_, rows) = common::read_parquet(&dir.path().join("runs.parquet"));
+    let level1 = dir.path().join("levels/any_failure/level_1");
+    let file = level1.join("shard_1_of_1.parquet");
+    assert!(file.with_extension("json").exists(), "the level's digest");
+    let mut bytes = std::fs::read(&file).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0x10;
+    std::fs::write(&file, bytes).unwrap();
+    let again = reliability::run(&c, &opts).unwrap();
+    assert!(level1.join("rejected/shard_1_of_1.parquet").exists());
+    assert!(again.landed > 0, "the changed level is landed again");
+    assert!(again.landed < first.landed, "the other levels are reused");
+    for (x, y) in first.modes.iter().zip(&again.modes) {
+        assert_eq!(x.estimate, y.estimate);
+    }
+    let (_, redone) = common::read_parquet(&dir.path().join("runs.parquet"));
+    assert_eq!(common::rows_digest(&rows), common::rows_digest(&redone));
 }

@@ -154,6 +154,28 @@ fn level_dir(out: &Path, mode: Criterion, level: usize) -> PathBuf {
         .join(format!("level_{level}"))
 }
 
+/// What a level file of `mode` at `level` holding `rows` rows is: its
+/// digest (`shard_<K>_of_<N>.json` beside it) names the campaign's config
+/// and seed, the mode and the level, and holds the file's SHA-256, so a
+/// changed, truncated or foreign level file is found before it is read.
+fn level_expected(
+    c: &Campaign,
+    mode: Criterion,
+    level: usize,
+    rows: u64,
+) -> crate::io::folder::Expected {
+    let seed = c.spec.seed;
+    crate::io::folder::Expected {
+        range: 0..rows,
+        run: crate::io::folder::hash_text(&format!(
+            "{}\nseed {seed}\nsubset {} level {level}",
+            c.plan.text(),
+            mode.name()
+        )),
+        seed,
+    }
+}
+
 /// A level's shard file: `shard_<K>_of_<N>.parquet` (1-based K).
 fn shard_file(dir: &Path, (k, n): (u64, u64)) -> PathBuf {
     dir.join(format!("shard_{}_of_{n}.parquet", k + 1))
@@ -253,7 +275,7 @@ pub fn run_level(c: &Campaign, opts: &RunOptions, level: usize) -> crate::Result
                 }
                 let records = pool.install(|| run.evaluate(work, share(work.items(), shard)));
                 let file = shard_file(dir, shard);
-                write_level(c, plan, &file, index, &records)?;
+                write_level(c, plan, &file, (index, level), &records)?;
                 report.landings += records.len() as u64;
                 report.files.push(file);
                 Ok(None)

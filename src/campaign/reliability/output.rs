@@ -45,7 +45,7 @@ pub(super) fn write_level(
     c: &Campaign,
     plan: &Plan,
     path: &Path,
-    index: usize,
+    (index, level): (usize, usize),
     records: &[Record],
 ) -> crate::Result<()> {
     crate::io::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))?;
@@ -77,7 +77,13 @@ pub(super) fn write_level(
         }
         w.write(&RecordBatch::try_new(schema.clone(), cols)?)?;
     }
-    w.finish()
+    w.finish()?;
+    let expected = level_expected(c, plan.modes[index], level, records.len() as u64);
+    let digest = crate::io::folder::Digest::of(path, &expected)?;
+    crate::io::fs::write_atomic(
+        &crate::io::folder::digest_path(path),
+        serde_json::to_string_pretty(&digest)?,
+    )
 }
 
 /// `runs.parquet`: the level files' rows, mode by mode and level by level

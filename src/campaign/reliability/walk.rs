@@ -152,7 +152,7 @@ impl ModeRun<'_> {
             let found = if target == Some(work.level()) {
                 None
             } else {
-                stored(self.c, &dir)?
+                stored(self.c, &dir, (self.mode, work.level()))?
             };
             let (files, evals) = match found {
                 Some(found) => found,
@@ -160,7 +160,13 @@ impl ModeRun<'_> {
                     None => return Ok(None),
                     Some(records) => {
                         let file = shard_file(&dir, (0, 1));
-                        write_level(self.c, self.plan, &file, self.index, &records)?;
+                        write_level(
+                            self.c,
+                            self.plan,
+                            &file,
+                            (self.index, work.level()),
+                            &records,
+                        )?;
                         let evals = records
                             .into_iter()
                             .map(|r| ((r.0.chain, r.0.step), (r.1, r.2)))
@@ -188,12 +194,48 @@ impl ModeRun<'_> {
     }
 }
 
+/// Whether level file `f` (in `dir`) is the one this campaign wrote, by
+/// its digest: a file of another config or seed is refused; a missing
+/// digest or a changed file is named, moved aside into `dir/rejected/`,
+/// and `false` (the level is redone).
+fn verified_level(
+    c: &Campaign,
+    dir: &Path,
+    f: &Path,
+    (mode, level): (Criterion, usize),
+) -> crate::Result<bool> {
+    let why = match crate::io::folder::read_digest(f) {
+        Err(why) => why,
+        Ok(d) => {
+            let expected = level_expected(c, mode, level, d.rows);
+            if d.run != expected.run || d.seed != expected.seed {
+                crate::bail!(
+                    Folder,
+                    "{} is from another config or seed: rerun without --shard with --force to \
+                     replace its folder's levels, or use another --out",
+                    f.display()
+                );
+            }
+            match d.verify(f, &expected) {
+                Ok(()) => return Ok(true),
+                Err(why) => why,
+            }
+        }
+    };
+    crate::io::folder::reject(dir, f, &why)?;
+    Ok(false)
+}
+
 /// A level's complete set of shard files in `dir` (the smallest `N` with
 /// every `K` of `N` present), in `K` order, and their evaluations; `None`
-/// when no set is complete. A file of another config or seed is refused.
+/// when no set is complete. A file of another config or seed is refused;
+/// one whose digest is missing or does not match (changed, truncated) is
+/// named and moved aside into `dir/rejected/`, and the level is `None`
+/// (redone).
 pub(super) fn stored(
     c: &Campaign,
     dir: &Path,
+    (mode, level): (Criterion, usize),
 ) -> crate::Result<Option<(Vec<PathBuf>, Evaluations)>> {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return Ok(None);
@@ -223,6 +265,11 @@ pub(super) fn stored(
         return Ok(None);
     };
     let files: Vec<PathBuf> = (0..n).map(|k| shard_file(dir, (k, n))).collect();
+    for f in &files {
+        if !verified_level(c, dir, f, (mode, level))? {
+            return Ok(None);
+        }
+    }
     let mut evals = Evaluations::new();
     let config = c.plan.text();
     let seed = c.spec.seed.to_string();
