@@ -53,6 +53,10 @@ pub enum Error {
     /// A figure the plotting backend cannot draw.
     #[error("{0}")]
     Plot(String),
+    /// Stopped by SIGINT or SIGTERM (the binary exits 130; `--resume`
+    /// goes on).
+    #[error("interrupted (SIGINT or SIGTERM)")]
+    Interrupted,
     /// Anything else, said in words (a worker pool's start, a broken
     /// invariant of the tool itself).
     #[error("{0}")]

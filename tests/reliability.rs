@@ -340,3 +340,111 @@ fn io_errors_name_the_operation_and_the_path_once() {
         stderr(&out)
     );
 }
+
+/// Start `cmd`, send it `signal` after `after`, and return its exit code
+/// and how long it took to exit after the signal.
+fn interrupted(mut cmd: Command, after: std::time::Duration, signal: &str) -> (Option<i32>, f64) {
+    let mut child = cmd
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(after);
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "it ended before the signal: make the case longer"
+    );
+    let sent = std::time::Instant::now();
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args([signal, &pid])
+        .status()
+        .unwrap()
+        .success());
+    let status = child.wait().unwrap();
+    (status.code(), sent.elapsed().as_secs_f64())
+}
+
+/// A subset campaign on SIGINT (and SIGTERM) stops within 2 s with exit
+/// 130 (it ran on to the end and exited 0), and the same command then
+/// finishes from the levels on disk to the tables of an uninterrupted run.
+#[test]
+fn a_subset_campaign_stops_on_sigint_and_resumes_to_the_same_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    let subset = |out: &Path| {
+        let mut cmd = common::envelope_bin();
+        cmd.arg("--config").arg(common::config_path("viking"));
+        for s in [
+            "campaign.method=subset",
+            "campaign.subset.modes=[\"any_failure\", \"tip_over\"]",
+        ] {
+            cmd.args(["--set", s]);
+        }
+        cmd.args(["--samples", "200", "--threads", "1", "--quiet", "--out"])
+            .arg(out);
+        cmd
+    };
+    let full = dir.path().join("full");
+    ok(subset(&full).output().unwrap());
+    for signal in ["-INT", "-TERM"] {
+        let cut = dir.path().join(format!("cut{signal}"));
+        let (code, took) =
+            interrupted(subset(&cut), std::time::Duration::from_millis(1500), signal);
+        assert_eq!(code, Some(130), "{signal}");
+        assert!(took < 2.0, "{signal}: {took:.2} s to stop");
+        ok(subset(&cut).output().unwrap());
+        for table in ["runs.parquet", "reliability.parquet"] {
+            let (_, a) = common::read_parquet(&full.join(table));
+            let (_, b) = common::read_parquet(&cut.join(table));
+            assert_eq!(
+                common::rows_digest(&a),
+                common::rows_digest(&b),
+                "{signal}: {table}"
+            );
+        }
+    }
+}
+
+/// A boundary sweep and one long landing (1.2e6 steps, about 6 s) stop
+/// within 2 s of SIGINT, exit 130 and write nothing (the landing in flight
+/// outlived SIGINT for more than 600 s; the sweeps ran to their end).
+#[test]
+fn a_sweep_and_a_long_landing_stop_on_sigint() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut sweep = common::envelope_bin();
+    sweep
+        .args(["boundary", "--config"])
+        .arg(common::config_path("mars"))
+        .args([
+            "--set",
+            "boundary.0.tolerance=1e-6",
+            "--threads",
+            "1",
+            "--out",
+        ])
+        .arg(dir.path().join("sweep"));
+    let (code, took) = interrupted(sweep, std::time::Duration::from_millis(700), "-INT");
+    assert_eq!(code, Some(130));
+    assert!(took < 2.0, "the sweep took {took:.2} s to stop");
+    assert!(!dir.path().join("sweep").join("boundary.parquet").exists());
+    let mut landing = common::envelope_bin();
+    landing
+        .args(["simulate", "--config"])
+        .arg(common::config_path("mars"))
+        .args([
+            "--set",
+            "simulation.dt_s=5e-5",
+            "--set",
+            "simulation.max_time_s=200",
+            "--set",
+            "simulation.settle_hold_s=60",
+            "--set",
+            "simulation.record_interval_s=0.01",
+            "--out",
+        ])
+        .arg(dir.path().join("landing"));
+    let (code, took) = interrupted(landing, std::time::Duration::from_millis(700), "-INT");
+    assert_eq!(code, Some(130));
+    assert!(took < 2.0, "the landing took {took:.2} s to stop");
+    assert!(!dir.path().join("landing").join("result.json").exists());
+}

@@ -96,6 +96,14 @@ pub struct Row {
     pub result: Result<LandingResult, CaseError>,
 }
 
+impl Row {
+    /// Its landing was stopped by the process's interrupt: no row to
+    /// write (the case is landed again on `--resume`).
+    pub fn interrupted(&self) -> bool {
+        matches!(&self.result, Ok(l) if l.interrupted)
+    }
+}
+
 /// Why a case has no landing (its row is a `numerical_failure` whose
 /// `failure_stage` names the kind).
 #[derive(Debug, Clone, thiserror::Error)]

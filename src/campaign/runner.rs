@@ -304,6 +304,9 @@ fn land_chunk(
                     return None;
                 }
                 let r = campaign.run_case(i, ws);
+                if r.interrupted() {
+                    return None;
+                }
                 bar.inc(1);
                 Some(r)
             })

@@ -68,8 +68,15 @@ pub fn cmd_boundary(c: &Common, threads: Option<usize>) -> anyhow::Result<i32> {
         return Ok(if study.sweeps.is_empty() { 2 } else { 0 });
     }
     let start = std::time::Instant::now();
-    let (points, files) =
-        envelope::envelope::boundary::run_all(&plan, &dir, check_threads(threads)?.unwrap_or(0))?;
+    interrupt()?;
+    let threads = check_threads(threads)?.unwrap_or(0);
+    let (points, files) = match envelope::envelope::boundary::run_all(&plan, &dir, threads) {
+        Err(envelope::Error::Interrupted) => {
+            eprintln!("envelope: interrupted: no boundary written; rerun the same command");
+            return Ok(130);
+        }
+        done => done?,
+    };
     print_boundaries(&points)?;
     if !points.is_empty() {
         outln!("  in {:.1} s", start.elapsed().as_secs_f64());

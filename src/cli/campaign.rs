@@ -25,10 +25,7 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
     }
     // Ctrl-C / SIGTERM: finish the landings in flight, keep every finished
     // chunk on disk, exit 130; `--resume` continues.
-    let stop = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, Arc::clone(&stop))?;
-    }
+    let stop = interrupt()?;
     let opts = envelope::campaign::RunOptions {
         out,
         threads: threads.unwrap_or(0),
@@ -39,10 +36,21 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
         stop: Some(Arc::clone(&stop)),
     };
     if campaign.subset.is_some() {
-        if let Some(level) = a.level {
-            return subset_level(&campaign, &opts, level);
-        }
-        return subset_campaign(&campaign, &opts);
+        let done = match a.level {
+            Some(level) => subset_level(&campaign, &opts, level),
+            None => subset_campaign(&campaign, &opts),
+        };
+        return match done {
+            Err(e) if is_interrupt(&e) => {
+                eprintln!(
+                    "envelope: interrupted: the finished levels are on disk in {}; rerun the \
+                     same command to go on from them",
+                    opts.out.join("levels").display()
+                );
+                Ok(130)
+            }
+            done => done,
+        };
     }
     if a.level.is_some() {
         anyhow::bail!(

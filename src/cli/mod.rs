@@ -256,3 +256,23 @@ pub fn run() -> anyhow::Result<i32> {
         None => cmd_campaign(&cli.common, &cli.campaign),
     }
 }
+
+/// SIGINT and SIGTERM raise the returned flag, which every landing of this
+/// process also looks at (`envelope::landing::interrupt`): a command stops
+/// within a second, keeps what is finished, and exits 130.
+fn interrupt() -> anyhow::Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&stop))?;
+    }
+    envelope::landing::interrupt::install(Arc::clone(&stop));
+    Ok(stop)
+}
+
+/// Whether `e` is the library's interrupt.
+fn is_interrupt(e: &anyhow::Error) -> bool {
+    matches!(
+        e.downcast_ref::<envelope::Error>(),
+        Some(envelope::Error::Interrupted)
+    )
+}

@@ -40,11 +40,19 @@ pub fn cmd_simulate(
         );
         return Ok(0);
     }
-    envelope::io::fs::create_dir_all(&dir)?;
+    interrupt()?;
     let mut rec = Recorder::for_model(&model);
     let start = std::time::Instant::now();
     let result = simulate(&model, Some(&mut rec));
     let wall = start.elapsed().as_secs_f64();
+    if result.interrupted {
+        eprintln!(
+            "envelope: interrupted at t = {:.3} s of the landing: nothing written",
+            result.simulated_time_s
+        );
+        return Ok(130);
+    }
+    envelope::io::fs::create_dir_all(&dir)?;
     let mut json = result.to_json();
     if let serde_json::Value::Object(map) = &mut json {
         map.insert("config".into(), model.name.clone().into());
@@ -77,6 +85,13 @@ pub fn cmd_simulate(
         rigid_model.lander.flexible = None;
         let mut rigid_rec = Recorder::for_model(&rigid_model);
         let rigid = simulate(&rigid_model, Some(&mut rigid_rec));
+        if rigid.interrupted {
+            eprintln!(
+                "envelope: interrupted in the rigid comparison: the flexible landing is in {}",
+                dir.display()
+            );
+            return Ok(130);
+        }
         figures.extend(plot::compare_rigid(
             &dir,
             &model.name,

@@ -77,7 +77,11 @@ pub fn finish(
             Vec::new()
         }
     } else {
-        let (points, files) = boundary::run_all(plan, dir, threads)?;
+        let (points, files) = match boundary::run_all(plan, dir, threads) {
+            // Between phases: `--resume` runs the sweeps again.
+            Err(crate::Error::Interrupted) => return Ok(None),
+            done => done?,
+        };
         progress.mark(dir, Phase::Sweeps, &files)?;
         points
     };

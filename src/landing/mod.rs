@@ -34,6 +34,7 @@ const RECORD_TIME_SLACK_S: f64 = 1e-12;
 
 mod friction;
 mod internal_forces;
+pub mod interrupt;
 pub mod monitor;
 pub mod outcome;
 mod pad_step;
@@ -90,7 +91,12 @@ pub fn run(
     let max_steps = (model.sim.max_time_s / model.sim.dt_s).ceil() as u64;
     let mut steps = 0;
     let mut next_record = 0.0;
+    let mut interrupted = false;
     while steps < max_steps {
+        if steps % interrupt::CHECK_STEPS == 0 && interrupt::raised() {
+            interrupted = true;
+            break;
+        }
         let solved = stages::forces(model, s, ws, &mut mon.energy, Some(&mut mon.struts));
         mon.book_work(ws, model.sim.dt_s);
         if let Err(stage) = solved {
@@ -118,5 +124,7 @@ pub fn run(
             break;
         }
     }
-    mon.finish(model, s, steps)
+    let mut result = mon.finish(model, s, steps);
+    result.interrupted = interrupted;
+    result
 }

@@ -548,6 +548,10 @@ pub struct LandingResult {
     pub struts: Vec<[StrutStats; 3]>,
     /// Per footpad.
     pub pads: Vec<PadStats>,
+    /// Stopped by the process's interrupt before its end: no verdict
+    /// (never written; its landing is run again on `--resume`).
+    #[serde(skip)]
+    pub interrupted: bool,
 }
 
 impl LandingResult {

@@ -147,6 +147,15 @@ fn limit_state(mode: Criterion, row: &Row) -> f64 {
     }
 }
 
+/// A level with an interrupted landing is not written: the level is run
+/// again on the next run (the levels before it are on disk).
+fn refuse_interrupted(records: &[Record]) -> crate::Result<()> {
+    if records.iter().any(|r| r.3.interrupted()) {
+        return Err(crate::Error::Interrupted);
+    }
+    Ok(())
+}
+
 /// Where one mode's levels live: `OUT/levels/<mode>/level_<j>/`.
 fn level_dir(out: &Path, mode: Criterion, level: usize) -> PathBuf {
     out.join("levels")
@@ -274,6 +283,7 @@ pub fn run_level(c: &Campaign, opts: &RunOptions, level: usize) -> crate::Result
                     );
                 }
                 let records = pool.install(|| run.evaluate(work, share(work.items(), shard)));
+                refuse_interrupted(&records)?;
                 let file = shard_file(dir, shard);
                 write_level(c, plan, &file, (index, level), &records)?;
                 report.landings += records.len() as u64;
@@ -334,6 +344,7 @@ pub fn run(c: &Campaign, opts: &RunOptions) -> crate::Result<Report> {
                 None,
                 |work, _| {
                     let records = pool.install(|| run.evaluate(work, 0..work.items()));
+                    refuse_interrupted(&records)?;
                     landed += records.len() as u64;
                     Ok(Some(records))
                 },

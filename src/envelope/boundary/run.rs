@@ -44,6 +44,16 @@ impl Sweep {
         self.criterion.fails(r)
     }
 
+    /// Land `model` and judge it; an interrupted landing is no verdict
+    /// (the sweep stops with [`crate::Error::Interrupted`]).
+    fn judge(&self, model: &crate::Model) -> crate::Result<bool> {
+        let r = simulate(model, None);
+        if r.interrupted {
+            return Err(crate::Error::Interrupted);
+        }
+        Ok(self.fails(&r))
+    }
+
     /// Landings of the whole sweep at most: per point the scan plus the
     /// bisection of one scan interval, `(n − 1)` intervals down to the
     /// tolerance, i.e. `⌈log2(1 / ((n − 1) tol))⌉` halvings.
@@ -64,7 +74,7 @@ impl Sweep {
         let fails_at = |y: f64| -> crate::Result<bool> {
             landings += 1;
             let model = self.model(x, y, series)?;
-            Ok(self.fails(&simulate(&model, None)))
+            self.judge(&model)
         };
         let b = search(
             (self.y.1, self.y.2),
@@ -141,7 +151,7 @@ impl Sweep {
                             o.model(first + k as u64, &set)?
                         }
                     };
-                    Ok(self.fails(&simulate(&model, None)))
+                    self.judge(&model)
                 })
                 .collect::<crate::Result<Vec<bool>>>()
         })?;

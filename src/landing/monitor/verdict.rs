@@ -88,6 +88,7 @@ impl Monitor {
             simulated_time_s: s.t,
             struts: self.struts,
             pads: self.pads.iter().map(|p| p.stats).collect(),
+            interrupted: false,
         }
     }
 
