@@ -448,3 +448,49 @@ fn a_sweep_and_a_long_landing_stop_on_sigint() {
     assert!(took < 2.0, "the landing took {took:.2} s to stop");
     assert!(!dir.path().join("landing").join("result.json").exists());
 }
+
+/// Sweeps interrupted after the first finished go on from it: the rerun
+/// reuses the finished sweep (saying so) and lands only the rest, to the
+/// boundary table of an uninterrupted run.
+#[test]
+fn an_interrupted_boundary_run_keeps_its_finished_sweeps() {
+    let dir = tempfile::tempdir().unwrap();
+    let boundary = |out: &Path| {
+        let mut cmd = common::envelope_bin();
+        cmd.args(["boundary", "--config"])
+            .arg(common::config_path("mars"))
+            .args(["--set", "boundary.1.budget=400", "--threads", "1", "--out"])
+            .arg(out);
+        cmd
+    };
+    let full = dir.path().join("full");
+    ok(boundary(&full).output().unwrap());
+    let cut = dir.path().join("cut");
+    let mut child = boundary(&cut)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let kept = cut.join("sweeps").join("sweep_0.json");
+    let t0 = std::time::Instant::now();
+    while !kept.exists() {
+        assert!(
+            t0.elapsed().as_secs() < 60,
+            "the first sweep never finished"
+        );
+        assert!(child.try_wait().unwrap().is_none(), "it ended first");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert!(Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success());
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+    assert!(!cut.join("boundary.parquet").exists());
+    let resumed = ok(boundary(&cut).output().unwrap());
+    assert!(stderr(&resumed).contains("reused"), "{}", stderr(&resumed));
+    assert!(!cut.join("sweeps").exists(), "kept sweeps cleared");
+    let rows = |o: &Path| common::rows_digest(&common::read_parquet(&o.join("boundary.parquet")).1);
+    assert_eq!(rows(&full), rows(&cut));
+}

@@ -36,21 +36,7 @@ pub fn cmd_campaign(c: &Common, a: &CampaignArgs) -> anyhow::Result<i32> {
         stop: Some(Arc::clone(&stop)),
     };
     if campaign.subset.is_some() {
-        let done = match a.level {
-            Some(level) => subset_level(&campaign, &opts, level),
-            None => subset_campaign(&campaign, &opts),
-        };
-        return match done {
-            Err(e) if is_interrupt(&e) => {
-                eprintln!(
-                    "envelope: interrupted: the finished levels are on disk in {}; rerun the \
-                     same command to go on from them",
-                    opts.out.join("levels").display()
-                );
-                Ok(130)
-            }
-            done => done,
-        };
+        return subset(&campaign, &opts, a.level);
     }
     if a.level.is_some() {
         anyhow::bail!(
@@ -340,6 +326,30 @@ fn summarize(sum: &envelope::envelope::summary::Summary) -> anyhow::Result<()> {
 const SUMMARY_WORST: usize = 3;
 
 /// `--level J --shard K/N` of a subset campaign: one shard of one level.
+/// A subset campaign: one level's shard (`--level`) or every level; an
+/// interrupt keeps the finished levels and exits 130.
+fn subset(
+    campaign: &envelope::campaign::Campaign,
+    opts: &envelope::campaign::RunOptions,
+    level: Option<usize>,
+) -> anyhow::Result<i32> {
+    let done = match level {
+        Some(level) => subset_level(campaign, opts, level),
+        None => subset_campaign(campaign, opts),
+    };
+    match done {
+        Err(e) if is_interrupt(&e) => {
+            eprintln!(
+                "envelope: interrupted: the finished levels are on disk in {}; rerun the same \
+                 command to go on from them",
+                opts.out.join("levels").display()
+            );
+            Ok(130)
+        }
+        done => done,
+    }
+}
+
 fn subset_level(
     campaign: &envelope::campaign::Campaign,
     opts: &envelope::campaign::RunOptions,

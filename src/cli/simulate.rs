@@ -7,31 +7,7 @@ pub fn cmd_simulate(
     compare_rigid: bool,
     replay: Option<(PathBuf, u64)>,
 ) -> anyhow::Result<i32> {
-    let (config_text, model, dir) = match &replay {
-        Some((from, id)) => {
-            if c.config.is_some() || !c.sets.is_empty() {
-                anyhow::bail!(
-                    "--from replays the row from the config in its runs.parquet: drop --config and --set"
-                );
-            }
-            let r = envelope::campaign::replay::replay(from, *id)?;
-            let (model, text) = (r.model, r.plan.text());
-            let dir = c
-                .out
-                .clone()
-                .unwrap_or_else(|| from.join("replay").join(id.to_string()));
-            (text, model, dir)
-        }
-        None => {
-            let (doc, model) = envelope::load_model(config_path(c)?, &c.sets)?;
-            let dir = c.out.clone().unwrap_or_else(|| {
-                PathBuf::from("envelopes")
-                    .join(&model.name)
-                    .join("simulate")
-            });
-            (doc.to_toml(), model, dir)
-        }
-    };
+    let (config_text, model, dir) = landing_of(c, replay.as_ref())?;
     if c.dry_run {
         outln!(
             "{}: one landing into {} (dry run: nothing runs)",
@@ -242,4 +218,37 @@ fn rock_outlines(model: &envelope::Model) -> Vec<plot::RockOutline> {
             }
         })
         .collect()
+}
+
+/// The landing to simulate: row `id` of `from` replayed (`--from`), or the
+/// config's; its resolved config text, model and output folder.
+fn landing_of(
+    c: &Common,
+    replay: Option<&(PathBuf, u64)>,
+) -> anyhow::Result<(String, envelope::Model, PathBuf)> {
+    Ok(match replay {
+        Some((from, id)) => {
+            if c.config.is_some() || !c.sets.is_empty() {
+                anyhow::bail!(
+                    "--from replays the row from the config in its runs.parquet: drop --config and --set"
+                );
+            }
+            let r = envelope::campaign::replay::replay(from, *id)?;
+            let (model, text) = (r.model, r.plan.text());
+            let dir = c
+                .out
+                .clone()
+                .unwrap_or_else(|| from.join("replay").join(id.to_string()));
+            (text, model, dir)
+        }
+        None => {
+            let (doc, model) = envelope::load_model(config_path(c)?, &c.sets)?;
+            let dir = c.out.clone().unwrap_or_else(|| {
+                PathBuf::from("envelopes")
+                    .join(&model.name)
+                    .join("simulate")
+            });
+            (doc.to_toml(), model, dir)
+        }
+    })
 }

@@ -458,6 +458,7 @@ pub fn clear_owned(out: &Path) -> crate::Result<()> {
     }
     remove_parts(&out.join("parts"))?;
     remove_parts(&out.join(REJECTED))?;
+    remove_kept_sweeps(out)?;
     for p in fs::list(out)? {
         let name = p.file_name().map(|n| n.to_string_lossy().into_owned());
         if name.is_some_and(|n| {
@@ -497,6 +498,36 @@ pub fn remove_parts(dir: &Path) -> crate::Result<()> {
         }
     }
     let _ = std::fs::remove_dir(dir);
+    Ok(())
+}
+
+/// The folder where finished sweeps wait for their study's table.
+pub const SWEEPS: &str = "sweeps";
+
+/// Remove the finished sweeps kept in `out/sweeps/` (`sweep_<k>.parquet`
+/// and its digest), then the folder if nothing else is in it.
+pub fn remove_kept_sweeps(out: &Path) -> crate::Result<()> {
+    let dir = out.join(SWEEPS);
+    if !dir.is_dir() {
+        return Ok(());
+    }
+    for p in fs::list(&dir)? {
+        let name = p
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let kept = name
+            .strip_prefix("sweep_")
+            .and_then(|r| {
+                r.strip_suffix(".parquet")
+                    .or_else(|| r.strip_suffix(".json"))
+            })
+            .is_some_and(|k| !k.is_empty() && k.chars().all(|c| c.is_ascii_digit()));
+        if kept {
+            fs::remove_file(&p)?;
+        }
+    }
+    let _ = std::fs::remove_dir(&dir);
     Ok(())
 }
 

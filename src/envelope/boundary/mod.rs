@@ -32,6 +32,7 @@ use crate::landing::outcome::LandingResult;
 use crate::landing::simulate;
 
 mod figure;
+pub mod finished;
 pub mod plan;
 mod run;
 mod search;
@@ -254,19 +255,28 @@ pub fn run_all(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()?;
+    let meta = crate::io::parquet::metadata(&plan.text(), &[]);
     let mut points = Vec::new();
-    for s in &sweeps {
-        points.extend(pool.install(|| s.run())?);
+    // Each finished sweep is kept on disk: an interrupt loses only the
+    // sweep in flight.
+    for (k, s) in sweeps.iter().enumerate() {
+        if let Some(found) = finished::reused(plan, dir, k, &s.name)? {
+            points.extend(found);
+            continue;
+        }
+        let found = pool.install(|| s.run())?;
+        finished::keep(plan, dir, k, &s.name, &found, &meta)?;
+        points.extend(found);
     }
     crate::io::fs::create_dir_all(dir)?;
     let path = dir.join("boundary.parquet");
-    let meta = crate::io::parquet::metadata(&plan.text(), &[]);
     write_replacing(
         &path,
         &[PointMethod::Sweep.name(), PointMethod::Adaptive.name()],
         &points,
         &meta,
     )?;
+    finished::clear(dir)?;
     crate::io::fault::point("sweeps");
     let mut files = vec![path];
     files.extend(plot_boundaries(&plan.name(), dir, &points)?);
