@@ -165,6 +165,7 @@ fn shards_merged_equal_a_single_run() {
     let missing = merge("m1", &["s1", "s3"]);
     assert_eq!(missing.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("missing shard(s) 2/3"));
+    assert!(!p("m1").exists(), "a refused merge creates nothing");
     let dup = merge("m2", &["s1", "s2", "s2", "s3"]);
     assert_eq!(dup.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&dup.stderr).contains("s2"));

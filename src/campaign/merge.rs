@@ -18,7 +18,22 @@ fn pointer(key: &str) -> String {
 /// `out` holding another run's outputs unless `force` (then only the
 /// tool's own files there are removed). Returns the merged counts.
 pub fn merge(out: &Path, shards: &[PathBuf], force: bool) -> Result<Summary, MergeError> {
+    // The shards are checked before `out` is touched: a refused merge
+    // creates nothing.
+    let same = |a: &Path| match (std::fs::canonicalize(a), std::fs::canonicalize(out)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if let Some(s) = shards.iter().find(|s| same(s)) {
+        return Err(MergeError::Input(format!(
+            "{}: the --out folder of this merge is also given as a shard: merge into another \
+             folder",
+            s.display()
+        )));
+    }
+    shard_manifests(shards)?;
     let _lock = FolderLock::acquire(out).map_err(MergeError::Io)?;
+    // Read again under the lock: a shard finished meanwhile is the same.
     let seen = shard_manifests(shards)?;
     make_room(out, &seen, force)?;
     join_shards(out, shards, &seen)
