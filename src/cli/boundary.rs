@@ -15,7 +15,7 @@ pub fn print_boundaries(points: &[envelope::envelope::boundary::Point]) -> anyho
         } else {
             format!("{} = {:<6} ", p.series, p.series_value)
         };
-        let flags = [
+        let mut flags = [
             (p.non_monotonic, " non-monotonic"),
             (p.fails_at_min, " fails at y_min"),
             (p.safe_at_max, " safe to y_max"),
@@ -24,6 +24,17 @@ pub fn print_boundaries(points: &[envelope::envelope::boundary::Point]) -> anyho
         .filter(|(f, _)| *f)
         .map(|(_, s)| *s)
         .collect::<String>();
+        if p.numerical_failures > 0 {
+            flags.push_str(&format!(
+                " {} numerical failures{}",
+                p.numerical_failures,
+                if p.near_numerical_failure {
+                    " (next to the crossing)"
+                } else {
+                    ""
+                }
+            ));
+        }
         let band = if p.method == "adaptive" {
             format!(
                 " (P = {}, band {:.4} to {:.4})",

@@ -85,6 +85,10 @@ pub fn monte_carlo_boundaries(rows: &[BinRow], defs: &[Definition]) -> Vec<bound
                     non_monotonic: pooled,
                     fails_at_min: cross == Err(true),
                     safe_at_max: cross == Err(false),
+                    // Counted by sweeps and adaptive designs; an envelope's
+                    // bins do not count them yet.
+                    numerical_failures: 0,
+                    near_numerical_failure: false,
                     criterion: d.criterion,
                 });
             }

@@ -317,6 +317,17 @@ impl Criterion {
         }
     }
 
+    /// Whether a landing fails this criterion, or `None` when it cannot
+    /// say: a `numerical_failure` fails `any_failure` (it is not safe) but
+    /// is neither side of one mode's criterion (its flags are of a landing
+    /// that did not end).
+    pub fn verdict(&self, r: &LandingResult) -> Option<bool> {
+        match self {
+            Criterion::Mode(_) if r.outcome == Outcome::NumericalFailure => None,
+            _ => Some(self.fails(r)),
+        }
+    }
+
     /// Whether a landing fails this criterion.
     pub fn fails(&self, r: &LandingResult) -> bool {
         match self {

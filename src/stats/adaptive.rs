@@ -333,8 +333,11 @@ pub struct Settings {
 /// What the design found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Found {
-    /// Every landing, in the order landed.
+    /// Every decided landing, in the order landed.
     pub design: Vec<Landed>,
+    /// The landings with no verdict (a numerical failure judged on one
+    /// mode): left out of the classifier, counted against the budget.
+    pub undecided: Vec<([f64; 2], Option<usize>)>,
     /// Per level, the contour at each column.
     pub contours: Vec<(f64, Vec<Crossing>)>,
     /// Every band narrower than the tolerance.
@@ -342,11 +345,12 @@ pub struct Found {
 }
 
 /// Run the design over scaled columns `xs`: `land` takes a batch of scaled
-/// points and returns, for each, whether it failed.
+/// points and returns, for each, whether it failed (`None`: no verdict,
+/// left out of the classifier).
 pub fn run<E>(
     s: &Settings,
     xs: &[f64],
-    mut land: impl FnMut(&[[f64; 2]]) -> Result<Vec<bool>, E>,
+    mut land: impl FnMut(&[[f64; 2]]) -> Result<Vec<Option<bool>>, E>,
 ) -> Result<Found, E> {
     let start: Vec<Probe> = (0..s.initial.min(s.budget))
         .map(|i| {
@@ -355,17 +359,18 @@ pub fn run<E>(
         })
         .collect();
     let mut design: Vec<Landed> = Vec::with_capacity(s.budget);
-    let mut add = |design: &mut Vec<Landed>, pts: &[Probe]| {
+    let mut undecided = Vec::new();
+    let mut add = |design: &mut Vec<Landed>, undecided: &mut Vec<Probe>, pts: &[Probe]| {
         let z: Vec<[f64; 2]> = pts.iter().map(|p| p.0).collect();
-        let failed = land(&z)?;
-        design.extend(pts.iter().zip(failed).map(|((z, column), failed)| Landed {
-            z: *z,
-            column: *column,
-            failed,
-        }));
+        for (&(z, column), failed) in pts.iter().zip(land(&z)?) {
+            match failed {
+                Some(failed) => design.push(Landed { z, column, failed }),
+                None => undecided.push((z, column)),
+            }
+        }
         Ok::<(), E>(())
     };
-    add(&mut design, &start)?;
+    add(&mut design, &mut undecided, &start)?;
     loop {
         let contours: Vec<(f64, Vec<Crossing>)> = s
             .levels
@@ -386,18 +391,19 @@ pub fn run<E>(
                 }
             }
         }
-        let room = s.budget - design.len();
+        let room = s.budget - design.len() - undecided.len();
         if wide.is_empty() || room == 0 {
             return Ok(Found {
                 converged: wide.is_empty(),
                 design,
+                undecided,
                 contours,
             });
         }
         // Widest first; ties by column order (stable sort).
         wide.sort_by(|a, b| b.0.total_cmp(&a.0));
         let next: Vec<_> = wide.iter().map(|w| w.1).take(s.batch.min(room)).collect();
-        add(&mut design, &next)?;
+        add(&mut design, &mut undecided, &next)?;
     }
 }
 
@@ -454,7 +460,7 @@ mod tests {
                 noisy: false,
             };
             let found = run(&s, &xs, |pts| {
-                Ok::<_, std::convert::Infallible>(pts.iter().map(|z| fails(*z)).collect())
+                Ok::<_, std::convert::Infallible>(pts.iter().map(|z| Some(fails(*z))).collect())
             })
             .unwrap();
             let c = &found.contours[0].1;
@@ -506,7 +512,7 @@ mod tests {
                 pts.iter()
                     .map(|z| {
                         let p = crate::stats::normal::normal_cdf((z[1] - g(z[0])) / sigma);
-                        rng.random::<f64>() < p
+                        Some(rng.random::<f64>() < p)
                     })
                     .collect(),
             )

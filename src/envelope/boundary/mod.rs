@@ -28,7 +28,6 @@ use crate::config::error::{ConfigError, ConfigResult};
 use crate::config::plan::StudyPlan;
 use crate::config::RawBoundary;
 use crate::io::parquet::with_unit;
-use crate::landing::outcome::LandingResult;
 use crate::landing::simulate;
 
 mod figure;
@@ -235,6 +234,12 @@ pub struct Point {
     pub fails_at_min: bool,
     /// Safe up to `y_max`.
     pub safe_at_max: bool,
+    /// Landings with no verdict for the criterion (`numerical_failure`
+    /// judged on one failure mode; with `any_failure` they fail).
+    pub numerical_failures: u64,
+    /// The crossing lies next to a landing with no verdict (the bracket
+    /// could not be narrowed past it): read it like `non_monotonic`.
+    pub near_numerical_failure: bool,
     /// Failure criterion.
     pub criterion: Criterion,
 }
@@ -293,7 +298,7 @@ mod tests {
     #[test]
     fn non_monotonic_sweeps_report_the_band() {
         let tol = 1e-3;
-        let b = search((0.0, 10.0), 11, tol, |y| Ok((2.0..=5.0).contains(&y))).unwrap();
+        let b = search((0.0, 10.0), 11, tol, |y| Ok(Some((2.0..=5.0).contains(&y)))).unwrap();
         assert!(b.non_monotonic && !b.fails_at_min && !b.safe_at_max);
         assert!((b.lowest_fail - 2.0).abs() <= 10.0 * tol, "{b:?}");
         assert!(
@@ -301,16 +306,52 @@ mod tests {
             "safe again to the top: {b:?}"
         );
         let b = search((0.0, 10.0), 11, tol, |y| {
-            Ok((2.5..=5.5).contains(&y) || y > 8.3)
+            Ok(Some((2.5..=5.5).contains(&y) || y > 8.3))
         })
         .unwrap();
         assert!(b.non_monotonic);
         assert!((b.lowest_fail - 2.5).abs() <= 10.0 * tol, "{b:?}");
         assert!((b.highest_safe - 8.3).abs() <= 10.0 * tol, "{b:?}");
         assert!(b.highest_safe < 8.3 && b.lowest_fail >= 2.5);
-        let m = search((0.0, 10.0), 11, tol, |y| Ok(y > 3.3)).unwrap();
+        let m = search((0.0, 10.0), 11, tol, |y| Ok(Some(y > 3.3))).unwrap();
         assert!(!m.non_monotonic);
         assert_eq!((m.lowest_fail, m.highest_safe), (m.fail, m.safe));
         assert!((m.critical - 3.3).abs() <= 10.0 * tol);
+        assert_eq!((m.numerical_failures, m.near_numerical_failure), (0, false));
+    }
+
+    /// Landings with no verdict are neither side: the bracket is taken
+    /// between decided landings, a bisection stops at an undecided
+    /// midpoint, and the crossing is flagged and counted, never moved onto
+    /// them as if they were safe (the 30 deg friction-leg sweep read 2.08
+    /// m/s safe over numerical failures below it).
+    #[test]
+    fn sweeps_do_not_bisect_across_numerical_failures() {
+        let tol = 1e-3;
+        // Fails from 3.5, no verdict on [3, 4]: scan 0..10 by 1.
+        let b = search((0.0, 10.0), 11, tol, |y| {
+            Ok((!(3.0..=4.0).contains(&y)).then_some(y >= 3.5))
+        })
+        .unwrap();
+        assert!(b.near_numerical_failure, "{b:?}");
+        assert_eq!(
+            (b.safe, b.fail),
+            (2.0, 5.0),
+            "stopped at the first undecided midpoint"
+        );
+        assert_eq!(
+            b.numerical_failures, 3,
+            "3 and 4 in the scan, 3.5 as the midpoint: {b:?}"
+        );
+        // Every landing below the first failure undecided: no safe value,
+        // no critical value.
+        let u = search((0.0, 4.0), 5, tol, |y| Ok((y >= 2.08).then_some(true))).unwrap();
+        assert!(u.critical.is_nan() && u.safe.is_nan(), "{u:?}");
+        assert!(u.near_numerical_failure && !u.fails_at_min);
+        assert_eq!((u.fail, u.numerical_failures), (3.0, 3));
+        // Never failing where decided, the top undecided: not safe to the top.
+        let t = search((0.0, 10.0), 11, tol, |y| Ok((y < 9.5).then_some(false))).unwrap();
+        assert!(!t.safe_at_max && t.near_numerical_failure);
+        assert_eq!((t.safe, t.numerical_failures), (9.0, 1));
     }
 }

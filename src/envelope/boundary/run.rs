@@ -40,18 +40,15 @@ impl Sweep {
         self.builder.model_with(&set)
     }
 
-    fn fails(&self, r: &LandingResult) -> bool {
-        self.criterion.fails(r)
-    }
-
-    /// Land `model` and judge it; an interrupted landing is no verdict
-    /// (the sweep stops with [`crate::Error::Interrupted`]).
-    fn judge(&self, model: &crate::Model) -> crate::Result<bool> {
+    /// Land `model` and judge it: `None` for a numerical failure judged
+    /// on one mode (no verdict); an interrupted landing stops the sweep
+    /// ([`crate::Error::Interrupted`]).
+    fn judge(&self, model: &crate::Model) -> crate::Result<Option<bool>> {
         let r = simulate(model, None);
         if r.interrupted {
             return Err(crate::Error::Interrupted);
         }
-        Ok(self.fails(&r))
+        Ok(self.criterion.verdict(&r))
     }
 
     /// Landings of the whole sweep at most: per point the scan plus the
@@ -71,7 +68,7 @@ impl Sweep {
     /// One curve point: [`search`] of this sweep's y range at `x`.
     pub fn point(&self, x: f64, series: Option<f64>) -> crate::Result<Point> {
         let mut landings = 0u64;
-        let fails_at = |y: f64| -> crate::Result<bool> {
+        let fails_at = |y: f64| -> crate::Result<Option<bool>> {
             landings += 1;
             let model = self.model(x, y, series)?;
             self.judge(&model)
@@ -100,6 +97,8 @@ impl Sweep {
             non_monotonic: b.non_monotonic,
             fails_at_min: b.fails_at_min,
             safe_at_max: b.safe_at_max,
+            numerical_failures: b.numerical_failures,
+            near_numerical_failure: b.near_numerical_failure,
             criterion: self.criterion,
         })
     }
@@ -153,17 +152,24 @@ impl Sweep {
                     };
                     self.judge(&model)
                 })
-                .collect::<crate::Result<Vec<bool>>>()
+                .collect::<crate::Result<Vec<Option<bool>>>>()
         })?;
         // Each landing counted on its nearest column.
-        let mut per_column = vec![0u64; xs.len()];
-        for l in &found.design {
-            let j = l.column.unwrap_or_else(|| {
+        let nearest = |z: [f64; 2], column: Option<usize>| {
+            column.unwrap_or_else(|| {
                 (0..xs.len())
-                    .min_by(|a, b| (xs[*a] - l.z[0]).abs().total_cmp(&(xs[*b] - l.z[0]).abs()))
+                    .min_by(|a, b| (xs[*a] - z[0]).abs().total_cmp(&(xs[*b] - z[0]).abs()))
                     .unwrap_or(0)
-            });
-            per_column[j] += 1;
+            })
+        };
+        let mut per_column = vec![0u64; xs.len()];
+        let mut undecided = vec![0u64; xs.len()];
+        for l in &found.design {
+            per_column[nearest(l.z, l.column)] += 1;
+        }
+        for &(z, column) in &found.undecided {
+            per_column[nearest(z, column)] += 1;
+            undecided[nearest(z, column)] += 1;
         }
         let y = |v: f64| y0 + v * (y1 - y0);
         let mut out = Vec::new();
@@ -187,6 +193,8 @@ impl Sweep {
                     non_monotonic: c.non_monotonic,
                     fails_at_min: c.fails_at_min,
                     safe_at_max: c.safe_at_max,
+                    numerical_failures: if k == 0 { undecided[j] } else { 0 },
+                    near_numerical_failure: false,
                     criterion: self.criterion,
                 });
             }

@@ -24,6 +24,8 @@ pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> cr
         Field::new("non_monotonic", DataType::Boolean, false),
         Field::new("fails_at_min", DataType::Boolean, false),
         Field::new("safe_at_max", DataType::Boolean, false),
+        Field::new("numerical_failures", DataType::UInt64, false),
+        Field::new("near_numerical_failure", DataType::Boolean, false),
     ];
     let fields: Vec<Field> = fields
         .into_iter()
@@ -64,6 +66,10 @@ pub fn write(path: &Path, points: &[Point], metadata: &[(String, String)]) -> cr
         b(&|p| p.non_monotonic),
         b(&|p| p.fails_at_min),
         b(&|p| p.safe_at_max),
+        Arc::new(UInt64Array::from_iter_values(
+            points.iter().map(|p| p.numerical_failures),
+        )),
+        b(&|p| p.near_numerical_failure),
     ];
     crate::io::parquet::write_table(path, schema, cols, metadata)
 }
@@ -101,6 +107,14 @@ pub fn read(path: &Path) -> crate::Result<Vec<Point>> {
             bo("safe_at_max")?,
         );
         let landings = column::<UInt64Array>(&b, "landings", "boundary.parquet")?;
+        // A table written before the columns existed had no undecided
+        // landings counted: none and false.
+        let failures = b
+            .column_by_name("numerical_failures")
+            .and_then(|c| c.as_any().downcast_ref::<UInt64Array>().cloned());
+        let near = b
+            .column_by_name("near_numerical_failure")
+            .and_then(|c| c.as_any().downcast_ref::<BooleanArray>().cloned());
         for i in 0..b.num_rows() {
             let method = PointMethod::from_name(method.value(i));
             let criterion = Criterion::from_name(criterion.value(i)).ok_or_else(|| {
@@ -132,6 +146,8 @@ pub fn read(path: &Path) -> crate::Result<Vec<Point>> {
                 non_monotonic: nm.value(i),
                 fails_at_min: fm.value(i),
                 safe_at_max: sm.value(i),
+                numerical_failures: failures.as_ref().map_or(0, |c| c.value(i)),
+                near_numerical_failure: near.as_ref().is_some_and(|c| c.value(i)),
                 criterion,
             });
         }
