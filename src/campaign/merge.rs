@@ -31,10 +31,8 @@ pub fn merge(out: &Path, shards: &[PathBuf], force: bool) -> Result<Summary, Mer
             s.display()
         )));
     }
-    shard_manifests(shards)?;
-    let _lock = FolderLock::acquire(out).map_err(MergeError::Io)?;
-    // Read again under the lock: a shard finished meanwhile is the same.
     let seen = shard_manifests(shards)?;
+    let _lock = FolderLock::acquire(out).map_err(MergeError::Io)?;
     make_room(out, &seen, force)?;
     join_shards(out, shards, &seen)
 }

@@ -327,11 +327,7 @@ fn commit_part(
     expected: &Expected,
 ) -> crate::Result<()> {
     write_part(part, schema, meta, chunk, layout)?;
-    let digest = Digest::of(part, expected)?;
-    fs::write_atomic(
-        &folder::digest_path(part),
-        serde_json::to_string_pretty(&digest)?,
-    )
+    folder::write_digest(part, expected)
 }
 
 /// The rows of a part on disk, if its digest verifies and it reads back

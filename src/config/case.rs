@@ -19,7 +19,11 @@ impl CaseBuilder {
     /// Type `doc` once and resolve every key in `keys` to its number; a key
     /// that names no number is refused with its own path.
     pub fn new(doc: &Document, keys: &[String]) -> ConfigResult<CaseBuilder> {
-        let raw = doc.raw()?;
+        CaseBuilder::typed(doc.raw()?, doc.name(), keys)
+    }
+
+    /// The same from a config already typed as `raw`, named `name`.
+    pub fn typed(raw: RawConfig, name: String, keys: &[String]) -> ConfigResult<CaseBuilder> {
         let mut probe = raw.clone();
         for k in keys {
             probe
@@ -28,7 +32,7 @@ impl CaseBuilder {
         }
         Ok(CaseBuilder {
             raw,
-            name: doc.name(),
+            name,
             keys: keys.to_vec(),
         })
     }

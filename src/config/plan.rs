@@ -18,6 +18,7 @@ use std::collections::BTreeMap;
 use super::case::CaseBuilder;
 use super::dispersion::Dispersion;
 use super::error::{ConfigError, ConfigResult};
+use super::model::Checks;
 use super::study::{RawBoundary, RawCampaign, RawEnvelope, RawRequirements};
 use super::{Document, RawConfig};
 use crate::model::Model;
@@ -35,7 +36,7 @@ impl StudyPlan {
     /// base model), its part size and its dispersions, in that order.
     pub fn new(doc: &Document) -> ConfigResult<StudyPlan> {
         let raw = doc.raw()?;
-        super::build_model(doc)?;
+        Model::build(&raw, Checks::default())?;
         if raw.campaign.chunk_size == 0 {
             return Err(ConfigError::new(
                 "campaign.chunk_size",
@@ -126,12 +127,15 @@ impl StudyPlan {
 
     /// The base model, validated.
     pub fn model(&self) -> ConfigResult<Model> {
-        super::build_model(&self.doc)
+        let mut model = Model::build(&self.raw, Checks::default())?;
+        model.name = self.name();
+        Ok(model)
     }
 
-    /// A builder of this plan's models with `keys` set per case.
+    /// A builder of this plan's models with `keys` set per case (from the
+    /// typed config the plan holds: nothing is parsed again).
     pub fn case_builder(&self, keys: &[String]) -> ConfigResult<CaseBuilder> {
-        CaseBuilder::new(&self.doc, keys)
+        CaseBuilder::typed(self.raw.clone(), self.name(), keys)
     }
 
     /// The plan with every `"key.path" = value` of `set` applied (a

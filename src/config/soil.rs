@@ -119,15 +119,7 @@ fn not_absurd(
     shape: PadShape,
     mu: f64,
 ) -> ConfigResult<()> {
-    let probe = Soil {
-        normal: *law,
-        pad_diameter_m: diameter,
-        shape,
-        unloading_stiffness_n_per_m: 1.0,
-        friction_coefficient: mu,
-        tilt_rad: 0.0,
-    };
-    let force = probe.loading_force(diameter);
+    let force = probe(*law, diameter, shape, mu).loading_force(diameter);
     let (max_slope, max_force) = ABSURD_SOIL;
     if slope.is_finite() && slope <= max_slope && force.is_finite() && force <= max_force {
         return Ok(());
@@ -275,16 +267,22 @@ fn bearing_capacity(
         failure_settlement_m: failure_settlement,
         rate_coefficient: non_negative(&k("rate_coefficient"), s.rate_coefficient)?,
     };
-    let probe = Soil {
+    let third = failure_settlement / 3.0;
+    let slope = probe(law, diameter, shape, mu).loading_force(third) / third;
+    Ok((law, slope))
+}
+
+/// A soil of `law` under a level pad, to read its loading curve (its
+/// unloading stiffness plays no part there).
+fn probe(law: NormalLaw, diameter: f64, shape: PadShape, mu: f64) -> Soil {
+    Soil {
         normal: law,
         pad_diameter_m: diameter,
         shape,
         unloading_stiffness_n_per_m: 1.0,
         friction_coefficient: mu,
         tilt_rad: 0.0,
-    };
-    let third = failure_settlement / 3.0;
-    Ok((law, probe.loading_force(third) / third))
+    }
 }
 
 /// Keys of the penalty contact and the stick spring, which the exact

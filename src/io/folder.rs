@@ -257,6 +257,14 @@ impl Digest {
     }
 }
 
+/// Record the digest of `path` (just written as `e` says) beside it, in
+/// `digest_path(path)`: how every part, level file and kept sweep is
+/// committed.
+pub fn write_digest(path: &Path, e: &Expected) -> crate::Result<()> {
+    let digest = Digest::of(path, e)?;
+    fs::write_atomic(&digest_path(path), serde_json::to_string_pretty(&digest)?)
+}
+
 /// The digest file of a part.
 pub fn digest_path(part: &Path) -> PathBuf {
     part.with_extension("json")
@@ -487,18 +495,7 @@ fn is_figure_name(name: &str) -> bool {
 /// or `rejected/`), then the folder if nothing else is in it: a user's own
 /// file there keeps it.
 pub fn remove_parts(dir: &Path) -> crate::Result<()> {
-    if !dir.is_dir() {
-        return Ok(());
-    }
-    for p in fs::list(dir)? {
-        if p.file_name()
-            .is_some_and(|n| is_part_name(&n.to_string_lossy()))
-        {
-            fs::remove_file(&p)?;
-        }
-    }
-    let _ = std::fs::remove_dir(dir);
-    Ok(())
+    remove_named(dir, is_part_name)
 }
 
 /// The folder where finished sweeps wait for their study's table.
@@ -507,27 +504,28 @@ pub const SWEEPS: &str = "sweeps";
 /// Remove the finished sweeps kept in `out/sweeps/` (`sweep_<k>.parquet`
 /// and its digest), then the folder if nothing else is in it.
 pub fn remove_kept_sweeps(out: &Path) -> crate::Result<()> {
-    let dir = out.join(SWEEPS);
-    if !dir.is_dir() {
-        return Ok(());
-    }
-    for p in fs::list(&dir)? {
-        let name = p
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let kept = name
-            .strip_prefix("sweep_")
+    remove_named(&out.join(SWEEPS), |name| {
+        name.strip_prefix("sweep_")
             .and_then(|r| {
                 r.strip_suffix(".parquet")
                     .or_else(|| r.strip_suffix(".json"))
             })
-            .is_some_and(|k| !k.is_empty() && k.chars().all(|c| c.is_ascii_digit()));
-        if kept {
+            .is_some_and(|k| !k.is_empty() && k.chars().all(|c| c.is_ascii_digit()))
+    })
+}
+
+/// Remove the files of `dir` whose names are `own`, then `dir` if that
+/// empties it.
+fn remove_named(dir: &Path, own: fn(&str) -> bool) -> crate::Result<()> {
+    if !dir.is_dir() {
+        return Ok(());
+    }
+    for p in fs::list(dir)? {
+        if p.file_name().is_some_and(|n| own(&n.to_string_lossy())) {
             fs::remove_file(&p)?;
         }
     }
-    let _ = std::fs::remove_dir(&dir);
+    let _ = std::fs::remove_dir(dir);
     Ok(())
 }
 

@@ -79,11 +79,7 @@ pub(super) fn write_level(
     }
     w.finish()?;
     let expected = level_expected(c, plan.modes[index], level, records.len() as u64);
-    let digest = crate::io::folder::Digest::of(path, &expected)?;
-    crate::io::fs::write_atomic(
-        &crate::io::folder::digest_path(path),
-        serde_json::to_string_pretty(&digest)?,
-    )
+    crate::io::folder::write_digest(path, &expected)
 }
 
 /// `runs.parquet`: the level files' rows, mode by mode and level by level

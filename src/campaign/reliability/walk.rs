@@ -271,21 +271,9 @@ pub(super) fn stored(
         }
     }
     let mut evals = Evaluations::new();
-    let config = c.plan.text();
-    let seed = c.spec.seed.to_string();
+    // Each file's digest, verified above, names this campaign's config and
+    // seed: its footer needs no second look.
     for f in &files {
-        let builder = crate::io::parquet::reader(f)?;
-        let meta = |key: &str| crate::io::parquet::footer_value(&builder, key);
-        if meta("envelope.config").as_deref() != Some(config.as_str())
-            || meta("envelope.seed").as_deref() != Some(seed.as_str())
-        {
-            crate::bail!(
-                Folder,
-                "{} is from another config or seed: rerun without --shard with --force to replace \
-                 its folder's levels, or use another --out",
-                f.display()
-            );
-        }
         for b in crate::io::parquet::read_all(f)? {
             let name = f.to_string_lossy();
             let chain = crate::io::parquet::column::<UInt64Array>(&b, "chain", &name)?;

@@ -2,10 +2,11 @@
 //! with its digest beside it (`sweep_<k>.json`: SHA-256, rows, and the
 //! config and the sweep it is of), so an interrupted `envelope boundary`
 //! or post-processing goes on from the sweeps it finished instead of
-//! landing them again. The folder goes once `boundary.parquet` is written.
+//! landing them again. The folder goes once `boundary.parquet` is written
+//! (`io::folder::remove_kept_sweeps`).
 
 use super::*;
-use crate::io::folder::{self, Digest, Expected};
+use crate::io::folder::{self, Expected};
 
 /// Sweep `k`'s file.
 fn file(dir: &Path, k: usize) -> std::path::PathBuf {
@@ -60,14 +61,5 @@ pub(super) fn keep(
     let path = file(dir, k);
     crate::io::fs::create_dir_all(&dir.join(folder::SWEEPS))?;
     super::table::write(&path, points, meta)?;
-    let digest = Digest::of(&path, &expected(plan, k, name, points.len() as u64))?;
-    crate::io::fs::write_atomic(
-        &folder::digest_path(&path),
-        serde_json::to_string_pretty(&digest)?,
-    )
-}
-
-/// Remove the finished sweeps' folder (the tool's files in it).
-pub fn clear(dir: &Path) -> crate::Result<()> {
-    folder::remove_kept_sweeps(dir)
+    folder::write_digest(&path, &expected(plan, k, name, points.len() as u64))
 }

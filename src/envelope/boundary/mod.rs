@@ -281,7 +281,7 @@ pub fn run_all(
         &points,
         &meta,
     )?;
-    finished::clear(dir)?;
+    crate::io::folder::remove_kept_sweeps(dir)?;
     crate::io::fault::point("sweeps");
     let mut files = vec![path];
     files.extend(plot_boundaries(&plan.name(), dir, &points)?);
