@@ -156,20 +156,11 @@ fn rock_population(r: &config::RawRocks, reach: f64) -> ConfigResult<RockPopulat
             ),
         ));
     }
-    let min = positive(
-        "terrain.rocks.min_diameter_m",
+    let (min, max) = diameters(
+        "terrain.rocks",
         r.min_diameter_m.unwrap_or(0.1),
-    )?;
-    let max = positive(
-        "terrain.rocks.max_diameter_m",
         r.max_diameter_m.unwrap_or(2.0),
     )?;
-    if max <= min {
-        return Err(ConfigError::new(
-            "terrain.rocks.max_diameter_m",
-            format!("must exceed min_diameter_m ({min} m), got {max}"),
-        ));
-    }
     let ratio = r.height_ratio.unwrap_or(0.5);
     if !(ratio > 0.0 && ratio <= 0.5) {
         return Err(ConfigError::new(
@@ -190,19 +181,26 @@ fn rock_population(r: &config::RawRocks, reach: f64) -> ConfigResult<RockPopulat
     })
 }
 
+/// A population's `min_diameter_m` and `max_diameter_m` under `table`:
+/// both positive, the largest above the smallest.
+fn diameters(table: &str, min: f64, max: f64) -> ConfigResult<(f64, f64)> {
+    let min = positive(&format!("{table}.min_diameter_m"), min)?;
+    let max = positive(&format!("{table}.max_diameter_m"), max)?;
+    if max <= min {
+        return Err(ConfigError::new(
+            format!("{table}.max_diameter_m"),
+            format!("must exceed min_diameter_m ({min} m), got {max}"),
+        ));
+    }
+    Ok((min, max))
+}
+
 /// `[terrain.craters]` ⇒ the crater population; `reach` is the footpad
 /// circle's radius, m.
 fn crater_population(c: &config::RawCraters, reach: f64) -> ConfigResult<CraterPopulation> {
     let a = positive("terrain.craters.density_coefficient", c.density_coefficient)?;
     let b = positive("terrain.craters.exponent", c.exponent.unwrap_or(2.0))?;
-    let min = positive("terrain.craters.min_diameter_m", c.min_diameter_m)?;
-    let max = positive("terrain.craters.max_diameter_m", c.max_diameter_m)?;
-    if max <= min {
-        return Err(ConfigError::new(
-            "terrain.craters.max_diameter_m",
-            format!("must exceed min_diameter_m ({min} m), got {max}"),
-        ));
-    }
+    let (min, max) = diameters("terrain.craters", c.min_diameter_m, c.max_diameter_m)?;
     let depth = c.depth_ratio;
     if !(depth > 0.0 && depth <= 0.5) {
         return Err(ConfigError::new(
