@@ -596,3 +596,141 @@ fn relative_angles_rank_among_the_top_tip_over_drivers() {
         "{top:?}"
     );
 }
+
+/// A config extending mars with one sweep: the critical horizontal velocity
+/// for tip-over at 20 deg, leg downhill.
+fn tip_sweep_config(dir: &std::path::Path) -> std::path::PathBuf {
+    let path = dir.join("sweep.toml");
+    let text = format!(
+        "extends = {:?}\n[[boundary]]\nname = \"tip\"\nx = \"terrain.slope_deg\"\nx_values = [20.0]\ny = \"touchdown.horizontal_velocity_mps\"\ny_min = 0.0\ny_max = 4.0\ntolerance = 0.01\nscan_points = 5\ncriterion = \"tip_over\"\nset = {{ \"terrain.downhill_azimuth_deg\" = 0.0, \"touchdown.velocity_azimuth_deg\" = 0.0, \"touchdown.yaw_deg\" = 0.0 }}\n",
+        common::config_path("mars").display().to_string()
+    );
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The sweep's one point, with the landings whose touchdown horizontal
+/// speed lies in `band` forced to fail numerically (the test-only hook
+/// `ENVELOPE_TEST_DIVERGE`).
+fn tip_sweep(band: Option<(f64, f64)>) -> envelope::envelope::boundary::Point {
+    let dir = tempfile::tempdir().unwrap();
+    let config = tip_sweep_config(dir.path());
+    let out = dir.path().join("out");
+    let mut cmd = common::envelope_bin();
+    cmd.arg("boundary")
+        .arg("--config")
+        .arg(&config)
+        .arg("--out")
+        .arg(&out);
+    cmd.args(["--set", "simulation.max_time_s=2.5"]);
+    if let Some((lo, hi)) = band {
+        cmd.env(envelope::landing::fault::DIVERGE, format!("{lo}:{hi}"));
+    }
+    let o = cmd.output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut points = envelope::envelope::boundary::read(&out.join("boundary.parquet")).unwrap();
+    assert_eq!(points.len(), 1);
+    points.remove(0)
+}
+
+/// A sweep never bisects across a landing that failed numerically: with
+/// the landings around the true crossing forced to fail, the bracket
+/// widens to the decided landings either side, the point counts the
+/// failures and flags its crossing as next to one.
+#[test]
+fn sweeps_bracket_between_decided_landings_only() {
+    let clean = tip_sweep(None);
+    assert_eq!(clean.numerical_failures, 0, "{clean:?}");
+    assert!(!clean.near_numerical_failure && !clean.fails_at_min && !clean.safe_at_max);
+    let c = clean.y_critical;
+    let band = (c - 0.3, c + 0.3);
+    let p = tip_sweep(Some(band));
+    assert!(p.numerical_failures >= 1, "{p:?}");
+    assert!(p.near_numerical_failure, "{p:?}");
+    // Nothing inside the band decided either side of the bracket.
+    assert!(
+        p.y_safe < band.0 && p.y_fail > band.1,
+        "{p:?} around {band:?}"
+    );
+    // Away from the crossing, a failure band leaves the result alone.
+    let far = if c > 1.0 { (0.0, 0.2) } else { (3.6, 4.0) };
+    let q = tip_sweep(Some(far));
+    assert!(
+        q.numerical_failures >= 1 && !q.near_numerical_failure,
+        "{q:?}"
+    );
+    assert_eq!((q.y_safe, q.y_fail), (clean.y_safe, clean.y_fail), "{q:?}");
+}
+
+/// Per-mode envelope rows keep the numerical failures out of their
+/// failures, in a column of their own, and their upper bounds count them
+/// failed; `any_failure` rows count them as failures.
+#[test]
+fn envelope_rows_count_numerical_failures_apart() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = common::small_campaign(&out, &["--set", "boundary=[]"])
+        .env(envelope::landing::fault::DIVERGE, "0.5:1.0")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (_, batches) = read(&out.join("envelope.parquet"));
+    let strings = |name: &str| -> Vec<String> {
+        batches
+            .iter()
+            .flat_map(|b| {
+                let a = b.column_by_name(name).unwrap();
+                let a = a
+                    .as_any()
+                    .downcast_ref::<arrow::array::StringArray>()
+                    .unwrap();
+                a.iter()
+                    .map(|v| v.unwrap_or("").to_string())
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    };
+    let counts = |name: &str| -> Vec<u64> {
+        batches
+            .iter()
+            .flat_map(|b| {
+                let a = b.column_by_name(name).unwrap();
+                let a = a
+                    .as_any()
+                    .downcast_ref::<arrow::array::UInt64Array>()
+                    .unwrap();
+                a.values().to_vec()
+            })
+            .collect()
+    };
+    let (criterion, undecided) = (strings("criterion"), counts("numerical_failures"));
+    let (failures, numerical) = (counts("failures"), counts("n_numerical_failure"));
+    let (n, hi) = (
+        counts("n"),
+        common::float_column(&batches, "clopper_pearson_hi"),
+    );
+    let mut seen = 0;
+    for i in 0..criterion.len() {
+        match criterion[i].as_str() {
+            "any_failure" => {
+                assert_eq!(undecided[i], 0);
+                assert!(failures[i] >= numerical[i]);
+            }
+            _ => {
+                assert_eq!(undecided[i], numerical[i], "row {i}");
+                assert!(failures[i] + undecided[i] <= n[i]);
+                if undecided[i] > 0 && failures[i] == 0 {
+                    // The upper bound holds had they all failed the mode.
+                    let (_, all) =
+                        envelope::stats::interval::clopper_pearson(undecided[i], n[i], 0.05);
+                    assert!((hi[i] - all).abs() < 1e-12, "row {i}");
+                }
+            }
+        }
+        seen += undecided[i];
+    }
+    assert!(seen > 0, "no numerical failures met in per-mode rows");
+    let summary = common::summary(&out);
+    let by_stage = &summary["numerical_failures"]["integrate"]["landings"];
+    assert!(by_stage.as_u64().unwrap() > 0, "{summary}");
+}

@@ -44,7 +44,7 @@ pub fn cmd_aggregate(c: &Common, dir: &Path) -> anyhow::Result<i32> {
     for f in &plots {
         outln!("  wrote {}", f.display());
     }
-    let summary = envelope::envelope::post::report(dir, &name, &agg)?;
+    let summary = envelope::envelope::post::report(dir, &name, &agg, &boundaries)?;
     outln!(
         "  wrote {}",
         envelope::envelope::summary::write(dir, &summary)?.display()

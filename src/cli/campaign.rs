@@ -229,8 +229,12 @@ fn shard_and_threads(
 pub fn report_requirements(sum: &envelope::envelope::summary::Summary) -> anyhow::Result<i32> {
     let verdicts = &sum.requirements;
     for v in verdicts {
+        let undecided = match v.numerical_failures {
+            0 => String::new(),
+            n => format!(" (and {n} numerical failures, counted as failing it)"),
+        };
         outln!(
-            "  requirement {}: required {:.6}, achieved {:.6}: {}",
+            "  requirement {}: required {:.6}, achieved {:.6}{undecided}: {}",
             v.key,
             v.required,
             v.achieved,
@@ -286,6 +290,20 @@ fn summarize(sum: &envelope::envelope::summary::Summary) -> anyhow::Result<()> {
         outln!(
             "  {unsettled} landings did not settle by simulation.max_time_s: they have no \
              verdict of their own; raise max_time_s to decide them"
+        );
+    }
+    for f in &sum.sweep_numerical_failures {
+        outln!(
+            "  boundary {} at {} = {}: {} landings failed numerically (no verdict){}",
+            f.boundary,
+            f.x,
+            f.x_value,
+            f.numerical_failures,
+            if f.near_numerical_failure {
+                "; its crossing lies next to one"
+            } else {
+                ""
+            }
         );
     }
     // Numerical failures have no margins; what cures them depends on the

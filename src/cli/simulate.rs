@@ -96,10 +96,12 @@ fn print_result(
 ) -> anyhow::Result<()> {
     outln!("{}: {}", model.name, result.outcome.name());
     if let Some(stage) = result.failure_stage {
+        // The run ends at the step whose solve failed; an earlier
+        // physical flag has its own time in the result.
         outln!(
             "  failed   in {} at {:.4} s: {}",
             stage.name(),
-            result.first_failure_time_s,
+            result.simulated_time_s,
             stage.advice()
         );
     }

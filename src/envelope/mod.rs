@@ -64,6 +64,10 @@ pub struct BinRow {
     pub n: u64,
     /// Landings failing the criterion.
     pub failures: u64,
+    /// Landings with no verdict for the criterion: the numerical failures,
+    /// for a single mode's criterion ([`Criterion::verdict`]); 0 for
+    /// `any_failure`, where a numerical failure is a failure.
+    pub numerical_failures: u64,
     /// Landings per mode flag (modes combine).
     pub per_mode: PerMode<u64>,
 }
@@ -82,17 +86,39 @@ impl BinRow {
             y_hi: f64::NAN,
             n: 0,
             failures: 0,
+            numerical_failures: 0,
             per_mode: PerMode::default(),
         }
     }
 
-    /// Failure probability estimate.
+    /// Failure probability estimate over the decided landings.
     pub fn p_failure(&self) -> f64 {
-        if self.n == 0 {
+        let decided = self.n - self.numerical_failures;
+        if decided == 0 {
             f64::NAN
         } else {
-            self.failures as f64 / self.n as f64
+            self.failures as f64 / decided as f64
         }
+    }
+
+    /// A two-sided interval of the failure probability that holds whatever
+    /// the undecided landings were: its lower end counts them safe, its
+    /// upper end failed (`bounds` is [`interval::wilson`] or
+    /// [`interval::clopper_pearson`]).
+    pub fn interval(&self, bounds: fn(u64, u64, f64) -> (f64, f64)) -> (f64, f64) {
+        let lo = bounds(self.failures, self.n, ALPHA).0;
+        let hi = bounds(self.failures + self.numerical_failures, self.n, ALPHA).1;
+        (lo, hi)
+    }
+
+    /// The one-sided 95 % lower bound on P(safe), the undecided landings
+    /// counted as failed.
+    pub fn p_safe_lower_95(&self) -> f64 {
+        1.0 - interval::clopper_pearson_upper(
+            self.failures + self.numerical_failures,
+            self.n,
+            ALPHA,
+        )
     }
 }
 
@@ -158,6 +184,7 @@ impl Table {
                     y_hi: ye[iy + 1],
                     n: 0,
                     failures: 0,
+                    numerical_failures: 0,
                     per_mode: PerMode::default(),
                 }
             })
@@ -197,8 +224,10 @@ impl Table {
             };
             let cell = &mut self.cells[ix * ny + iy];
             cell.n += 1;
-            if runs.fails(i, &self.def.criterion) {
-                cell.failures += 1;
+            match runs.verdict(i, &self.def.criterion) {
+                Some(true) => cell.failures += 1,
+                Some(false) => {}
+                None => cell.numerical_failures += 1,
             }
             for m in Outcome::FAILURES {
                 if runs.modes[m][i] {
@@ -298,6 +327,7 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> cra
         Field::new("y_hi", DataType::Float64, false),
         Field::new("n", DataType::UInt64, false),
         Field::new("failures", DataType::UInt64, false),
+        Field::new("numerical_failures", DataType::UInt64, false),
     ];
     for name in [
         "p_failure",
@@ -356,12 +386,13 @@ pub fn write(path: &Path, rows: &[BinRow], metadata: &[(String, String)]) -> cra
         f(&|r| r.y_hi),
         u(&|r| r.n),
         u(&|r| r.failures),
+        u(&|r| r.numerical_failures),
         f(&|r| r.p_failure()),
-        f(&|r| interval::wilson(r.failures, r.n, ALPHA).0),
-        f(&|r| interval::wilson(r.failures, r.n, ALPHA).1),
-        f(&|r| interval::clopper_pearson(r.failures, r.n, ALPHA).0),
-        f(&|r| interval::clopper_pearson(r.failures, r.n, ALPHA).1),
-        f(&|r| 1.0 - interval::clopper_pearson_upper(r.failures, r.n, ALPHA)),
+        f(&|r| r.interval(interval::wilson).0),
+        f(&|r| r.interval(interval::wilson).1),
+        f(&|r| r.interval(interval::clopper_pearson).0),
+        f(&|r| r.interval(interval::clopper_pearson).1),
+        f(&|r| r.p_safe_lower_95()),
     ];
     for m in Outcome::FAILURES {
         cols.push(u(&|r| r.per_mode[m]));

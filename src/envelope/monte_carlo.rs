@@ -2,7 +2,7 @@
 //! of each x-bin column of failure probabilities, and where it crosses each
 //! level, with a band from the same fit of the Wilson bounds.
 
-use super::{boundary, BinRow, Definition, ALPHA};
+use super::{boundary, BinRow, Definition};
 use crate::stats::interval;
 use crate::stats::isotonic::isotonic;
 
@@ -47,13 +47,13 @@ pub fn monte_carlo_boundaries(rows: &[BinRow], defs: &[Definition]) -> Vec<bound
             let (p, pooled) = isotonic(&col.iter().map(|r| r.p_failure()).collect::<Vec<_>>(), &w);
             let (hi_p, _) = isotonic(
                 &col.iter()
-                    .map(|r| interval::wilson(r.failures, r.n, ALPHA).1)
+                    .map(|r| r.interval(interval::wilson).1)
                     .collect::<Vec<_>>(),
                 &w,
             );
             let (lo_p, _) = isotonic(
                 &col.iter()
-                    .map(|r| interval::wilson(r.failures, r.n, ALPHA).0)
+                    .map(|r| r.interval(interval::wilson).0)
                     .collect::<Vec<_>>(),
                 &w,
             );
@@ -85,9 +85,9 @@ pub fn monte_carlo_boundaries(rows: &[BinRow], defs: &[Definition]) -> Vec<bound
                     non_monotonic: pooled,
                     fails_at_min: cross == Err(true),
                     safe_at_max: cross == Err(false),
-                    // Counted by sweeps and adaptive designs; an envelope's
-                    // bins do not count them yet.
-                    numerical_failures: 0,
+                    // The column's landings with no verdict (its bins'
+                    // band already counts them failed on its safe side).
+                    numerical_failures: col.iter().map(|r| r.numerical_failures).sum(),
                     near_numerical_failure: false,
                     criterion: d.criterion,
                 });

@@ -95,7 +95,7 @@ pub fn finish(
     if stopped() {
         return Ok(None);
     }
-    let summary = report(dir, &plan.name(), &agg)?;
+    let summary = report(dir, &plan.name(), &agg, &points)?;
     if !progress.is_done(Phase::Report) {
         crate::io::fault::point("report");
         let mut files = vec![summary::write(dir, &summary)?];
@@ -151,10 +151,15 @@ pub fn page(
 }
 
 /// The summary of the finished landings in `dir` (outcome counts from the
-/// manifest `agg` verified).
-pub fn report(dir: &Path, name: &str, agg: &Aggregate) -> crate::Result<summary::Summary> {
+/// manifest `agg` verified) and of its sweeps' `points`.
+pub fn report(
+    dir: &Path,
+    name: &str,
+    agg: &Aggregate,
+    points: &[Point],
+) -> crate::Result<summary::Summary> {
     let outcomes = serde_json::from_value(agg.manifest["counts"].clone()).unwrap_or_default();
-    summary::build(name, dir, agg, outcomes, super::worst::WORST)
+    summary::build(name, dir, agg, points, outcomes, super::worst::WORST)
 }
 
 /// Every phase done: the manifest lists the run's files, and the progress

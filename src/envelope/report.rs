@@ -265,6 +265,22 @@ fn section_outcomes(h: &mut String, summary: &Summary) {
         }
         h.push_str("</table>");
     }
+    if !summary.sweep_numerical_failures.is_empty() {
+        h.push_str("<p>Boundary points whose landings failed numerically (no verdict on their criterion: each curve brackets between decided landings only):</p><table><tr><th>boundary</th><th>x</th><th>series</th><th>numerical failures</th><th>crossing next to one</th></tr>");
+        for f in &summary.sweep_numerical_failures {
+            let _ = write!(
+                h,
+                "<tr><td>{}</td><td>{} = {}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td></tr>",
+                esc(&f.boundary),
+                esc(&f.x),
+                f.x_value,
+                if f.series_value.is_nan() { String::new() } else { f.series_value.to_string() },
+                f.numerical_failures,
+                if f.near_numerical_failure { "yes" } else { "no" }
+            );
+        }
+        h.push_str("</table>");
+    }
 }
 
 /// The page's the drivers of each mode as a tornado.
@@ -349,12 +365,13 @@ fn section_worst(h: &mut String, summary: &Summary) {
 /// The page's the `[requirements]` verdicts.
 fn section_requirements(h: &mut String, summary: &Summary) {
     if !summary.requirements.is_empty() {
-        h.push_str("<section><h2>Requirements</h2><table><tr><th>requirement</th><th>required</th><th>achieved</th><th>verdict</th></tr>");
+        h.push_str("<section><h2>Requirements</h2><p>A mode's requirement is met only with its numerical failures (no verdict on the mode) counted as failing it.</p><table><tr><th>requirement</th><th>required</th><th>achieved</th><th>numerical failures</th><th>verdict</th></tr>");
         for r in &summary.requirements {
             let verdict = if r.met { "met" } else { "<b>NOT MET</b>" };
             let numbers = [
                 format!("{:.6}", r.required),
                 format!("{:.6}", r.achieved),
+                r.numerical_failures.to_string(),
                 verdict.to_string(),
             ];
             row(h, &r.key, &numbers);

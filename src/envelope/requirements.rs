@@ -27,6 +27,11 @@ pub struct Verdict {
     pub required: f64,
     /// What the campaign showed.
     pub achieved: f64,
+    /// Landings with no verdict on the requirement's mode (numerical
+    /// failures; 0 for P(safe), where they are failures and
+    /// `numerical_failure`'s own bound): `met` holds only with them counted
+    /// as failures of the mode.
+    pub numerical_failures: u64,
     /// Whether it is met.
     pub met: bool,
 }
@@ -82,20 +87,30 @@ pub fn judge(requirements: &[Requirement], overall: &BinRow) -> Vec<Verdict> {
                     key: "requirements.p_safe_lower_95_min".into(),
                     required: *min,
                     achieved: bound,
+                    numerical_failures: 0,
                     met: bound >= *min,
                 }
             }
             Requirement::MaxFailureProbability(m, max) => {
-                let p = if overall.n == 0 {
-                    f64::NAN
-                } else {
-                    overall.per_mode[*m] as f64 / overall.n as f64
+                let undecided = match m {
+                    Outcome::NumericalFailure => 0,
+                    _ => overall.per_mode[Outcome::NumericalFailure],
                 };
+                let fraction = |k: u64| {
+                    if overall.n == 0 {
+                        f64::NAN
+                    } else {
+                        k as f64 / overall.n as f64
+                    }
+                };
+                let flagged = overall.per_mode[*m];
                 Verdict {
                     key: format!("requirements.max_failure_probability.{}", m.name()),
                     required: *max,
-                    achieved: p,
-                    met: p <= *max,
+                    achieved: fraction(flagged),
+                    numerical_failures: undecided,
+                    // Whatever the undecided landings would have shown.
+                    met: fraction(flagged + undecided) <= *max,
                 }
             }
         })
@@ -133,6 +148,16 @@ mod tests {
         // 5 tip-overs in 100 fail both.
         let v = judge(&req, &overall(100, 5, 5));
         assert!(v.iter().all(|v| !v.met), "{v:?}");
+        // No tip-over in 1000, but 20 landings that failed numerically
+        // could have been tip-overs: the mode's requirement is not met.
+        let mut row = overall(1000, 20, 0);
+        row.per_mode[Outcome::NumericalFailure] = 20;
+        let v = judge(&req, &row);
+        assert_eq!((v[1].achieved, v[1].numerical_failures), (0.0, 20));
+        assert!(!v[1].met, "{v:?}");
+        row.per_mode[Outcome::NumericalFailure] = 5;
+        let v = judge(&req, &row);
+        assert!(v[1].met, "{v:?}");
         raw.max_failure_probability.insert("wobble".into(), 0.1);
         assert_eq!(
             parse(&raw).unwrap_err().key,

@@ -47,6 +47,19 @@ impl Runs {
         }
     }
 
+    /// The verdict of row `i` on `criterion`: `None` for a numerical
+    /// failure judged on one mode (as [`Criterion::verdict`]).
+    pub fn verdict(&self, i: usize, criterion: &Criterion) -> Option<bool> {
+        match criterion {
+            Criterion::Mode(m)
+                if *m != Outcome::NumericalFailure && self.modes[Outcome::NumericalFailure][i] =>
+            {
+                None
+            }
+            _ => Some(self.fails(i, criterion)),
+        }
+    }
+
     /// Whether row `i` could not show `criterion` (it is censored): another
     /// mode that ends the run ([`Outcome::terminal`]: a tip-over, a body
     /// contact, a numerical failure) stopped it with this mode not flagged.

@@ -106,6 +106,9 @@ pub struct RequirementVerdict {
     pub required: f64,
     /// Achieved value.
     pub achieved: f64,
+    /// Landings with no verdict on the requirement's mode (numerical
+    /// failures), counted as failures of it for `met`.
+    pub numerical_failures: u64,
     /// Met.
     pub met: bool,
 }
@@ -143,6 +146,44 @@ pub struct Summary {
     pub requirements: Vec<RequirementVerdict>,
     /// The numerical failures per `failure_stage`, with what to do.
     pub numerical_failures: std::collections::BTreeMap<String, NumericalFailures>,
+    /// The boundary points whose landings met numerical failures: where
+    /// in the sweeps they were (their curves bracket around them).
+    pub sweep_numerical_failures: Vec<SweepFailures>,
+}
+
+/// A boundary point whose landings met numerical failures.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepFailures {
+    /// `boundary` of the point.
+    pub boundary: String,
+    /// Its x column and value.
+    pub x: String,
+    /// X value.
+    pub x_value: f64,
+    /// Its series value (NaN without a series).
+    pub series_value: f64,
+    /// Its landings with no verdict.
+    pub numerical_failures: u64,
+    /// Whether its crossing lies next to one (could not be narrowed).
+    pub near_numerical_failure: bool,
+}
+
+impl SweepFailures {
+    /// The points of `points` that met numerical failures.
+    pub fn of(points: &[super::boundary::Point]) -> Vec<SweepFailures> {
+        points
+            .iter()
+            .filter(|p| p.numerical_failures > 0 || p.near_numerical_failure)
+            .map(|p| SweepFailures {
+                boundary: p.boundary.clone(),
+                x: p.x.clone(),
+                x_value: p.x_value,
+                series_value: p.series_value,
+                numerical_failures: p.numerical_failures,
+                near_numerical_failure: p.near_numerical_failure,
+            })
+            .collect()
+    }
 }
 
 /// The numerical failures of one `failure_stage`.
@@ -162,6 +203,7 @@ pub fn build(
     name: &str,
     dir: &Path,
     agg: &Aggregate,
+    points: &[super::boundary::Point],
     outcomes: std::collections::BTreeMap<String, u64>,
     worst_per_mode: usize,
 ) -> crate::Result<Summary> {
@@ -227,12 +269,14 @@ pub fn build(
                 (stage.clone(), failures)
             })
             .collect(),
+        sweep_numerical_failures: SweepFailures::of(points),
         requirements: judge(&requirements, overall)
             .into_iter()
             .map(|v| RequirementVerdict {
                 key: v.key,
                 required: v.required,
                 achieved: v.achieved,
+                numerical_failures: v.numerical_failures,
                 met: v.met,
             })
             .collect(),

@@ -32,6 +32,7 @@
 /// steps falls short of it by round-off.
 const RECORD_TIME_SLACK_S: f64 = 1e-12;
 
+pub mod fault;
 mod friction;
 mod internal_forces;
 pub mod interrupt;
@@ -92,7 +93,11 @@ pub fn run(
     let mut steps = 0;
     let mut next_record = 0.0;
     let mut interrupted = false;
-    while steps < max_steps {
+    let forced = fault::diverges(model.touchdown.horizontal_velocity_mps);
+    if forced {
+        mon.numerical_failure(FailureStage::Integrate, s.t);
+    }
+    while !forced && steps < max_steps {
         if steps % interrupt::CHECK_STEPS == 0 && interrupt::raised() {
             interrupted = true;
             break;

@@ -323,7 +323,11 @@ impl Criterion {
     /// that did not end).
     pub fn verdict(&self, r: &LandingResult) -> Option<bool> {
         match self {
-            Criterion::Mode(_) if r.outcome == Outcome::NumericalFailure => None,
+            Criterion::Mode(m)
+                if *m != Outcome::NumericalFailure && r.outcome == Outcome::NumericalFailure =>
+            {
+                None
+            }
             _ => Some(self.fails(r)),
         }
     }
