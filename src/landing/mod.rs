@@ -36,6 +36,7 @@ pub mod fault;
 mod friction;
 mod internal_forces;
 pub mod interrupt;
+pub mod joint;
 pub mod monitor;
 pub mod outcome;
 mod pad_step;

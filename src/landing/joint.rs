@@ -1,0 +1,864 @@
+//! The step's joint solve of pad contact and strut friction (issue 40):
+//! one convex problem over the body's and the free pads' end-of-step
+//! velocities, with a unique solution and a convergence guarantee.
+//!
+//! **Formulation.** With `u = (v, ω, v_p1, …)` the body's velocity and
+//! angular velocity and each free pad's velocity, `M` the step's mass
+//! matrix (the body's mass and world inertia; each pad's step matrix
+//! `A = m I + dt Σ κ g gᵀ`, its struts' implicit slopes included) and `u*`
+//! the velocities every other load gives, the step's velocities minimise
+//!
+//! `ℓ(u) = ½ (u − u*)ᵀ M (u − u*) + Σ_rows ℓ_r(J_r u)`,
+//!
+//! whose optimality condition `M (u − u*) = Σ J_rᵀ γ_r(J_r u)` is the
+//! momentum balance with each row's impulse `γ_r = −ℓ_r′`. The rows:
+//!
+//! * a strut's Coulomb friction on its stroke rate `ṡ = J u + ṡ_modes`:
+//!   `γ = −clamp(ṡ / R, −F dt, F dt)`, the Moreau envelope (a Huber cost)
+//!   of `F dt |ṡ|`: a strut slides at its friction `F` against its stroke,
+//!   or holds with `|γ| < F dt` and creeps at `ṡ = −R γ`, at most
+//!   `R F dt`;
+//! * a pad's normal contact on its normal velocity `vₙ`: on rigid ground
+//!   the unilateral row `γₙ = max(0, −(vₙ − v̂ₙ) / R)` (`v̂ₙ` the velocity
+//!   that ends the step at the surface); on soil the soil law's impulse
+//!   over the step at the end-of-step velocity, `γₙ(vₙ) ≥ 0`,
+//!   non-increasing in `vₙ` (deeper and faster into the soil, more load),
+//!   whose cost `∫ γₙ` is convex with no regularisation at all;
+//! * a pad's ground friction on its slip `w = v_t − v̂_t` (`v̂_t` the stick
+//!   target: back to its anchor on plane ground): the disk of radius
+//!   `b = μ γₙ + P dt` (passive resistance `P`) with the same Huber cost.
+//!
+//! `M ≻ 0` and every row cost is convex and C¹ with a bounded, piecewise
+//! continuous Hessian, so `ℓ` is strictly convex: the velocities are
+//! unique, and with `R > 0` so are the impulses (they are functions of
+//! the velocities). **Selection rule**: the limit of vanishing compliance,
+//! approximated at the near-rigid `R = ε w` of each rigid row, `w` its
+//! diagonal Delassus entry (its velocity change per unit impulse) and
+//! [`RIGID_FRACTION`] `ε = 1e-6`: a held strut or a stuck pad creeps at
+//! `ε` times the velocity change its impulse makes over the step (a
+//! parked lander's `g dt` gives nanometres per second; an impact's
+//! metres per second, micrometres per second for that one step).
+//! On an indeterminate support (four held legs) this picks, among the
+//! rigid model's impulses, the one of least `Σ R γ²`.
+//!
+//! **Solver.** Newton's method on `ℓ`, each direction from the Schur
+//! complement of the pads' 3×3 blocks onto the body's 6×6 (rows couple
+//! the body with one pad only), and a line search to the root of the
+//! directional derivative (exact to [`LINE_SEARCH_CURVATURE`], the strong
+//! Wolfe condition): on a strictly convex C¹ function with Lipschitz
+//! gradient this converges globally, and on a piecewise quadratic one it
+//! ends in finitely many steps once the rows' regimes are found. It stops
+//! when the momentum balance holds to [`TOLERANCE_MPS`] (the velocity the
+//! unbalanced impulse would give the body or any pad alone);
+//! past [`MAX_ITERATIONS`] the solve has failed (an honest
+//! `numerical_failure`).
+//!
+//! The Coulomb cone bound `b = μ γₙ` makes the friction depend on the
+//! normal impulse, which no convex cost reproduces exactly (the convex
+//! cone of Anitescu lifts a sliding pad off the ground). The solve takes
+//! `b` from the normal impulse of the previous solve (Tresca friction, a
+//! convex problem) and repeats until the bounds move by less than
+//! [`BOUND_TOLERANCE`] of themselves ([`MAX_BOUND_ROUNDS`] at most), each
+//! solve warm-started from the last.
+
+use nalgebra::{Matrix3, Matrix6, SMatrix, Vector2, Vector3, Vector6};
+
+use crate::model::MAX_LEGS;
+
+/// Near-rigid compliance of a rigid row, as a fraction of its diagonal
+/// Delassus entry: a held row creeps at this fraction of the velocity
+/// change its impulse makes over the step.
+pub const RIGID_FRACTION: f64 = 1e-6;
+
+/// The solve's one tolerance: the momentum balance's residual, as the
+/// largest velocity the unbalanced impulse would give the body or a pad,
+/// m/s (a thousandth of the 1e-6 m/s a held strut may creep).
+pub const TOLERANCE_MPS: f64 = 1e-9;
+
+/// Most Newton iterations of one stage of the continuation.
+pub const MAX_ITERATIONS: usize = 60;
+
+/// Newton iterations on the near-rigid rows before the continuation takes
+/// over (a warm start near the solution needs a few).
+const DIRECT_ITERATIONS: usize = 12;
+
+/// The line search stops where the directional derivative is at most this
+/// fraction of its start (the strong Wolfe curvature condition).
+pub const LINE_SEARCH_CURVATURE: f64 = 0.1;
+
+/// Most evaluations of one line search.
+const LINE_SEARCH_STEPS: usize = 40;
+
+/// Factor between the compliances of two stages of the continuation.
+pub const CONTINUATION: f64 = 10.0;
+
+/// Stages of the continuation above the near-rigid compliance.
+const CONTINUATION_STAGES: i32 = 4;
+
+/// Relative change of the friction bounds at which the Tresca rounds stop.
+pub const BOUND_TOLERANCE: f64 = 1e-9;
+
+/// Most Tresca rounds (solves with updated friction bounds).
+pub const MAX_BOUND_ROUNDS: usize = 30;
+
+/// A strut friction row: its stroke rate `ṡ = j_pad·v_p + j_vel·v +
+/// j_omega·ω + offset` and its friction bound `F dt`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StrutRow {
+    /// Stroke rate per unit pad velocity.
+    pub j_pad: Vector3<f64>,
+    /// Stroke rate per unit body velocity.
+    pub j_vel: Vector3<f64>,
+    /// Stroke rate per unit body angular velocity, m.
+    pub j_omega: Vector3<f64>,
+    /// What the modes add to the stroke rate, m/s.
+    pub offset: f64,
+    /// The friction impulse's bound `F dt`, N·s (0: no row).
+    pub bound: f64,
+    /// Its diagonal Delassus entry `w`, s/kg (set by [`Problem::prepare`]):
+    /// its compliance is `R = ε w`.
+    pub compliance: f64,
+}
+
+/// The normal law of a pad's contact.
+#[derive(Clone, Copy)]
+pub enum Normal<'a> {
+    /// No ground under the pad this step.
+    None,
+    /// Rigid ground: the velocity that ends the step at the surface, m/s.
+    Rigid {
+        /// `v̂ₙ`, m/s.
+        target: f64,
+    },
+    /// A soil law: the normal impulse over the step and its slope in the
+    /// end-of-step normal velocity, `(γₙ, dγₙ/dvₙ ≤ 0)`, N·s and kg.
+    Law(&'a dyn Fn(f64) -> (f64, f64)),
+}
+
+/// A pad's ground contact.
+#[derive(Clone, Copy)]
+pub struct Contact<'a> {
+    /// Ground normal (world).
+    pub n: Vector3<f64>,
+    /// Ground tangents (world).
+    pub t: [Vector3<f64>; 2],
+    /// The normal law.
+    pub normal: Normal<'a>,
+    /// Friction coefficient.
+    pub mu: f64,
+    /// The passive resistance's impulse over the step, N·s.
+    pub passive: f64,
+    /// The stick target: the in-plane velocity that keeps the pad at its
+    /// anchor, m/s.
+    pub target_t: Vector2<f64>,
+    /// Normal diagonal Delassus entry, s/kg (set by [`Problem::prepare`]):
+    /// the rigid normal's compliance is `ε` times it.
+    pub compliance_n: f64,
+    /// Tangential diagonal Delassus entry (mean of the two axes), s/kg:
+    /// the friction's compliance is `ε` times it.
+    pub compliance_t: f64,
+    /// The friction bound of this round, N·s.
+    pub bound: f64,
+}
+
+impl Default for Contact<'_> {
+    fn default() -> Self {
+        Contact {
+            n: Vector3::z(),
+            t: [Vector3::x(), Vector3::y()],
+            normal: Normal::None,
+            mu: 0.0,
+            passive: 0.0,
+            target_t: Vector2::zeros(),
+            compliance_n: 0.0,
+            compliance_t: 0.0,
+            bound: 0.0,
+        }
+    }
+}
+
+/// One free pad's block.
+#[derive(Clone, Copy)]
+pub struct PadBlock<'a> {
+    /// Whether the pad is free this step (else the rest is ignored).
+    pub active: bool,
+    /// Its step matrix `A`, kg.
+    pub mass: Matrix3<f64>,
+    /// Its velocity without ground or friction impulses, m/s.
+    pub free: Vector3<f64>,
+    /// Its struts' friction rows (main, drag, drag).
+    pub struts: [StrutRow; 3],
+    /// Its ground contact.
+    pub contact: Contact<'a>,
+}
+
+impl Default for PadBlock<'_> {
+    fn default() -> Self {
+        PadBlock {
+            active: false,
+            mass: Matrix3::identity(),
+            free: Vector3::zeros(),
+            struts: [StrutRow::default(); 3],
+            contact: Contact::default(),
+        }
+    }
+}
+
+/// The step's problem and, after [`Problem::solve`], its solution.
+#[derive(Clone, Copy)]
+pub struct Problem<'a> {
+    /// Body mass, kg.
+    pub body_mass: f64,
+    /// Body world inertia about the c.g., kg·m².
+    pub body_inertia: Matrix3<f64>,
+    /// Body velocity and angular velocity without the rows' impulses.
+    pub body_free: Vector6<f64>,
+    /// The pads.
+    pub pads: [PadBlock<'a>; MAX_LEGS],
+    /// Solution: body velocity and angular velocity.
+    pub body: Vector6<f64>,
+    /// Solution: pad velocities.
+    pub pad_vel: [Vector3<f64>; MAX_LEGS],
+    /// The compliance fraction `ε` of the solve under way.
+    eps: f64,
+}
+
+/// The rows' impulses at a solution.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Impulses {
+    /// Each strut's friction impulse, N·s, along its stroke rate's
+    /// gradient (compression positive when the stroke rate is compression).
+    pub strut: [[f64; 3]; MAX_LEGS],
+    /// Each pad's ground impulse (world), N·s.
+    pub ground: [Vector3<f64>; MAX_LEGS],
+}
+
+/// How a solve went.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Report {
+    /// Newton iterations over all rounds.
+    pub iterations: usize,
+    /// Tresca rounds.
+    pub rounds: usize,
+    /// The momentum balance's residual at the end, m/s ([`TOLERANCE_MPS`]).
+    pub residual_mps: f64,
+}
+
+/// Why a solve failed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Failure {
+    /// Newton did not reach [`TOLERANCE_MPS`] in [`MAX_ITERATIONS`].
+    Newton,
+    /// The friction bounds did not settle in [`MAX_BOUND_ROUNDS`].
+    Bounds,
+    /// A block lost positive definiteness (non-finite input).
+    Singular,
+}
+
+/// Huber cost's impulse and curvature for a scalar row: `γ = −clamp(v/R,
+/// −b, b)`, `G = −dγ/dv`.
+fn huber(v: f64, compliance: f64, bound: f64) -> (f64, f64) {
+    let y = -v / compliance;
+    if y.abs() <= bound {
+        (y, 1.0 / compliance)
+    } else {
+        (bound.copysign(y), 0.0)
+    }
+}
+
+/// The disk's impulse and curvature for a slip `w`: `γ = −P_b(w/R)`.
+fn huber_disk(w: Vector2<f64>, compliance: f64, bound: f64) -> (Vector2<f64>, SMatrix<f64, 2, 2>) {
+    let y = -w / compliance;
+    let norm = y.norm();
+    if norm <= bound {
+        (y, SMatrix::<f64, 2, 2>::identity() / compliance)
+    } else {
+        let dir = y / norm;
+        let wn = w.norm();
+        let g = (SMatrix::<f64, 2, 2>::identity() - dir * dir.transpose()) * (bound / wn);
+        (dir * bound, g)
+    }
+}
+
+/// What one evaluation gives: the gradient blocks and (optionally) the
+/// Hessian blocks.
+struct Eval {
+    grad_b: Vector6<f64>,
+    grad_p: [Vector3<f64>; MAX_LEGS],
+    h_bb: Matrix6<f64>,
+    h_bp: [SMatrix<f64, 6, 3>; MAX_LEGS],
+    h_pp: [Matrix3<f64>; MAX_LEGS],
+}
+
+impl<'a> Problem<'a> {
+    /// An empty problem for a body.
+    pub fn new(body_mass: f64, body_inertia: Matrix3<f64>, body_free: Vector6<f64>) -> Self {
+        Problem {
+            body_mass,
+            body_inertia,
+            body_free,
+            pads: [PadBlock::default(); MAX_LEGS],
+            body: body_free,
+            pad_vel: [Vector3::zeros(); MAX_LEGS],
+            eps: RIGID_FRACTION,
+        }
+    }
+
+    /// The body's mass matrix.
+    fn body_matrix(&self) -> Matrix6<f64> {
+        let mut m = Matrix6::zeros();
+        m.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Matrix3::identity() * self.body_mass));
+        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.body_inertia);
+        m
+    }
+
+    /// Each rigid row's near-rigid compliance from its diagonal Delassus
+    /// entry ([`RIGID_FRACTION`]).
+    pub fn prepare(&mut self) -> Result<(), Failure> {
+        let inv_mass = 1.0 / self.body_mass;
+        let inv_inertia = self.body_inertia.try_inverse().ok_or(Failure::Singular)?;
+        for p in self.pads.iter_mut().filter(|p| p.active) {
+            let w = p.mass.try_inverse().ok_or(Failure::Singular)?;
+            for r in p.struts.iter_mut().filter(|r| r.bound > 0.0) {
+                let delassus = r.j_pad.dot(&(w * r.j_pad))
+                    + r.j_vel.norm_squared() * inv_mass
+                    + r.j_omega.dot(&(inv_inertia * r.j_omega));
+                r.compliance = delassus;
+            }
+            let c = &mut p.contact;
+            let wn = c.n.dot(&(w * c.n));
+            let wt = 0.5 * (c.t[0].dot(&(w * c.t[0])) + c.t[1].dot(&(w * c.t[1])));
+            c.compliance_n = wn;
+            c.compliance_t = wt;
+        }
+        Ok(())
+    }
+
+    /// Start the solution from `body` and `pads` (a warm start) or, with
+    /// `None`, from the free velocities.
+    pub fn start(&mut self, warm: Option<(Vector6<f64>, [Vector3<f64>; MAX_LEGS])>) {
+        match warm {
+            Some((b, p)) => {
+                self.body = b;
+                self.pad_vel = p;
+            }
+            None => {
+                self.body = self.body_free;
+                for (v, p) in self.pad_vel.iter_mut().zip(&self.pads) {
+                    *v = p.free;
+                }
+            }
+        }
+    }
+
+    /// A strut row's stroke rate at `(body, pad)`.
+    fn stroke_rate(r: &StrutRow, body: &Vector6<f64>, pad: &Vector3<f64>) -> f64 {
+        r.j_pad.dot(pad)
+            + r.j_vel.dot(&body.fixed_rows::<3>(0).into_owned())
+            + r.j_omega.dot(&body.fixed_rows::<3>(3).into_owned())
+            + r.offset
+    }
+
+    /// The impulses at `(body, pads)`.
+    fn impulses_at(&self, body: &Vector6<f64>, pads: &[Vector3<f64>; MAX_LEGS]) -> Impulses {
+        let mut out = Impulses::default();
+        for (i, p) in self.pads.iter().enumerate().filter(|(_, p)| p.active) {
+            for (j, r) in p.struts.iter().enumerate().filter(|(_, r)| r.bound > 0.0) {
+                out.strut[i][j] = huber(
+                    Self::stroke_rate(r, body, &pads[i]),
+                    self.eps * r.compliance,
+                    r.bound,
+                )
+                .0;
+            }
+            let c = &p.contact;
+            let v = pads[i];
+            let normal = match c.normal {
+                Normal::None => continue,
+                Normal::Rigid { target } => {
+                    (-(c.n.dot(&v) - target) / (self.eps * c.compliance_n)).max(0.0)
+                }
+                Normal::Law(law) => law(c.n.dot(&v)).0.max(0.0),
+            };
+            let w = Vector2::new(c.t[0].dot(&v), c.t[1].dot(&v)) - c.target_t;
+            let (gt, _) = huber_disk(w, self.eps * c.compliance_t, c.bound);
+            out.ground[i] = c.n * normal + c.t[0] * gt.x + c.t[1] * gt.y;
+        }
+        out
+    }
+
+    /// The gradient (and with `hessian` the Hessian blocks) of `ℓ` at
+    /// `(body, pads)`.
+    fn evaluate(
+        &self,
+        body: &Vector6<f64>,
+        pads: &[Vector3<f64>; MAX_LEGS],
+        hessian: bool,
+    ) -> Eval {
+        let mb = self.body_matrix();
+        let mut e = Eval {
+            grad_b: mb * (body - self.body_free),
+            grad_p: [Vector3::zeros(); MAX_LEGS],
+            h_bb: if hessian { mb } else { Matrix6::zeros() },
+            h_bp: [SMatrix::<f64, 6, 3>::zeros(); MAX_LEGS],
+            h_pp: [Matrix3::zeros(); MAX_LEGS],
+        };
+        for (i, p) in self.pads.iter().enumerate().filter(|(_, p)| p.active) {
+            let v = pads[i];
+            e.grad_p[i] = p.mass * (v - p.free);
+            if hessian {
+                e.h_pp[i] = p.mass;
+            }
+            for r in p.struts.iter().filter(|r| r.bound > 0.0) {
+                let (g, curv) = huber(
+                    Self::stroke_rate(r, body, &v),
+                    self.eps * r.compliance,
+                    r.bound,
+                );
+                let jb = Vector6::new(
+                    r.j_vel.x,
+                    r.j_vel.y,
+                    r.j_vel.z,
+                    r.j_omega.x,
+                    r.j_omega.y,
+                    r.j_omega.z,
+                );
+                e.grad_b -= jb * g;
+                e.grad_p[i] -= r.j_pad * g;
+                if hessian && curv > 0.0 {
+                    e.h_bb += jb * jb.transpose() * curv;
+                    e.h_bp[i] += jb * r.j_pad.transpose() * curv;
+                    e.h_pp[i] += r.j_pad * r.j_pad.transpose() * curv;
+                }
+            }
+            let c = &p.contact;
+            let (gn, curv_n) = match c.normal {
+                Normal::None => continue,
+                Normal::Rigid { target } => {
+                    let r = self.eps * c.compliance_n;
+                    let y = -(c.n.dot(&v) - target) / r;
+                    if y > 0.0 {
+                        (y, 1.0 / r)
+                    } else {
+                        (0.0, 0.0)
+                    }
+                }
+                Normal::Law(law) => {
+                    let (g, slope) = law(c.n.dot(&v));
+                    if g > 0.0 {
+                        (g, (-slope).max(0.0))
+                    } else {
+                        (0.0, 0.0)
+                    }
+                }
+            };
+            e.grad_p[i] -= c.n * gn;
+            if hessian && curv_n > 0.0 {
+                e.h_pp[i] += c.n * c.n.transpose() * curv_n;
+            }
+            if c.bound > 0.0 {
+                let w = Vector2::new(c.t[0].dot(&v), c.t[1].dot(&v)) - c.target_t;
+                let (gt, g2) = huber_disk(w, self.eps * c.compliance_t, c.bound);
+                let t = SMatrix::<f64, 3, 2>::from_columns(&c.t);
+                e.grad_p[i] -= t * gt;
+                if hessian {
+                    e.h_pp[i] += t * g2 * t.transpose();
+                }
+            }
+        }
+        e
+    }
+
+    /// The Newton direction from the Hessian blocks (Schur complement of
+    /// the pads onto the body).
+    fn direction(&self, e: &Eval) -> Result<(Vector6<f64>, [Vector3<f64>; MAX_LEGS]), Failure> {
+        let mut s = e.h_bb;
+        let mut rhs = -e.grad_b;
+        let mut inv = [Matrix3::zeros(); MAX_LEGS];
+        for (i, p) in self.pads.iter().enumerate() {
+            if !p.active {
+                continue;
+            }
+            inv[i] = e.h_pp[i].cholesky().ok_or(Failure::Singular)?.inverse();
+            let k = e.h_bp[i] * inv[i];
+            s -= k * e.h_bp[i].transpose();
+            rhs += k * e.grad_p[i];
+        }
+        let db = s.cholesky().ok_or(Failure::Singular)?.solve(&rhs);
+        let mut dp = [Vector3::zeros(); MAX_LEGS];
+        for (i, p) in self.pads.iter().enumerate() {
+            if p.active {
+                dp[i] = inv[i] * (-e.grad_p[i] - e.h_bp[i].transpose() * db);
+            }
+        }
+        Ok((db, dp))
+    }
+
+    /// The momentum balance's residual in velocity: the largest velocity
+    /// the unbalanced impulse `∇ℓ` would give the body or a pad alone,
+    /// `M⁻¹ ∇ℓ` block by block, m/s.
+    fn momentum_residual(&self, e: &Eval) -> Result<f64, Failure> {
+        let inv_inertia = self.body_inertia.try_inverse().ok_or(Failure::Singular)?;
+        let linear = e.grad_b.fixed_rows::<3>(0).into_owned() / self.body_mass;
+        let angular = inv_inertia * e.grad_b.fixed_rows::<3>(3).into_owned();
+        let mut worst = linear.amax().max(angular.amax());
+        for (i, p) in self.pads.iter().enumerate().filter(|(_, p)| p.active) {
+            let w = p.mass.try_inverse().ok_or(Failure::Singular)?;
+            worst = worst.max((w * e.grad_p[i]).amax());
+        }
+        if worst.is_finite() {
+            Ok(worst)
+        } else {
+            Err(Failure::Singular)
+        }
+    }
+
+    /// The directional derivative of `ℓ` along `d` at `u + α d`.
+    fn slope_along(&self, alpha: f64, d: &(Vector6<f64>, [Vector3<f64>; MAX_LEGS])) -> f64 {
+        let body = self.body + d.0 * alpha;
+        let mut pads = self.pad_vel;
+        for (v, dv) in pads.iter_mut().zip(&d.1) {
+            *v += dv * alpha;
+        }
+        let e = self.evaluate(&body, &pads, false);
+        let mut s = e.grad_b.dot(&d.0);
+        for (i, p) in self.pads.iter().enumerate() {
+            if p.active {
+                s += e.grad_p[i].dot(&d.1[i]);
+            }
+        }
+        s
+    }
+
+    /// The line search: the step `α` at which the directional derivative
+    /// has fallen to [`LINE_SEARCH_CURVATURE`] of its start (the full step
+    /// when it has not changed sign by then).
+    fn line_search(&self, d: &(Vector6<f64>, [Vector3<f64>; MAX_LEGS]), start: f64) -> f64 {
+        let at_one = self.slope_along(1.0, d);
+        if at_one <= 0.0 || at_one.abs() <= LINE_SEARCH_CURVATURE * start.abs() {
+            return 1.0;
+        }
+        // φ′ rises from `start < 0` to `at_one > 0`: its root by regula
+        // falsi (Illinois), the derivative monotone (ℓ convex).
+        let (mut lo, mut hi, mut f_lo, mut f_hi) = (0.0, 1.0, start, at_one);
+        let mut alpha = 1.0;
+        for _ in 0..LINE_SEARCH_STEPS {
+            alpha = lo - f_lo * (hi - lo) / (f_hi - f_lo);
+            let f = self.slope_along(alpha, d);
+            if f.abs() <= LINE_SEARCH_CURVATURE * start.abs() {
+                break;
+            }
+            if f < 0.0 {
+                (lo, f_lo) = (alpha, f);
+                f_hi *= 0.5;
+            } else {
+                (hi, f_hi) = (alpha, f);
+                f_lo *= 0.5;
+            }
+        }
+        alpha
+    }
+
+    /// Newton from the current solution with the bounds as they are.
+    fn newton(&mut self, report: &mut Report, iterations: usize) -> Result<(), Failure> {
+        for _ in 0..iterations {
+            let e = self.evaluate(&self.body, &self.pad_vel, true);
+            let residual = self.momentum_residual(&e)?;
+            report.residual_mps = residual;
+            if residual <= TOLERANCE_MPS {
+                return Ok(());
+            }
+            report.iterations += 1;
+            let d = self.direction(&e)?;
+            let mut start = e.grad_b.dot(&d.0);
+            for (i, p) in self.pads.iter().enumerate() {
+                if p.active {
+                    start += e.grad_p[i].dot(&d.1[i]);
+                }
+            }
+            let alpha = self.line_search(&d, start);
+            self.body += d.0 * alpha;
+            for (v, dv) in self.pad_vel.iter_mut().zip(&d.1) {
+                *v += dv * alpha;
+            }
+        }
+        Err(Failure::Newton)
+    }
+
+    /// Newton from a compliant start down to the near-rigid one: where the
+    /// warm start is far from the solution, Newton on the near-rigid rows
+    /// crosses one of their kinks at a time; on rows [`CONTINUATION`]
+    /// times more compliant it converges in a few steps, and each stage
+    /// starts the next within its quadratic reach.
+    fn continuation(&mut self, report: &mut Report) -> Result<(), Failure> {
+        let mut eps = RIGID_FRACTION * CONTINUATION.powi(CONTINUATION_STAGES);
+        for _ in 0..=CONTINUATION_STAGES {
+            self.eps = eps.max(RIGID_FRACTION);
+            self.newton(report, MAX_ITERATIONS)?;
+            eps /= CONTINUATION;
+        }
+        self.eps = RIGID_FRACTION;
+        Ok(())
+    }
+
+    /// Solve: Newton in Tresca rounds until the friction bounds `μ γₙ + P
+    /// dt` settle. Call [`Problem::prepare`] and [`Problem::start`] first;
+    /// the contacts' `bound` is their first round's (the warm start's
+    /// normal impulse).
+    pub fn solve(&mut self) -> Result<(Impulses, Report), Failure> {
+        let mut report = Report::default();
+        for round in 0..MAX_BOUND_ROUNDS {
+            report.rounds = round + 1;
+            self.eps = RIGID_FRACTION;
+            if self.newton(&mut report, DIRECT_ITERATIONS).is_err() {
+                self.continuation(&mut report)?;
+            }
+            let impulses = self.impulses_at(&self.body, &self.pad_vel);
+            let mut moved = false;
+            for (i, p) in self.pads.iter_mut().enumerate() {
+                let c = &mut p.contact;
+                if !p.active || matches!(c.normal, Normal::None) {
+                    continue;
+                }
+                let normal = c.n.dot(&impulses.ground[i]).max(0.0);
+                let bound = c.mu * normal + c.passive;
+                if (bound - c.bound).abs()
+                    > BOUND_TOLERANCE * bound.max(c.bound) + f64::MIN_POSITIVE
+                {
+                    moved = true;
+                }
+                c.bound = bound;
+            }
+            if !moved {
+                return Ok((impulses, report));
+            }
+        }
+        Err(Failure::Bounds)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DT: f64 = 1e-3;
+    const G: f64 = 9.81;
+
+    /// A heavy body (nearly immobile) with one pad on rigid ground: the pad
+    /// alone answers its contact.
+    fn pad_on_ground(mass: f64, free: Vector3<f64>, mu: f64) -> Problem<'static> {
+        let mut p = Problem::new(1e12, Matrix3::identity() * 1e12, Vector6::zeros());
+        p.pads[0] = PadBlock {
+            active: true,
+            mass: Matrix3::identity() * mass,
+            free,
+            struts: [StrutRow::default(); 3],
+            contact: Contact {
+                normal: Normal::Rigid { target: 0.0 },
+                mu,
+                ..Contact::default()
+            },
+        };
+        p.prepare().unwrap();
+        p.start(None);
+        p
+    }
+
+    /// A point mass pressed onto rigid ground with a tangential velocity:
+    /// the normal impulse stops its normal velocity, `γₙ = −m vₙ*`; it
+    /// sticks when `m |v_t*| ≤ μ γₙ`, else slides with `v_t = v_t* − μ γₙ
+    /// / m` (Coulomb exactly, no lift-off), at both sides of the threshold.
+    #[test]
+    fn a_point_mass_sticks_or_slides_on_coulomb_exactly() {
+        let (m, mu, vn) = (5.0, 0.5, -2.0);
+        for vt in [0.3, 0.9, 0.999, 1.001, 1.5, 4.0] {
+            let mut p = pad_on_ground(m, Vector3::new(vt, 0.0, vn), mu);
+            p.pads[0].contact.bound = 0.0;
+            let (imp, report) = p.solve().unwrap();
+            let gn = imp.ground[0].z;
+            assert!((gn + m * vn).abs() < 1e-6 * m * vn.abs(), "{gn}");
+            let v = p.pad_vel[0];
+            // The near-rigid rows give way by ε of the velocity they stop.
+            let give = 2.0 * RIGID_FRACTION;
+            assert!(v.z.abs() <= give * vn.abs(), "normal velocity {}", v.z);
+            let slide = vt - mu * gn / m;
+            if slide > 0.0 {
+                assert!(
+                    (v.x - slide).abs() < 1e-6,
+                    "vt {vt}: {} against {slide}",
+                    v.x
+                );
+            } else {
+                assert!(v.x.abs() <= give * vt, "vt {vt}: creep {}", v.x);
+            }
+            assert!(report.residual_mps <= TOLERANCE_MPS, "{report:?}");
+        }
+    }
+
+    /// A strut row's exact Coulomb friction on a body: held while the
+    /// impulse needed is within `F dt`, else sliding at `F`; a held row
+    /// creeps less than 1e-6 m/s.
+    #[test]
+    fn a_strut_holds_within_its_friction_and_slides_past_it() {
+        let m = 100.0;
+        let bound = 8000.0 * DT;
+        for v0 in [0.01, 0.05, 0.079, 0.081, 0.2, 1.0] {
+            let mut p = Problem::new(
+                m,
+                Matrix3::identity() * 10.0,
+                Vector6::new(0.0, 0.0, -v0, 0.0, 0.0, 0.0),
+            );
+            // A pad fixed to the ground (heavy, stuck) below the body; the
+            // strut's stroke rate is the body's downward speed.
+            p.pads[0] = PadBlock {
+                active: true,
+                mass: Matrix3::identity() * 1e9,
+                free: Vector3::zeros(),
+                struts: [
+                    StrutRow {
+                        j_pad: Vector3::new(0.0, 0.0, 1.0),
+                        j_vel: Vector3::new(0.0, 0.0, -1.0),
+                        bound,
+                        ..StrutRow::default()
+                    },
+                    StrutRow::default(),
+                    StrutRow::default(),
+                ],
+                contact: Contact::default(),
+            };
+            p.prepare().unwrap();
+            p.start(None);
+            let (imp, _) = p.solve().unwrap();
+            let v = p.body[2];
+            let slide = -(v0 - bound / m);
+            if m * v0 <= bound {
+                assert!(v.abs() <= 2.0 * RIGID_FRACTION * v0, "v0 {v0}: creep {v}");
+                assert!((imp.strut[0][0].abs() - m * v0).abs() < 1e-5 * m * v0);
+            } else {
+                assert!((v - slide).abs() < 1e-9, "v0 {v0}: {v} against {slide}");
+                assert!((imp.strut[0][0].abs() - bound).abs() < 1e-12);
+            }
+        }
+    }
+
+    /// A rigid body standing on four held legs (an indeterminate support:
+    /// twelve pad rows and four strut rows on a six-DOF body): the
+    /// velocities are unique, every held row creeps below 1e-6 m/s, and the
+    /// impulses are the same from any warm start.
+    #[test]
+    fn four_held_legs_give_one_answer_from_any_warm_start() {
+        let m = 600.0;
+        let inertia = Matrix3::from_diagonal(&Vector3::new(400.0, 400.0, 600.0));
+        let free = Vector6::new(0.0, 0.0, -G * DT, 0.0, 0.0, 0.0);
+        let build = || {
+            let mut p = Problem::new(m, inertia, free);
+            for (i, az) in [45.0f64, 135.0, 225.0, 315.0].iter().enumerate() {
+                let (s, c) = az.to_radians().sin_cos();
+                let r = Vector3::new(1.5 * c, 1.5 * s, -1.0);
+                // The strut along the leg from body point r0 to the pad.
+                let r0 = Vector3::new(0.8 * c, 0.8 * s, 0.25);
+                let axis = (r - r0).normalize();
+                p.pads[i] = PadBlock {
+                    active: true,
+                    mass: Matrix3::identity() * 5.0,
+                    free: Vector3::new(0.0, 0.0, -G * DT),
+                    struts: [
+                        StrutRow {
+                            // ṡ = axis·(v_body + ω×r0 − v_pad) (compression).
+                            j_pad: -axis,
+                            j_vel: axis,
+                            j_omega: r0.cross(&axis),
+                            bound: 8000.0 * DT,
+                            ..StrutRow::default()
+                        },
+                        StrutRow::default(),
+                        StrutRow::default(),
+                    ],
+                    contact: Contact {
+                        normal: Normal::Rigid { target: 0.0 },
+                        mu: 1.0,
+                        ..Contact::default()
+                    },
+                };
+            }
+            p.prepare().unwrap();
+            p
+        };
+        let mut answers = Vec::new();
+        for warm in 0..3 {
+            let mut p = build();
+            match warm {
+                0 => p.start(None),
+                w => {
+                    let b = Vector6::new(0.3 * w as f64, -0.2, 0.5, 0.1, -0.3, 0.2);
+                    let mut pads = [Vector3::zeros(); MAX_LEGS];
+                    for (k, v) in pads.iter_mut().enumerate().take(4) {
+                        *v = Vector3::new(0.1 * k as f64, -0.4, 0.7 * w as f64);
+                    }
+                    p.start(Some((b, pads)));
+                }
+            }
+            for pad in p.pads.iter_mut().take(4) {
+                pad.contact.bound = [0.0, 10.0, 0.1][warm];
+            }
+            let (imp, report) = p.solve().unwrap();
+            assert!(p.body.amax() < 1e-6, "body creeps {}", p.body);
+            for k in 0..4 {
+                assert!(
+                    p.pad_vel[k].amax() < 1e-6,
+                    "pad {k} creeps {}",
+                    p.pad_vel[k]
+                );
+            }
+            assert!(report.iterations < 200, "{report:?}");
+            answers.push(imp);
+        }
+        // The ground carries the weight but for what the held rows creep
+        // (below 1e-6 m/s, checked above).
+        let weight = (m + 20.0) * G * DT;
+        let total: f64 = answers[0].ground.iter().map(|g| g.z).sum();
+        assert!(
+            (total - weight).abs() < (m + 20.0) * 1e-6,
+            "{total} vs {weight}"
+        );
+        for a in &answers[1..] {
+            for k in 0..4 {
+                assert!((a.ground[k] - answers[0].ground[k]).norm() < 1e-6 * weight);
+                assert!((a.strut[k][0] - answers[0].strut[k][0]).abs() < 1e-6 * weight);
+            }
+        }
+        // Symmetric: each pad carries a quarter.
+        for k in 0..4 {
+            assert!((answers[0].ground[k].z - total / 4.0).abs() < 1e-9 * weight);
+        }
+    }
+
+    /// A soil law row needs no regularisation: a pad driven into a linear
+    /// soil `γₙ = dt k max(0, d₀ − dt vₙ)` ends where the momentum balance
+    /// `m (vₙ − vₙ*) = γₙ(vₙ)` holds (closed form).
+    #[test]
+    fn a_soil_law_row_meets_its_closed_form() {
+        let (m, k, d0, vs) = (5.0, 1e6, 0.01, -1.0);
+        let law = |vn: f64| {
+            let depth = d0 - DT * vn;
+            if depth > 0.0 {
+                (DT * k * depth, -DT * DT * k)
+            } else {
+                (0.0, 0.0)
+            }
+        };
+        let mut p = pad_on_ground(m, Vector3::new(0.0, 0.0, vs), 0.0);
+        p.pads[0].contact.normal = Normal::Law(&law);
+        p.prepare().unwrap();
+        p.start(None);
+        p.solve().unwrap();
+        // m (v − vs) = dt k (d0 − dt v)  ⇒  v = (m vs + dt k d0) / (m + dt² k).
+        let expect = (m * vs + DT * k * d0) / (m + DT * DT * k);
+        assert!(
+            (p.pad_vel[0].z - expect).abs() < 1e-9,
+            "{} vs {expect}",
+            p.pad_vel[0].z
+        );
+    }
+}
