@@ -13,6 +13,11 @@
 //! whose optimality condition `M (u − u*) = Σ J_rᵀ γ_r(J_r u)` is the
 //! momentum balance with each row's impulse `γ_r = −ℓ_r′`. The rows:
 //!
+//! * a strut's load law on its stroke rate (optional; else its implicit
+//!   slopes sit in the pad's block): the impulse `dt F(ṡ)` of its elastic
+//!   law at `s + dt ṡ` and its damping at `ṡ`, non-decreasing in `ṡ`, with
+//!   the convex cost `∫ dt F`: backward Euler at both ends of the strut,
+//!   exact, with no secant rounds;
 //! * a strut's Coulomb friction on its stroke rate `ṡ = J u + ṡ_modes`:
 //!   `γ = −clamp(ṡ / R, −F dt, F dt)`, the Moreau envelope (a Huber cost)
 //!   of `F dt |ṡ|`: a strut slides at its friction `F` against its stroke,
@@ -101,10 +106,18 @@ pub const BOUND_TOLERANCE: f64 = 1e-9;
 /// Most Tresca rounds (solves with updated friction bounds).
 pub const MAX_BOUND_ROUNDS: usize = 30;
 
-/// A strut friction row: its stroke rate `ṡ = j_pad·v_p + j_vel·v +
-/// j_omega·ω + offset` and its friction bound `F dt`.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct StrutRow {
+/// A strut's load law over the step: at the end-of-step stroke rate `ṡ`,
+/// the impulse of its load `dt F(ṡ)` (compression positive) and its slope
+/// `dt dF/dṡ ≥ 0`, N·s and kg. A strut whose load rises with its stroke
+/// rate (its elastic law at `s + dt ṡ` and its damping, each
+/// non-decreasing) has a convex cost `∫ dt F`, and the solve takes it
+/// exactly, with no linearisation.
+pub type StrutLoad<'a> = &'a dyn Fn(f64) -> (f64, f64);
+
+/// A strut row: its stroke rate `ṡ = j_pad·v_p + j_vel·v + j_omega·ω +
+/// offset`, its friction bound `F dt` and its load law, if any.
+#[derive(Clone, Copy, Default)]
+pub struct StrutRow<'a> {
     /// Stroke rate per unit pad velocity.
     pub j_pad: Vector3<f64>,
     /// Stroke rate per unit body velocity.
@@ -118,6 +131,15 @@ pub struct StrutRow {
     /// Its diagonal Delassus entry `w`, s/kg (set by [`Problem::prepare`]):
     /// its compliance is `R = ε w`.
     pub compliance: f64,
+    /// Its load law over the step (none: the load is in the pad's block).
+    pub load: Option<StrutLoad<'a>>,
+}
+
+impl StrutRow<'_> {
+    /// Whether the row takes part in the solve.
+    fn is_row(&self) -> bool {
+        self.bound > 0.0 || self.load.is_some()
+    }
 }
 
 /// The normal law of a pad's contact.
@@ -186,8 +208,8 @@ pub struct PadBlock<'a> {
     pub mass: Matrix3<f64>,
     /// Its velocity without ground or friction impulses, m/s.
     pub free: Vector3<f64>,
-    /// Its struts' friction rows (main, drag, drag).
-    pub struts: [StrutRow; 3],
+    /// Its struts' rows (main, drag, drag).
+    pub struts: [StrutRow<'a>; 3],
     /// Its ground contact.
     pub contact: Contact<'a>,
 }
@@ -229,6 +251,8 @@ pub struct Impulses {
     /// Each strut's friction impulse, N·s, along its stroke rate's
     /// gradient (compression positive when the stroke rate is compression).
     pub strut: [[f64; 3]; MAX_LEGS],
+    /// Each strut's load impulse `dt F(ṡ)` at the solution, N·s.
+    pub load: [[f64; 3]; MAX_LEGS],
     /// Each pad's ground impulse (world), N·s.
     pub ground: [Vector3<f64>; MAX_LEGS],
 }
@@ -364,13 +388,15 @@ impl<'a> Problem<'a> {
     fn impulses_at(&self, body: &Vector6<f64>, pads: &[Vector3<f64>; MAX_LEGS]) -> Impulses {
         let mut out = Impulses::default();
         for (i, p) in self.pads.iter().enumerate().filter(|(_, p)| p.active) {
-            for (j, r) in p.struts.iter().enumerate().filter(|(_, r)| r.bound > 0.0) {
-                out.strut[i][j] = huber(
-                    Self::stroke_rate(r, body, &pads[i]),
-                    self.eps * r.compliance,
-                    r.bound,
-                )
-                .0;
+            for (j, r) in p.struts.iter().enumerate() {
+                let rate = Self::stroke_rate(r, body, &pads[i]);
+                if let Some(law) = r.load {
+                    out.load[i][j] = law(rate).0;
+                }
+                if r.bound <= 0.0 {
+                    continue;
+                }
+                out.strut[i][j] = huber(rate, self.eps * r.compliance, r.bound).0;
             }
             let c = &p.contact;
             let v = pads[i];
@@ -410,12 +436,20 @@ impl<'a> Problem<'a> {
             if hessian {
                 e.h_pp[i] = p.mass;
             }
-            for r in p.struts.iter().filter(|r| r.bound > 0.0) {
-                let (g, curv) = huber(
-                    Self::stroke_rate(r, body, &v),
-                    self.eps * r.compliance,
-                    r.bound,
-                );
+            for r in p.struts.iter().filter(|r| r.is_row()) {
+                let rate = Self::stroke_rate(r, body, &v);
+                // The row's impulse (opposing its stroke rate) and
+                // curvature: friction and load add.
+                let (mut g, mut curv) = if r.bound > 0.0 {
+                    huber(rate, self.eps * r.compliance, r.bound)
+                } else {
+                    (0.0, 0.0)
+                };
+                if let Some(law) = r.load {
+                    let (impulse, slope) = law(rate);
+                    g -= impulse;
+                    curv += slope.max(0.0);
+                }
                 let jb = Vector6::new(
                     r.j_vel.x,
                     r.j_vel.y,
@@ -831,6 +865,65 @@ mod tests {
         // Symmetric: each pad carries a quarter.
         for k in 0..4 {
             assert!((answers[0].ground[k].z - total / 4.0).abs() < 1e-9 * weight);
+        }
+    }
+
+    /// A strut's load law is solved exactly, with the body's end of it
+    /// implicit too: a body on a spring-damper strut to a fixed pad ends
+    /// the step where `m (v − v*) = dt (k (s₀ + dt ṡ) + c ṡ)`, `ṡ = −v`
+    /// (backward Euler, closed form); with a crush plateau (a load that
+    /// stops rising) as well.
+    #[test]
+    fn a_strut_load_law_is_solved_exactly_at_both_ends() {
+        let (m, k, c, s0, vs) = (100.0, 2e5, 1000.0, 0.01, -2.0);
+        let linear = |rate: f64| (DT * (k * (s0 + DT * rate) + c * rate), DT * (k * DT + c));
+        let plateau = 1500.0;
+        let crush = |rate: f64| {
+            let f = k * (s0 + DT * rate) + c * rate;
+            if f < plateau {
+                (DT * f, DT * (k * DT + c))
+            } else {
+                (DT * plateau, 0.0)
+            }
+        };
+        for (law, expect) in [
+            (
+                &linear as StrutLoad,
+                (m * vs + DT * k * s0) / (m + DT * DT * k + DT * c),
+            ),
+            (&crush as StrutLoad, vs + DT * plateau / m),
+        ] {
+            let mut p = Problem::new(
+                m,
+                Matrix3::identity() * 10.0,
+                Vector6::new(0.0, 0.0, vs, 0.0, 0.0, 0.0),
+            );
+            p.pads[0] = PadBlock {
+                active: true,
+                mass: Matrix3::identity() * 1e12,
+                free: Vector3::zeros(),
+                struts: [
+                    StrutRow {
+                        j_pad: Vector3::new(0.0, 0.0, 1.0),
+                        j_vel: Vector3::new(0.0, 0.0, -1.0),
+                        load: Some(law),
+                        ..StrutRow::default()
+                    },
+                    StrutRow::default(),
+                    StrutRow::default(),
+                ],
+                contact: Contact::default(),
+            };
+            p.prepare().unwrap();
+            p.start(None);
+            let (imp, report) = p.solve().unwrap();
+            assert!(
+                (p.body[2] - expect).abs() < 1e-9,
+                "{} vs {expect}",
+                p.body[2]
+            );
+            assert!((imp.load[0][0] - m * (p.body[2] - vs)).abs() < 1e-6);
+            assert!(report.iterations <= 3, "{report:?}");
         }
     }
 
