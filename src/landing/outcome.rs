@@ -360,7 +360,7 @@ impl std::fmt::Display for Criterion {
 /// (the staggered solve of pad contact and strut friction), and is
 /// looked at in its replay (`envelope simulate --from DIR --sample ID`,
 /// which prints the stage, the time and this advice) rather than retried.
-pub const FAILURE_STAGES: [(&str, &str); 9] = [
+pub const FAILURE_STAGES: [(&str, &str); 10] = [
     (
         "energy_balance",
         "the energy balance broke (the step is too coarse for the stiffest element): \
@@ -388,6 +388,12 @@ pub const FAILURE_STAGES: [(&str, &str); 9] = [
         "contact_set",
         "the pads' contact set did not settle (a pad left passing into rigid ground); a \
          smaller simulation.dt_s may not help: see the pads up to the failure in the \
+         replay's timeseries.parquet",
+    ),
+    (
+        "contact_solve",
+        "the joint solve of pad contact and strut friction did not converge; a smaller \
+         simulation.dt_s may not help: see the pads and struts up to the failure in the \
          replay's timeseries.parquet",
     ),
     (
@@ -422,6 +428,9 @@ pub enum FailureStage {
     StrutFriction,
     /// The pads' contact set that did not settle.
     ContactSet,
+    /// The joint solve of pad contact and strut friction that did not
+    /// converge.
+    ContactSolve,
     /// A non-finite or absurd state.
     Integrate,
     /// Sampled values that make no valid model.
@@ -432,13 +441,14 @@ pub enum FailureStage {
 
 impl FailureStage {
     /// Every stage, in [`FAILURE_STAGES`]' order.
-    pub const ALL: [FailureStage; 9] = [
+    pub const ALL: [FailureStage; 10] = [
         FailureStage::EnergyBalance,
         FailureStage::StrutLoads,
         FailureStage::SoilLoads,
         FailureStage::Footpad,
         FailureStage::StrutFriction,
         FailureStage::ContactSet,
+        FailureStage::ContactSolve,
         FailureStage::Integrate,
         FailureStage::Model,
         FailureStage::Panic,

@@ -355,7 +355,7 @@ fn advance_contact(c: &mut ContactState, step: &footpad::PadStep, planar: bool, 
 
 /// The pad's ground, soil and tilt (its joint's limit against the ground
 /// normal) at the ground (frame, depth, rock) under it.
-fn ground_under(
+pub(super) fn ground_under(
     model: &Model,
     i: usize,
     (frame, depth_m, rock): (Surface, f64, Option<usize>),

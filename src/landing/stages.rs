@@ -540,6 +540,12 @@ pub(crate) fn forces(
     body_kinematics(model, s, ws);
     strut_loads(model, s, ws);
     ws.grounds.fill(None);
+    ws.joint_report = Default::default();
+    if super::joint::step::applies(model, s, ws, &surface) {
+        super::joint::step::solve(model, s, ws)?;
+        commit_pads(model, s, ws);
+        return Ok(());
+    }
     // The pads' steps take the strut friction as a known load and the
     // friction solve then finds it; repeated with the found friction until
     // the two agree, so that each pad sticks, slides or lifts under the

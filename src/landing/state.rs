@@ -494,6 +494,9 @@ pub struct Workspace {
     pub origin: Vector3<f64>,
     /// Net non-gravity force on the composite, N.
     pub body_force: Vector3<f64>,
+    /// How this step's joint solve went (iterations, rounds, residual),
+    /// when the step took it ([`super::joint::step`]).
+    pub joint_report: crate::landing::joint::Report,
     /// The composite's c.g. velocity at the end of the step, m/s.
     pub body_vel: Vector3<f64>,
     /// Its angular momentum at the end of the step, kg·m²/s.

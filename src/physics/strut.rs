@@ -198,6 +198,13 @@ impl StrutLaw {
             + self.cubic_damping_n_s3_per_m3 * v * v * v
     }
 
+    /// The viscous load's slope in the stroke velocity `v`, N·s/m.
+    pub fn rate_slope(&self, v: f64) -> f64 {
+        self.damping_n_s_per_m
+            + 2.0 * self.quadratic_damping_n_s2_per_m2 * v.abs()
+            + 3.0 * self.cubic_damping_n_s3_per_m3 * v * v
+    }
+
     /// Full load at stroke `s` and stroke velocity `v`, updating the memory.
     pub fn load(&self, state: &mut StrutState, s: f64, v: f64) -> StrutLoad {
         StrutLoad {
@@ -213,10 +220,7 @@ impl StrutLaw {
     pub fn load_slopes(&self, state: &mut StrutState, s: f64, v: f64) -> (StrutLoad, f64, f64) {
         let (law_n, k) = self.law_load_tangent(state, s);
         let elastic = self.elastic_damping(k);
-        let c = self.damping_n_s_per_m
-            + 2.0 * self.quadratic_damping_n_s2_per_m2 * v.abs()
-            + 3.0 * self.cubic_damping_n_s3_per_m3 * v * v
-            + elastic;
+        let c = self.rate_slope(v) + elastic;
         let load = StrutLoad {
             law_n,
             rate_n: self.rate_load(v) + elastic * v,

@@ -61,14 +61,22 @@
 //! The Coulomb cone bound `b = μ γₙ` makes the friction depend on the
 //! normal impulse, which no convex cost reproduces exactly (the convex
 //! cone of Anitescu lifts a sliding pad off the ground). The solve takes
-//! `b` from the normal impulse of the previous solve (Tresca friction, a
-//! convex problem) and repeats until the bounds move by less than
-//! [`BOUND_TOLERANCE`] of themselves ([`MAX_BOUND_ROUNDS`] at most), each
-//! solve warm-started from the last.
+//! `b` as known (Tresca friction, a convex problem), then moves each pad's
+//! `b` to the secant root of its residual `μ γₙ(b) + P dt − b` through the
+//! last two rounds, until every residual is within the same tolerance as
+//! the velocities (the slip velocity the residual would make,
+//! `w_t |Δb| ≤` [`TOLERANCE_MPS`]), at most [`MAX_BOUND_ROUNDS`] rounds,
+//! each solve warm-started from the last.
 
 use nalgebra::{Matrix3, Matrix6, SMatrix, Vector2, Vector3, Vector6};
 
 use crate::model::MAX_LEGS;
+
+mod rows;
+pub mod step;
+
+use rows::{huber, huber_disk};
+pub use rows::{Contact, Law, Normal, PadBlock, StrutLoad, StrutRow};
 
 /// Near-rigid compliance of a rigid row, as a fraction of its diagonal
 /// Delassus entry: a held row creeps at this fraction of the velocity
@@ -100,131 +108,8 @@ pub const CONTINUATION: f64 = 10.0;
 /// Stages of the continuation above the near-rigid compliance.
 const CONTINUATION_STAGES: i32 = 4;
 
-/// Relative change of the friction bounds at which the Tresca rounds stop.
-pub const BOUND_TOLERANCE: f64 = 1e-9;
-
 /// Most Tresca rounds (solves with updated friction bounds).
-pub const MAX_BOUND_ROUNDS: usize = 30;
-
-/// A strut's load law over the step: at the end-of-step stroke rate `ṡ`,
-/// the impulse of its load `dt F(ṡ)` (compression positive) and its slope
-/// `dt dF/dṡ ≥ 0`, N·s and kg. A strut whose load rises with its stroke
-/// rate (its elastic law at `s + dt ṡ` and its damping, each
-/// non-decreasing) has a convex cost `∫ dt F`, and the solve takes it
-/// exactly, with no linearisation.
-pub type StrutLoad<'a> = &'a dyn Fn(f64) -> (f64, f64);
-
-/// A strut row: its stroke rate `ṡ = j_pad·v_p + j_vel·v + j_omega·ω +
-/// offset`, its friction bound `F dt` and its load law, if any.
-#[derive(Clone, Copy, Default)]
-pub struct StrutRow<'a> {
-    /// Stroke rate per unit pad velocity.
-    pub j_pad: Vector3<f64>,
-    /// Stroke rate per unit body velocity.
-    pub j_vel: Vector3<f64>,
-    /// Stroke rate per unit body angular velocity, m.
-    pub j_omega: Vector3<f64>,
-    /// What the modes add to the stroke rate, m/s.
-    pub offset: f64,
-    /// The friction impulse's bound `F dt`, N·s (0: no row).
-    pub bound: f64,
-    /// Its diagonal Delassus entry `w`, s/kg (set by [`Problem::prepare`]):
-    /// its compliance is `R = ε w`.
-    pub compliance: f64,
-    /// Its load law over the step (none: the load is in the pad's block).
-    pub load: Option<StrutLoad<'a>>,
-}
-
-impl StrutRow<'_> {
-    /// Whether the row takes part in the solve.
-    fn is_row(&self) -> bool {
-        self.bound > 0.0 || self.load.is_some()
-    }
-}
-
-/// The normal law of a pad's contact.
-#[derive(Clone, Copy)]
-pub enum Normal<'a> {
-    /// No ground under the pad this step.
-    None,
-    /// Rigid ground: the velocity that ends the step at the surface, m/s.
-    Rigid {
-        /// `v̂ₙ`, m/s.
-        target: f64,
-    },
-    /// A soil law: the normal impulse over the step and its slope in the
-    /// end-of-step normal velocity, `(γₙ, dγₙ/dvₙ ≤ 0)`, N·s and kg.
-    Law(&'a dyn Fn(f64) -> (f64, f64)),
-}
-
-/// A pad's ground contact.
-#[derive(Clone, Copy)]
-pub struct Contact<'a> {
-    /// Ground normal (world).
-    pub n: Vector3<f64>,
-    /// Ground tangents (world).
-    pub t: [Vector3<f64>; 2],
-    /// The normal law.
-    pub normal: Normal<'a>,
-    /// Friction coefficient.
-    pub mu: f64,
-    /// The passive resistance's impulse over the step, N·s.
-    pub passive: f64,
-    /// The stick target: the in-plane velocity that keeps the pad at its
-    /// anchor, m/s.
-    pub target_t: Vector2<f64>,
-    /// Normal diagonal Delassus entry, s/kg (set by [`Problem::prepare`]):
-    /// the rigid normal's compliance is `ε` times it.
-    pub compliance_n: f64,
-    /// Tangential diagonal Delassus entry (mean of the two axes), s/kg:
-    /// the friction's compliance is `ε` times it.
-    pub compliance_t: f64,
-    /// The friction bound of this round, N·s.
-    pub bound: f64,
-}
-
-impl Default for Contact<'_> {
-    fn default() -> Self {
-        Contact {
-            n: Vector3::z(),
-            t: [Vector3::x(), Vector3::y()],
-            normal: Normal::None,
-            mu: 0.0,
-            passive: 0.0,
-            target_t: Vector2::zeros(),
-            compliance_n: 0.0,
-            compliance_t: 0.0,
-            bound: 0.0,
-        }
-    }
-}
-
-/// One free pad's block.
-#[derive(Clone, Copy)]
-pub struct PadBlock<'a> {
-    /// Whether the pad is free this step (else the rest is ignored).
-    pub active: bool,
-    /// Its step matrix `A`, kg.
-    pub mass: Matrix3<f64>,
-    /// Its velocity without ground or friction impulses, m/s.
-    pub free: Vector3<f64>,
-    /// Its struts' rows (main, drag, drag).
-    pub struts: [StrutRow<'a>; 3],
-    /// Its ground contact.
-    pub contact: Contact<'a>,
-}
-
-impl Default for PadBlock<'_> {
-    fn default() -> Self {
-        PadBlock {
-            active: false,
-            mass: Matrix3::identity(),
-            free: Vector3::zeros(),
-            struts: [StrutRow::default(); 3],
-            contact: Contact::default(),
-        }
-    }
-}
+pub const MAX_BOUND_ROUNDS: usize = 60;
 
 /// The step's problem and, after [`Problem::solve`], its solution.
 #[derive(Clone, Copy)]
@@ -277,31 +162,6 @@ pub enum Failure {
     Bounds,
     /// A block lost positive definiteness (non-finite input).
     Singular,
-}
-
-/// Huber cost's impulse and curvature for a scalar row: `γ = −clamp(v/R,
-/// −b, b)`, `G = −dγ/dv`.
-fn huber(v: f64, compliance: f64, bound: f64) -> (f64, f64) {
-    let y = -v / compliance;
-    if y.abs() <= bound {
-        (y, 1.0 / compliance)
-    } else {
-        (bound.copysign(y), 0.0)
-    }
-}
-
-/// The disk's impulse and curvature for a slip `w`: `γ = −P_b(w/R)`.
-fn huber_disk(w: Vector2<f64>, compliance: f64, bound: f64) -> (Vector2<f64>, SMatrix<f64, 2, 2>) {
-    let y = -w / compliance;
-    let norm = y.norm();
-    if norm <= bound {
-        (y, SMatrix::<f64, 2, 2>::identity() / compliance)
-    } else {
-        let dir = y / norm;
-        let wn = w.norm();
-        let g = (SMatrix::<f64, 2, 2>::identity() - dir * dir.transpose()) * (bound / wn);
-        (dir * bound, g)
-    }
 }
 
 /// What one evaluation gives: the gradient blocks and (optionally) the
@@ -391,7 +251,7 @@ impl<'a> Problem<'a> {
             for (j, r) in p.struts.iter().enumerate() {
                 let rate = Self::stroke_rate(r, body, &pads[i]);
                 if let Some(law) = r.load {
-                    out.load[i][j] = law(rate).0;
+                    out.load[i][j] = law.at(rate).0;
                 }
                 if r.bound <= 0.0 {
                     continue;
@@ -405,7 +265,7 @@ impl<'a> Problem<'a> {
                 Normal::Rigid { target } => {
                     (-(c.n.dot(&v) - target) / (self.eps * c.compliance_n)).max(0.0)
                 }
-                Normal::Law(law) => law(c.n.dot(&v)).0.max(0.0),
+                Normal::Law(law) => law.at(c.n.dot(&v)).0.max(0.0),
             };
             let w = Vector2::new(c.t[0].dot(&v), c.t[1].dot(&v)) - c.target_t;
             let (gt, _) = huber_disk(w, self.eps * c.compliance_t, c.bound);
@@ -446,7 +306,7 @@ impl<'a> Problem<'a> {
                     (0.0, 0.0)
                 };
                 if let Some(law) = r.load {
-                    let (impulse, slope) = law(rate);
+                    let (impulse, slope) = law.at(rate);
                     g -= impulse;
                     curv += slope.max(0.0);
                 }
@@ -479,7 +339,7 @@ impl<'a> Problem<'a> {
                     }
                 }
                 Normal::Law(law) => {
-                    let (g, slope) = law(c.n.dot(&v));
+                    let (g, slope) = law.at(c.n.dot(&v));
                     if g > 0.0 {
                         (g, (-slope).max(0.0))
                     } else {
@@ -642,6 +502,16 @@ impl<'a> Problem<'a> {
     /// normal impulse).
     pub fn solve(&mut self) -> Result<(Impulses, Report), Failure> {
         let mut report = Report::default();
+        // Each pad's bracket of its residual `r(b) = μ γₙ(b) + P dt − b`'s
+        // root: `r(0) ≥ 0` (the cone bound is never negative) and `r < 0`
+        // for a bound above what the pad can carry. Until both ends are
+        // known the round takes `b ← b + r` (the plain update); then the
+        // secant through the ends, kept inside them (Illinois), which
+        // neither two-cycles where the round map is steeper than −1 nor
+        // runs off where it rises faster than 1.
+        let mut below: [Option<(f64, f64)>; MAX_LEGS] = [None; MAX_LEGS];
+        let mut above: [Option<(f64, f64)>; MAX_LEGS] = [None; MAX_LEGS];
+        let mut growth = [0.5_f64; MAX_LEGS];
         for round in 0..MAX_BOUND_ROUNDS {
             report.rounds = round + 1;
             self.eps = RIGID_FRACTION;
@@ -656,13 +526,48 @@ impl<'a> Problem<'a> {
                     continue;
                 }
                 let normal = c.n.dot(&impulses.ground[i]).max(0.0);
-                let bound = c.mu * normal + c.passive;
-                if (bound - c.bound).abs()
-                    > BOUND_TOLERANCE * bound.max(c.bound) + f64::MIN_POSITIVE
-                {
-                    moved = true;
+                let residual = c.mu * normal + c.passive - c.bound;
+                // The bound's error as the slip velocity it would make; or
+                // a bracket closed to that tolerance, where the round map
+                // jumps (a near-rigid row changing regime within it).
+                let closed = match (below[i], above[i]) {
+                    (Some((lo, _)), Some((hi, _))) => {
+                        (hi - lo).abs() * c.compliance_t <= TOLERANCE_MPS
+                    }
+                    _ => false,
+                };
+                if residual.abs() * c.compliance_t <= TOLERANCE_MPS || closed {
+                    continue;
                 }
-                c.bound = bound;
+                moved = true;
+                let here = Some((c.bound, residual));
+                if residual > 0.0 {
+                    if let (Some((_, r)), Some(_)) = (below[i], above[i]) {
+                        // The same end again: halve the other's weight.
+                        if r > 0.0 {
+                            above[i] = above[i].map(|(b, r)| (b, 0.5 * r));
+                        }
+                    }
+                    below[i] = here;
+                } else {
+                    if let (Some(_), Some((_, r))) = (below[i], above[i]) {
+                        if r < 0.0 {
+                            below[i] = below[i].map(|(b, r)| (b, 0.5 * r));
+                        }
+                    }
+                    above[i] = here;
+                }
+                c.bound = match (below[i], above[i]) {
+                    (Some((lo, r_lo)), Some((hi, r_hi))) => lo - r_lo * (hi - lo) / (r_hi - r_lo),
+                    // One end only: steps that double while the residual
+                    // keeps its sign find the other in a few rounds (where
+                    // the normal impulse follows the bound closely, the
+                    // plain update crawls).
+                    _ => {
+                        growth[i] *= 2.0;
+                        (c.bound + residual * growth[i]).max(0.0)
+                    }
+                };
             }
             if !moved {
                 return Ok((impulses, report));

@@ -1,0 +1,166 @@
+//! The friction-leg lander (`configs/friction-leg.toml`, issue 40): four
+//! cantilever legs whose main struts lock by 8 kN of Coulomb friction on
+//! rigid ground, a statically indeterminate support the staggered solve
+//! failed on (every 30 deg landing ended in `numerical_failure`). The step
+//! now solves pad contact and strut friction jointly (`landing::joint`).
+
+mod common;
+
+use envelope::landing::outcome::Outcome;
+use envelope::landing::{self, initial_state, simulate, Workspace};
+
+/// The 30 deg slope, two legs downhill, at 0, 0.5, 1 and 1.5 m/s downhill:
+/// every landing decided (no numerical failure) at steps 1e-4 and 5e-5 s,
+/// and the tip-over verdict the same at both wherever its margin lies
+/// beyond 0.02 at both. (The outcome is not: at 0 and 0.5 m/s the 1e-4 s
+/// landing is flagged `over_g` at its touchdown step, the 5e-5 s one is
+/// not. The drag struts' mode, 1e9 N/m on a 5 kg pad, has a 0.44 ms
+/// period, four steps of 1e-4 s: the touchdown's acceleration spike is not
+/// resolved at that step, and the over-g margin moves from −0.115 to
+/// +0.298. Held here as that: a disagreement in over-g is a flag at the
+/// touchdown step of the coarser landing.)
+#[test]
+fn thirty_degrees_two_legs_downhill_are_decided_at_both_steps() {
+    for vh in [0.0, 0.5, 1.0, 1.5] {
+        let landings: Vec<_> = ["1e-4", "5e-5"]
+            .iter()
+            .map(|dt| {
+                let sets = [
+                    "terrain.slope_deg=30".to_string(),
+                    format!("touchdown.horizontal_velocity_mps={vh}"),
+                    format!("simulation.dt_s={dt}"),
+                    "simulation.max_time_s=2".to_string(),
+                ];
+                let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+                let model = common::model("friction-leg", &sets);
+                let r = simulate(&model, None);
+                assert_ne!(
+                    r.outcome,
+                    Outcome::NumericalFailure,
+                    "{vh} m/s at dt {dt}: {:?} at {} s",
+                    r.failure_stage,
+                    r.simulated_time_s
+                );
+                (r, model.sim.dt_s)
+            })
+            .collect();
+        let margin = |k: usize, m: Outcome| landings[k].0.margins.0[m];
+        let tip = [margin(0, Outcome::TipOver), margin(1, Outcome::TipOver)];
+        if tip.iter().all(|m| m.is_some_and(|m| m.abs() > 0.02)) {
+            assert_eq!(
+                landings[0].0.flags[Outcome::TipOver],
+                landings[1].0.flags[Outcome::TipOver],
+                "{vh} m/s: tip-over margins {tip:?}"
+            );
+        }
+        if landings[0].0.outcome != landings[1].0.outcome {
+            let coarse = &landings[0];
+            assert!(
+                coarse.0.outcome == Outcome::OverG
+                    && coarse.0.first_failure_time_s < 2.0 * coarse.1,
+                "{vh} m/s: {:?} at 1e-4 s (first flag at {} s), {:?} at 5e-5 s",
+                coarse.0.outcome,
+                coarse.0.first_failure_time_s,
+                landings[1].0.outcome
+            );
+        }
+    }
+}
+
+/// Four locked legs at rest on a 10 deg slope: after the landing has come
+/// to rest, every step's joint solve converges to its tolerance and the
+/// body and every pad creep below 1e-6 m/s.
+#[test]
+fn four_locked_legs_rest_on_a_ten_degree_slope() {
+    let model = common::model(
+        "friction-leg",
+        &[
+            "terrain.slope_deg=10",
+            "touchdown.vertical_velocity_mps=1.0",
+            "soil.friction_coefficient=1.0",
+        ],
+    );
+    let mut s = initial_state(&model);
+    let mut ws = Workspace::for_model(&model);
+    let dt = model.sim.dt_s;
+    let mut worst_creep = 0.0_f64;
+    let mut worst_residual = 0.0_f64;
+    for k in 0..(2.0 / dt) as usize {
+        landing::step(&model, &mut s, &mut ws);
+        if k as f64 * dt < 1.5 {
+            continue;
+        }
+        let report = ws.joint_report;
+        assert!(report.rounds >= 1, "the joint solve ran");
+        worst_residual = worst_residual.max(report.residual_mps);
+        worst_creep = worst_creep.max(s.vel.norm());
+        for p in s.pads.iter().filter(|p| !p.attached) {
+            worst_creep = worst_creep.max(p.vel.norm());
+        }
+    }
+    assert!(
+        worst_residual <= envelope::landing::joint::TOLERANCE_MPS,
+        "residual {worst_residual:e} m/s"
+    );
+    assert!(worst_creep < 1e-6, "creep {worst_creep:e} m/s");
+    assert!(
+        s.pads.iter().all(|p| !p.attached),
+        "every pad on the ground"
+    );
+}
+
+/// The symmetric vertical drop on level rigid ground, frictionless and at
+/// friction 1.0 (drag struts at 1e10 N/m, whose elastic rebound is about
+/// 1.4 % of the impact speed): no numerical failure, the four pads'
+/// normal loads identical at every step, at rest at the end, and each
+/// pad's contact changing at most three times (its touchdown, and the
+/// flight of the gear's elastic rebound, tens of micrometres).
+#[test]
+fn the_symmetric_drop_keeps_four_identical_pads() {
+    for mu in ["0", "1.0"] {
+        let friction = format!("soil.friction_coefficient={mu}");
+        let model = common::model(
+            "friction-leg",
+            &[
+                &friction,
+                "gear.leg.drag_strut.stiffness_n_per_m=1e10",
+                "limits.max_normal_accel_g=100",
+                "limits.max_lateral_accel_g=100",
+            ],
+        );
+        let mut s = initial_state(&model);
+        let mut ws = Workspace::for_model(&model);
+        let mut changes = [0u32; 4];
+        let mut contact = [false; 4];
+        for _ in 0..(1.0 / model.sim.dt_s) as usize {
+            landing::step(&model, &mut s, &mut ws);
+            let loads: Vec<f64> = ws
+                .legs
+                .iter()
+                .map(|l| if l.active { l.soil_normal_n } else { 0.0 })
+                .collect();
+            let scale = loads.iter().fold(1.0_f64, |a, b| a.max(b.abs()));
+            for k in 1..4 {
+                assert!(
+                    (loads[k] - loads[0]).abs() <= 1e-6 * scale,
+                    "mu {mu}, t {:.4}: pad loads {loads:?}",
+                    s.t
+                );
+            }
+            for k in 0..4 {
+                let on = loads[k] > 0.0;
+                if on != contact[k] {
+                    contact[k] = on;
+                    changes[k] += 1;
+                }
+            }
+        }
+        assert!(
+            changes.iter().all(|c| *c >= 1 && *c <= 3),
+            "mu {mu}: {changes:?}"
+        );
+        assert!(s.vel.norm() < 1e-6, "mu {mu}: body at {} m/s", s.vel.norm());
+        let r = simulate(&model, None);
+        assert_ne!(r.outcome, Outcome::NumericalFailure, "mu {mu}");
+    }
+}
