@@ -164,3 +164,113 @@ fn the_symmetric_drop_keeps_four_identical_pads() {
         assert_ne!(r.outcome, Outcome::NumericalFailure, "mu {mu}");
     }
 }
+
+/// The symmetric vertical drop on frictionless level rigid ground against
+/// its one-degree-of-freedom reference.
+///
+/// With the drag struts (nearly) rigid, each cantilever leg's outer
+/// cylinder is fixed to the body and its pad slides along the main
+/// strut's axis `â` (leg axes, from the upper attach (0.8, 0, 0.25) to the
+/// pad (1.5, 0, −1.0): `â = (0.7, 0, −1.25)/1.4327`). On frictionless
+/// ground the drop stays symmetric, every pad stays on the ground and the
+/// one coordinate is the main strut's stroke `s`: the body descends at
+/// `ż = −|â_z| ṡ`, each pad slides inward at `â_r ṡ`. Kinetic energy
+/// `½ m_e ṡ²` with `m_e = M â_z² + 4 m_p â_r²` (`M` the 600 kg body, `m_p`
+/// the 5 kg pads); the body's weight works through `ż`, the pads' does
+/// not (they stay on the ground). So, while the strut slides,
+///
+/// `m_e s̈ = M g |â_z| − 4 (k s + c ṡ + F)`,
+///
+/// and it locks where `ṡ` reaches zero with `|M g |â_z| − 4 k s| ≤ 4 F`.
+/// The touchdown is a plastic impact with the ground (Carnot: the
+/// pre-impact velocity projected on the admissible motions in the
+/// kinetic-energy metric): `ṡ₀ = M |â_z| v₀ / m_e`. Integrated here by RK4
+/// at 1 µs; the landing's main strut stroke must follow it within 1 % up
+/// to the lock, the lock within 1 ms, the four pads identical and no
+/// numerical failure.
+#[test]
+fn the_frictionless_drop_follows_its_one_dof_reference() {
+    let model = common::model(
+        "friction-leg",
+        &[
+            "soil.friction_coefficient=0",
+            "gear.leg.drag_strut.stiffness_n_per_m=1e10",
+            "limits.max_normal_accel_g=100",
+            "limits.max_lateral_accel_g=100",
+        ],
+    );
+    let (big_m, mp, g, v0) = (600.0, 5.0, 3.711, 2.4);
+    let (k, c, f) = (2.0e5, 1000.0, 8000.0);
+    let len = (0.7f64 * 0.7 + 1.25 * 1.25).sqrt();
+    let (ar, az) = (0.7 / len, 1.25 / len);
+    let me = big_m * az * az + 4.0 * mp * ar * ar;
+    let accel = |s: f64, v: f64| (big_m * g * az - 4.0 * (k * s + c * v + f)) / me;
+    // The reference: stroke history until the lock.
+    let h = 1e-6;
+    let (mut s, mut v, mut t) = (0.0, big_m * az * v0 / me, 0.0);
+    let mut reference = vec![(0.0, 0.0)];
+    while v > 0.0 {
+        let k1 = (v, accel(s, v));
+        let k2 = (
+            v + 0.5 * h * k1.1,
+            accel(s + 0.5 * h * k1.0, v + 0.5 * h * k1.1),
+        );
+        let k3 = (
+            v + 0.5 * h * k2.1,
+            accel(s + 0.5 * h * k2.0, v + 0.5 * h * k2.1),
+        );
+        let k4 = (v + h * k3.1, accel(s + h * k3.0, v + h * k3.1));
+        s += h / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
+        v += h / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+        t += h;
+        reference.push((t, s));
+    }
+    let (lock_ref, stroke_ref) = (t, s);
+    assert!(
+        (big_m * g * az - 4.0 * k * s).abs() <= 4.0 * f,
+        "the reference holds at its lock"
+    );
+    // The landing.
+    let mut state = initial_state(&model);
+    let mut ws = Workspace::for_model(&model);
+    let dt = model.sim.dt_s;
+    let mut lock = None;
+    let mut worst = 0.0_f64;
+    for _ in 0..(0.2 / dt) as usize {
+        landing::step(&model, &mut state, &mut ws);
+        let strokes: Vec<f64> = ws.legs.iter().map(|l| l.kin.stroke_m[0]).collect();
+        for k in 1..4 {
+            assert!(
+                (strokes[k] - strokes[0]).abs() <= 1e-9,
+                "t {}: {strokes:?}",
+                state.t
+            );
+        }
+        let l = &ws.legs[0];
+        if !l.active {
+            continue;
+        }
+        let (time, stroke) = (state.t - dt, l.kin.stroke_m[0]);
+        if lock.is_none() && time > 0.0 && l.kin.rate_mps[0].abs() < 1e-4 {
+            lock = Some(time);
+        }
+        if lock.is_none() && time < lock_ref {
+            let at = reference[((time / h).round() as usize).min(reference.len() - 1)].1;
+            if at > 0.05 * stroke_ref {
+                worst = worst.max((stroke - at).abs() / at);
+            }
+        }
+    }
+    let lock = lock.expect("the struts lock");
+    assert!(
+        (lock - lock_ref).abs() < 1e-3,
+        "lock at {lock:.4} s, reference {lock_ref:.4} s (stroke {stroke_ref:.4} m)"
+    );
+    assert!(
+        worst < 0.01,
+        "stroke off its reference by {:.2} %",
+        100.0 * worst
+    );
+    let r = simulate(&model, None);
+    assert_ne!(r.outcome, Outcome::NumericalFailure);
+}
