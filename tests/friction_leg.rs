@@ -67,16 +67,21 @@ fn thirty_degrees_two_legs_downhill_are_decided_at_both_steps() {
     }
 }
 
-/// Four locked legs at rest on a 10 deg slope: after the landing has come
-/// to rest, every step's joint solve converges to its tolerance and the
-/// body and every pad creep below 1e-6 m/s.
+/// Four locked legs at rest on a 10 deg slope (set down square to it at
+/// 0.2 m/s, so that the four pads touch at once and the legs lock at one
+/// stroke): after the landing has come to rest, every step's joint solve
+/// converges to its tolerance, the four pads carry load and the body and
+/// every pad creep below 1e-6 m/s. (Dropped upright at 1 m/s, the legs
+/// lock at different strokes and the lander comes to rest on three pads,
+/// as a stool with uneven legs does.)
 #[test]
 fn four_locked_legs_rest_on_a_ten_degree_slope() {
     let model = common::model(
         "friction-leg",
         &[
             "terrain.slope_deg=10",
-            "touchdown.vertical_velocity_mps=1.0",
+            "touchdown.vertical_velocity_mps=0.2",
+            "touchdown.attitude_relative_to=surface",
             "soil.friction_coefficient=1.0",
         ],
     );

@@ -274,28 +274,20 @@ impl<'a> Problem<'a> {
         out
     }
 
-    /// The gradient (and with `hessian` the Hessian blocks) of `ℓ` at
-    /// `(body, pads)`.
-    fn evaluate(
-        &self,
-        body: &Vector6<f64>,
-        pads: &[Vector3<f64>; MAX_LEGS],
-        hessian: bool,
-    ) -> Eval {
+    /// The gradient and the Hessian blocks of `ℓ` at `(body, pads)`.
+    fn evaluate(&self, body: &Vector6<f64>, pads: &[Vector3<f64>; MAX_LEGS]) -> Eval {
         let mb = self.body_matrix();
         let mut e = Eval {
             grad_b: mb * (body - self.body_free),
             grad_p: [Vector3::zeros(); MAX_LEGS],
-            h_bb: if hessian { mb } else { Matrix6::zeros() },
+            h_bb: mb,
             h_bp: [SMatrix::<f64, 6, 3>::zeros(); MAX_LEGS],
             h_pp: [Matrix3::zeros(); MAX_LEGS],
         };
         for (i, p) in self.pads.iter().enumerate().filter(|(_, p)| p.active) {
             let v = pads[i];
             e.grad_p[i] = p.mass * (v - p.free);
-            if hessian {
-                e.h_pp[i] = p.mass;
-            }
+            e.h_pp[i] = p.mass;
             for r in p.struts.iter().filter(|r| r.is_row()) {
                 let rate = Self::stroke_rate(r, body, &v);
                 // The row's impulse (opposing its stroke rate) and
@@ -320,7 +312,7 @@ impl<'a> Problem<'a> {
                 );
                 e.grad_b -= jb * g;
                 e.grad_p[i] -= r.j_pad * g;
-                if hessian && curv > 0.0 {
+                if curv > 0.0 {
                     e.h_bb += jb * jb.transpose() * curv;
                     e.h_bp[i] += jb * r.j_pad.transpose() * curv;
                     e.h_pp[i] += r.j_pad * r.j_pad.transpose() * curv;
@@ -348,7 +340,7 @@ impl<'a> Problem<'a> {
                 }
             };
             e.grad_p[i] -= c.n * gn;
-            if hessian && curv_n > 0.0 {
+            if curv_n > 0.0 {
                 e.h_pp[i] += c.n * c.n.transpose() * curv_n;
             }
             if c.bound > 0.0 {
@@ -356,9 +348,7 @@ impl<'a> Problem<'a> {
                 let (gt, g2) = huber_disk(w, self.eps * c.compliance_t, c.bound);
                 let t = SMatrix::<f64, 3, 2>::from_columns(&c.t);
                 e.grad_p[i] -= t * gt;
-                if hessian {
-                    e.h_pp[i] += t * g2 * t.transpose();
-                }
+                e.h_pp[i] += t * g2 * t.transpose();
             }
         }
         e
@@ -408,18 +398,47 @@ impl<'a> Problem<'a> {
         }
     }
 
-    /// The directional derivative of `ℓ` along `d` at `u + α d`.
+    /// The directional derivative of `ℓ` along `d` at `u + α d`,
+    /// `dᵀ M (u − u*) − Σ (J_r d) γ_r`, row by row (no Hessian, no blocks).
     fn slope_along(&self, alpha: f64, d: &(Vector6<f64>, [Vector3<f64>; MAX_LEGS])) -> f64 {
         let body = self.body + d.0 * alpha;
-        let mut pads = self.pad_vel;
-        for (v, dv) in pads.iter_mut().zip(&d.1) {
-            *v += dv * alpha;
-        }
-        let e = self.evaluate(&body, &pads, false);
-        let mut s = e.grad_b.dot(&d.0);
-        for (i, p) in self.pads.iter().enumerate() {
-            if p.active {
-                s += e.grad_p[i].dot(&d.1[i]);
+        let (dv, dw) = (
+            d.0.fixed_rows::<3>(0).into_owned(),
+            d.0.fixed_rows::<3>(3).into_owned(),
+        );
+        let dbody = body - self.body_free;
+        let mut s = self.body_mass * dbody.fixed_rows::<3>(0).dot(&dv)
+            + (self.body_inertia * dbody.fixed_rows::<3>(3).into_owned()).dot(&dw);
+        for (i, p) in self.pads.iter().enumerate().filter(|(_, p)| p.active) {
+            let dp = d.1[i];
+            let v = self.pad_vel[i] + dp * alpha;
+            s += (p.mass * (v - p.free)).dot(&dp);
+            for r in p.struts.iter().filter(|r| r.is_row()) {
+                let rate = Self::stroke_rate(r, &body, &v);
+                let along = r.j_pad.dot(&dp) + r.j_vel.dot(&dv) + r.j_omega.dot(&dw);
+                let mut g = if r.bound > 0.0 {
+                    huber(rate, self.eps * r.compliance, r.bound).0
+                } else {
+                    0.0
+                };
+                if let Some(law) = r.load {
+                    g -= law.at(rate).0;
+                }
+                s -= along * g;
+            }
+            let c = &p.contact;
+            let gn = match c.normal {
+                Normal::None => continue,
+                Normal::Rigid { target } => {
+                    (-(c.n.dot(&v) - target) / (self.eps * c.compliance_n)).max(0.0)
+                }
+                Normal::Law(law) => law.at(c.n.dot(&v)).0.max(0.0),
+            };
+            s -= c.n.dot(&dp) * gn;
+            if c.bound > 0.0 {
+                let w = Vector2::new(c.t[0].dot(&v), c.t[1].dot(&v)) - c.target_t;
+                let (gt, _) = huber_disk(w, self.eps * c.compliance_t, c.bound);
+                s -= c.t[0].dot(&dp) * gt.x + c.t[1].dot(&dp) * gt.y;
             }
         }
         s
@@ -457,7 +476,7 @@ impl<'a> Problem<'a> {
     /// Newton from the current solution with the bounds as they are.
     fn newton(&mut self, report: &mut Report, iterations: usize) -> Result<(), Failure> {
         for _ in 0..iterations {
-            let e = self.evaluate(&self.body, &self.pad_vel, true);
+            let e = self.evaluate(&self.body, &self.pad_vel);
             let residual = self.momentum_residual(&e)?;
             report.residual_mps = residual;
             if residual <= TOLERANCE_MPS {
