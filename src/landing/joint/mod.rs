@@ -128,6 +128,10 @@ pub struct Problem<'a> {
     pub pad_vel: [Vector3<f64>; MAX_LEGS],
     /// The compliance fraction `ε` of the solve under way.
     eps: f64,
+    /// The body's inverse world inertia (set by [`Problem::prepare`]).
+    inv_inertia: Matrix3<f64>,
+    /// Each pad's inverse mass matrix (set by [`Problem::prepare`]).
+    pad_inv: [Matrix3<f64>; MAX_LEGS],
 }
 
 /// The rows' impulses at a solution.
@@ -174,6 +178,19 @@ struct Eval {
     h_pp: [Matrix3<f64>; MAX_LEGS],
 }
 
+impl Eval {
+    /// All blocks zero (an inactive pad's stay so).
+    fn zeros() -> Eval {
+        Eval {
+            grad_b: Vector6::zeros(),
+            grad_p: [Vector3::zeros(); MAX_LEGS],
+            h_bb: Matrix6::zeros(),
+            h_bp: [SMatrix::<f64, 6, 3>::zeros(); MAX_LEGS],
+            h_pp: [Matrix3::zeros(); MAX_LEGS],
+        }
+    }
+}
+
 impl<'a> Problem<'a> {
     /// An empty problem for a body.
     pub fn new(body_mass: f64, body_inertia: Matrix3<f64>, body_free: Vector6<f64>) -> Self {
@@ -185,6 +202,8 @@ impl<'a> Problem<'a> {
             body: body_free,
             pad_vel: [Vector3::zeros(); MAX_LEGS],
             eps: RIGID_FRACTION,
+            inv_inertia: Matrix3::zeros(),
+            pad_inv: [Matrix3::zeros(); MAX_LEGS],
         }
     }
 
@@ -202,8 +221,13 @@ impl<'a> Problem<'a> {
     pub fn prepare(&mut self) -> Result<(), Failure> {
         let inv_mass = 1.0 / self.body_mass;
         let inv_inertia = self.body_inertia.try_inverse().ok_or(Failure::Singular)?;
-        for p in self.pads.iter_mut().filter(|p| p.active) {
+        self.inv_inertia = inv_inertia;
+        for (p, inv) in self.pads.iter_mut().zip(self.pad_inv.iter_mut()) {
+            if !p.active {
+                continue;
+            }
             let w = p.mass.try_inverse().ok_or(Failure::Singular)?;
+            *inv = w;
             for r in p.struts.iter_mut().filter(|r| r.bound > 0.0) {
                 let delassus = r.j_pad.dot(&(w * r.j_pad))
                     + r.j_vel.norm_squared() * inv_mass
@@ -275,19 +299,15 @@ impl<'a> Problem<'a> {
     }
 
     /// The gradient and the Hessian blocks of `ℓ` at `(body, pads)`.
-    fn evaluate(&self, body: &Vector6<f64>, pads: &[Vector3<f64>; MAX_LEGS]) -> Eval {
+    fn evaluate(&self, body: &Vector6<f64>, pads: &[Vector3<f64>; MAX_LEGS], e: &mut Eval) {
         let mb = self.body_matrix();
-        let mut e = Eval {
-            grad_b: mb * (body - self.body_free),
-            grad_p: [Vector3::zeros(); MAX_LEGS],
-            h_bb: mb,
-            h_bp: [SMatrix::<f64, 6, 3>::zeros(); MAX_LEGS],
-            h_pp: [Matrix3::zeros(); MAX_LEGS],
-        };
+        e.grad_b = mb * (body - self.body_free);
+        e.h_bb = mb;
         for (i, p) in self.pads.iter().enumerate().filter(|(_, p)| p.active) {
             let v = pads[i];
             e.grad_p[i] = p.mass * (v - p.free);
             e.h_pp[i] = p.mass;
+            e.h_bp[i] = SMatrix::<f64, 6, 3>::zeros();
             for r in p.struts.iter().filter(|r| r.is_row()) {
                 let rate = Self::stroke_rate(r, body, &v);
                 // The row's impulse (opposing its stroke rate) and
@@ -351,7 +371,6 @@ impl<'a> Problem<'a> {
                 e.h_pp[i] += t * g2 * t.transpose();
             }
         }
-        e
     }
 
     /// The Newton direction from the Hessian blocks (Schur complement of
@@ -383,13 +402,11 @@ impl<'a> Problem<'a> {
     /// the unbalanced impulse `∇ℓ` would give the body or a pad alone,
     /// `M⁻¹ ∇ℓ` block by block, m/s.
     fn momentum_residual(&self, e: &Eval) -> Result<f64, Failure> {
-        let inv_inertia = self.body_inertia.try_inverse().ok_or(Failure::Singular)?;
         let linear = e.grad_b.fixed_rows::<3>(0).into_owned() / self.body_mass;
-        let angular = inv_inertia * e.grad_b.fixed_rows::<3>(3).into_owned();
+        let angular = self.inv_inertia * e.grad_b.fixed_rows::<3>(3).into_owned();
         let mut worst = linear.amax().max(angular.amax());
-        for (i, p) in self.pads.iter().enumerate().filter(|(_, p)| p.active) {
-            let w = p.mass.try_inverse().ok_or(Failure::Singular)?;
-            worst = worst.max((w * e.grad_p[i]).amax());
+        for (i, _) in self.pads.iter().enumerate().filter(|(_, p)| p.active) {
+            worst = worst.max((self.pad_inv[i] * e.grad_p[i]).amax());
         }
         if worst.is_finite() {
             Ok(worst)
@@ -475,8 +492,9 @@ impl<'a> Problem<'a> {
 
     /// Newton from the current solution with the bounds as they are.
     fn newton(&mut self, report: &mut Report, iterations: usize) -> Result<(), Failure> {
+        let mut e = Eval::zeros();
         for _ in 0..iterations {
-            let e = self.evaluate(&self.body, &self.pad_vel);
+            self.evaluate(&self.body, &self.pad_vel, &mut e);
             let residual = self.momentum_residual(&e)?;
             report.residual_mps = residual;
             if residual <= TOLERANCE_MPS {
