@@ -675,34 +675,8 @@ fn envelope_rows_count_numerical_failures_apart() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (_, batches) = read(&out.join("envelope.parquet"));
-    let strings = |name: &str| -> Vec<String> {
-        batches
-            .iter()
-            .flat_map(|b| {
-                let a = b.column_by_name(name).unwrap();
-                let a = a
-                    .as_any()
-                    .downcast_ref::<arrow::array::StringArray>()
-                    .unwrap();
-                a.iter()
-                    .map(|v| v.unwrap_or("").to_string())
-                    .collect::<Vec<_>>()
-            })
-            .collect()
-    };
-    let counts = |name: &str| -> Vec<u64> {
-        batches
-            .iter()
-            .flat_map(|b| {
-                let a = b.column_by_name(name).unwrap();
-                let a = a
-                    .as_any()
-                    .downcast_ref::<arrow::array::UInt64Array>()
-                    .unwrap();
-                a.values().to_vec()
-            })
-            .collect()
-    };
+    let strings = |name: &str| common::string_column(&batches, name);
+    let counts = |name: &str| common::u64_column(&batches, name);
     let (criterion, undecided) = (strings("criterion"), counts("numerical_failures"));
     let (failures, numerical) = (counts("failures"), counts("n_numerical_failure"));
     let (n, hi) = (

@@ -50,14 +50,10 @@ impl Runs {
     /// The verdict of row `i` on `criterion`: `None` for a numerical
     /// failure judged on one mode (as [`Criterion::verdict`]).
     pub fn verdict(&self, i: usize, criterion: &Criterion) -> Option<bool> {
-        match criterion {
-            Criterion::Mode(m)
-                if *m != Outcome::NumericalFailure && self.modes[Outcome::NumericalFailure][i] =>
-            {
-                None
-            }
-            _ => Some(self.fails(i, criterion)),
-        }
+        criterion.verdict_given(
+            self.fails(i, criterion),
+            self.modes[Outcome::NumericalFailure][i],
+        )
     }
 
     /// Whether row `i` could not show `criterion` (it is censored): another

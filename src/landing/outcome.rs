@@ -322,13 +322,15 @@ impl Criterion {
     /// is neither side of one mode's criterion (its flags are of a landing
     /// that did not end).
     pub fn verdict(&self, r: &LandingResult) -> Option<bool> {
+        self.verdict_given(self.fails(r), r.outcome == Outcome::NumericalFailure)
+    }
+
+    /// The verdict of a landing that `fails` this criterion and did or did
+    /// not fail `numerically` (see [`Criterion::verdict`]).
+    pub fn verdict_given(&self, fails: bool, numerically: bool) -> Option<bool> {
         match self {
-            Criterion::Mode(m)
-                if *m != Outcome::NumericalFailure && r.outcome == Outcome::NumericalFailure =>
-            {
-                None
-            }
-            _ => Some(self.fails(r)),
+            Criterion::Mode(m) if *m != Outcome::NumericalFailure && numerically => None,
+            _ => Some(fails),
         }
     }
 

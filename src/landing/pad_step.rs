@@ -100,7 +100,8 @@ pub(super) fn pad_steps(
             next.contact.slide_m,
             (next.contact.anchored && planar).then_some(next.contact.anchor_m),
         );
-        advance_contact(&mut next.contact, &step, planar, xy);
+        let held = (step.normal_n > 0.0, step.slipping);
+        advance_contact(&mut next.contact, held, planar, (xy, step.end_xy_m));
         end_of_step_loads(
             model,
             i,
@@ -332,21 +333,27 @@ fn pad_rounds(
 
 /// The pad's stick-slip memory after its step: anchored where it sticks
 /// on plane ground, its slide booked as it slips, released off the
-/// ground; on a curved face only its slipping.
-fn advance_contact(c: &mut ContactState, step: &footpad::PadStep, planar: bool, xy: Vector2<f64>) {
+/// ground; on a curved face only its slipping. `loaded`: whether the
+/// ground carried it; `end_xy`: where the step leaves it in plane.
+pub(super) fn advance_contact(
+    c: &mut ContactState,
+    (loaded, slipping): (bool, bool),
+    planar: bool,
+    (xy, end_xy): (Vector2<f64>, Vector2<f64>),
+) {
     if !planar {
         c.anchored = false;
-        c.slipping = step.slipping;
-    } else if step.normal_n > 0.0 {
+        c.slipping = slipping;
+    } else if loaded {
         if !c.anchored {
             c.anchor_m = xy;
             c.anchored = true;
         }
-        if step.slipping {
-            c.slide_m += (step.end_xy_m - c.anchor_m).norm();
-            c.anchor_m = step.end_xy_m;
+        if slipping {
+            c.slide_m += (end_xy - c.anchor_m).norm();
+            c.anchor_m = end_xy;
         }
-        c.slipping = step.slipping;
+        c.slipping = slipping;
     } else {
         c.anchored = false;
         c.slipping = false;

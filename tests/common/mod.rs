@@ -138,20 +138,47 @@ pub fn read_parquet(path: &std::path::Path) -> (usize, Vec<arrow::record_batch::
     )
 }
 
-/// The values of float column `name` over all `batches`, in order.
-pub fn float_column(batches: &[arrow::record_batch::RecordBatch], name: &str) -> Vec<f64> {
+/// The values of column `name` (of arrow type `A`) over all `batches`, in
+/// order, each taken by `value`.
+pub fn column<A: 'static, T>(
+    batches: &[arrow::record_batch::RecordBatch],
+    name: &str,
+    value: impl Fn(&A) -> Vec<T>,
+) -> Vec<T> {
     batches
         .iter()
         .flat_map(|b| {
-            b.column_by_name(name)
+            let a = b
+                .column_by_name(name)
                 .unwrap_or_else(|| panic!("no column {name}"))
                 .as_any()
-                .downcast_ref::<arrow::array::Float64Array>()
-                .unwrap_or_else(|| panic!("{name} is not Float64"))
-                .values()
-                .to_vec()
+                .downcast_ref::<A>()
+                .unwrap_or_else(|| panic!("{name} is not {}", std::any::type_name::<A>()));
+            value(a)
         })
         .collect()
+}
+
+/// The values of float column `name` over all `batches`, in order.
+pub fn float_column(batches: &[arrow::record_batch::RecordBatch], name: &str) -> Vec<f64> {
+    column(batches, name, |a: &arrow::array::Float64Array| {
+        a.values().to_vec()
+    })
+}
+
+/// The values of `UInt64` column `name` over all `batches`, in order.
+pub fn u64_column(batches: &[arrow::record_batch::RecordBatch], name: &str) -> Vec<u64> {
+    column(batches, name, |a: &arrow::array::UInt64Array| {
+        a.values().to_vec()
+    })
+}
+
+/// The values of string column `name` over all `batches`, in order (a
+/// null as "").
+pub fn string_column(batches: &[arrow::record_batch::RecordBatch], name: &str) -> Vec<String> {
+    column(batches, name, |a: &arrow::array::StringArray| {
+        a.iter().map(|v| v.unwrap_or("").to_string()).collect()
+    })
 }
 
 /// A stable 64-bit digest (FNV-1a) of every value of every column of

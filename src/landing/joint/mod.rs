@@ -62,8 +62,9 @@
 //! normal impulse, which no convex cost reproduces exactly (the convex
 //! cone of Anitescu lifts a sliding pad off the ground). The solve takes
 //! `b` as known (Tresca friction, a convex problem), then moves each pad's
-//! `b` to the secant root of its residual `μ γₙ(b) + P dt − b` through the
-//! last two rounds, until every residual is within the same tolerance as
+//! `b` towards the root of its residual `μ γₙ(b) + P dt − b`: doubling
+//! steps until the root is bracketed, then the bracketed secant
+//! (Illinois), until every residual is within the same tolerance as
 //! the velocities (the slip velocity the residual would make,
 //! `w_t |Δb| ≤` [`TOLERANCE_MPS`]), at most [`MAX_BOUND_ROUNDS`] rounds,
 //! each solve warm-started from the last.
@@ -140,8 +141,6 @@ pub struct Impulses {
     /// Each strut's friction impulse, N·s, along its stroke rate's
     /// gradient (compression positive when the stroke rate is compression).
     pub strut: [[f64; 3]; MAX_LEGS],
-    /// Each strut's load impulse `dt F(ṡ)` at the solution, N·s.
-    pub load: [[f64; 3]; MAX_LEGS],
     /// Each pad's ground impulse (world), N·s.
     pub ground: [Vector3<f64>; MAX_LEGS],
 }
@@ -268,32 +267,87 @@ impl<'a> Problem<'a> {
             + r.offset
     }
 
+    /// A strut row's friction impulse (opposing its stroke rate) and
+    /// curvature at stroke rate `rate` (none without friction).
+    fn strut_friction(&self, r: &StrutRow, rate: f64) -> (f64, f64) {
+        if r.bound > 0.0 {
+            huber(rate, self.eps * r.compliance, r.bound)
+        } else {
+            (0.0, 0.0)
+        }
+    }
+
+    /// A strut row's whole impulse (friction and load) and curvature at
+    /// stroke rate `rate`.
+    fn strut_row(&self, r: &StrutRow, rate: f64) -> (f64, f64) {
+        let (mut g, mut curv) = self.strut_friction(r, rate);
+        if let Some(law) = r.load {
+            let (impulse, slope) = law.at(rate);
+            g -= impulse;
+            curv += slope.max(0.0);
+        }
+        (g, curv)
+    }
+
+    /// A contact's normal impulse and curvature at the pad velocity `v`;
+    /// `None` off the ground.
+    fn normal_row(&self, c: &Contact, v: &Vector3<f64>) -> Option<(f64, f64)> {
+        match c.normal {
+            Normal::None => None,
+            Normal::Rigid { target } => {
+                let r = self.eps * c.compliance_n;
+                let y = -(c.n.dot(v) - target) / r;
+                Some(if y > 0.0 { (y, 1.0 / r) } else { (0.0, 0.0) })
+            }
+            Normal::Law(law) => {
+                let (g, slope) = law.at(c.n.dot(v));
+                Some(if g > 0.0 {
+                    (g, (-slope).max(0.0))
+                } else {
+                    (0.0, 0.0)
+                })
+            }
+        }
+    }
+
+    /// A contact's friction impulse (ground axes) and curvature at the pad
+    /// velocity `v` (none without a cone).
+    fn friction_row(&self, c: &Contact, v: &Vector3<f64>) -> (Vector2<f64>, SMatrix<f64, 2, 2>) {
+        if c.bound > 0.0 {
+            let w = Vector2::new(c.t[0].dot(v), c.t[1].dot(v)) - c.target_t;
+            huber_disk(w, self.eps * c.compliance_t, c.bound)
+        } else {
+            (Vector2::zeros(), SMatrix::<f64, 2, 2>::zeros())
+        }
+    }
+
     /// The impulses at `(body, pads)`.
     fn impulses_at(&self, body: &Vector6<f64>, pads: &[Vector3<f64>; MAX_LEGS]) -> Impulses {
         let mut out = Impulses::default();
         for (i, p) in self.pads.iter().enumerate().filter(|(_, p)| p.active) {
+            let v = pads[i];
             for (j, r) in p.struts.iter().enumerate() {
-                let rate = Self::stroke_rate(r, body, &pads[i]);
-                if let Some(law) = r.load {
-                    out.load[i][j] = law.at(rate).0;
-                }
-                if r.bound <= 0.0 {
-                    continue;
-                }
-                out.strut[i][j] = huber(rate, self.eps * r.compliance, r.bound).0;
+                out.strut[i][j] = self.strut_friction(r, Self::stroke_rate(r, body, &v)).0;
             }
             let c = &p.contact;
-            let v = pads[i];
-            let normal = match c.normal {
-                Normal::None => continue,
-                Normal::Rigid { target } => {
-                    (-(c.n.dot(&v) - target) / (self.eps * c.compliance_n)).max(0.0)
-                }
-                Normal::Law(law) => law.at(c.n.dot(&v)).0.max(0.0),
+            let Some((normal, _)) = self.normal_row(c, &v) else {
+                continue;
             };
-            let w = Vector2::new(c.t[0].dot(&v), c.t[1].dot(&v)) - c.target_t;
-            let (gt, _) = huber_disk(w, self.eps * c.compliance_t, c.bound);
+            let (gt, _) = self.friction_row(c, &v);
             out.ground[i] = c.n * normal + c.t[0] * gt.x + c.t[1] * gt.y;
+        }
+        out
+    }
+
+    /// Each strut's load impulse `dt F(ṡ)` at the solution, N·s.
+    pub fn load_impulses(&self) -> [[f64; 3]; MAX_LEGS] {
+        let mut out = [[0.0; 3]; MAX_LEGS];
+        for (i, p) in self.pads.iter().enumerate().filter(|(_, p)| p.active) {
+            for (j, r) in p.struts.iter().enumerate() {
+                if let Some(law) = r.load {
+                    out[i][j] = law.at(Self::stroke_rate(r, &self.body, &self.pad_vel[i])).0;
+                }
+            }
         }
         out
     }
@@ -309,27 +363,8 @@ impl<'a> Problem<'a> {
             e.h_pp[i] = p.mass;
             e.h_bp[i] = SMatrix::<f64, 6, 3>::zeros();
             for r in p.struts.iter().filter(|r| r.is_row()) {
-                let rate = Self::stroke_rate(r, body, &v);
-                // The row's impulse (opposing its stroke rate) and
-                // curvature: friction and load add.
-                let (mut g, mut curv) = if r.bound > 0.0 {
-                    huber(rate, self.eps * r.compliance, r.bound)
-                } else {
-                    (0.0, 0.0)
-                };
-                if let Some(law) = r.load {
-                    let (impulse, slope) = law.at(rate);
-                    g -= impulse;
-                    curv += slope.max(0.0);
-                }
-                let jb = Vector6::new(
-                    r.j_vel.x,
-                    r.j_vel.y,
-                    r.j_vel.z,
-                    r.j_omega.x,
-                    r.j_omega.y,
-                    r.j_omega.z,
-                );
+                let (g, curv) = self.strut_row(r, Self::stroke_rate(r, body, &v));
+                let jb = r.j_body();
                 e.grad_b -= jb * g;
                 e.grad_p[i] -= r.j_pad * g;
                 if curv > 0.0 {
@@ -339,33 +374,15 @@ impl<'a> Problem<'a> {
                 }
             }
             let c = &p.contact;
-            let (gn, curv_n) = match c.normal {
-                Normal::None => continue,
-                Normal::Rigid { target } => {
-                    let r = self.eps * c.compliance_n;
-                    let y = -(c.n.dot(&v) - target) / r;
-                    if y > 0.0 {
-                        (y, 1.0 / r)
-                    } else {
-                        (0.0, 0.0)
-                    }
-                }
-                Normal::Law(law) => {
-                    let (g, slope) = law.at(c.n.dot(&v));
-                    if g > 0.0 {
-                        (g, (-slope).max(0.0))
-                    } else {
-                        (0.0, 0.0)
-                    }
-                }
+            let Some((gn, curv_n)) = self.normal_row(c, &v) else {
+                continue;
             };
             e.grad_p[i] -= c.n * gn;
             if curv_n > 0.0 {
                 e.h_pp[i] += c.n * c.n.transpose() * curv_n;
             }
             if c.bound > 0.0 {
-                let w = Vector2::new(c.t[0].dot(&v), c.t[1].dot(&v)) - c.target_t;
-                let (gt, g2) = huber_disk(w, self.eps * c.compliance_t, c.bound);
+                let (gt, g2) = self.friction_row(c, &v);
                 let t = SMatrix::<f64, 3, 2>::from_columns(&c.t);
                 e.grad_p[i] -= t * gt;
                 e.h_pp[i] += t * g2 * t.transpose();
@@ -431,32 +448,15 @@ impl<'a> Problem<'a> {
             let v = self.pad_vel[i] + dp * alpha;
             s += (p.mass * (v - p.free)).dot(&dp);
             for r in p.struts.iter().filter(|r| r.is_row()) {
-                let rate = Self::stroke_rate(r, &body, &v);
                 let along = r.j_pad.dot(&dp) + r.j_vel.dot(&dv) + r.j_omega.dot(&dw);
-                let mut g = if r.bound > 0.0 {
-                    huber(rate, self.eps * r.compliance, r.bound).0
-                } else {
-                    0.0
-                };
-                if let Some(law) = r.load {
-                    g -= law.at(rate).0;
-                }
-                s -= along * g;
+                s -= along * self.strut_row(r, Self::stroke_rate(r, &body, &v)).0;
             }
             let c = &p.contact;
-            let gn = match c.normal {
-                Normal::None => continue,
-                Normal::Rigid { target } => {
-                    (-(c.n.dot(&v) - target) / (self.eps * c.compliance_n)).max(0.0)
-                }
-                Normal::Law(law) => law.at(c.n.dot(&v)).0.max(0.0),
+            let Some((gn, _)) = self.normal_row(c, &v) else {
+                continue;
             };
-            s -= c.n.dot(&dp) * gn;
-            if c.bound > 0.0 {
-                let w = Vector2::new(c.t[0].dot(&v), c.t[1].dot(&v)) - c.target_t;
-                let (gt, _) = huber_disk(w, self.eps * c.compliance_t, c.bound);
-                s -= c.t[0].dot(&dp) * gt.x + c.t[1].dot(&dp) * gt.y;
-            }
+            let (gt, _) = self.friction_row(c, &v);
+            s -= c.n.dot(&dp) * gn + c.t[0].dot(&dp) * gt.x + c.t[1].dot(&dp) * gt.y;
         }
         s
     }
@@ -578,22 +578,19 @@ impl<'a> Problem<'a> {
                 }
                 moved = true;
                 let here = Some((c.bound, residual));
-                if residual > 0.0 {
-                    if let (Some((_, r)), Some(_)) = (below[i], above[i]) {
-                        // The same end again: halve the other's weight.
-                        if r > 0.0 {
-                            above[i] = above[i].map(|(b, r)| (b, 0.5 * r));
-                        }
-                    }
-                    below[i] = here;
+                // Replacing one end of a bracket halves the other's weight
+                // (Illinois), so that the secant does not stall on it.
+                let (end, other) = if residual > 0.0 {
+                    (&mut below[i], &mut above[i])
                 } else {
-                    if let (Some(_), Some((_, r))) = (below[i], above[i]) {
-                        if r < 0.0 {
-                            below[i] = below[i].map(|(b, r)| (b, 0.5 * r));
-                        }
+                    (&mut above[i], &mut below[i])
+                };
+                if end.is_some() {
+                    if let Some((_, r)) = other.as_mut() {
+                        *r *= 0.5;
                     }
-                    above[i] = here;
                 }
+                *end = here;
                 c.bound = match (below[i], above[i]) {
                     (Some((lo, r_lo)), Some((hi, r_hi))) => lo - r_lo * (hi - lo) / (r_hi - r_lo),
                     // One end only: steps that double while the residual
@@ -858,13 +855,13 @@ mod tests {
             };
             p.prepare().unwrap();
             p.start(None);
-            let (imp, report) = p.solve().unwrap();
+            let (_, report) = p.solve().unwrap();
             assert!(
                 (p.body[2] - expect).abs() < 1e-9,
                 "{} vs {expect}",
                 p.body[2]
             );
-            assert!((imp.load[0][0] - m * (p.body[2] - vs)).abs() < 1e-6);
+            assert!((p.load_impulses()[0][0] - m * (p.body[2] - vs)).abs() < 1e-6);
             assert!(report.iterations <= 3, "{report:?}");
         }
     }

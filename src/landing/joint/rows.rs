@@ -51,6 +51,12 @@ impl StrutRow<'_> {
     pub(super) fn is_row(&self) -> bool {
         self.bound > 0.0 || self.load.is_some()
     }
+
+    /// The stroke rate per unit body velocity and angular velocity.
+    pub(super) fn j_body(&self) -> nalgebra::Vector6<f64> {
+        let (v, w) = (self.j_vel, self.j_omega);
+        nalgebra::Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z)
+    }
 }
 
 /// The normal law of a pad's contact.

@@ -75,13 +75,11 @@ pub(in crate::landing) fn applies(
             continue;
         }
         let pad = &s.pads[i];
-        let ground = *ws.grounds[i].get_or_insert_with(|| {
+        // (Rigid soil and rocks: every pad's ground is rigid.)
+        ws.grounds[i].get_or_insert_with(|| {
             let g = ws.free_grounds[i].unwrap_or_else(|| ground_at(model, surface, &pad.pos));
             crate::landing::pad_step::ground_under(model, i, g, (&ws.rot, &ws.legs[i].kin))
         });
-        if ground.soil.normal != NormalLaw::Rigid {
-            return false;
-        }
         any = true;
     }
     any
@@ -177,7 +175,7 @@ fn build<'a>(
     let torque = (ws.thrust_point - s.pos).cross(&ws.thrust_force);
     let vel = s.vel + ws.thrust_force * (dt / s.props.mass_kg) + g * dt;
     let h = s.h + torque * dt;
-    let omega = inertia.try_inverse().ok_or(FailureStage::ContactSolve)? * h;
+    let omega = ws.rot * s.props.inertia_inv * ws.rot.transpose() * h;
     let free = Vector6::new(vel.x, vel.y, vel.z, omega.x, omega.y, omega.z);
     let mp = model.lander.pad_mass_kg;
     let mut problem = Problem::new(s.props.mass_kg, inertia, free);
@@ -186,14 +184,14 @@ fn build<'a>(
         let Some(PadGround {
             frame,
             depth_m,
+            rock,
             soil,
-            ..
         }) = ws.grounds[i].filter(|_| l.active)
         else {
             continue;
         };
         let pad = &s.pads[i];
-        let planar = frame.n == ws.surface.n;
+        let planar = frame.n == ws.surface.n && rock.is_none();
         let anchored = pad.contact.anchored && planar;
         let target_t = if anchored {
             (pad.contact.anchor_m - frame.xy(&pad.pos)) / dt
@@ -268,7 +266,6 @@ fn write_leg(
     let pad_vel = problem.pad_vel[i];
     l.pad_start_vel = pad.vel;
     l.pad_vel = pad_vel;
-    l.pad_solved_vel = pad_vel;
     for (j, load) in laws[i].iter().enumerate() {
         let rate = l.stroke_rate_at(j, &pad_vel, &v_end, &w_end) + l.modal_rate_mps[j];
         let (law, viscous, _) = load.as_ref().map_or((0.0, 0.0, 0.0), |k| k.parts(rate));
@@ -276,7 +273,6 @@ fn write_leg(
         // the stroke rate).
         let friction = -impulses.strut[i][j];
         l.friction_impulse[j] = friction;
-        l.pad_known_friction[j] = friction;
         l.friction_work_j[j] = friction * 0.5 * (rate + l.kin.rate_mps[j]);
         l.applied_law_n[j] = law;
         l.applied_rate_n[j] = viscous;
@@ -299,40 +295,25 @@ fn write_leg(
     l.on_rock = rock;
     l.depth_m = depth_m;
     l.hard_ground = true;
-    l.cone = (
-        soil.friction_coefficient,
-        soil.passive_resistance(depth_m.max(0.0)) * dt,
-    );
+    let contact = &problem.pads[i].contact;
+    l.cone = (contact.mu, contact.passive);
     l.penetration_m = depth_m - pad.crush_stroke_m;
     l.crush_stroke_m = pad.crush_stroke_m;
     l.pad_tilt_rad = soil.tilt_rad;
     l.surface_xy_m = ws.surface.xy(&pad.pos);
-    // The pad's stick-slip memory: anchored where it carries load on
-    // plane ground, moved with it while it slips (its friction on the
-    // cone), released off the ground.
+    // The pad's stick-slip memory, as a pad step leaves it.
     let mut next = PadMemory::of(pad);
-    let c = &mut next.contact;
     let planar = frame.n == ws.surface.n && rock.is_none();
-    let bound = l.cone_impulse(normal.max(0.0));
     let slipping = normal > 0.0
-        && tangential.norm() >= bound * (1.0 - crate::landing::internal_forces::CONE_ROUND_OFF);
+        && tangential.norm()
+            >= l.cone_impulse(normal.max(0.0))
+                * (1.0 - crate::landing::internal_forces::CONE_ROUND_OFF);
     let end = frame.xy(&(pad.pos + pad_vel * dt));
-    if !planar {
-        c.anchored = false;
-        c.slipping = slipping;
-    } else if normal > 0.0 {
-        if !c.anchored {
-            c.anchor_m = frame.xy(&pad.pos);
-            c.anchored = true;
-        }
-        if slipping {
-            c.slide_m += (end - c.anchor_m).norm();
-            c.anchor_m = end;
-        }
-        c.slipping = slipping;
-    } else {
-        c.anchored = false;
-        c.slipping = false;
-    }
+    crate::landing::pad_step::advance_contact(
+        &mut next.contact,
+        (normal > 0.0, slipping),
+        planar,
+        (frame.xy(&pad.pos), end),
+    );
     l.pad_next = next;
 }
