@@ -133,6 +133,8 @@ pub struct Problem<'a> {
     inv_inertia: Matrix3<f64>,
     /// Each pad's inverse mass matrix (set by [`Problem::prepare`]).
     pad_inv: [Matrix3<f64>; MAX_LEGS],
+    /// Each pad's normal impulse at the last converged Newton solve, N·s.
+    normals: [f64; MAX_LEGS],
 }
 
 /// The rows' impulses at a solution.
@@ -175,6 +177,8 @@ struct Eval {
     h_bb: Matrix6<f64>,
     h_bp: [SMatrix<f64, 6, 3>; MAX_LEGS],
     h_pp: [Matrix3<f64>; MAX_LEGS],
+    /// Each pad's normal impulse, N·s.
+    normal: [f64; MAX_LEGS],
 }
 
 impl Eval {
@@ -186,6 +190,7 @@ impl Eval {
             h_bb: Matrix6::zeros(),
             h_bp: [SMatrix::<f64, 6, 3>::zeros(); MAX_LEGS],
             h_pp: [Matrix3::zeros(); MAX_LEGS],
+            normal: [0.0; MAX_LEGS],
         }
     }
 }
@@ -203,6 +208,7 @@ impl<'a> Problem<'a> {
             eps: RIGID_FRACTION,
             inv_inertia: Matrix3::zeros(),
             pad_inv: [Matrix3::zeros(); MAX_LEGS],
+            normals: [0.0; MAX_LEGS],
         }
     }
 
@@ -375,8 +381,10 @@ impl<'a> Problem<'a> {
             }
             let c = &p.contact;
             let Some((gn, curv_n)) = self.normal_row(c, &v) else {
+                e.normal[i] = 0.0;
                 continue;
             };
+            e.normal[i] = gn;
             e.grad_p[i] -= c.n * gn;
             if curv_n > 0.0 {
                 e.h_pp[i] += c.n * c.n.transpose() * curv_n;
@@ -432,9 +440,10 @@ impl<'a> Problem<'a> {
         }
     }
 
-    /// The directional derivative of `ℓ` along `d` at `u + α d`,
-    /// `dᵀ M (u − u*) − Σ (J_r d) γ_r`, row by row (no Hessian, no blocks).
-    fn slope_along(&self, alpha: f64, d: &(Vector6<f64>, [Vector3<f64>; MAX_LEGS])) -> f64 {
+    /// The directional derivative of `ℓ` along `d` at `u + α d` and its
+    /// derivative in `α`: `dᵀ M (u − u*) − Σ (J_r d) γ_r` and `dᵀ M d +
+    /// Σ (J_r d)ᵀ G_r (J_r d)`, row by row (no blocks assembled).
+    fn slope_along(&self, alpha: f64, d: &(Vector6<f64>, [Vector3<f64>; MAX_LEGS])) -> (f64, f64) {
         let body = self.body + d.0 * alpha;
         let (dv, dw) = (
             d.0.fixed_rows::<3>(0).into_owned(),
@@ -443,40 +452,130 @@ impl<'a> Problem<'a> {
         let dbody = body - self.body_free;
         let mut s = self.body_mass * dbody.fixed_rows::<3>(0).dot(&dv)
             + (self.body_inertia * dbody.fixed_rows::<3>(3).into_owned()).dot(&dw);
+        let mut curv = self.body_mass * dv.norm_squared() + (self.body_inertia * dw).dot(&dw);
         for (i, p) in self.pads.iter().enumerate().filter(|(_, p)| p.active) {
             let dp = d.1[i];
             let v = self.pad_vel[i] + dp * alpha;
             s += (p.mass * (v - p.free)).dot(&dp);
+            curv += (p.mass * dp).dot(&dp);
             for r in p.struts.iter().filter(|r| r.is_row()) {
                 let along = r.j_pad.dot(&dp) + r.j_vel.dot(&dv) + r.j_omega.dot(&dw);
-                s -= along * self.strut_row(r, Self::stroke_rate(r, &body, &v)).0;
+                let (g, c) = self.strut_row(r, Self::stroke_rate(r, &body, &v));
+                s -= along * g;
+                curv += along * along * c;
             }
             let c = &p.contact;
-            let Some((gn, _)) = self.normal_row(c, &v) else {
+            let Some((gn, cn)) = self.normal_row(c, &v) else {
                 continue;
             };
-            let (gt, _) = self.friction_row(c, &v);
-            s -= c.n.dot(&dp) * gn + c.t[0].dot(&dp) * gt.x + c.t[1].dot(&dp) * gt.y;
+            let (gt, g2) = self.friction_row(c, &v);
+            let (an, at) = (c.n.dot(&dp), Vector2::new(c.t[0].dot(&dp), c.t[1].dot(&dp)));
+            s -= an * gn + at.dot(&gt);
+            curv += an * an * cn + at.dot(&(g2 * at));
         }
-        s
+        (s, curv)
     }
 
-    /// The line search: the step `α` at which the directional derivative
-    /// has fallen to [`LINE_SEARCH_CURVATURE`] of its start (the full step
-    /// when it has not changed sign by then).
-    fn line_search(&self, d: &(Vector6<f64>, [Vector3<f64>; MAX_LEGS]), start: f64) -> f64 {
-        let at_one = self.slope_along(1.0, d);
-        if at_one <= 0.0 || at_one.abs() <= LINE_SEARCH_CURVATURE * start.abs() {
-            return 1.0;
+    /// Where the near-rigid rows change regime along `d` inside `(0, 1)`:
+    /// a strut friction's rate `±R b`, a rigid normal's touch, a pad's slip
+    /// circle `|w| = R b` (the rows on which `φ′` is piecewise linear; a
+    /// strut's load law is smooth between its own rare kinks). At most
+    /// six per pad; written to `out`, their count returned.
+    fn kinks_along(
+        &self,
+        d: &(Vector6<f64>, [Vector3<f64>; MAX_LEGS]),
+        out: &mut [f64; 6 * MAX_LEGS],
+    ) -> usize {
+        let mut n = 0;
+        let mut push = |alpha: f64| {
+            if alpha > 0.0 && alpha < 1.0 {
+                out[n] = alpha;
+                n += 1;
+            }
+        };
+        let (dv, dw) = (
+            d.0.fixed_rows::<3>(0).into_owned(),
+            d.0.fixed_rows::<3>(3).into_owned(),
+        );
+        for (i, p) in self.pads.iter().enumerate().filter(|(_, p)| p.active) {
+            let (v, dp) = (self.pad_vel[i], d.1[i]);
+            for r in p.struts.iter().filter(|r| r.bound > 0.0) {
+                let along = r.j_pad.dot(&dp) + r.j_vel.dot(&dv) + r.j_omega.dot(&dw);
+                if along != 0.0 {
+                    let rate = Self::stroke_rate(r, &self.body, &v);
+                    let edge = self.eps * r.compliance * r.bound;
+                    push((edge - rate) / along);
+                    push((-edge - rate) / along);
+                }
+            }
+            let c = &p.contact;
+            if let Normal::Rigid { target } = c.normal {
+                let along = c.n.dot(&dp);
+                if along != 0.0 {
+                    push((target - c.n.dot(&v)) / along);
+                }
+            }
+            if c.bound > 0.0 && !matches!(c.normal, Normal::None) {
+                // |w₀ + α w_d|² = (R b)²: a quadratic in α.
+                let w0 = Vector2::new(c.t[0].dot(&v), c.t[1].dot(&v)) - c.target_t;
+                let wd = Vector2::new(c.t[0].dot(&dp), c.t[1].dot(&dp));
+                let edge = self.eps * c.compliance_t * c.bound;
+                let (qa, qb, qc) = (
+                    wd.norm_squared(),
+                    w0.dot(&wd),
+                    w0.norm_squared() - edge * edge,
+                );
+                let disc = qb * qb - qa * qc;
+                if qa > 0.0 && disc >= 0.0 {
+                    let root = disc.sqrt();
+                    push((-qb - root) / qa);
+                    push((-qb + root) / qa);
+                }
+            }
         }
-        // φ′ rises from `start < 0` to `at_one > 0`: its root by regula
-        // falsi (Illinois), the derivative monotone (ℓ convex).
+        n
+    }
+
+    /// The line search, where the full step overshoots (`∇ℓ(u + d)·d =
+    /// at_one > 0`): the step `α` at which the directional derivative has
+    /// risen to within [`LINE_SEARCH_CURVATURE`] of its start from below.
+    /// `φ′` is monotone (ℓ convex) and piecewise linear between the
+    /// near-rigid rows' kinks ([`Problem::kinks_along`]): a bisection over
+    /// the sorted kinks finds the piece holding the root, the secant
+    /// through the piece's ends lands on it (exactly where the piece is
+    /// linear), and regula falsi (Illinois) inside the piece finishes
+    /// where a strut's load law or a slipping pad's disk bends it.
+    fn line_search(
+        &self,
+        d: &(Vector6<f64>, [Vector3<f64>; MAX_LEGS]),
+        start: f64,
+        at_one: f64,
+    ) -> f64 {
+        let mut kinks = [0.0; 6 * MAX_LEGS];
+        let n = self.kinks_along(d, &mut kinks);
+        let kinks = &mut kinks[..n];
+        kinks.sort_unstable_by(f64::total_cmp);
+        let tolerance = LINE_SEARCH_CURVATURE * start.abs();
         let (mut lo, mut hi, mut f_lo, mut f_hi) = (0.0, 1.0, start, at_one);
-        let mut alpha = 1.0;
+        // The piece: kinks (lo_k, hi_k] bisected until adjacent.
+        let (mut a, mut b) = (0, n);
+        while a < b {
+            let m = (a + b) / 2;
+            let f = self.slope_along(kinks[m], d).0;
+            if f.abs() <= tolerance {
+                return kinks[m];
+            }
+            if f < 0.0 {
+                (lo, f_lo, a) = (kinks[m], f, m + 1);
+            } else {
+                (hi, f_hi, b) = (kinks[m], f, m);
+            }
+        }
+        let mut alpha = lo;
         for _ in 0..LINE_SEARCH_STEPS {
             alpha = lo - f_lo * (hi - lo) / (f_hi - f_lo);
-            let f = self.slope_along(alpha, d);
-            if f.abs() <= LINE_SEARCH_CURVATURE * start.abs() {
+            let f = self.slope_along(alpha, d).0;
+            if f.abs() <= tolerance {
                 break;
             }
             if f < 0.0 {
@@ -490,31 +589,73 @@ impl<'a> Problem<'a> {
         alpha
     }
 
-    /// Newton from the current solution with the bounds as they are.
-    fn newton(&mut self, report: &mut Report, iterations: usize) -> Result<(), Failure> {
-        let mut e = Eval::zeros();
+    /// Newton from the current solution with the bounds as they are. The
+    /// full step's evaluation is both the line search's first trial (its
+    /// directional derivative is `∇ℓ(u + d)·d`) and, where it is taken,
+    /// the next iteration's gradient and Hessian.
+    fn newton(
+        &mut self,
+        report: &mut Report,
+        iterations: usize,
+        evals: &mut [Eval; 2],
+    ) -> Result<(), Failure> {
+        let mut here = 0;
+        self.evaluate(&self.body, &self.pad_vel, &mut evals[here]);
         for _ in 0..iterations {
-            self.evaluate(&self.body, &self.pad_vel, &mut e);
-            let residual = self.momentum_residual(&e)?;
+            let e = &evals[here];
+            let residual = self.momentum_residual(e)?;
             report.residual_mps = residual;
             if residual <= TOLERANCE_MPS {
+                self.keep_normals(e);
                 return Ok(());
             }
             report.iterations += 1;
-            let d = self.direction(&e)?;
-            let mut start = e.grad_b.dot(&d.0);
-            for (i, p) in self.pads.iter().enumerate() {
-                if p.active {
-                    start += e.grad_p[i].dot(&d.1[i]);
-                }
+            let d = self.direction(e)?;
+            let start = Self::along(e, &d);
+            let (body, pads) = self.moved(&d, 1.0);
+            let next = 1 - here;
+            self.evaluate(&body, &pads, &mut evals[next]);
+            let at_one = Self::along(&evals[next], &d);
+            if at_one <= 0.0
+                || at_one.abs() <= LINE_SEARCH_CURVATURE * start.abs()
+                || self.momentum_residual(&evals[next])? <= TOLERANCE_MPS
+            {
+                (self.body, self.pad_vel) = (body, pads);
+                here = next;
+                continue;
             }
-            let alpha = self.line_search(&d, start);
-            self.body += d.0 * alpha;
-            for (v, dv) in self.pad_vel.iter_mut().zip(&d.1) {
-                *v += dv * alpha;
-            }
+            let alpha = self.line_search(&d, start, at_one);
+            (self.body, self.pad_vel) = self.moved(&d, alpha);
+            self.evaluate(&self.body, &self.pad_vel, &mut evals[here]);
         }
         Err(Failure::Newton)
+    }
+
+    /// Keep a converged evaluation's normal impulses for the bounds.
+    fn keep_normals(&mut self, e: &Eval) {
+        self.normals = e.normal;
+    }
+
+    /// The directional derivative `∇ℓ·d` of an evaluation along `d`.
+    fn along(e: &Eval, d: &(Vector6<f64>, [Vector3<f64>; MAX_LEGS])) -> f64 {
+        let mut s = e.grad_b.dot(&d.0);
+        for (g, dp) in e.grad_p.iter().zip(&d.1) {
+            s += g.dot(dp);
+        }
+        s
+    }
+
+    /// The solution moved by `α d`.
+    fn moved(
+        &self,
+        d: &(Vector6<f64>, [Vector3<f64>; MAX_LEGS]),
+        alpha: f64,
+    ) -> (Vector6<f64>, [Vector3<f64>; MAX_LEGS]) {
+        let mut pads = self.pad_vel;
+        for (v, dv) in pads.iter_mut().zip(&d.1) {
+            *v += dv * alpha;
+        }
+        (self.body + d.0 * alpha, pads)
     }
 
     /// Newton from a compliant start down to the near-rigid one: where the
@@ -522,11 +663,11 @@ impl<'a> Problem<'a> {
     /// crosses one of their kinks at a time; on rows [`CONTINUATION`]
     /// times more compliant it converges in a few steps, and each stage
     /// starts the next within its quadratic reach.
-    fn continuation(&mut self, report: &mut Report) -> Result<(), Failure> {
+    fn continuation(&mut self, report: &mut Report, evals: &mut [Eval; 2]) -> Result<(), Failure> {
         let mut eps = RIGID_FRACTION * CONTINUATION.powi(CONTINUATION_STAGES);
         for _ in 0..=CONTINUATION_STAGES {
             self.eps = eps.max(RIGID_FRACTION);
-            self.newton(report, MAX_ITERATIONS)?;
+            self.newton(report, MAX_ITERATIONS, evals)?;
             eps /= CONTINUATION;
         }
         self.eps = RIGID_FRACTION;
@@ -539,6 +680,9 @@ impl<'a> Problem<'a> {
     /// normal impulse).
     pub fn solve(&mut self) -> Result<(Impulses, Report), Failure> {
         let mut report = Report::default();
+        // The Newton iterations' two evaluations (this point and the
+        // trial), kept across the rounds.
+        let mut evals = [Eval::zeros(), Eval::zeros()];
         // Each pad's bracket of its residual `r(b) = μ γₙ(b) + P dt − b`'s
         // root: `r(0) ≥ 0` (the cone bound is never negative) and `r < 0`
         // for a bound above what the pad can carry. Until both ends are
@@ -552,17 +696,19 @@ impl<'a> Problem<'a> {
         for round in 0..MAX_BOUND_ROUNDS {
             report.rounds = round + 1;
             self.eps = RIGID_FRACTION;
-            if self.newton(&mut report, DIRECT_ITERATIONS).is_err() {
-                self.continuation(&mut report)?;
+            if self
+                .newton(&mut report, DIRECT_ITERATIONS, &mut evals)
+                .is_err()
+            {
+                self.continuation(&mut report, &mut evals)?;
             }
-            let impulses = self.impulses_at(&self.body, &self.pad_vel);
             let mut moved = false;
             for (i, p) in self.pads.iter_mut().enumerate() {
                 let c = &mut p.contact;
                 if !p.active || matches!(c.normal, Normal::None) {
                     continue;
                 }
-                let normal = c.n.dot(&impulses.ground[i]).max(0.0);
+                let normal = self.normals[i].max(0.0);
                 let residual = c.mu * normal + c.passive - c.bound;
                 // The bound's error as the slip velocity it would make; or
                 // a bracket closed to that tolerance, where the round map
@@ -604,7 +750,7 @@ impl<'a> Problem<'a> {
                 };
             }
             if !moved {
-                return Ok((impulses, report));
+                return Ok((self.impulses_at(&self.body, &self.pad_vel), report));
             }
         }
         Err(Failure::Bounds)
@@ -713,6 +859,65 @@ mod tests {
                 assert!((imp.strut[0][0].abs() - bound).abs() < 1e-12);
             }
         }
+    }
+
+    /// The line search across a near-rigid kink: a body sliding on a strut
+    /// at its friction, whose full Newton step (the row's slope zero while
+    /// it slides) overshoots through the held band `|ṡ| ≤ R b` to the other
+    /// side. The kinks found along the step bracket the band, and the step
+    /// taken lands inside it with the directional derivative within the
+    /// curvature condition, so that the next iteration holds the strut.
+    #[test]
+    fn the_line_search_lands_in_a_held_band() {
+        let m = 100.0;
+        let bound = 8000.0 * DT;
+        let mut p = Problem::new(
+            m,
+            Matrix3::identity() * 10.0,
+            Vector6::new(0.0, 0.0, -0.05, 0.0, 0.0, 0.0),
+        );
+        p.pads[0] = PadBlock {
+            active: true,
+            mass: Matrix3::identity() * 1e9,
+            free: Vector3::zeros(),
+            struts: [
+                StrutRow {
+                    j_pad: Vector3::new(0.0, 0.0, 1.0),
+                    j_vel: Vector3::new(0.0, 0.0, -1.0),
+                    bound,
+                    ..StrutRow::default()
+                },
+                StrutRow::default(),
+                StrutRow::default(),
+            ],
+            contact: Contact::default(),
+        };
+        p.prepare().unwrap();
+        // Start sliding upward at 1 m/s (stroke rate −1): the friction
+        // pushes down at its bound, and the free motion (−0.05 m/s) is
+        // the other way, inside what the friction holds (m v = 5 N·s <
+        // 8 N·s): the solution is held.
+        p.start(Some((
+            Vector6::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0),
+            [Vector3::zeros(); MAX_LEGS],
+        )));
+        let mut e = Eval::zeros();
+        p.evaluate(&p.body, &p.pad_vel, &mut e);
+        let d = p.direction(&e).unwrap();
+        let start = Problem::along(&e, &d);
+        let (at_one, _) = p.slope_along(1.0, &d);
+        assert!(start < 0.0 && at_one > 0.0, "the full step overshoots");
+        let mut kinks = [0.0; 6 * MAX_LEGS];
+        assert_eq!(p.kinks_along(&d, &mut kinks), 2, "the band's two edges");
+        let alpha = p.line_search(&d, start, at_one);
+        let (f, _) = p.slope_along(alpha, &d);
+        assert!(
+            f.abs() <= LINE_SEARCH_CURVATURE * start.abs(),
+            "φ′ {f} of {start}"
+        );
+        let rate = p.body[2] + d.0[2] * alpha;
+        let band = RIGID_FRACTION * p.pads[0].struts[0].compliance * bound;
+        assert!(rate.abs() <= band, "rate {rate} outside ±{band}");
     }
 
     /// A rigid body standing on four held legs (an indeterminate support:
