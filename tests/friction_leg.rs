@@ -120,6 +120,13 @@ fn four_locked_legs_rest_on_a_ten_degree_slope() {
 /// normal loads identical at every step, at rest at the end, and each
 /// pad's contact changing at most three times (its touchdown, and the
 /// flight of the gear's elastic rebound, tens of micrometres).
+/// "Identical" is to 1e-4 of the largest load: the four held legs on the
+/// ground have a self-stress mode (diagonal pairs loaded up and down, no
+/// net force or moment on the body) that the momentum balance does not
+/// see, pinned only by the near-rigid rows' compliance; the solve's
+/// tolerance leaves it at about 1e-5 of the load (1.4e-5 measured, 575.209
+/// against 575.201 N, where the two diagonals' cone rounds took different
+/// paths to the same tolerance).
 #[test]
 fn the_symmetric_drop_keeps_four_identical_pads() {
     for mu in ["0", "1.0"] {
@@ -147,7 +154,7 @@ fn the_symmetric_drop_keeps_four_identical_pads() {
             let scale = loads.iter().fold(1.0_f64, |a, b| a.max(b.abs()));
             for k in 1..4 {
                 assert!(
-                    (loads[k] - loads[0]).abs() <= 1e-6 * scale,
+                    (loads[k] - loads[0]).abs() <= 1e-4 * scale,
                     "mu {mu}, t {:.4}: pad loads {loads:?}",
                     s.t
                 );
@@ -278,4 +285,48 @@ fn the_frictionless_drop_follows_its_one_dof_reference() {
     );
     let r = simulate(&model, None);
     assert_ne!(r.outcome, Outcome::NumericalFailure);
+}
+
+/// Case 225 of the design campaign (seed 1): a pad slipping downhill on
+/// 20 deg at friction 0.68, whose cone bound's rounds alternated sides of
+/// its root. The rounds' Illinois rule halved the kept end's residual at
+/// every replacement, so that alternating rounds gained only a factor 2
+/// each and the solve ran out of rounds at 1.016 s (`numerical_failure`,
+/// stage `contact_solve`); halved only where the same end is replaced
+/// twice running, the secant converges superlinearly. The landing is
+/// decided, and no step's solve takes more than two-thirds of the rounds
+/// allowed (30 of 60 measured, where a bracket closes on a jump of the
+/// round map).
+#[test]
+fn a_slipping_pad_s_cone_bound_converges_in_few_rounds() {
+    let model = common::model(
+        "friction-leg",
+        &[
+            "soil.friction_coefficient=0.6825395477020002",
+            "terrain.downhill_azimuth_deg=30.014262287252063",
+            "terrain.slope_deg=20.118506659647995",
+            "touchdown.horizontal_velocity_mps=1.9216780185161737",
+            "touchdown.velocity_azimuth_deg=233.1070950265192",
+            "touchdown.vertical_velocity_mps=2.939126745978226",
+        ],
+    );
+    let r = simulate(&model, None);
+    assert_ne!(
+        r.outcome,
+        Outcome::NumericalFailure,
+        "{:?} at {} s",
+        r.failure_stage,
+        r.simulated_time_s
+    );
+    let mut s = initial_state(&model);
+    let mut ws = Workspace::for_model(&model);
+    let mut most = 0;
+    for _ in 0..(1.1 / model.sim.dt_s) as usize {
+        landing::step(&model, &mut s, &mut ws);
+        most = most.max(ws.joint_report.rounds);
+    }
+    assert!(
+        most <= 2 * envelope::landing::joint::MAX_BOUND_ROUNDS / 3,
+        "{most} rounds"
+    );
 }

@@ -50,7 +50,8 @@
 //! complement of the pads' 3×3 blocks onto the body's 6×6 (rows couple
 //! the body with one pad only), and a line search to the root of the
 //! directional derivative (exact to [`LINE_SEARCH_CURVATURE`], the strong
-//! Wolfe condition): on a strictly convex C¹ function with Lipschitz
+//! Wolfe condition; over the kinks of the near-rigid rows along the step,
+//! [`Problem::kinks_along`]): on a strictly convex C¹ function with Lipschitz
 //! gradient this converges globally, and on a piecewise quadratic one it
 //! ends in finitely many steps once the rows' regimes are found. It stops
 //! when the momentum balance holds to [`TOLERANCE_MPS`] (the velocity the
@@ -693,6 +694,7 @@ impl<'a> Problem<'a> {
         let mut below: [Option<(f64, f64)>; MAX_LEGS] = [None; MAX_LEGS];
         let mut above: [Option<(f64, f64)>; MAX_LEGS] = [None; MAX_LEGS];
         let mut growth = [0.5_f64; MAX_LEGS];
+        let mut last_side: [Option<bool>; MAX_LEGS] = [None; MAX_LEGS];
         for round in 0..MAX_BOUND_ROUNDS {
             report.rounds = round + 1;
             self.eps = RIGID_FRACTION;
@@ -724,18 +726,23 @@ impl<'a> Problem<'a> {
                 }
                 moved = true;
                 let here = Some((c.bound, residual));
-                // Replacing one end of a bracket halves the other's weight
-                // (Illinois), so that the secant does not stall on it.
-                let (end, other) = if residual > 0.0 {
+                // Illinois: where the same end of the bracket is replaced
+                // twice running (the other kept twice), the kept end's
+                // residual is halved, so that the secant does not stall on
+                // it; where the ends alternate, the plain secant converges
+                // superlinearly and is left alone.
+                let side = residual > 0.0;
+                let (end, other) = if side {
                     (&mut below[i], &mut above[i])
                 } else {
                     (&mut above[i], &mut below[i])
                 };
-                if end.is_some() {
+                if end.is_some() && last_side[i] == Some(side) {
                     if let Some((_, r)) = other.as_mut() {
                         *r *= 0.5;
                     }
                 }
+                last_side[i] = Some(side);
                 *end = here;
                 c.bound = match (below[i], above[i]) {
                     (Some((lo, r_lo)), Some((hi, r_hi))) => lo - r_lo * (hi - lo) / (r_hi - r_lo),
