@@ -9,12 +9,12 @@ mod common;
 use envelope::config::Document;
 
 /// Digest of the rows at the commit that last changed the physics or the
-/// columns (the last: a pad on soil is not stepped again when its linear
-/// response meets its soil law, and sliding its cone opposite the slip,
-/// within the struts' friction agreement; against the build before, no
-/// outcome of the 2000 moved, median relative change of the strokes, peak
-/// g and margins 1e-7 to 6e-7, 95th percentile below 5e-5).
-const DIGEST: u64 = 0xcffa_d1b7_56f8_4169;
+/// columns (the last: the column `contact_chatter`, issue 40; with it
+/// left out the rows digest to the physics' last pin, 0xcffa_d1b7_56f8_4169:
+/// a pad on soil is not stepped again when its linear response meets its
+/// soil law, and sliding its cone opposite the slip, within the struts'
+/// friction agreement).
+const DIGEST: u64 = 0xb5dd_3739_4e5f_8006;
 
 #[test]
 fn default_campaign_rows_are_pinned() {

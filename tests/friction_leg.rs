@@ -330,3 +330,59 @@ fn a_slipping_pad_s_cone_bound_converges_in_few_rounds() {
         "{most} rounds"
     );
 }
+
+/// `contact_chatter` against the time history recorded at every step: per
+/// pad, the changes of `pad{i}_in_contact` less its touchdown, less two
+/// for every time off the ground in which its height (`pad{i}_z_m` on
+/// this level ground at z = 0) rose above 1 mm, less one for a last
+/// lift-off above 1 mm. On the nominal drop (legs locked at once, the
+/// gear's elastic rebound lifts each pad 0.17 mm: chatter by that
+/// definition) and with the struts' friction off (the lander bounces on
+/// its springs: flights above 1 mm, which are not chatter).
+#[test]
+fn contact_chatter_counts_what_is_neither_a_touchdown_nor_a_flight() {
+    let mut flights_seen = 0;
+    for friction in ["8000", "0"] {
+        let dt = common::model("friction-leg", &[]).sim.dt_s;
+        let m = common::model(
+            "friction-leg",
+            &[
+                &format!("gear.leg.main_strut.friction_n={friction}"),
+                &format!("simulation.record_interval_s={dt:e}"),
+            ],
+        );
+        let mut rec = envelope::io::timeseries::Recorder::for_model(&m);
+        let r = simulate(&m, Some(&mut rec));
+        let mut total = 0;
+        for (i, pad) in r.pads.iter().enumerate() {
+            let on = rec.column(&format!("pad{i}_in_contact")).unwrap();
+            let z = rec.column(&format!("pad{i}_z_m")).unwrap();
+            let (mut changes, mut flights, mut was, mut high) = (0u64, 0u64, false, 0.0_f64);
+            let mut touched = false;
+            for (k, &c) in on.iter().enumerate() {
+                let now = c > 0.5;
+                if now != was {
+                    changes += 1;
+                    if now && touched && high > 1e-3 {
+                        flights += 1;
+                    }
+                    touched |= now;
+                    high = 0.0;
+                    was = now;
+                }
+                if !now && touched {
+                    high = high.max(z[k]);
+                }
+            }
+            let last = u64::from(!was && touched && high > 1e-3);
+            let chatter = changes - u64::from(touched) - 2 * flights - last;
+            assert_eq!(pad.contact_changes, changes, "{friction} N, pad {i}");
+            assert_eq!(pad.flights, flights, "{friction} N, pad {i}");
+            assert_eq!(pad.chatter, chatter, "{friction} N, pad {i}");
+            total += chatter;
+            flights_seen += flights;
+        }
+        assert_eq!(r.contact_chatter, total, "{friction} N");
+    }
+    assert!(flights_seen > 0, "a bouncing landing flies");
+}

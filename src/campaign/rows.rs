@@ -1,7 +1,8 @@
 //! The `runs.parquet` row layout: `sample_id`, every dispersed input (named
 //! by its key path), `outcome` and `failure_stage` (dictionary strings), one
 //! boolean per mode, the landing metrics as flat unit-suffixed `f64`
-//! columns, per strut and per footpad columns, `contact_changes` and `steps`.
+//! columns, per strut and per footpad columns, `contact_changes`,
+//! `contact_chatter` and `steps`.
 
 use std::sync::Arc;
 
@@ -184,6 +185,7 @@ pub fn schema(dims: &[Dispersion], layout: &Layout) -> SchemaRef {
         }
     }
     fields.push(Field::new("contact_changes", DataType::UInt64, false));
+    fields.push(Field::new("contact_chatter", DataType::UInt64, false));
     fields.push(Field::new("steps", DataType::UInt64, false));
     Arc::new(Schema::new(fields))
 }
@@ -268,6 +270,7 @@ pub fn batch(schema: &SchemaRef, rows: &[Row], layout: &Layout) -> crate::Result
     }
     for f in [
         |l: &LandingResult| l.contact_changes,
+        |l: &LandingResult| l.contact_chatter,
         |l: &LandingResult| l.steps,
     ] {
         cols.push(Arc::new(UInt64Array::from_iter_values(

@@ -233,6 +233,13 @@ pub struct PadStats {
     /// Times the pad went into or out of ground contact (soil normal force
     /// above zero): 1 for a clean touchdown, 2 more for every bounce.
     pub contact_changes: u64,
+    /// Flights: times the pad left the ground and rose more than
+    /// [`crate::landing::monitor::FLIGHT_HEIGHT_M`] (1 mm) before it came
+    /// back.
+    pub flights: u64,
+    /// Chatter: the contact changes that are neither its touchdown nor a
+    /// flight's lift-off and landing (nor a last lift-off above 1 mm).
+    pub chatter: u64,
 }
 
 /// Energy terms, J: where the touchdown energy went.
@@ -567,6 +574,9 @@ pub struct LandingResult {
     /// Contact changes over all footpads ([`PadStats::contact_changes`]);
     /// chatter shows as a count far above the number of legs.
     pub contact_changes: u64,
+    /// Chatter over all footpads ([`PadStats::chatter`]): 0 for landings
+    /// whose pads only touch down and fly (above 1 mm).
+    pub contact_chatter: u64,
     /// Integration steps.
     pub steps: u64,
     /// Simulated time, s.

@@ -42,6 +42,7 @@
 
 use nalgebra::{Vector2, Vector3};
 
+use super::stages::ground_at;
 use super::state::{book_struts, mechanical_energy, omega_of, LandingState, Surface, Workspace};
 use crate::landing::outcome::{
     Energy, FailureStage, LandingResult, Margins, Outcome, PadStats, PerMode, PointPeaks,
@@ -87,6 +88,25 @@ struct PadTrack {
     stats: PadStats,
     first_xy: Option<Vector2<f64>>,
     in_contact: bool,
+    /// Out of contact after a touchdown: the highest the pad has risen
+    /// above the ground since (followed up to [`FLIGHT_HEIGHT_M`]), m.
+    flight_m: Option<f64>,
+}
+
+/// Height a pad must rise above the ground for its time off it to count
+/// as a flight (issue 40): 1 mm, far above the micrometres of a pad
+/// vibrating on its struts and below any hop a lander makes.
+pub const FLIGHT_HEIGHT_M: f64 = 1e-3;
+
+impl PadTrack {
+    /// Contact changes that are neither the touchdown nor a flight's
+    /// lift-off and landing ([`PadStats::chatter`]).
+    fn chatter(&self) -> u64 {
+        let flying = self.flight_m.is_some_and(|h| h > FLIGHT_HEIGHT_M);
+        let clean =
+            u64::from(self.stats.contact_changes > 0) + 2 * self.stats.flights + u64::from(flying);
+        self.stats.contact_changes.saturating_sub(clean)
+    }
 }
 
 /// The tip-over watch: energy margin while inside, crossing while outside.
@@ -373,6 +393,15 @@ impl Monitor {
             if contact != pad.in_contact {
                 pad.in_contact = contact;
                 pad.stats.contact_changes += 1;
+                if !contact {
+                    pad.flight_m = Some(0.0);
+                } else if pad.flight_m.take().is_some_and(|h| h > FLIGHT_HEIGHT_M) {
+                    pad.stats.flights += 1;
+                }
+            }
+            if let Some(h) = pad.flight_m.as_mut().filter(|h| **h <= FLIGHT_HEIGHT_M) {
+                let (_, depth, _) = ground_at(model, &ws.surface, &ws.pad_points[i]);
+                *h = h.max(s.pads[i].crush_stroke_m - depth);
             }
             if !l.active {
                 continue;

@@ -84,10 +84,18 @@ impl Monitor {
             energy: self.energy,
             initial_kinetic_j: self.initial_kinetic_j,
             contact_changes: self.pads.iter().map(|p| p.stats.contact_changes).sum(),
+            contact_chatter: self.pads.iter().map(|p| p.chatter()).sum(),
             steps,
             simulated_time_s: s.t,
             struts: self.struts,
-            pads: self.pads.iter().map(|p| p.stats).collect(),
+            pads: self
+                .pads
+                .iter()
+                .map(|p| PadStats {
+                    chatter: p.chatter(),
+                    ..p.stats
+                })
+                .collect(),
             interrupted: false,
         }
     }
