@@ -181,6 +181,12 @@ struct Eval {
     h_pp: [Matrix3<f64>; MAX_LEGS],
     /// Each pad's normal impulse, N·s.
     normal: [f64; MAX_LEGS],
+    /// Each strut row's curvature.
+    curv_strut: [[f64; 3]; MAX_LEGS],
+    /// Each pad's normal curvature (none off the ground).
+    curv_normal: [Option<f64>; MAX_LEGS],
+    /// Each pad's friction curvature (none without a cone).
+    curv_friction: [Option<SMatrix<f64, 2, 2>>; MAX_LEGS],
 }
 
 impl Eval {
@@ -193,6 +199,9 @@ impl Eval {
             h_bp: [SMatrix::<f64, 6, 3>::zeros(); MAX_LEGS],
             h_pp: [Matrix3::zeros(); MAX_LEGS],
             normal: [0.0; MAX_LEGS],
+            curv_strut: [[0.0; 3]; MAX_LEGS],
+            curv_normal: [None; MAX_LEGS],
+            curv_friction: [None; MAX_LEGS],
         }
     }
 }
@@ -364,37 +373,59 @@ impl<'a> Problem<'a> {
     fn evaluate(&self, body: &Vector6<f64>, pads: &[Vector3<f64>; MAX_LEGS], e: &mut Eval) {
         let mb = self.body_matrix();
         e.grad_b = mb * (body - self.body_free);
-        e.h_bb = mb;
         for (i, p) in self.pads.iter().enumerate().filter(|(_, p)| p.active) {
             let v = pads[i];
             e.grad_p[i] = p.mass * (v - p.free);
+            for (j, r) in p.struts.iter().enumerate().filter(|(_, r)| r.is_row()) {
+                let (g, curv) = self.strut_row(r, Self::stroke_rate(r, body, &v));
+                e.grad_b -= r.j_body() * g;
+                e.grad_p[i] -= r.j_pad * g;
+                e.curv_strut[i][j] = curv;
+            }
+            let c = &p.contact;
+            let Some((gn, curv_n)) = self.normal_row(c, &v) else {
+                e.normal[i] = 0.0;
+                e.curv_normal[i] = None;
+                continue;
+            };
+            e.normal[i] = gn;
+            e.grad_p[i] -= c.n * gn;
+            e.curv_normal[i] = Some(curv_n);
+            e.curv_friction[i] = None;
+            if c.bound > 0.0 {
+                let (gt, g2) = self.friction_row(c, &v);
+                let t = SMatrix::<f64, 3, 2>::from_columns(&c.t);
+                e.grad_p[i] -= t * gt;
+                e.curv_friction[i] = Some(g2);
+            }
+        }
+    }
+
+    /// The Hessian blocks of an evaluation, from the rows' curvatures it
+    /// kept (assembled only where Newton takes a step from it).
+    fn hessian(&self, e: &mut Eval) {
+        e.h_bb = self.body_matrix();
+        for (i, p) in self.pads.iter().enumerate().filter(|(_, p)| p.active) {
             e.h_pp[i] = p.mass;
             e.h_bp[i] = SMatrix::<f64, 6, 3>::zeros();
-            for r in p.struts.iter().filter(|r| r.is_row()) {
-                let (g, curv) = self.strut_row(r, Self::stroke_rate(r, body, &v));
-                let jb = r.j_body();
-                e.grad_b -= jb * g;
-                e.grad_p[i] -= r.j_pad * g;
+            for (j, r) in p.struts.iter().enumerate().filter(|(_, r)| r.is_row()) {
+                let curv = e.curv_strut[i][j];
                 if curv > 0.0 {
+                    let jb = r.j_body();
                     e.h_bb += jb * jb.transpose() * curv;
                     e.h_bp[i] += jb * r.j_pad.transpose() * curv;
                     e.h_pp[i] += r.j_pad * r.j_pad.transpose() * curv;
                 }
             }
             let c = &p.contact;
-            let Some((gn, curv_n)) = self.normal_row(c, &v) else {
-                e.normal[i] = 0.0;
+            let Some(curv_n) = e.curv_normal[i] else {
                 continue;
             };
-            e.normal[i] = gn;
-            e.grad_p[i] -= c.n * gn;
             if curv_n > 0.0 {
                 e.h_pp[i] += c.n * c.n.transpose() * curv_n;
             }
-            if c.bound > 0.0 {
-                let (gt, g2) = self.friction_row(c, &v);
+            if let Some(g2) = e.curv_friction[i] {
                 let t = SMatrix::<f64, 3, 2>::from_columns(&c.t);
-                e.grad_p[i] -= t * gt;
                 e.h_pp[i] += t * g2 * t.transpose();
             }
         }
@@ -463,6 +494,8 @@ impl<'a> Problem<'a> {
                 return Ok(());
             }
             report.iterations += 1;
+            self.hessian(&mut evals[here]);
+            let e = &evals[here];
             let d = self.direction(e)?;
             let start = Self::along(e, &d);
             let (body, pads) = self.moved(&d, 1.0);
@@ -762,6 +795,7 @@ mod tests {
         )));
         let mut e = Eval::zeros();
         p.evaluate(&p.body, &p.pad_vel, &mut e);
+        p.hessian(&mut e);
         let d = p.direction(&e).unwrap();
         let start = Problem::along(&e, &d);
         let (at_one, _) = p.slope_along(1.0, &d);
