@@ -102,7 +102,8 @@ const DIRECT_ITERATIONS: usize = 12;
 /// fraction of its start (the strong Wolfe curvature condition).
 pub const LINE_SEARCH_CURVATURE: f64 = 0.1;
 
-/// Most evaluations of one line search.
+/// Most evaluations of one line search inside its piece (after the
+/// bisection over the kinks, at most `log₂(6 MAX_LEGS) + 1` more).
 const LINE_SEARCH_STEPS: usize = 40;
 
 /// Factor between the compliances of two stages of the continuation.
@@ -490,7 +491,8 @@ impl<'a> Problem<'a> {
             let residual = self.momentum_residual(e)?;
             report.residual_mps = residual;
             if residual <= TOLERANCE_MPS {
-                self.keep_normals(e);
+                // The normal impulses the bounds' rounds take.
+                self.normals = e.normal;
                 return Ok(());
             }
             report.iterations += 1;
@@ -515,11 +517,6 @@ impl<'a> Problem<'a> {
             self.evaluate(&self.body, &self.pad_vel, &mut evals[here]);
         }
         Err(Failure::Newton)
-    }
-
-    /// Keep a converged evaluation's normal impulses for the bounds.
-    fn keep_normals(&mut self, e: &Eval) {
-        self.normals = e.normal;
     }
 
     /// The directional derivative `∇ℓ·d` of an evaluation along `d`.
@@ -707,6 +704,35 @@ mod tests {
         }
     }
 
+    /// A body of mass `m` moving at `vz` over a pad fixed to the ground
+    /// (heavy, stuck) below it, joined by a strut of friction bound
+    /// `bound` and no load law: the strut's stroke rate is the body's
+    /// downward speed.
+    fn strut_on_a_stuck_pad(m: f64, vz: f64, bound: f64) -> Problem<'static> {
+        let mut p = Problem::new(
+            m,
+            Matrix3::identity() * 10.0,
+            Vector6::new(0.0, 0.0, vz, 0.0, 0.0, 0.0),
+        );
+        p.pads[0] = PadBlock {
+            active: true,
+            mass: Matrix3::identity() * 1e9,
+            free: Vector3::zeros(),
+            struts: [
+                StrutRow {
+                    j_pad: Vector3::new(0.0, 0.0, 1.0),
+                    j_vel: Vector3::new(0.0, 0.0, -1.0),
+                    bound,
+                    ..StrutRow::default()
+                },
+                StrutRow::default(),
+                StrutRow::default(),
+            ],
+            contact: Contact::default(),
+        };
+        p
+    }
+
     /// A strut row's exact Coulomb friction on a body: held while the
     /// impulse needed is within `F dt`, else sliding at `F`; a held row
     /// creeps less than 1e-6 m/s.
@@ -715,29 +741,7 @@ mod tests {
         let m = 100.0;
         let bound = 8000.0 * DT;
         for v0 in [0.01, 0.05, 0.079, 0.081, 0.2, 1.0] {
-            let mut p = Problem::new(
-                m,
-                Matrix3::identity() * 10.0,
-                Vector6::new(0.0, 0.0, -v0, 0.0, 0.0, 0.0),
-            );
-            // A pad fixed to the ground (heavy, stuck) below the body; the
-            // strut's stroke rate is the body's downward speed.
-            p.pads[0] = PadBlock {
-                active: true,
-                mass: Matrix3::identity() * 1e9,
-                free: Vector3::zeros(),
-                struts: [
-                    StrutRow {
-                        j_pad: Vector3::new(0.0, 0.0, 1.0),
-                        j_vel: Vector3::new(0.0, 0.0, -1.0),
-                        bound,
-                        ..StrutRow::default()
-                    },
-                    StrutRow::default(),
-                    StrutRow::default(),
-                ],
-                contact: Contact::default(),
-            };
+            let mut p = strut_on_a_stuck_pad(m, -v0, bound);
             p.prepare().unwrap();
             p.start(None);
             let (imp, _) = p.solve().unwrap();
@@ -763,27 +767,7 @@ mod tests {
     fn the_line_search_lands_in_a_held_band() {
         let m = 100.0;
         let bound = 8000.0 * DT;
-        let mut p = Problem::new(
-            m,
-            Matrix3::identity() * 10.0,
-            Vector6::new(0.0, 0.0, -0.05, 0.0, 0.0, 0.0),
-        );
-        p.pads[0] = PadBlock {
-            active: true,
-            mass: Matrix3::identity() * 1e9,
-            free: Vector3::zeros(),
-            struts: [
-                StrutRow {
-                    j_pad: Vector3::new(0.0, 0.0, 1.0),
-                    j_vel: Vector3::new(0.0, 0.0, -1.0),
-                    bound,
-                    ..StrutRow::default()
-                },
-                StrutRow::default(),
-                StrutRow::default(),
-            ],
-            contact: Contact::default(),
-        };
+        let mut p = strut_on_a_stuck_pad(m, -0.05, bound);
         p.prepare().unwrap();
         // Start sliding upward at 1 m/s (stroke rate −1): the friction
         // pushes down at its bound, and the free motion (−0.05 m/s) is
