@@ -74,6 +74,7 @@ use nalgebra::{Matrix3, Matrix6, SMatrix, Vector2, Vector3, Vector6};
 
 use crate::model::MAX_LEGS;
 
+mod cone;
 mod rows;
 mod search;
 pub mod step;
@@ -556,94 +557,6 @@ impl<'a> Problem<'a> {
         self.eps = RIGID_FRACTION;
         Ok(())
     }
-
-    /// Solve: Newton in Tresca rounds until the friction bounds `μ γₙ + P
-    /// dt` settle. Call [`Problem::prepare`] and [`Problem::start`] first;
-    /// the contacts' `bound` is their first round's (the warm start's
-    /// normal impulse).
-    pub fn solve(&mut self) -> Result<(Impulses, Report), Failure> {
-        let mut report = Report::default();
-        // The Newton iterations' two evaluations (this point and the
-        // trial), kept across the rounds.
-        let mut evals = [Eval::zeros(), Eval::zeros()];
-        // Each pad's bracket of its residual `r(b) = μ γₙ(b) + P dt − b`'s
-        // root: `r(0) ≥ 0` (the cone bound is never negative) and `r < 0`
-        // for a bound above what the pad can carry. Until both ends are
-        // known the round takes `b ← b + r` (the plain update); then the
-        // secant through the ends, kept inside them (Illinois), which
-        // neither two-cycles where the round map is steeper than −1 nor
-        // runs off where it rises faster than 1.
-        let mut below: [Option<(f64, f64)>; MAX_LEGS] = [None; MAX_LEGS];
-        let mut above: [Option<(f64, f64)>; MAX_LEGS] = [None; MAX_LEGS];
-        let mut growth = [0.5_f64; MAX_LEGS];
-        let mut last_side: [Option<bool>; MAX_LEGS] = [None; MAX_LEGS];
-        for round in 0..MAX_BOUND_ROUNDS {
-            report.rounds = round + 1;
-            self.eps = RIGID_FRACTION;
-            if self
-                .newton(&mut report, DIRECT_ITERATIONS, &mut evals)
-                .is_err()
-            {
-                self.continuation(&mut report, &mut evals)?;
-            }
-            let mut moved = false;
-            for (i, p) in self.pads.iter_mut().enumerate() {
-                let c = &mut p.contact;
-                if !p.active || matches!(c.normal, Normal::None) {
-                    continue;
-                }
-                let normal = self.normals[i].max(0.0);
-                let residual = c.mu * normal + c.passive - c.bound;
-                // The bound's error as the slip velocity it would make; or
-                // a bracket closed to that tolerance, where the round map
-                // jumps (a near-rigid row changing regime within it).
-                let closed = match (below[i], above[i]) {
-                    (Some((lo, _)), Some((hi, _))) => {
-                        (hi - lo).abs() * c.compliance_t <= TOLERANCE_MPS
-                    }
-                    _ => false,
-                };
-                if residual.abs() * c.compliance_t <= TOLERANCE_MPS || closed {
-                    continue;
-                }
-                moved = true;
-                let here = Some((c.bound, residual));
-                // Illinois: where the same end of the bracket is replaced
-                // twice running (the other kept twice), the kept end's
-                // residual is halved, so that the secant does not stall on
-                // it; where the ends alternate, the plain secant converges
-                // superlinearly and is left alone.
-                let side = residual > 0.0;
-                let (end, other) = if side {
-                    (&mut below[i], &mut above[i])
-                } else {
-                    (&mut above[i], &mut below[i])
-                };
-                if end.is_some() && last_side[i] == Some(side) {
-                    if let Some((_, r)) = other.as_mut() {
-                        *r *= 0.5;
-                    }
-                }
-                last_side[i] = Some(side);
-                *end = here;
-                c.bound = match (below[i], above[i]) {
-                    (Some((lo, r_lo)), Some((hi, r_hi))) => lo - r_lo * (hi - lo) / (r_hi - r_lo),
-                    // One end only: steps that double while the residual
-                    // keeps its sign find the other in a few rounds (where
-                    // the normal impulse follows the bound closely, the
-                    // plain update crawls).
-                    _ => {
-                        growth[i] *= 2.0;
-                        (c.bound + residual * growth[i]).max(0.0)
-                    }
-                };
-            }
-            if !moved {
-                return Ok((self.impulses_at(&self.body, &self.pad_vel), report));
-            }
-        }
-        Err(Failure::Bounds)
-    }
 }
 
 #[cfg(test)]
@@ -656,10 +569,19 @@ mod tests {
     /// A heavy body (nearly immobile) with one pad on rigid ground: the pad
     /// alone answers its contact.
     fn pad_on_ground(mass: f64, free: Vector3<f64>, mu: f64) -> Problem<'static> {
+        pad_of_matrix_on_ground(Matrix3::identity() * mass, free, mu)
+    }
+
+    /// [`pad_on_ground`] with the pad's step matrix `mass`.
+    fn pad_of_matrix_on_ground(
+        mass: Matrix3<f64>,
+        free: Vector3<f64>,
+        mu: f64,
+    ) -> Problem<'static> {
         let mut p = Problem::new(1e12, Matrix3::identity() * 1e12, Vector6::zeros());
         p.pads[0] = PadBlock {
             active: true,
-            mass: Matrix3::identity() * mass,
+            mass,
             free,
             struts: [StrutRow::default(); 3],
             contact: Contact {
@@ -702,6 +624,39 @@ mod tests {
             }
             assert!(report.residual_mps <= TOLERANCE_MPS, "{report:?}");
         }
+    }
+
+    /// A pad whose step matrix couples its normal with its slip (a strut's
+    /// implicit slope `κ` along `g = (x̂ + ẑ)/√2`, `A = m I + κ g gᵀ`),
+    /// pressed into rigid ground while sliding along `x̂`: the friction
+    /// `−μ γₙ x̂` changes the normal impulse, so the bound's rounds depend
+    /// on it. With `W = A⁻¹` and the pad ending the step on the ground,
+    /// `0 = v*ₙ + ẑ·W (ẑ − μ x̂) γₙ`, so `γₙ = −v*ₙ / (ẑ·W (ẑ − μ x̂))`. From a
+    /// cold bound the rounds meet it in three: the first solve, the plain
+    /// update that overshoots the root, and the secant through the two
+    /// (exact: `γₙ` is linear in `b` while the pad slides), which the third
+    /// solve checks; the plain update `b ← μ γₙ(b)` alone would take some
+    /// forty-five (it contracts by `μ |ẑ·W x̂| / ẑ·W ẑ = 0.64` per round).
+    #[test]
+    fn a_sliding_pad_s_bound_meets_coulomb_in_three_rounds() {
+        let (m, kappa, mu) = (5.0, 40.0, 0.8);
+        let g = Vector3::new(1.0, 0.0, 1.0) / 2f64.sqrt();
+        let mass = Matrix3::identity() * m + g * g.transpose() * kappa;
+        let free = Vector3::new(3.0, 0.0, -2.0);
+        let mut p = pad_of_matrix_on_ground(mass, free, mu);
+        let (imp, report) = p.solve().unwrap();
+        let w = mass.try_inverse().unwrap();
+        let gn = -free.z / (Vector3::z().dot(&(w * (Vector3::z() - Vector3::x() * mu))));
+        let got = imp.ground[0];
+        assert!((got.z - gn).abs() < 1e-6 * gn, "{} against {gn}", got.z);
+        assert!(
+            (got.x + mu * got.z).abs() < 1e-6 * gn,
+            "friction {} against −μ γₙ {}",
+            got.x,
+            -mu * got.z
+        );
+        assert!(p.pad_vel[0].x > 0.1, "it slides: {}", p.pad_vel[0].x);
+        assert!(report.rounds <= 3, "{report:?}");
     }
 
     /// A body of mass `m` moving at `vz` over a pad fixed to the ground
