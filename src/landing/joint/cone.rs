@@ -26,8 +26,6 @@
 //! bracket has closed to it; past [`MAX_BOUND_ROUNDS`] the solve has
 //! failed.
 
-use nalgebra::Vector2;
-
 use super::{
     Eval, Failure, Impulses, Normal, Problem, Report, DIRECT_ITERATIONS, MAX_BOUND_ROUNDS,
     RIGID_FRACTION, TOLERANCE_MPS,
@@ -142,8 +140,7 @@ impl Problem<'_> {
                 continue;
             }
             let target = c.mu * self.normals[i].max(0.0) + c.passive;
-            let friction = self.friction_size(i);
-            if friction.is_some_and(|(f, sliding)| !sliding && f <= target) {
+            if self.stuck_friction(i).is_some_and(|f| f <= target) {
                 self.pads[i].contact.bound = target;
                 continue;
             }
@@ -158,20 +155,12 @@ impl Problem<'_> {
         out
     }
 
-    /// Pad `i`'s friction impulse's size at the solution as its disk
-    /// gives it, `min(|w| / R, b)`, and whether it slides (`|w| > R b`);
-    /// `None` without a cone.
-    fn friction_size(&self, i: usize) -> Option<(f64, bool)> {
+    /// Pad `i`'s friction impulse's size at the solution where it sticks
+    /// (its slip `|w| ≤ R b`: the impulse `|w| / R` inside its disk);
+    /// `None` where it slides or has no cone.
+    fn stuck_friction(&self, i: usize) -> Option<f64> {
         let c = &self.pads[i].contact;
-        (c.bound > 0.0).then(|| {
-            let y = self.slip(i).norm() / (self.eps * c.compliance_t);
-            (y.min(c.bound), y > c.bound)
-        })
-    }
-
-    /// Pad `i`'s slip from its stick target, `w = v_t − v̂_t`, m/s.
-    fn slip(&self, i: usize) -> Vector2<f64> {
-        let (c, v) = (&self.pads[i].contact, &self.pad_vel[i]);
-        Vector2::new(c.t[0].dot(v), c.t[1].dot(v)) - c.target_t
+        let y = c.slip(&self.pad_vel[i]).norm() / (self.eps * c.compliance_t);
+        (c.bound > 0.0 && y <= c.bound).then_some(y)
     }
 }

@@ -333,7 +333,7 @@ impl<'a> Problem<'a> {
     /// velocity `v` (none without a cone).
     fn friction_row(&self, c: &Contact, v: &Vector3<f64>) -> (Vector2<f64>, SMatrix<f64, 2, 2>) {
         if c.bound > 0.0 {
-            let w = Vector2::new(c.t[0].dot(v), c.t[1].dot(v)) - c.target_t;
+            let w = c.slip(v);
             huber_disk(w, self.eps * c.compliance_t, c.bound)
         } else {
             (Vector2::zeros(), SMatrix::<f64, 2, 2>::zeros())
@@ -664,6 +664,17 @@ mod tests {
     /// `bound` and no load law: the strut's stroke rate is the body's
     /// downward speed.
     fn strut_on_a_stuck_pad(m: f64, vz: f64, bound: f64) -> Problem<'static> {
+        let strut = StrutRow {
+            bound,
+            ..StrutRow::default()
+        };
+        body_over_a_fixed_pad(m, vz, 1e9, strut)
+    }
+
+    /// A body of mass `m` moving at `vz` over a pad of mass `pad_mass`
+    /// (heavy: fixed) below it, joined by `strut` along the vertical (its
+    /// stroke rate the body's downward speed).
+    fn body_over_a_fixed_pad(m: f64, vz: f64, pad_mass: f64, strut: StrutRow) -> Problem {
         let mut p = Problem::new(
             m,
             Matrix3::identity() * 10.0,
@@ -671,14 +682,13 @@ mod tests {
         );
         p.pads[0] = PadBlock {
             active: true,
-            mass: Matrix3::identity() * 1e9,
+            mass: Matrix3::identity() * pad_mass,
             free: Vector3::zeros(),
             struts: [
                 StrutRow {
                     j_pad: Vector3::new(0.0, 0.0, 1.0),
                     j_vel: Vector3::new(0.0, 0.0, -1.0),
-                    bound,
-                    ..StrutRow::default()
+                    ..strut
                 },
                 StrutRow::default(),
                 StrutRow::default(),
@@ -869,27 +879,11 @@ mod tests {
             ),
             (&crush as StrutLoad, vs + DT * plateau / m),
         ] {
-            let mut p = Problem::new(
-                m,
-                Matrix3::identity() * 10.0,
-                Vector6::new(0.0, 0.0, vs, 0.0, 0.0, 0.0),
-            );
-            p.pads[0] = PadBlock {
-                active: true,
-                mass: Matrix3::identity() * 1e12,
-                free: Vector3::zeros(),
-                struts: [
-                    StrutRow {
-                        j_pad: Vector3::new(0.0, 0.0, 1.0),
-                        j_vel: Vector3::new(0.0, 0.0, -1.0),
-                        load: Some(law),
-                        ..StrutRow::default()
-                    },
-                    StrutRow::default(),
-                    StrutRow::default(),
-                ],
-                contact: Contact::default(),
+            let strut = StrutRow {
+                load: Some(law),
+                ..StrutRow::default()
             };
+            let mut p = body_over_a_fixed_pad(m, vs, 1e12, strut);
             p.prepare().unwrap();
             p.start(None);
             let (_, report) = p.solve().unwrap();

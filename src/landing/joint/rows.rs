@@ -100,6 +100,18 @@ pub struct Contact<'a> {
     pub bound: f64,
 }
 
+impl Contact<'_> {
+    /// A velocity's in-plane part on the ground axes, m/s.
+    pub(super) fn in_plane(&self, v: &Vector3<f64>) -> Vector2<f64> {
+        Vector2::new(self.t[0].dot(v), self.t[1].dot(v))
+    }
+
+    /// A pad velocity's slip from the stick target, `w = v_t − v̂_t`, m/s.
+    pub(super) fn slip(&self, v: &Vector3<f64>) -> Vector2<f64> {
+        self.in_plane(v) - self.target_t
+    }
+}
+
 impl Default for Contact<'_> {
     fn default() -> Self {
         Contact {

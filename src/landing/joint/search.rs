@@ -2,7 +2,7 @@
 //! `d`, the directional derivative `φ′(α)` of `ℓ` and its slope, the kinks
 //! of the near-rigid rows along `d`, and the step to `φ′`'s root.
 
-use nalgebra::{Vector2, Vector3, Vector6};
+use nalgebra::{Vector3, Vector6};
 
 use super::{Normal, Problem, LINE_SEARCH_CURVATURE, LINE_SEARCH_STEPS};
 use crate::model::MAX_LEGS;
@@ -41,7 +41,7 @@ impl Problem<'_> {
                 continue;
             };
             let (gt, g2) = self.friction_row(c, &v);
-            let (an, at) = (c.n.dot(&dp), Vector2::new(c.t[0].dot(&dp), c.t[1].dot(&dp)));
+            let (an, at) = (c.n.dot(&dp), c.in_plane(&dp));
             s -= an * gn + at.dot(&gt);
             curv += an * an * cn + at.dot(&(g2 * at));
         }
@@ -89,8 +89,7 @@ impl Problem<'_> {
             }
             if c.bound > 0.0 && !matches!(c.normal, Normal::None) {
                 // |w₀ + α w_d|² = (R b)²: a quadratic in α.
-                let w0 = Vector2::new(c.t[0].dot(&v), c.t[1].dot(&v)) - c.target_t;
-                let wd = Vector2::new(c.t[0].dot(&dp), c.t[1].dot(&dp));
+                let (w0, wd) = (c.slip(&v), c.in_plane(&dp));
                 let edge = self.eps * c.compliance_t * c.bound;
                 let (qa, qb, qc) = (
                     wd.norm_squared(),
